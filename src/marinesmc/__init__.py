@@ -1,0 +1,22 @@
+"""marinesmc: robust motion control of marine vehicles.
+
+Sliding-mode controllers, disturbance observers and a compiled (numba) closed-loop simulator
+for ROVs, AUVs, surface vessels and hydrofoil craft. SI units, radians, Fossen/SNAME frames.
+
+>>> import marinesmc
+>>> res = marinesmc.simulate("rov6-pid-station")            # doctest: +SKIP
+>>> marinesmc.compute_metrics(res)                           # doctest: +SKIP
+"""
+
+__version__ = "0.1.0"
+
+from .errors import NumericalError, ScenarioError  # noqa: E402
+from .metrics import compute_metrics  # noqa: E402
+from .result import Result, read_result  # noqa: E402
+from .scenario import Scenario, load_scenario, load_study  # noqa: E402
+from .simulate import build, simulate  # noqa: E402
+
+__all__ = [
+    "NumericalError", "Result", "Scenario", "ScenarioError", "__version__", "build", "compute_metrics",
+    "load_scenario", "load_study", "read_result", "simulate",
+]

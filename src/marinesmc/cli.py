@@ -1,0 +1,191 @@
+"""Command line: ``marinesmc list | run | reproduce | bench``.
+
+Exit codes: 0 success, 2 bad input (one line naming the field), 1 numerical failure (one line
+with the time and state where it happened). No traceback is printed for either.
+"""
+
+from __future__ import annotations
+
+import json
+import sys
+import time
+from pathlib import Path
+from typing import Annotated
+
+import typer
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+
+from . import __version__
+from .errors import NumericalError, ScenarioError
+
+# typer >= 0.2x vendors click; find its usage-error class without importing click itself
+_UsageError = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
+_ClickException = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "ClickException")
+
+app = typer.Typer(
+    add_completion=False, no_args_is_help=True, pretty_exceptions_enable=False, rich_markup_mode=None,
+    help="Robust motion control of marine vehicles: simulate, measure and reproduce published controllers.",
+)
+err_console = Console(stderr=True, highlight=False, soft_wrap=True)
+console = Console(highlight=False)
+
+
+def _safe_name(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
+
+
+def _out_dir(out: Path) -> Path:
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ScenarioError("--out", f"cannot create {out}: {exc.strerror or exc}") from None
+    if not out.is_dir():
+        raise ScenarioError("--out", f"{out} is not a directory")
+    return out
+
+
+def _run_scenarios(scenarios: list, out: Path, title: str) -> tuple[list[dict], list[dict]]:
+    """Simulate scenarios with a progress bar; write Parquet per scenario; return records."""
+    from .metrics import compute_metrics
+    from .simulate import build, run_built
+
+    records: list[dict] = []
+    runs: list[dict] = []
+    built = [build(sc) for sc in scenarios]  # validate everything before running anything
+    with Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
+        TimeElapsedColumn(), console=err_console, transient=False, disable=not err_console.is_terminal,
+    ) as prog:
+        overall = prog.add_task(title, total=len(built))
+        for b in built:
+            sc = b.scenario
+            steps = b.n_steps * b.n_sub
+            chunks = int(min(100, max(1, steps // 100_000)))
+            task = prog.add_task(f"  {sc.name}", total=b.n_steps + 1)
+            t0 = time.perf_counter()
+            res = run_built(b, progress=lambda done, tot, task=task: prog.update(task, completed=done),
+                            chunks=chunks)
+            wall = time.perf_counter() - t0
+            res.provenance["wall_time_s"] = wall
+            path = res.to_parquet(out / f"{_safe_name(sc.name)}.parquet")
+            (out / f"{_safe_name(sc.name)}.scenario.json").write_text(
+                json.dumps(sc.to_dict(), indent=1), encoding="utf-8")
+            records.extend(compute_metrics(res))
+            runs.append({"scenario": sc.name, "study": sc.study, "file": path.name, "wall_time_s": wall,
+                         "description": sc.description, "paper": sc.paper})
+            prog.update(task, completed=b.n_steps + 1, visible=False)
+            prog.advance(overall)
+    return records, runs
+
+
+def _write_outputs(out: Path, records: list[dict], runs: list[dict], wall: float) -> None:
+    import numba
+
+    from .metrics import write_metrics
+
+    write_metrics(out / "metrics.json", records, {
+        "runs": runs, "numba_version": numba.__version__, "wall_time_s": wall,
+        "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+    })
+
+
+@app.command("list")
+def list_cmd() -> None:
+    """List the built-in studies and scenarios, one id per line with a short description."""
+    from .registry import builtin_scenarios, builtin_studies, describe
+
+    for sid in builtin_studies():
+        typer.echo(f"{sid}\tstudy\t{describe(sid)[1]}")
+    for sid in builtin_scenarios():
+        typer.echo(f"{sid}\tscenario\t{describe(sid)[1]}")
+
+
+@app.command("run")
+def run_cmd(
+    file: Annotated[str, typer.Argument(help="scenario file (TOML, YAML or JSON) or built-in id")],
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override a field: key=value (TOML literal)")] = None,
+    out: Annotated[Path, typer.Option("--out", help="output directory")] = Path("marinesmc-run"),
+) -> None:
+    """Run one scenario; write DIR/metrics.json and DIR/<scenario>.parquet."""
+    from .scenario import load_scenario, parse_set
+
+    t0 = time.perf_counter()
+    sc = load_scenario(file, parse_set(set_ or []))
+    out = _out_dir(out)
+    records, runs = _run_scenarios([sc], out, "run")
+    wall = time.perf_counter() - t0
+    _write_outputs(out, records, runs, wall)
+    console.print(f"wrote {out / 'metrics.json'} and {runs[0]['file']} ({wall:.2f} s)")
+
+
+@app.command("reproduce")
+def reproduce_cmd(
+    ids: Annotated[list[str] | None, typer.Argument(help="study or scenario ids (default: all built-in)")] = None,
+    out: Annotated[Path, typer.Option("--out", help="output directory")] = Path("marinesmc-report"),
+) -> None:
+    """Run built-in studies and scenarios (all by default); write metrics.json and Parquet files."""
+    from .registry import builtin_path, builtin_scenarios, builtin_studies, builtin_study_path
+    from .scenario import load_scenario, load_study
+
+    t0 = time.perf_counter()
+    ids = list(ids or [])
+    if not ids:
+        ids = builtin_studies() + builtin_scenarios()
+    scenarios = []
+    for sid in ids:
+        if builtin_study_path(sid) is not None:
+            scenarios.extend(load_study(sid))
+        elif builtin_path(sid) is not None:
+            scenarios.append(load_scenario(sid))
+        else:
+            raise ScenarioError("ID", f"{sid!r} is not a built-in study or scenario (see 'marinesmc list')")
+    out = _out_dir(out)
+    records, runs = _run_scenarios(scenarios, out, "reproduce")
+    wall = time.perf_counter() - t0
+    _write_outputs(out, records, runs, wall)
+    console.print(f"{len(runs)} scenarios -> {out / 'metrics.json'}")
+    console.print(f"wall time {wall:.2f} s")
+
+
+@app.command("bench")
+def bench_cmd(
+    c_ref: Annotated[Path | None, typer.Option("--c-ref", help="path of shared/bench/rov6_ref.c")] = None,
+    repeats: Annotated[int, typer.Option("--repeats", min=1, help="timed repetitions (best is kept)")] = 5,
+) -> None:
+    """Print speed figures: per-step loop cost, compile cost cold and with the cache warm, C ratio."""
+    from .bench import run_bench
+
+    run_bench(c_ref=c_ref, repeats=repeats, console=console)
+
+
+@app.command("version")
+def version_cmd() -> None:
+    """Print the package version."""
+    console.print(__version__)
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Console-script entry point; maps errors to exit codes without tracebacks."""
+    try:
+        app(args=argv, standalone_mode=False)
+    except ScenarioError as exc:
+        err_console.print(f"error: {exc}", markup=False)
+        return 2
+    except NumericalError as exc:
+        err_console.print(f"error: {exc}", markup=False)
+        return 1
+    except _ClickException as exc:
+        msg = exc.format_message().replace("\n", " ")
+        err_console.print(f"error: {msg}", markup=False)
+        return int(getattr(exc, "exit_code", 2) or 2)
+    except typer.Exit as exc:
+        return int(exc.exit_code or 0)
+    except typer.Abort:
+        err_console.print("error: aborted", markup=False)
+        return 130
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,28 @@
+"""Error types: bad input (exit code 2) and numerical failure (exit code 1)."""
+
+from __future__ import annotations
+
+
+class ScenarioError(ValueError):
+    """Bad input. ``field`` is the dotted path of the offending field (``timing.plant_rate_hz``)."""
+
+    def __init__(self, field: str, message: str):
+        self.field = field
+        self.message = message
+        super().__init__(f"{field}: {message}")
+
+
+class NumericalError(RuntimeError):
+    """The simulation failed numerically (NaN, divergence, singular attitude).
+
+    ``t`` is the simulated time (s) of the failure and ``state`` the plant state there.
+    """
+
+    def __init__(self, reason: str, t: float, state: dict[str, float], scenario: str = ""):
+        self.reason = reason
+        self.t = t
+        self.state = state
+        self.scenario = scenario
+        st = ", ".join(f"{k}={v:.6g}" for k, v in state.items())
+        where = f" in {scenario}" if scenario else ""
+        super().__init__(f"numerical failure{where} at t={t:.4f} s: {reason}; state: {st}")

@@ -1,0 +1,180 @@
+"""Reference trajectories eta_d(t) with analytic first, second and third derivatives.
+
+A reference is compiled into a term table plus an optional cubic-spline table, evaluated by
+:func:`ref_eval` inside the loop. Every reference is in the earth frame, in the units of the
+vehicle's ``eta`` (m, rad).
+
+Term rows ``[dof, kind, a, b, c, t_on, t_off, t0]``, each active for ``t_on <= t < t_off``:
+
+* ``POLY`` : a + b*tau + c*tau**2 with tau = t - t0, t0 = t_on or 0 when t_on = -inf
+  (constant, step, ramp);
+* ``SIN``  : a*sin(b*t + c) (amplitude a, angular frequency b in rad/s, phase c in rad).
+
+The per-DOF tabulated part is a C2 cubic spline (scipy ``CubicSpline``, not-a-knot) whose value
+and derivatives are exact derivatives of the interpolant; outside the table's time span it holds
+the end value with zero derivatives. ``heading = TANGENT`` replaces psi_d by atan2(y_d', x_d')
+(the direction of motion), with its rate and acceleration from the analytic derivatives.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+POLY = 0
+SIN = 1
+
+HEADING_NONE = 0
+HEADING_TANGENT = 1
+
+
+@njit(cache=True)
+def ref_eval(
+    t: float,
+    terms: np.ndarray,
+    tab_t: np.ndarray,
+    tab_c: np.ndarray,
+    tab_mask: np.ndarray,
+    heading: int,
+    ix: int,
+    iy: int,
+    ipsi: int,
+    r: np.ndarray,
+    rd: np.ndarray,
+    rdd: np.ndarray,
+) -> None:
+    """Fill r, rd, rdd with eta_d(t) and its first two time derivatives."""
+    n = r.shape[0]
+    jerk_x = 0.0
+    jerk_y = 0.0
+    for i in range(n):
+        r[i] = 0.0
+        rd[i] = 0.0
+        rdd[i] = 0.0
+    for k in range(terms.shape[0]):
+        t_on = terms[k, 5]
+        if t < t_on or t >= terms[k, 6]:
+            continue
+        i = int(terms[k, 0])
+        a, b, c = terms[k, 2], terms[k, 3], terms[k, 4]
+        j = 0.0
+        if int(terms[k, 1]) == POLY:
+            tau = t - terms[k, 7]
+            r[i] += a + b * tau + c * tau * tau
+            rd[i] += b + 2.0 * c * tau
+            rdd[i] += 2.0 * c
+        else:
+            ph = b * t + c
+            s, co = math.sin(ph), math.cos(ph)
+            r[i] += a * s
+            rd[i] += a * b * co
+            rdd[i] -= a * b * b * s
+            j = -a * b * b * b * co
+        if i == ix:
+            jerk_x += j
+        elif i == iy:
+            jerk_y += j
+    nk = tab_t.shape[0]
+    if nk > 1:
+        if t <= tab_t[0]:
+            seg = 0
+            dtau = 0.0
+            hold = True
+        elif t >= tab_t[nk - 1]:
+            seg = nk - 2
+            dtau = tab_t[nk - 1] - tab_t[nk - 2]
+            hold = True
+        else:
+            seg = np.searchsorted(tab_t, t, side="right") - 1
+            dtau = t - tab_t[seg]
+            hold = False
+        for i in range(n):
+            if tab_mask[i] == 0:
+                continue
+            c0, c1, c2, c3 = tab_c[0, seg, i], tab_c[1, seg, i], tab_c[2, seg, i], tab_c[3, seg, i]
+            r[i] += ((c0 * dtau + c1) * dtau + c2) * dtau + c3
+            if not hold:
+                rd[i] += (3.0 * c0 * dtau + 2.0 * c1) * dtau + c2
+                rdd[i] += 6.0 * c0 * dtau + 2.0 * c1
+                if i == ix:
+                    jerk_x += 6.0 * c0
+                elif i == iy:
+                    jerk_y += 6.0 * c0
+    if heading == HEADING_TANGENT:
+        xd, yd = rd[ix], rd[iy]
+        xdd, ydd = rdd[ix], rdd[iy]
+        v2 = xd * xd + yd * yd
+        if v2 > 1e-12:
+            r[ipsi] = math.atan2(yd, xd)
+            num = xd * ydd - yd * xdd
+            rd[ipsi] = num / v2
+            numd = xd * jerk_y - yd * jerk_x
+            v2d = 2.0 * (xd * xdd + yd * ydd)
+            rdd[ipsi] = (numd * v2 - num * v2d) / (v2 * v2)
+        else:
+            rd[ipsi] = 0.0
+            rdd[ipsi] = 0.0
+
+
+class CompiledReference:
+    """Arrays handed to :func:`ref_eval` (built from a scenario's ``reference`` section)."""
+
+    def __init__(self, n: int):
+        self.n = n
+        self.terms: list[list[float]] = []
+        self.tab_t = np.zeros(0)
+        self.tab_c = np.zeros((4, 0, n))
+        self.tab_mask = np.zeros(n, dtype=np.int64)
+        self.heading = HEADING_NONE
+        self.ix, self.iy, self.ipsi = -1, -1, -1
+
+    def poly(self, i: int, a: float, b: float = 0.0, c: float = 0.0,
+             t_on: float = -np.inf, t_off: float = np.inf) -> None:
+        t0 = t_on if np.isfinite(t_on) else 0.0
+        self.terms.append([i, POLY, a, b, c, t_on, t_off, t0])
+
+    def sin(self, i: int, amplitude: float, omega: float, phase: float,
+            t_on: float = -np.inf, t_off: float = np.inf) -> None:
+        self.terms.append([i, SIN, amplitude, omega, phase, t_on, t_off, 0.0])
+
+    def table(self, t: np.ndarray, values: dict[int, np.ndarray]) -> None:
+        from scipy.interpolate import CubicSpline
+
+        t = np.asarray(t, float)
+        c = np.zeros((4, len(t) - 1, self.n))
+        for i, y in values.items():
+            if len(t) == 2:
+                # a straight line: CubicSpline needs >= 2 points and gives a linear piece here
+                c[2, 0, i] = (y[1] - y[0]) / (t[1] - t[0])
+                c[3, 0, i] = y[0]
+            else:
+                cs = CubicSpline(t, np.asarray(y, float), bc_type="not-a-knot")
+                c[:, :, i] = cs.c
+            self.tab_mask[i] = 1
+        self.tab_t = t
+        self.tab_c = c
+
+    def arrays(self) -> tuple:
+        terms = np.array(self.terms, dtype=np.float64).reshape(-1, 8)
+        return (
+            np.ascontiguousarray(terms),
+            np.ascontiguousarray(self.tab_t, dtype=np.float64),
+            np.ascontiguousarray(self.tab_c, dtype=np.float64),
+            np.ascontiguousarray(self.tab_mask, dtype=np.int64),
+            int(self.heading), int(self.ix), int(self.iy), int(self.ipsi),
+        )
+
+    def evaluate(self, t: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """eta_d, its rate and acceleration at the times t (for plots and tests)."""
+        args = self.arrays()
+        t = np.atleast_1d(np.asarray(t, float))
+        R = np.zeros((len(t), self.n))
+        Rd = np.zeros_like(R)
+        Rdd = np.zeros_like(R)
+        r, rd, rdd = np.zeros(self.n), np.zeros(self.n), np.zeros(self.n)
+        for k, tk in enumerate(t):
+            ref_eval(float(tk), *args, r, rd, rdd)
+            R[k], Rd[k], Rdd[k] = r, rd, rdd
+        return R, Rd, Rdd

@@ -1,0 +1,115 @@
+"""Simulation results: named time series plus provenance; exact Parquet round trip.
+
+Array shapes: ``t`` (n_samples,), pose-like arrays (n_samples, n_dof), input arrays
+(n_samples, n_inputs). Frames: ``eta``, ``eta_ref``, ``eta_meas`` earth frame; ``nu``,
+``nu_meas`` body frame (hydrofoil: earth rates); ``tau_cmd`` is what the controller asked for,
+``tau_applied`` what reached the plant (after saturation and actuation delay), both in the
+plant-input units; ``disturbance`` is the ground truth that entered the dynamics (body frame),
+``disturbance_estimate`` the observer's estimate (None without an observer).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+_ARRAYS = ("eta", "nu", "eta_ref", "eta_meas", "nu_meas", "tau_cmd", "tau_applied", "disturbance",
+           "disturbance_estimate")
+_INPUT_ARRAYS = ("tau_cmd", "tau_applied")
+
+
+@dataclass
+class Result:
+    dof: tuple[str, ...]
+    inputs: tuple[str, ...]
+    dof_units: tuple[str, ...]
+    input_units: tuple[str, ...]
+    angles: tuple[bool, ...]
+    t: np.ndarray
+    eta: np.ndarray
+    nu: np.ndarray
+    eta_ref: np.ndarray
+    eta_meas: np.ndarray
+    nu_meas: np.ndarray
+    tau_cmd: np.ndarray
+    tau_applied: np.ndarray
+    disturbance: np.ndarray
+    disturbance_estimate: np.ndarray | None
+    internals: dict[str, np.ndarray] = field(default_factory=dict)
+    provenance: dict[str, Any] = field(default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        return str(self.provenance.get("scenario", {}).get("name", ""))
+
+    def error(self) -> np.ndarray:
+        """Tracking error eta_ref - eta (angles wrapped to (-pi, pi])."""
+        e = self.eta_ref - self.eta
+        for i, a in enumerate(self.angles):
+            if a:
+                e[:, i] = np.angle(np.exp(1j * e[:, i]))
+        return e
+
+    def arrays(self) -> dict[str, np.ndarray | None]:
+        out: dict[str, np.ndarray | None] = {"t": self.t}
+        for k in _ARRAYS:
+            out[k] = getattr(self, k)
+        return out
+
+    def to_parquet(self, path: str | Path) -> Path:
+        """Write every array and the provenance to one Parquet file (float64, lossless)."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        cols: dict[str, np.ndarray] = {"t": self.t}
+        for k in _ARRAYS:
+            a = getattr(self, k)
+            if a is None:
+                continue
+            names = self.inputs if k in _INPUT_ARRAYS else self.dof
+            for j, nm in enumerate(names):
+                cols[f"{k}.{nm}"] = a[:, j]
+        for nm, a in self.internals.items():
+            cols[f"internals.{nm}"] = a
+        for k, a in cols.items():
+            if not np.all(np.isfinite(a)):
+                raise ValueError(f"refusing to write non-finite values in column {k}")
+        meta = {
+            "dof": list(self.dof), "inputs": list(self.inputs), "dof_units": list(self.dof_units),
+            "input_units": list(self.input_units), "angles": list(self.angles),
+            "internals": list(self.internals), "has_estimate": self.disturbance_estimate is not None,
+            "provenance": self.provenance,
+        }
+        table = pa.table({k: pa.array(np.ascontiguousarray(v), type=pa.float64()) for k, v in cols.items()})
+        table = table.replace_schema_metadata({b"marinesmc": json.dumps(meta).encode()})
+        path = Path(path)
+        path.parent.mkdir(parents=True, exist_ok=True)
+        pq.write_table(table, path)
+        return path
+
+
+def read_result(path: str | Path) -> Result:
+    """Read a Result written by :meth:`Result.to_parquet`."""
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    meta = json.loads(table.schema.metadata[b"marinesmc"])
+    cols = {name: table.column(name).to_numpy() for name in table.column_names}
+    dof, inputs = tuple(meta["dof"]), tuple(meta["inputs"])
+    kw: dict[str, Any] = {}
+    for k in _ARRAYS:
+        names = inputs if k in _INPUT_ARRAYS else dof
+        if k == "disturbance_estimate" and not meta["has_estimate"]:
+            kw[k] = None
+            continue
+        kw[k] = np.column_stack([cols[f"{k}.{nm}"] for nm in names]) if names else np.zeros((len(cols["t"]), 0))
+    return Result(
+        dof=dof, inputs=inputs, dof_units=tuple(meta["dof_units"]), input_units=tuple(meta["input_units"]),
+        angles=tuple(bool(a) for a in meta["angles"]), t=cols["t"],
+        internals={nm: cols[f"internals.{nm}"] for nm in meta["internals"]},
+        provenance=meta["provenance"], **kw,
+    )

@@ -1,0 +1,530 @@
+"""Scenarios and studies: plain data, validated with pydantic, loaded from TOML or YAML.
+
+A **scenario** is one vehicle with one controller, a reference, a disturbance, sensors,
+actuators, timing and a seed. A **study** is a named list of scenarios that differ only where
+the comparison says: a base scenario plus, per variant, a dict of dotted-path overrides.
+
+Units: SI and radians everywhere in a scenario, except where a field name ends in ``_deg``.
+Per-DOF values are given as a table keyed by DOF name (``{x = 1.0, psi = 0.5}``; missing DOFs
+take the default) or as a full list in DOF order.
+"""
+
+from __future__ import annotations
+
+import copy
+import csv
+import io
+import json
+import math
+import tomllib
+from pathlib import Path
+from typing import Annotated, Any, Literal
+
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
+
+from .errors import ScenarioError
+from .registry import builtin_path, builtin_study_path
+
+PerDof = dict[str, float] | list[float]
+PosFloat = Annotated[float, Field(gt=0)]
+NonNegInt = Annotated[int, Field(ge=0)]
+
+
+class _Strict(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True)
+
+
+# ------------------------------------------------------------------------------ vehicle
+class Mismatch(_Strict):
+    """Plant/model mismatch: the plant's coefficients are scaled, the controller keeps nominal."""
+
+    scale: PosFloat = 1.0
+    factors: dict[str, float] = {}
+
+
+class VehicleSpec(_Strict):
+    model: str
+    variant: str | None = None
+    params: dict[str, float] = {}
+    options: dict[str, str] = {}
+    mismatch: Mismatch = Mismatch()
+
+
+class InitialSpec(_Strict):
+    """Initial state. ``from_reference`` starts on the reference: eta = eta_d(0), nu = J^-1 eta_d'(0)."""
+
+    eta: PerDof | None = None
+    nu: PerDof | None = None
+    from_reference: bool = False
+
+
+class TimingSpec(_Strict):
+    duration: PosFloat
+    plant_rate_hz: PosFloat = 1000.0
+    control_rate_hz: PosFloat = 1000.0
+    log_every: Annotated[int, Field(ge=1)] = 1
+    max_abs_state: PosFloat = 1e6
+
+
+# ------------------------------------------------------------------------------ reference
+class SinTerm(_Strict):
+    amplitude: float
+    frequency: float  # rad/s
+    phase: float = 0.0  # rad
+
+
+class RefChannel(_Strict):
+    """offset + rate*t + sum(amplitude*sin(frequency*t + phase))."""
+
+    offset: float = 0.0
+    rate: float = 0.0
+    terms: list[SinTerm] = []
+
+
+class RefConstant(_Strict):
+    kind: Literal["constant"]
+    value: PerDof = {}
+
+
+class RefStep(_Strict):
+    kind: Literal["step"]
+    value: PerDof
+    initial: PerDof = {}
+    time: float = 0.0
+
+
+class RefSinusoids(_Strict):
+    kind: Literal["sinusoids"]
+    channels: dict[str, RefChannel]
+    heading: Literal["none", "tangent"] = "none"
+
+
+class RefCircle(_Strict):
+    """Horizontal circle: x = cx + R cos(w t + ph), y = cy + R sin(w t + ph); w < 0 is clockwise
+    seen from above in NED (x north, y east)."""
+
+    kind: Literal["circle"]
+    center: list[float] = [0.0, 0.0]
+    radius: PosFloat
+    omega: float
+    phase: float = 0.0
+    depth: float = 0.0
+    heading: Literal["tangent", "fixed"] = "tangent"
+    psi: float = 0.0
+
+
+class RefHelix(_Strict):
+    """Circle plus a constant vertical rate: z = z0 + climb_rate*t (NED, positive down)."""
+
+    kind: Literal["helix"]
+    center: list[float] = [0.0, 0.0]
+    radius: PosFloat
+    omega: float
+    phase: float = 0.0
+    z0: float = 0.0
+    climb_rate: float
+    heading: Literal["tangent", "fixed"] = "tangent"
+    psi: float = 0.0
+
+
+class RefTable(_Strict):
+    """Tabulated reference: times t (s, strictly increasing) and per-DOF values, or a CSV file
+    with a header row ``t,<dof>,...``. Interpolated by a C2 cubic spline."""
+
+    kind: Literal["table"]
+    t: list[float] | None = None
+    values: dict[str, list[float]] | None = None
+    file: str | None = None
+    heading: Literal["none", "tangent"] = "none"
+
+
+Reference = Annotated[
+    RefConstant | RefStep | RefSinusoids | RefCircle | RefHelix | RefTable, Field(discriminator="kind")
+]
+
+
+# ------------------------------------------------------------------------------ disturbance
+class DistTerm(_Strict):
+    amplitude: float
+    frequency: float = 0.0  # rad/s
+    phase: float = 0.0  # rad
+    function: Literal["cos", "sin"] = "cos"
+    t_on: float | None = None
+    t_off: float | None = None
+
+
+class DistChannel(_Strict):
+    """offset + amplitude*f(frequency*t + phase) + sum(terms), with f = cos or sin, active in
+    [t_on, t_off) (None = unbounded); each term may carry its own window."""
+
+    offset: float = 0.0
+    amplitude: float = 0.0
+    frequency: float = 0.0
+    phase: float = 0.0
+    function: Literal["cos", "sin"] = "cos"
+    t_on: float | None = None
+    t_off: float | None = None
+    terms: list[DistTerm] = []
+
+
+class DistTable(_Strict):
+    t: list[float] | None = None
+    values: dict[str, list[float]] | None = None
+    file: str | None = None
+
+
+class DisturbanceSpec(_Strict):
+    frame: Literal["body", "earth"] = "body"
+    channels: dict[str, DistChannel] = {}
+    table: DistTable | None = None
+
+
+# ------------------------------------------------------------------------------ control
+class PIDSpec(_Strict):
+    kind: Literal["pid"]
+    kp: PerDof = {}
+    ki: PerDof = {}
+    kd: PerDof = {}
+    i_max: PerDof | None = None
+
+
+class NoController(_Strict):
+    kind: Literal["none"]
+
+
+Controller = Annotated[PIDSpec | NoController, Field(discriminator="kind")]
+
+
+class NoObserver(_Strict):
+    kind: Literal["none"] = "none"
+
+
+class SensorDelay(_Strict):
+    """Measurement delays in control samples."""
+
+    eta: NonNegInt = 0
+    nu: NonNegInt = 0
+
+
+class SensorNoise(_Strict):
+    """White Gaussian measurement noise, standard deviation per DOF (units of eta / nu)."""
+
+    eta: PerDof = {}
+    nu: PerDof = {}
+
+
+class SensorSpec(_Strict):
+    delay: SensorDelay = SensorDelay()
+    noise: SensorNoise = SensorNoise()
+
+
+class ActuatorSpec(_Strict):
+    """Per-channel input saturation (units of the plant input) and actuation delay (samples)."""
+
+    limit: dict[str, PosFloat] | list[PosFloat] = {}
+    lower: dict[str, float] = {}
+    upper: dict[str, float] = {}
+    delay: NonNegInt = 0
+
+
+class MetricSpec(_Strict):
+    """Options of the metrics: steady-state window [t0, t1] (s), settling band, channels."""
+
+    steady_state_window: list[float] | None = None
+    settling_band: PosFloat = 0.02
+    settling_tolerance: PosFloat = 0.05
+    channels: list[str] | None = None
+
+
+class Scenario(_Strict):
+    name: str
+    description: str = ""
+    paper: str | None = None
+    seed: NonNegInt = 0
+    vehicle: VehicleSpec
+    initial: InitialSpec = InitialSpec()
+    timing: TimingSpec
+    reference: Reference = RefConstant(kind="constant", value={})
+    disturbance: DisturbanceSpec = DisturbanceSpec()
+    controller: Controller
+    observer: NoObserver = NoObserver()
+    sensors: SensorSpec = SensorSpec()
+    actuators: ActuatorSpec = ActuatorSpec()
+    metrics: MetricSpec = MetricSpec()
+    #: choices made where a paper is ambiguous (A-n of the spec), recorded in every result
+    options: dict[str, Any] = {}
+    #: published numbers keyed "metric.channel" (e.g. "rmse.x"), copied into metric records
+    paper_values: dict[str, float] = {}
+    study: str | None = None
+    variant: str | None = None
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain data that :func:`load_scenario` accepts back unchanged."""
+        return self.model_dump(mode="json")
+
+
+class Variant(_Strict):
+    name: str
+    description: str = ""
+    set: dict[str, Any] = {}
+
+
+class Study(_Strict):
+    name: str
+    description: str = ""
+    paper: str | None = None
+    base: str | dict[str, Any]
+    variants: list[Variant]
+
+
+# ------------------------------------------------------------------------------ loading
+def _read_file(path: Path) -> dict[str, Any]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError("file", f"cannot read {path}: {exc.strerror or exc}") from None
+    except UnicodeDecodeError:
+        raise ScenarioError("file", f"{path} is not UTF-8 text") from None
+    suffix = path.suffix.lower()
+    try:
+        if suffix in (".yaml", ".yml"):
+            data = yaml.safe_load(text)
+        elif suffix == ".json":
+            data = json.loads(text)
+        elif suffix == ".toml":
+            data = tomllib.loads(text)
+        else:
+            raise ScenarioError("file", f"{path}: unknown format {suffix!r}; allowed: .toml, .yaml, .yml, .json")
+    except json.JSONDecodeError as exc:
+        raise ScenarioError("file", f"{path} is not valid JSON: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError("file", f"{path} is not valid TOML: {exc}") from None
+    except yaml.YAMLError as exc:
+        msg = str(exc).replace("\n", " ")
+        raise ScenarioError("file", f"{path} is not valid YAML: {msg}") from None
+    if not isinstance(data, dict):
+        raise ScenarioError("file", f"{path} must hold a table/mapping at the top level")
+    return data
+
+
+def apply_overrides(data: dict[str, Any], overrides: dict[str, Any] | None) -> dict[str, Any]:
+    """Return a copy of ``data`` with dotted-path overrides applied (``a.b.0.c = v``)."""
+    out = copy.deepcopy(data)
+    for key, value in (overrides or {}).items():
+        parts = [p for p in str(key).split(".")]
+        if not key or any(p == "" for p in parts):
+            raise ScenarioError(str(key), "override path must be dotted names like timing.duration")
+        node: Any = out
+        for i, part in enumerate(parts):
+            last = i == len(parts) - 1
+            if isinstance(node, list):
+                try:
+                    idx = int(part)
+                    node[idx]
+                except (ValueError, IndexError):
+                    raise ScenarioError(
+                        ".".join(parts[: i + 1]), f"list index {part!r} out of range (length {len(node)})"
+                    ) from None
+                if last:
+                    node[idx] = value
+                else:
+                    node = node[idx]
+            elif isinstance(node, dict):
+                if last:
+                    node[part] = value
+                else:
+                    if part not in node or node[part] is None:
+                        node[part] = {}
+                    node = node[part]
+            else:
+                raise ScenarioError(".".join(parts[:i]), "is a value, it has no fields to set")
+    return out
+
+
+def _validation_error(exc: ValidationError) -> ScenarioError:
+    err = exc.errors()[0]
+    loc = ".".join(str(p) for p in err["loc"] if not str(p).startswith("function-"))
+    # drop the discriminator tag pydantic inserts into union paths (e.g. reference.step.value)
+    msg = err["msg"]
+    if err["type"] == "extra_forbidden":
+        msg = "unknown field"
+    elif err["type"] == "missing":
+        msg = "required field is missing"
+    elif err["type"] in ("union_tag_invalid", "union_tag_not_found"):
+        ctx = err.get("ctx", {})
+        msg = f"kind must be one of {ctx.get('expected_tags', '')}"
+    inp = err.get("input")
+    if err["type"] not in ("missing", "extra_forbidden") and not isinstance(inp, dict | list) and inp is not None:
+        msg += f" (got {inp!r})"
+    return ScenarioError(loc or "scenario", msg)
+
+
+def _fix_loc(data: dict[str, Any]) -> None:
+    """Normalise fields that pydantic's discriminated unions report awkwardly."""
+    for sect in ("reference", "controller"):
+        val = data.get(sect)
+        if isinstance(val, dict) and "kind" not in val:
+            raise ScenarioError(f"{sect}.kind", "required field is missing")
+
+
+def scenario_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Scenario:
+    """Validate plain data into a :class:`Scenario` (tables read from files are inlined)."""
+    data = copy.deepcopy(data)
+    _fix_loc(data)
+    try:
+        sc = Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise _validation_error(exc) from None
+    # strip the union tag from error paths: pydantic reports reference.circle.radius
+    _inline_tables(sc, base_dir)
+    return sc
+
+
+def _read_csv_table(path: Path, field: str) -> tuple[list[float], dict[str, list[float]]]:
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ScenarioError(field, f"cannot read {path}: {exc.strerror or exc}") from None
+    rows = list(csv.reader(io.StringIO(text)))
+    rows = [r for r in rows if r and not r[0].lstrip().startswith("#")]
+    if len(rows) < 3:
+        raise ScenarioError(field, f"{path}: need a header row and at least 2 data rows")
+    header = [h.strip() for h in rows[0]]
+    if header[0] != "t":
+        raise ScenarioError(field, f"{path}: first column must be 't' (s), got {header[0]!r}")
+    cols: list[list[float]] = [[] for _ in header]
+    for ln, r in enumerate(rows[1:], start=2):
+        if len(r) != len(header):
+            raise ScenarioError(field, f"{path}: line {ln} has {len(r)} columns, header has {len(header)}")
+        for j, v in enumerate(r):
+            try:
+                cols[j].append(float(v))
+            except ValueError:
+                raise ScenarioError(field, f"{path}: line {ln}, column {header[j]!r}: {v!r} is not a number") from None
+    return cols[0], {h: c for h, c in zip(header[1:], cols[1:], strict=True)}
+
+
+def _inline_tables(sc: Scenario, base_dir: Path | None) -> None:
+    for obj, field in ((sc.reference, "reference"), (sc.disturbance.table, "disturbance.table")):
+        if obj is None or not hasattr(obj, "file") or (field == "reference" and obj.kind != "table"):
+            continue
+        if obj.file is not None:
+            if obj.t is not None or obj.values is not None:
+                raise ScenarioError(f"{field}.file", "give either file or t/values, not both")
+            p = Path(obj.file)
+            if not p.is_absolute() and base_dir is not None:
+                p = base_dir / p
+            t, values = _read_csv_table(p, f"{field}.file")
+            obj.t, obj.values, obj.file = t, values, None
+        if obj.t is None or obj.values is None:
+            raise ScenarioError(field, "a table needs t and values (or file)")
+        t = obj.t
+        if len(t) < 2:
+            raise ScenarioError(f"{field}.t", "needs at least 2 samples")
+        for i in range(1, len(t)):
+            if not t[i] > t[i - 1]:
+                raise ScenarioError(f"{field}.t", f"times must be strictly increasing (t[{i}] = {t[i]} "
+                                    f"after t[{i - 1}] = {t[i - 1]})")
+        for k, v in obj.values.items():
+            if len(v) != len(t):
+                raise ScenarioError(f"{field}.values.{k}", f"has {len(v)} samples, t has {len(t)}")
+            if not all(math.isfinite(x) for x in v):
+                raise ScenarioError(f"{field}.values.{k}", "must be finite numbers")
+
+
+def load_scenario(name_or_path: str | Path | dict[str, Any] | Scenario,
+                  overrides: dict[str, Any] | None = None) -> Scenario:
+    """Load a scenario from a built-in id, a TOML/YAML file or plain data, with overrides.
+
+    ``overrides`` maps dotted paths to values, e.g. ``{"timing.duration": 50}``.
+    """
+    base_dir = None
+    if isinstance(name_or_path, Scenario):
+        data = name_or_path.to_dict()
+    elif isinstance(name_or_path, dict):
+        data = name_or_path
+    else:
+        p = Path(name_or_path)
+        bp = builtin_path(str(name_or_path))
+        if p.suffix.lower() in (".toml", ".yaml", ".yml", ".json") or p.exists():
+            if not p.exists():
+                raise ScenarioError("file", f"cannot read {p}: no such file")
+            data = _read_file(p)
+            base_dir = p.resolve().parent
+        elif bp is not None:
+            data = _read_file(bp)
+            base_dir = bp.parent
+        elif builtin_study_path(str(name_or_path)) is not None:
+            raise ScenarioError("scenario", f"{name_or_path!r} is a study; use load_study")
+        else:
+            raise ScenarioError(
+                "scenario", f"{str(name_or_path)!r} is neither a file nor a built-in id (see 'marinesmc list')"
+            )
+    data = apply_overrides(data, overrides)
+    return scenario_from_dict(data, base_dir)
+
+
+def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None) -> list[Scenario]:
+    """The scenarios of a study: its base with each variant's overrides (then ``overrides``)."""
+    p = Path(name_or_path)
+    if p.suffix.lower() in (".toml", ".yaml", ".yml", ".json") or p.exists():
+        if not p.exists():
+            raise ScenarioError("file", f"cannot read {p}: no such file")
+        data, base_dir = _read_file(p), p.resolve().parent
+    else:
+        bp = builtin_study_path(str(name_or_path))
+        if bp is None:
+            raise ScenarioError("study", f"{str(name_or_path)!r} is neither a file nor a built-in study id")
+        data, base_dir = _read_file(bp), bp.parent
+    try:
+        st = Study.model_validate(data)
+    except ValidationError as exc:
+        raise _validation_error(exc) from None
+    if isinstance(st.base, str):
+        bpath = base_dir / st.base
+        base = _read_file(bpath) if bpath.exists() else load_scenario(st.base).to_dict()
+    else:
+        base = st.base
+    out = []
+    names = set()
+    for v in st.variants:
+        if v.name in names:
+            raise ScenarioError("variants.name", f"duplicate variant name {v.name!r}")
+        names.add(v.name)
+        d = apply_overrides(base, v.set)
+        d = apply_overrides(d, overrides)
+        d["name"] = f"{st.name}.{v.name}"
+        d["study"] = st.name
+        d["variant"] = v.name
+        if v.description:
+            d["description"] = v.description
+        if st.paper and not d.get("paper"):
+            d["paper"] = st.paper
+        out.append(scenario_from_dict(d, base_dir))
+    return out
+
+
+def study_info(name: str) -> Study:
+    bp = builtin_study_path(name)
+    if bp is None:
+        raise ScenarioError("study", f"{name!r} is not a built-in study")
+    return Study.model_validate(_read_file(bp))
+
+
+def parse_set(items: list[str]) -> dict[str, Any]:
+    """Parse CLI ``--set key=value`` items; values are TOML literals, else plain strings."""
+    out: dict[str, Any] = {}
+    for item in items:
+        if "=" not in item:
+            raise ScenarioError("--set", f"expected key=value, got {item!r}")
+        key, raw = item.split("=", 1)
+        key = key.strip()
+        if not key:
+            raise ScenarioError("--set", f"empty key in {item!r}")
+        try:
+            value = tomllib.loads(f"v = {raw}")["v"]
+        except tomllib.TOMLDecodeError:
+            value = raw
+        out[key] = value
+    return out

@@ -1,0 +1,357 @@
+"""Compiled vehicle kernels, dispatched on an integer model kind.
+
+Every vehicle is written in the generalised Fossen form
+
+    eta_dot = J(eta) nu
+    M nu_dot + n(eta, nu) = B_u u + d,      n = C(nu) nu + D(nu) nu + g(eta)
+
+where ``d`` is the disturbance in the frame of ``nu`` (body frame for the 6-DOF and 3-DOF
+vessels). The parameters of a vehicle are packed by :mod:`marinesmc.vehicles.models` into one
+float64 array whose layout is given by the offsets below; the kernels only read it.
+
+Kinds
+-----
+``RIGID6``    6-DOF rigid body (ROV, AUV): eta = [x, y, z, phi, theta, psi] (NED, zyx Euler),
+              nu = [u, v, w, p, q, r] (body), u = tau (N, N*m), B_u = I.
+``SURFACE3``  3-DOF surface vessel (Cybership II): eta = [x, y, psi], nu = [u, v, r], B_u = I.
+``HYDROFOIL2`` heave/pitch of a fully-submerged hydrofoil craft in the state-space form of
+              Liu et al. 2019: eta = [z, theta] (m, rad), nu = [z_dot, theta_dot] (earth rates,
+              so J = I), M = I, n = -(f1 + f2), u = [delta_e, delta_f] (rad) with B_u = B,
+              d the generalised disturbance in m/s^2 and rad/s^2.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+from ..kinematics import J6_into, J6dot_into, R3_into, R3dot_into
+
+RIGID6 = 0
+SURFACE3 = 1
+HYDROFOIL2 = 2
+
+# ---- RIGID6 layout -------------------------------------------------------------------------
+R6_M = 0  # 6x6 mass matrix M = M_RB + M_A (row-major)
+R6_MINV = 36  # its inverse
+R6_MC = 72  # 6x6 matrix whose Fossen Coriolis form gives C(nu) (normally = M)
+R6_DL = 108  # 6 linear damping coefficients (positive, = -X_u, ...)
+R6_DQ = 114  # 6 quadratic damping coefficients (positive, = -X_u|u|, ...)
+R6_W = 120  # weight (N)
+R6_B = 121  # buoyancy (N)
+R6_RG = 122  # centre of gravity (3, body, m)
+R6_RB = 125  # centre of buoyancy (3, body, m)
+R6_LEN = 128
+
+# ---- SURFACE3 layout -----------------------------------------------------------------------
+S3_M = 0  # 3x3 M
+S3_MINV = 9
+S3_D = 18  # X_u, X_uu, X_uuu, Y_v, Y_vv, Y_rv, Y_r, Y_vr, Y_rr, N_v, N_vv, N_rv, N_r, N_vr, N_rr
+S3_LEN = 33
+
+# ---- HYDROFOIL2 layout ---------------------------------------------------------------------
+H2_F1 = 0  # 2x4 coefficients of f1 on [z, theta, z_dot/cos(theta), theta_dot]
+H2_F2 = 8  # 2 coefficients of f2 on U_e*tan(theta)
+H2_UE = 10  # forward speed U_e (m/s)
+H2_B = 11  # 2x2 input matrix B (per rad)
+H2_BINV = 15  # its inverse
+H2_D = 19  # 2x2 wave map D (W = [Z'_S, M'_S] -> generalised disturbance)
+H2_LEN = 23
+
+
+@njit(cache=True)
+def n_dof(kind: int) -> int:
+    if kind == RIGID6:
+        return 6
+    if kind == SURFACE3:
+        return 3
+    return 2
+
+
+# ------------------------------------------------------------------ kinematics -------------
+@njit(cache=True)
+def kin_J(kind: int, eta: np.ndarray, J: np.ndarray) -> None:
+    """Fill J(eta) with eta_dot = J nu."""
+    if kind == RIGID6:
+        J6_into(eta, J)
+    elif kind == SURFACE3:
+        R3_into(eta[2], J)
+    else:
+        J[0, 0] = 1.0
+        J[0, 1] = 0.0
+        J[1, 0] = 0.0
+        J[1, 1] = 1.0
+
+
+@njit(cache=True)
+def kin_Jdot(kind: int, eta: np.ndarray, nu: np.ndarray, Jd: np.ndarray) -> None:
+    """Fill dJ/dt along the motion."""
+    if kind == RIGID6:
+        J6dot_into(eta, nu, Jd)
+    elif kind == SURFACE3:
+        R3dot_into(eta[2], nu[2], Jd)
+    else:
+        for i in range(2):
+            for j in range(2):
+                Jd[i, j] = 0.0
+
+
+@njit(cache=True)
+def attitude_ok(kind: int, eta: np.ndarray) -> bool:
+    """False where the attitude representation is singular (|cos theta| < 1e-6)."""
+    if kind == RIGID6 or kind == HYDROFOIL2:
+        th = eta[4] if kind == RIGID6 else eta[1]
+        return abs(math.cos(th)) > 1e-6
+    return True
+
+
+# ------------------------------------------------------------------ model terms ------------
+@njit(cache=True)
+def mass_matrix(kind: int, p: np.ndarray, M: np.ndarray) -> None:
+    n = n_dof(kind)
+    if kind == RIGID6:
+        o = R6_M
+    elif kind == SURFACE3:
+        o = S3_M
+    else:
+        for i in range(2):
+            for j in range(2):
+                M[i, j] = 1.0 if i == j else 0.0
+        return
+    for i in range(n):
+        for j in range(n):
+            M[i, j] = p[o + i * n + j]
+
+
+@njit(cache=True)
+def mass_inv_mul(kind: int, p: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """out = M^-1 x."""
+    n = n_dof(kind)
+    if kind == HYDROFOIL2:
+        out[0] = x[0]
+        out[1] = x[1]
+        return
+    o = R6_MINV if kind == RIGID6 else S3_MINV
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += p[o + i * n + j] * x[j]
+        out[i] = s
+
+
+@njit(cache=True)
+def mass_mul(kind: int, p: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """out = M x."""
+    n = n_dof(kind)
+    if kind == HYDROFOIL2:
+        out[0] = x[0]
+        out[1] = x[1]
+        return
+    o = R6_M if kind == RIGID6 else S3_M
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += p[o + i * n + j] * x[j]
+        out[i] = s
+
+
+@njit(cache=True)
+def coriolis_matrix(kind: int, p: np.ndarray, nu: np.ndarray, C: np.ndarray) -> None:
+    """Fill C(nu), computed from the mass matrix (Fossen 2011, Thm 3.2); skew-symmetric."""
+    if kind == RIGID6:
+        a = np.zeros(6)
+        for i in range(6):
+            s = 0.0
+            for j in range(6):
+                s += p[R6_MC + i * 6 + j] * nu[j]
+            a[i] = s
+        for i in range(6):
+            for j in range(6):
+                C[i, j] = 0.0
+        # -S(a1) in blocks (0,1) and (1,0); -S(a2) in block (1,1)
+        for blk in range(3):
+            if blk == 0:
+                r0, c0, a0 = 0, 3, 0
+            elif blk == 1:
+                r0, c0, a0 = 3, 0, 0
+            else:
+                r0, c0, a0 = 3, 3, 3
+            x, y, z = a[a0], a[a0 + 1], a[a0 + 2]
+            C[r0 + 0, c0 + 1] = z
+            C[r0 + 0, c0 + 2] = -y
+            C[r0 + 1, c0 + 0] = -z
+            C[r0 + 1, c0 + 2] = x
+            C[r0 + 2, c0 + 0] = y
+            C[r0 + 2, c0 + 1] = -x
+    elif kind == SURFACE3:
+        m11 = p[S3_M + 0]
+        m22 = p[S3_M + 4]
+        m23 = p[S3_M + 5]
+        c13 = -m22 * nu[1] - m23 * nu[2]
+        c23 = m11 * nu[0]
+        for i in range(3):
+            for j in range(3):
+                C[i, j] = 0.0
+        C[0, 2] = c13
+        C[1, 2] = c23
+        C[2, 0] = -c13
+        C[2, 1] = -c23
+    else:
+        for i in range(2):
+            for j in range(2):
+                C[i, j] = 0.0
+
+
+@njit(cache=True)
+def damping_matrix(kind: int, p: np.ndarray, nu: np.ndarray, D: np.ndarray) -> None:
+    """Fill D(nu) (linear + quadratic damping). Hydrofoil: zero (its damping is inside f1)."""
+    n = n_dof(kind)
+    for i in range(n):
+        for j in range(n):
+            D[i, j] = 0.0
+    if kind == RIGID6:
+        for i in range(6):
+            D[i, i] = p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])
+    elif kind == SURFACE3:
+        c = p[S3_D:S3_D + 15]
+        u, v, r = nu[0], nu[1], nu[2]
+        D[0, 0] = -c[0] - c[1] * abs(u) - c[2] * u * u
+        D[1, 1] = -c[3] - c[4] * abs(v) - c[5] * abs(r)
+        D[1, 2] = -c[6] - c[7] * abs(v) - c[8] * abs(r)
+        D[2, 1] = -c[9] - c[10] * abs(v) - c[11] * abs(r)
+        D[2, 2] = -c[12] - c[13] * abs(v) - c[14] * abs(r)
+
+
+@njit(cache=True)
+def restoring(kind: int, p: np.ndarray, eta: np.ndarray, g: np.ndarray) -> None:
+    """Fill the restoring vector g(eta) (Fossen 2011 eq. 4.6); zero for surface and hydrofoil."""
+    if kind == RIGID6:
+        W, B = p[R6_W], p[R6_B]
+        xg, yg, zg = p[R6_RG], p[R6_RG + 1], p[R6_RG + 2]
+        xb, yb, zb = p[R6_RB], p[R6_RB + 1], p[R6_RB + 2]
+        cphi, sphi = math.cos(eta[3]), math.sin(eta[3])
+        cth, sth = math.cos(eta[4]), math.sin(eta[4])
+        g[0] = (W - B) * sth
+        g[1] = -(W - B) * cth * sphi
+        g[2] = -(W - B) * cth * cphi
+        g[3] = -(yg * W - yb * B) * cth * cphi + (zg * W - zb * B) * cth * sphi
+        g[4] = (zg * W - zb * B) * sth + (xg * W - xb * B) * cth * cphi
+        g[5] = -(xg * W - xb * B) * cth * sphi - (yg * W - yb * B) * sth
+    else:
+        for i in range(n_dof(kind)):
+            g[i] = 0.0
+
+
+@njit(cache=True)
+def n_terms(kind: int, p: np.ndarray, eta: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
+    """out = n(eta, nu) = C(nu) nu + D(nu) nu + g(eta) (hydrofoil: -(f1 + f2))."""
+    if kind == RIGID6:
+        a0 = 0.0
+        a = np.empty(6)
+        for i in range(6):
+            a0 = 0.0
+            for j in range(6):
+                a0 += p[R6_MC + i * 6 + j] * nu[j]
+            a[i] = a0
+        # C nu = [w x a1 ; v x a1 + w x a2] with v = nu[0:3], w = nu[3:6]
+        v0, v1, v2, w0, w1, w2 = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+        out[0] = w1 * a[2] - w2 * a[1]
+        out[1] = w2 * a[0] - w0 * a[2]
+        out[2] = w0 * a[1] - w1 * a[0]
+        out[3] = v1 * a[2] - v2 * a[1] + w1 * a[5] - w2 * a[4]
+        out[4] = v2 * a[0] - v0 * a[2] + w2 * a[3] - w0 * a[5]
+        out[5] = v0 * a[1] - v1 * a[0] + w0 * a[4] - w1 * a[3]
+        for i in range(6):
+            out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * nu[i]
+        W, B = p[R6_W], p[R6_B]
+        xg, yg, zg = p[R6_RG], p[R6_RG + 1], p[R6_RG + 2]
+        xb, yb, zb = p[R6_RB], p[R6_RB + 1], p[R6_RB + 2]
+        cphi, sphi = math.cos(eta[3]), math.sin(eta[3])
+        cth, sth = math.cos(eta[4]), math.sin(eta[4])
+        out[0] += (W - B) * sth
+        out[1] += -(W - B) * cth * sphi
+        out[2] += -(W - B) * cth * cphi
+        out[3] += -(yg * W - yb * B) * cth * cphi + (zg * W - zb * B) * cth * sphi
+        out[4] += (zg * W - zb * B) * sth + (xg * W - xb * B) * cth * cphi
+        out[5] += -(xg * W - xb * B) * cth * sphi - (yg * W - yb * B) * sth
+    elif kind == SURFACE3:
+        u, v, r = nu[0], nu[1], nu[2]
+        m11 = p[S3_M + 0]
+        m22 = p[S3_M + 4]
+        m23 = p[S3_M + 5]
+        c13 = -m22 * v - m23 * r
+        c23 = m11 * u
+        c = p[S3_D:S3_D + 15]
+        d11 = -c[0] - c[1] * abs(u) - c[2] * u * u
+        d22 = -c[3] - c[4] * abs(v) - c[5] * abs(r)
+        d23 = -c[6] - c[7] * abs(v) - c[8] * abs(r)
+        d32 = -c[9] - c[10] * abs(v) - c[11] * abs(r)
+        d33 = -c[12] - c[13] * abs(v) - c[14] * abs(r)
+        out[0] = c13 * r + d11 * u
+        out[1] = c23 * r + d22 * v + d23 * r
+        out[2] = -c13 * u - c23 * v + d32 * v + d33 * r
+    else:
+        z, th, zd, thd = eta[0], eta[1], nu[0], nu[1]
+        ct = math.cos(th)
+        tt = math.sin(th) / ct
+        ue = p[H2_UE]
+        for i in range(2):
+            f = (
+                p[H2_F1 + 4 * i] * z
+                + p[H2_F1 + 4 * i + 1] * th
+                + p[H2_F1 + 4 * i + 2] * zd / ct
+                + p[H2_F1 + 4 * i + 3] * thd
+                + p[H2_F2 + i] * ue * tt
+            )
+            out[i] = -f
+
+
+@njit(cache=True)
+def input_map(kind: int, p: np.ndarray, u: np.ndarray, out: np.ndarray) -> None:
+    """out = B_u u: generalised force produced by the plant input (identity except hydrofoil)."""
+    if kind == HYDROFOIL2:
+        out[0] = p[H2_B] * u[0] + p[H2_B + 1] * u[1]
+        out[1] = p[H2_B + 2] * u[0] + p[H2_B + 3] * u[1]
+    else:
+        for i in range(u.shape[0]):
+            out[i] = u[i]
+
+
+@njit(cache=True)
+def input_map_inv(kind: int, p: np.ndarray, f: np.ndarray, out: np.ndarray) -> None:
+    """out = B_u^-1 f: plant input that produces the generalised force f."""
+    if kind == HYDROFOIL2:
+        out[0] = p[H2_BINV] * f[0] + p[H2_BINV + 1] * f[1]
+        out[1] = p[H2_BINV + 2] * f[0] + p[H2_BINV + 3] * f[1]
+    else:
+        for i in range(f.shape[0]):
+            out[i] = f[i]
+
+
+@njit(cache=True)
+def plant_deriv(
+    kind: int, p: np.ndarray, x: np.ndarray, u: np.ndarray, d: np.ndarray, dx: np.ndarray,
+    J: np.ndarray, w1: np.ndarray, w2: np.ndarray,
+) -> None:
+    """State derivative of x = [eta, nu] under input u and disturbance d (frame of nu).
+
+    ``J``, ``w1`` and ``w2`` are scratch arrays (n x n, n, n) so that nothing is allocated.
+    """
+    n = n_dof(kind)
+    eta = x[:n]
+    nu = x[n:]
+    kin_J(kind, eta, J)
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += J[i, j] * nu[j]
+        dx[i] = s
+    n_terms(kind, p, eta, nu, w1)
+    input_map(kind, p, u, w2)
+    for i in range(n):
+        w2[i] = w2[i] + d[i] - w1[i]
+    mass_inv_mul(kind, p, w2, w1)
+    for i in range(n):
+        dx[n + i] = w1[i]
