@@ -14,7 +14,7 @@ All state lives in arrays passed in, so a run can be split into chunks (progress
 user can drive the loop by hand. Nothing is allocated per step and the cost is linear in steps.
 
 Status codes written to ``status[0]``: 0 ok, 1 non-finite state, 2 divergence (|x_i| above
-``max_abs_state``), 3 singular attitude (|cos theta| < 1e-6), 4 non-finite control input.
+``max_abs_state``), 3 singular attitude (theta reached or crossed +-pi/2), 4 non-finite control input.
 On failure ``status[1]`` is the control step, ``fail[0]`` the time of the last good state and
 ``fail[1:]`` that state.
 """
@@ -40,7 +40,7 @@ FAIL_CONTROL = 4
 FAIL_REASONS = {
     FAIL_NONFINITE: "state became non-finite (NaN or inf)",
     FAIL_DIVERGED: "state diverged (|x| above timing.max_abs_state)",
-    FAIL_SINGULAR: "attitude reached the Euler-angle singularity (|cos(theta)| < 1e-6)",
+    FAIL_SINGULAR: "attitude reached the Euler-angle singularity (theta = +-pi/2)",
     FAIL_CONTROL: "control input became non-finite",
 }
 
@@ -223,7 +223,7 @@ def run_loop(
                 elif abs(xn) > max_abs_state:
                     code = 2
                 xt[i] = xn
-            if code == 0 and not attitude_ok(kind, xt[:n]):
+            if code == 0 and not attitude_ok(kind, x[:n], xt[:n]):
                 code = 3
             if code != 0:
                 status[0] = code

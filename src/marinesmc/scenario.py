@@ -193,7 +193,15 @@ class NoController(_Strict):
     kind: Literal["none"]
 
 
-Controller = Annotated[PIDSpec | NoController, Field(discriminator="kind")]
+class OpenLoopSpec(_Strict):
+    """Scheduled plant input per input channel (X, Y, ... or delta_e, ...), same form as a
+    disturbance channel; sampled at the control instants and held (zero-order hold)."""
+
+    kind: Literal["open_loop"]
+    channels: dict[str, "DistChannel"] = {}
+
+
+Controller = Annotated[PIDSpec | NoController | OpenLoopSpec, Field(discriminator="kind")]
 
 
 class NoObserver(_Strict):

@@ -164,13 +164,10 @@ def build_reference(sc: Scenario, veh: Vehicle) -> CompiledReference:
     return ref
 
 
-def build_disturbance(sc: Scenario, veh: Vehicle) -> CompiledDisturbance:
-    names = veh.info.dof
-    spec = sc.disturbance
-    dist = CompiledDisturbance(len(names), FRAME_EARTH if spec.frame == "earth" else FRAME_BODY)
-    for ch, c in spec.channels.items():
+def _add_channels(dist: CompiledDisturbance, channels: dict, names: tuple[str, ...], field: str) -> None:
+    for ch, c in channels.items():
         if ch not in names:
-            raise ScenarioError(f"disturbance.channels.{ch}", f"unknown channel; allowed: {', '.join(names)}")
+            raise ScenarioError(f"{field}.{ch}", f"unknown channel; allowed: {', '.join(names)}")
         i = names.index(ch)
         w = _window(c.t_on, c.t_off)
         if c.offset != 0.0:
@@ -183,6 +180,13 @@ def build_disturbance(sc: Scenario, veh: Vehicle) -> CompiledDisturbance:
                          term.t_off if term.t_off is not None else c.t_off)
             ph = term.phase - (math.pi / 2 if term.function == "sin" else 0.0)
             dist.cos(i, term.amplitude, term.frequency, ph, *tw)
+
+
+def build_disturbance(sc: Scenario, veh: Vehicle) -> CompiledDisturbance:
+    names = veh.info.dof
+    spec = sc.disturbance
+    dist = CompiledDisturbance(len(names), FRAME_EARTH if spec.frame == "earth" else FRAME_BODY)
+    _add_channels(dist, spec.channels, names, "disturbance.channels")
     if spec.table is not None:
         tab = spec.table
         y = np.zeros((len(tab.t), len(names)))
@@ -250,6 +254,12 @@ def build(sc: Scenario) -> Built:
         cs = np.zeros(n)
         ck = CK.CTRL_PID
         internal_names = [f"integral.{nm}" for nm in names]
+    elif c.kind == "open_loop":
+        sched = CompiledDisturbance(len(info.inputs))
+        _add_channels(sched, c.channels, info.inputs, "controller.channels")
+        cp = sched.arrays()[1].ravel().copy()
+        cs = np.zeros(0)
+        ck = CK.CTRL_OPEN
     else:
         cp = np.zeros(0)
         cs = np.zeros(0)

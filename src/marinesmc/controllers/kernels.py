@@ -9,6 +9,9 @@ controller's internals. ``cs`` is the controller's persistent state (float64 arr
 Controller kinds
 ----------------
 ``CTRL_NONE`` : u = 0 (open loop).
+``CTRL_OPEN`` : scheduled input u(t) = sum of constant and cosine terms per input channel,
+               evaluated at the control instants (so the plant sees it zero-order held).
+               Parameters: the term rows of :mod:`marinesmc.disturbance`, flattened (m x 7).
 ``CTRL_PID``  : earth-frame PID with anti-windup, mapped to the body by J^T and to the plant
                input by B_u^-1. Parameter layout (n = number of DOF):
                ``[kp(n), ki(n), kd(n), i_max(n)]``; state: the error integral (n).
@@ -22,11 +25,13 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
+from ..disturbance import dist_eval
 from ..kinematics import wrap_pi
 from ..vehicles.kernels import input_map_inv, kin_J
 
 CTRL_NONE = 0
 CTRL_PID = 1
+CTRL_OPEN = 2
 
 OBS_NONE = 0
 
@@ -87,6 +92,9 @@ def controller_step(
     """Dispatch one control update; see the module docstring for the interface."""
     if ck == CTRL_PID:
         pid_step(kind, pn, cp, cs, Tc, eta, nu, r, rd, ang, u_lo, u_hi, u, internals, J, w1, w2, w3)
+    elif ck == CTRL_OPEN:
+        m = cp.shape[0] // 7
+        dist_eval(t, cp[: m * 7].reshape((m, 7)), np.zeros(0), np.zeros((0, u.shape[0])), u)
     else:
         for i in range(u.shape[0]):
             u[i] = 0.0

@@ -99,11 +99,18 @@ def kin_Jdot(kind: int, eta: np.ndarray, nu: np.ndarray, Jd: np.ndarray) -> None
 
 
 @njit(cache=True)
-def attitude_ok(kind: int, eta: np.ndarray) -> bool:
-    """False where the attitude representation is singular (|cos theta| < 1e-6)."""
-    if kind == RIGID6 or kind == HYDROFOIL2:
-        th = eta[4] if kind == RIGID6 else eta[1]
-        return abs(math.cos(th)) > 1e-6
+def attitude_ok(kind: int, eta_old: np.ndarray, eta_new: np.ndarray) -> bool:
+    """False where a step reached or crossed the zyx Euler singularity theta = +-pi/2.
+
+    A crossing shows as a sign change of cos(theta) between two plant steps; landing within
+    |cos(theta)| < 1e-6 also counts.
+    """
+    if kind == RIGID6:
+        c0, c1 = math.cos(eta_old[4]), math.cos(eta_new[4])
+        return abs(c1) > 1e-6 and c0 * c1 > 0.0
+    if kind == HYDROFOIL2:
+        c0, c1 = math.cos(eta_old[1]), math.cos(eta_new[1])
+        return abs(c1) > 1e-6 and c0 * c1 > 0.0
     return True
 
 

@@ -1,0 +1,136 @@
+"""The closed loop: RK4 order, zero-order hold, delay lines, saturation, noise, numerical failure."""
+
+import math
+
+import numpy as np
+import pytest
+
+import marinesmc
+from marinesmc.errors import NumericalError
+
+from .conftest import scenario
+
+
+def _final_state(plant_rate: float) -> np.ndarray:
+    sc = scenario("zhou2024_rov", initial={"nu": [0.8, -0.5, 0.4, 0.6, -0.5, 0.7], "eta": [0, 0, 0, 0.2, 0.1, 0]},
+                  timing={"duration": 2.0, "plant_rate_hz": plant_rate, "control_rate_hz": 10})
+    r = marinesmc.simulate(sc)
+    return np.r_[r.eta[-1], r.nu[-1]]
+
+
+def test_rk4_converges_at_fourth_order():
+    """Smooth nonlinear unforced 6-DOF motion: halving dt divides the error by ~16."""
+    ref = _final_state(5120)
+    errs = [np.max(np.abs(_final_state(f) - ref)) for f in (20, 40, 80)]
+    orders = [math.log2(errs[i] / errs[i + 1]) for i in range(2)]
+    assert all(3.6 < o < 4.4 for o in orders), (errs, orders)
+
+
+def test_zero_order_hold_exact_first_order_response():
+    """Surge with linear damping only under a held staircase input matches the exact discrete
+    solution u_{k+1} = a u_k + (1 - a) tau_k / d, a = exp(-d T / m), to RK4 accuracy."""
+    params = {"X_uu": 0.0, "volume": 0.0135}  # neutrally buoyant: no heave, no Munk moment
+    sc = scenario("bluerov2_heavy", vehicle={"model": "bluerov2_heavy", "params": params},
+                  timing={"duration": 3.0, "plant_rate_hz": 2000, "control_rate_hz": 10},
+                  controller={"kind": "open_loop", "channels": {"X": {"amplitude": 20.0, "frequency": 2.0}}})
+    r = marinesmc.simulate(sc)
+    m, d, T = 13.5 + 6.36, 13.7, 0.1
+    a = math.exp(-d * T / m)
+    u = [0.0]
+    for k in range(len(r.t) - 1):
+        tau_k = 20.0 * math.cos(2.0 * r.t[k])
+        assert r.tau_applied[k, 0] == pytest.approx(tau_k, abs=1e-12)
+        u.append(a * u[-1] + (1 - a) * tau_k / d)
+    np.testing.assert_allclose(r.nu[:, 0], u, atol=1e-9)
+    # a continuously applied input would differ by far more than that tolerance
+    assert np.max(np.abs(np.diff(r.tau_applied[:, 0]))) > 0.5
+
+
+@pytest.mark.parametrize("k", [0, 1, 6, 13])
+def test_actuation_delay_shifts_a_step_by_k_samples(k):
+    sc = scenario("bluerov2_heavy", timing={"duration": 2.0, "plant_rate_hz": 1000, "control_rate_hz": 50},
+                  controller={"kind": "open_loop", "channels": {"Z": {"offset": 5.0, "t_on": 0.5}}},
+                  actuators={"delay": k})
+    r = marinesmc.simulate(sc)
+    cmd, app = r.tau_cmd[:, 2], r.tau_applied[:, 2]
+    step = int(np.argmax(cmd > 0))
+    assert step == 25
+    assert int(np.argmax(app > 0)) == step + k
+    np.testing.assert_array_equal(app[k:], cmd[: len(cmd) - k])
+    assert np.all(app[:k] == 0)
+
+
+@pytest.mark.parametrize("k_eta,k_nu", [(0, 0), (3, 0), (0, 4), (6, 2)])
+def test_measurement_delay_lines(k_eta, k_nu):
+    sc = scenario("bluerov2_heavy", timing={"duration": 2.0, "plant_rate_hz": 1000, "control_rate_hz": 50},
+                  controller={"kind": "open_loop", "channels": {"X": {"offset": 20.0, "t_on": 0.3}}},
+                  sensors={"delay": {"eta": k_eta, "nu": k_nu}})
+    r = marinesmc.simulate(sc)
+    n = len(r.t)
+    np.testing.assert_array_equal(r.eta_meas[k_eta:], r.eta[: n - k_eta])
+    np.testing.assert_array_equal(r.nu_meas[k_nu:], r.nu[: n - k_nu])
+    assert np.all(r.eta_meas[:k_eta] == r.eta[0])
+
+
+def test_saturation_per_channel_and_logged_both_ways():
+    sc = scenario("zhou2024_rov", reference={"kind": "constant", "value": {"x": 5.0, "psi": 1.0}},
+                  controller={"kind": "pid", "kp": {"x": 400, "psi": 200}, "kd": {"x": 100, "psi": 50}},
+                  actuators={"limit": {"X": 50.0, "N": 10.0}})
+    r = marinesmc.simulate(sc)
+    assert np.max(np.abs(r.tau_cmd[:, 0])) > 50
+    assert np.max(np.abs(r.tau_applied[:, 0])) == pytest.approx(50.0)
+    assert np.max(np.abs(r.tau_applied[:, 5])) <= 10.0 + 1e-12
+    sat = np.clip(r.tau_cmd, [-50, -np.inf, -np.inf, -np.inf, -np.inf, -10], [50, np.inf, np.inf, np.inf, np.inf, 10])
+    np.testing.assert_array_equal(r.tau_applied, sat)
+
+
+def test_noise_is_seeded_and_has_the_stated_std():
+    base = scenario("cybership2", timing={"duration": 50.0, "plant_rate_hz": 100, "control_rate_hz": 100},
+                    sensors={"noise": {"eta": {"x": 0.01, "psi": 0.002}}})
+    r1 = marinesmc.simulate(base)
+    r2 = marinesmc.simulate(base)
+    r3 = marinesmc.simulate(dict(base, seed=1))
+    np.testing.assert_array_equal(r1.eta_meas, r2.eta_meas)
+    assert not np.array_equal(r1.eta_meas, r3.eta_meas)
+    noise = r1.eta_meas - r1.eta
+    assert np.std(noise[:, 0]) == pytest.approx(0.01, rel=0.05)
+    assert np.std(noise[:, 2]) == pytest.approx(0.002, rel=0.05)
+    assert np.all(noise[:, 1] == 0)
+
+
+def test_log_decimation_keeps_every_kth_sample():
+    sc = scenario("cybership2", controller={"kind": "open_loop", "channels": {"X": {"amplitude": 3, "frequency": 1}}},
+                  timing={"duration": 2.0, "plant_rate_hz": 100, "control_rate_hz": 100})
+    full = marinesmc.simulate(sc)
+    sc["timing"]["log_every"] = 7
+    dec = marinesmc.simulate(sc)
+    np.testing.assert_array_equal(dec.t, full.t[::7])
+    np.testing.assert_array_equal(dec.eta, full.eta[::7])
+
+
+def test_cost_is_linear_in_steps():
+    """Logged arrays are preallocated: the row count is exactly steps/log_every + 1."""
+    for d in (1.0, 4.0):
+        r = marinesmc.simulate(scenario(timing={"duration": d, "plant_rate_hz": 1000, "control_rate_hz": 100}))
+        assert len(r.t) == int(d * 100) + 1
+        assert r.t[-1] == pytest.approx(d)
+
+
+def test_unstable_gain_stops_with_time_and_state():
+    sc = scenario("zhou2024_rov", reference={"kind": "constant", "value": {"x": 1.0}},
+                  controller={"kind": "pid", "kp": {"x": -5000.0}},
+                  timing={"duration": 60.0, "plant_rate_hz": 1000, "control_rate_hz": 100})
+    with pytest.raises(NumericalError) as ei:
+        marinesmc.simulate(sc)
+    e = ei.value
+    assert 0 < e.t < 60
+    assert "diverged" in e.reason or "non-finite" in e.reason
+    assert all(math.isfinite(v) for v in e.state.values())
+    assert "t=" in str(e) and "eta.x=" in str(e)
+
+
+def test_singular_attitude_stops_the_run():
+    sc = scenario("zhou2024_rov", initial={"nu": [0, 0, 0, 0, 1.0, 0]}, vehicle={"model": "zhou2024_rov",
+                  "params": {"zB": 0.0, "M_q": 0.0, "M_qq": 0.0}}, timing={"duration": 5.0})
+    with pytest.raises(NumericalError, match="singularity"):
+        marinesmc.simulate(sc)
