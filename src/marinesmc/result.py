@@ -20,6 +20,7 @@ import numpy as np
 _ARRAYS = ("eta", "nu", "eta_ref", "eta_meas", "nu_meas", "tau_cmd", "tau_applied", "disturbance",
            "disturbance_estimate")
 _INPUT_ARRAYS = ("tau_cmd", "tau_applied")
+_VEL_ARRAYS = ("nu", "nu_meas")
 
 
 @dataclass
@@ -41,6 +42,14 @@ class Result:
     disturbance_estimate: np.ndarray | None
     internals: dict[str, np.ndarray] = field(default_factory=dict)
     provenance: dict[str, Any] = field(default_factory=dict)
+    vel: tuple[str, ...] = ()
+
+    def _names(self, k: str) -> tuple[str, ...]:
+        if k in _INPUT_ARRAYS:
+            return self.inputs
+        if k in _VEL_ARRAYS and self.vel:
+            return self.vel
+        return self.dof
 
     @property
     def name(self) -> str:
@@ -70,8 +79,7 @@ class Result:
             a = getattr(self, k)
             if a is None:
                 continue
-            names = self.inputs if k in _INPUT_ARRAYS else self.dof
-            for j, nm in enumerate(names):
+            for j, nm in enumerate(self._names(k)):
                 cols[f"{k}.{nm}"] = a[:, j]
         for nm, a in self.internals.items():
             cols[f"internals.{nm}"] = a
@@ -79,7 +87,7 @@ class Result:
             if not np.all(np.isfinite(a)):
                 raise ValueError(f"refusing to write non-finite values in column {k}")
         meta = {
-            "dof": list(self.dof), "inputs": list(self.inputs), "dof_units": list(self.dof_units),
+            "dof": list(self.dof), "inputs": list(self.inputs), "vel": list(self.vel), "dof_units": list(self.dof_units),
             "input_units": list(self.input_units), "angles": list(self.angles),
             "internals": list(self.internals), "has_estimate": self.disturbance_estimate is not None,
             "provenance": self.provenance,
@@ -99,10 +107,10 @@ def read_result(path: str | Path) -> Result:
     table = pq.read_table(path)
     meta = json.loads(table.schema.metadata[b"marinesmc"])
     cols = {name: table.column(name).to_numpy() for name in table.column_names}
-    dof, inputs = tuple(meta["dof"]), tuple(meta["inputs"])
+    dof, inputs, vel = tuple(meta["dof"]), tuple(meta["inputs"]), tuple(meta.get("vel", ()))
     kw: dict[str, Any] = {}
     for k in _ARRAYS:
-        names = inputs if k in _INPUT_ARRAYS else dof
+        names = inputs if k in _INPUT_ARRAYS else (vel if k in _VEL_ARRAYS and vel else dof)
         if k == "disturbance_estimate" and not meta["has_estimate"]:
             kw[k] = None
             continue
@@ -111,5 +119,5 @@ def read_result(path: str | Path) -> Result:
         dof=dof, inputs=inputs, dof_units=tuple(meta["dof_units"]), input_units=tuple(meta["input_units"]),
         angles=tuple(bool(a) for a in meta["angles"]), t=cols["t"],
         internals={nm: cols[f"internals.{nm}"] for nm in meta["internals"]},
-        provenance=meta["provenance"], **kw,
+        provenance=meta["provenance"], vel=vel, **kw,
     )

@@ -227,7 +227,7 @@ def build(sc: Scenario) -> Built:
     dist = build_disturbance(sc, nominal)
 
     eta0 = per_dof(sc.initial.eta, names, "initial.eta")
-    nu0 = per_dof(sc.initial.nu, names, "initial.nu")
+    nu0 = per_dof(sc.initial.nu, info.vel, "initial.nu")
     if sc.initial.from_reference:
         if sc.initial.eta is not None or sc.initial.nu is not None:
             raise ScenarioError("initial.from_reference", "cannot be combined with initial.eta or initial.nu")
@@ -284,7 +284,7 @@ def build(sc: Scenario) -> Built:
     # sensors
     ns = sc.sensors.noise
     s_eta = per_dof(ns.eta, names, "sensors.noise.eta")
-    s_nu = per_dof(ns.nu, names, "sensors.noise.nu")
+    s_nu = per_dof(ns.nu, info.vel, "sensors.noise.nu")
     if np.any(s_eta < 0) or np.any(s_nu < 0):
         raise ScenarioError("sensors.noise", "standard deviations must be >= 0")
     streams = np.random.SeedSequence(sc.seed).spawn(2)
@@ -353,7 +353,7 @@ def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> 
             status, fail,
         )
         if status[0] != 0:
-            names = [f"eta.{d}" for d in nom.info.dof] + [f"nu.{d}" for d in nom.info.dof]
+            names = [f"eta.{d}" for d in nom.info.dof] + [f"nu.{d}" for d in nom.info.vel]
             state = {nm: float(v) for nm, v in zip(names, fail[1:], strict=True)}
             raise NumericalError(FAIL_REASONS[int(status[0])], float(fail[0]), state, sc.name)
         if progress is not None:
@@ -371,7 +371,7 @@ def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> 
             arrays[k] = np.ascontiguousarray(v)
     prov = provenance(b, wall)
     return Result(
-        dof=nom.info.dof, inputs=nom.info.inputs,
+        dof=nom.info.dof, inputs=nom.info.inputs, vel=nom.info.vel,
         dof_units=nom.info.dof_units, input_units=nom.info.input_units,
         angles=nom.info.angles,
         t=arrays["t"], eta=arrays["eta"], nu=arrays["nu"], eta_ref=arrays["eta_ref"],

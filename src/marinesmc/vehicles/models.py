@@ -91,6 +91,9 @@ class ModelInfo:
     default_variant: str
     dof: tuple[str, ...]
     dof_units: tuple[str, ...]
+    #: names of the components of nu (body velocities; hydrofoil: earth rates)
+    vel: tuple[str, ...]
+    vel_units: tuple[str, ...]
     inputs: tuple[str, ...]
     input_units: tuple[str, ...]
     angles: tuple[bool, ...]
@@ -112,6 +115,7 @@ MODELS: dict[str, ModelInfo] = {
         description="6-DOF ROV of Zhou & Mu 2024 (Table 1), diagonal M, W = B",
         variants={"zhou2024": _ZHOU2024}, default_variant="zhou2024",
         dof=("x", "y", "z", "phi", "theta", "psi"), dof_units=("m", "m", "m", "rad", "rad", "rad"),
+        vel=("u", "v", "w", "p", "q", "r"), vel_units=("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"),
         inputs=("X", "Y", "Z", "K", "M", "N"), input_units=("N", "N", "N", "N*m", "N*m", "N*m"),
         angles=(False, False, False, True, True, True), scalable=_R6_SCALABLE,
         # 'printed': rotational block of C uses the rigid-body inertias only (paper eq. 7 as printed)
@@ -122,6 +126,7 @@ MODELS: dict[str, ModelInfo] = {
         description="BlueROV2 Heavy 6-DOF rigid body (von Benzon et al. 2022; Wu 2018 alternative)",
         variants={"vonbenzon2022": _VONBENZON2022, "wu2018": _WU2018}, default_variant="vonbenzon2022",
         dof=("x", "y", "z", "phi", "theta", "psi"), dof_units=("m", "m", "m", "rad", "rad", "rad"),
+        vel=("u", "v", "w", "p", "q", "r"), vel_units=("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"),
         inputs=("X", "Y", "Z", "K", "M", "N"), input_units=("N", "N", "N", "N*m", "N*m", "N*m"),
         angles=(False, False, False, True, True, True), scalable=_R6_SCALABLE,
         options={"coriolis": ("fossen",)},
@@ -131,6 +136,7 @@ MODELS: dict[str, ModelInfo] = {
         description="Cybership II 3-DOF surface vessel (Tan 2025 magnitudes, Skjetne 2004 signs)",
         variants={"tan2025": _CS2_TAN2025, "skjetne2004": _CS2_SKJETNE2004}, default_variant="tan2025",
         dof=("x", "y", "psi"), dof_units=("m", "m", "rad"),
+        vel=("u", "v", "r"), vel_units=("m/s", "m/s", "rad/s"),
         inputs=("X", "Y", "N"), input_units=("N", "N", "N*m"),
         angles=(False, False, True), scalable=_CS2_SCALABLE,
     ),
@@ -139,6 +145,7 @@ MODELS: dict[str, ModelInfo] = {
         description="Fully-submerged hydrofoil craft, heave/pitch state-space model (Liu et al. 2019)",
         variants={"liu2019": _HYDROFOIL_LIU2019}, default_variant="liu2019",
         dof=("z", "theta"), dof_units=("m", "rad"),
+        vel=("z_dot", "theta_dot"), vel_units=("m/s", "rad/s"),
         inputs=("delta_e", "delta_f"), input_units=("rad", "rad"),
         angles=(False, True), scalable=_H2_SCALABLE,
     ),
