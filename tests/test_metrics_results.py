@@ -41,7 +41,7 @@ def test_metrics_on_analytic_signals():
     assert _get(recs, "error_norm", "all") == pytest.approx(math.sqrt(np.sum(e ** 2)))
     assert _get(recs, "chattering", "X") == pytest.approx(2.0 * 1000 / 10)
     assert _get(recs, "control_energy", "X") == pytest.approx(1001 * 0.01)
-    assert _get(recs, "settling_time") is None  # never inside the 0.05 band for the rest
+    assert _get(recs, "settling_time") > 9.9  # only the last samples (sine near zero) are in the band
     for r in recs:
         assert set(r) == {"scenario", "controller", "metric", "channel", "value", "unit", "paper_value"}
 
