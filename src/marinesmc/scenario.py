@@ -350,13 +350,44 @@ def apply_overrides(data: dict[str, Any], overrides: dict[str, Any] | None) -> d
     return out
 
 
-def _validation_error(exc: ValidationError) -> ScenarioError:
-    err = exc.errors()[0]
+def _allowed_fields(model: type[BaseModel], loc: tuple) -> list[str] | None:
+    """Field names allowed at ``loc`` (the path of an unknown field), where they can be resolved."""
+    import typing
+
+    cur: Any = model
+    for part in loc[:-1]:
+        if not (isinstance(cur, type) and issubclass(cur, BaseModel)):
+            return None
+        if part not in cur.model_fields:  # e.g. the tag of a discriminated union: not resolved
+            return None
+        ann = cur.model_fields[part].annotation
+        args = [a for a in typing.get_args(ann) if isinstance(a, type) and issubclass(a, BaseModel)]
+        if isinstance(ann, type) and issubclass(ann, BaseModel):
+            cur = ann
+        elif len(args) == 1:
+            cur = args[0]
+        else:
+            return None
+    if isinstance(cur, type) and issubclass(cur, BaseModel):
+        return list(cur.model_fields)
+    return None
+
+
+def _validation_error(exc: ValidationError, model: type[BaseModel] | None = None) -> ScenarioError:
+    errors = exc.errors()
+    # a misspelt field also makes the real one "missing": report the misspelling first
+    errors.sort(key=lambda e: 0 if e["type"] == "extra_forbidden" else 1)
+    err = errors[0]
     loc = ".".join(str(p) for p in err["loc"] if not str(p).startswith("function-"))
-    # drop the discriminator tag pydantic inserts into union paths (e.g. reference.step.value)
     msg = err["msg"]
     if err["type"] == "extra_forbidden":
         msg = "unknown field"
+        allowed = _allowed_fields(model, tuple(err["loc"])) if model is not None else None
+        if allowed:
+            import difflib
+
+            close = difflib.get_close_matches(str(err["loc"][-1]), allowed, n=1)
+            msg += f" (did you mean {close[0]!r}?)" if close else f"; allowed: {', '.join(allowed)}"
     elif err["type"] == "missing":
         msg = "required field is missing"
     elif err["type"] in ("union_tag_invalid", "union_tag_not_found"):
@@ -383,7 +414,7 @@ def scenario_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Sc
     try:
         sc = Scenario.model_validate(data)
     except ValidationError as exc:
-        raise _validation_error(exc) from None
+        raise _validation_error(exc, Scenario) from None
     # strip the union tag from error paths: pydantic reports reference.circle.radius
     _inline_tables(sc, base_dir)
     return sc
@@ -488,7 +519,7 @@ def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None
     try:
         st = Study.model_validate(data)
     except ValidationError as exc:
-        raise _validation_error(exc) from None
+        raise _validation_error(exc, Study) from None
     if isinstance(st.base, str):
         bpath = base_dir / st.base
         base = _read_file(bpath) if bpath.exists() else load_scenario(st.base).to_dict()
