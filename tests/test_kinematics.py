@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from marinesmc.kinematics import J6, R3_into, R3dot_into, J6dot, Rzyx, Smtrx, Tzyx, wrap_pi
+from marinesmc.kinematics import J6, J6dot, R3_into, R3dot_into, Rzyx, Smtrx, Tzyx, wrap_pi
 
 
 def test_smtrx_is_cross_product(rng):

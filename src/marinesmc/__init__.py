@@ -11,7 +11,6 @@ for ROVs, AUVs, surface vessels and hydrofoil craft. SI units, radians, Fossen/S
 __version__ = "0.1.0"
 
 from ._cache import CACHE_DIR  # noqa: E402,F401  (must run before any kernel is decorated)
-
 from .errors import NumericalError, ScenarioError  # noqa: E402
 from .metrics import compute_metrics  # noqa: E402
 from .result import Result, read_result  # noqa: E402

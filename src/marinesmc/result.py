@@ -87,7 +87,8 @@ class Result:
             if not np.all(np.isfinite(a)):
                 raise ValueError(f"refusing to write non-finite values in column {k}")
         meta = {
-            "dof": list(self.dof), "inputs": list(self.inputs), "vel": list(self.vel), "dof_units": list(self.dof_units),
+            "dof": list(self.dof), "inputs": list(self.inputs), "vel": list(self.vel),
+            "dof_units": list(self.dof_units),
             "input_units": list(self.input_units), "angles": list(self.angles),
             "internals": list(self.internals), "has_estimate": self.disturbance_estimate is not None,
             "provenance": self.provenance,

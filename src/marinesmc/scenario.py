@@ -198,7 +198,7 @@ class OpenLoopSpec(_Strict):
     disturbance channel; sampled at the control instants and held (zero-order hold)."""
 
     kind: Literal["open_loop"]
-    channels: dict[str, "DistChannel"] = {}
+    channels: dict[str, DistChannel] = {}
 
 
 Controller = Annotated[PIDSpec | NoController | OpenLoopSpec, Field(discriminator="kind")]
