@@ -77,9 +77,13 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
     import marinesmc
     from marinesmc.simulate import build, run_built
 
-    con = console or Console()
+    con = console or Console(highlight=False, soft_wrap=True)
+
+    def say(msg: str) -> None:
+        con.print(msg, markup=False)
+
     figures: dict[str, float] = {}
-    con.print(f"marinesmc {marinesmc.__version__} bench (python {sys.version.split()[0]})")
+    say(f"marinesmc {marinesmc.__version__} bench (python {sys.version.split()[0]})")
 
     # 1. compile cost: cold (empty cache) and warm cache, each in a fresh process
     with tempfile.TemporaryDirectory() as cache:
@@ -88,8 +92,8 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
         warm = _subprocess_seconds(env)
     figures["compile_cold_s"] = cold
     figures["compile_warm_cache_s"] = warm
-    con.print(f"first use, empty numba cache (import + compile + 10 ms run): {cold:8.2f} s")
-    con.print(f"first use, numba cache warm  (import + load   + 10 ms run): {warm:8.2f} s")
+    say(f"first use, empty numba cache (import + compile + 10 ms run): {cold:8.2f} s")
+    say(f"first use, numba cache warm  (import + load   + 10 ms run): {warm:8.2f} s")
 
     # 2. the 100 s ROV PID run at a 1 ms step, fully logged
     sc = marinesmc.load_scenario("rov6-pid-station")
@@ -104,23 +108,23 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
     steps = b.n_steps * b.n_sub
     ns_step = 1e9 * best_loop / steps
     figures.update(rov6_pid_loop_s=best_loop, rov6_pid_simulate_s=best_total, rov6_pid_ns_per_step=ns_step)
-    con.print(f"rov6-pid-station, 100 s at 1 ms ({steps} RK4 steps, {len(res.t)} logged rows):")
-    con.print(f"  compiled loop {best_loop:8.3f} s   whole simulate() {best_total:8.3f} s   "
+    say(f"rov6-pid-station, 100 s at 1 ms ({steps} RK4 steps, {len(res.t)} logged rows):")
+    say(f"  compiled loop {best_loop:8.3f} s   whole simulate() {best_total:8.3f} s   "
               f"{ns_step:8.0f} ns/step (best of {repeats})")
 
     # 3. the C reference, same invocation
     src = find_c_reference(c_ref)
     if src is None:
-        con.print("C reference rov6_ref.c not found (give --c-ref PATH or set MARINESMC_C_REF); ratio skipped")
+        say("C reference rov6_ref.c not found (give --c-ref PATH or set MARINESMC_C_REF); ratio skipped")
         return figures
     try:
         c_ns, line = c_reference_ns(src)
     except (RuntimeError, subprocess.CalledProcessError, AttributeError) as exc:
-        con.print(f"C reference could not be built or run: {exc}; ratio skipped")
+        say(f"C reference could not be built or run: {exc}; ratio skipped")
         return figures
     figures["c_ref_ns_per_step"] = c_ns
     figures["ratio_rov6_pid_vs_c_fsmc"] = ns_step / c_ns
-    con.print(f"C reference {src} (gcc -O2, FSMC-FDO step): {c_ns:8.0f} ns/step   [{line}]")
-    con.print(f"ratio  marinesmc PID loop / C FSMC-FDO loop = {ns_step / c_ns:6.2f}  "
+    say(f"C reference {src} (gcc -O2, FSMC-FDO step): {c_ns:8.0f} ns/step   [{line}]")
+    say(f"ratio  marinesmc PID loop / C FSMC-FDO loop = {ns_step / c_ns:6.2f}  "
               "(the C step does more work: FSMC law, 6x6 solve, FDO)")
     return figures

@@ -28,7 +28,7 @@ app = typer.Typer(
     help="Robust motion control of marine vehicles: simulate, measure and reproduce published controllers.",
 )
 err_console = Console(stderr=True, highlight=False, soft_wrap=True)
-console = Console(highlight=False)
+console = Console(highlight=False, soft_wrap=True)
 
 
 def _safe_name(name: str) -> str:

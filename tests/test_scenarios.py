@@ -1,0 +1,75 @@
+"""Scenario loading: built-ins, overrides, YAML, studies."""
+
+import numpy as np
+import pytest
+
+import marinesmc
+from marinesmc.errors import ScenarioError
+from marinesmc.registry import builtin_scenarios, builtin_studies
+from marinesmc.scenario import apply_overrides, parse_set
+
+
+@pytest.mark.parametrize("name", builtin_scenarios())
+def test_every_builtin_scenario_validates_and_builds(name):
+    sc = marinesmc.load_scenario(name)
+    assert sc.name == name and sc.description
+    marinesmc.build(sc)
+
+
+def test_overrides_dotted_paths():
+    sc = marinesmc.load_scenario("rov6-pid-station", {"disturbance.channels.x.amplitude": 30,
+                                                      "controller.kp.x": 12.5, "timing.duration": 3})
+    assert sc.disturbance.channels["x"].amplitude == 30
+    assert sc.controller.kp["x"] == 12.5 and sc.timing.duration == 3
+    # new nested tables are created
+    sc = marinesmc.load_scenario("rov6-pid-station", {"disturbance.channels.psi.offset": 2.0})
+    assert sc.disturbance.channels["psi"].offset == 2.0
+    d = apply_overrides({"a": [{"b": 1}]}, {"a.0.b": 2})
+    assert d == {"a": [{"b": 2}]}
+    with pytest.raises(ScenarioError, match="a.3"):
+        apply_overrides({"a": [1]}, {"a.3": 2})
+
+
+def test_parse_set_values():
+    assert parse_set(["a=1", "b=2.5", "c=[1, 2]", "d=word", "e=true", "f.g=\"s\""]) == {
+        "a": 1, "b": 2.5, "c": [1, 2], "d": "word", "e": True, "f.g": "s"}
+
+
+def test_yaml_equals_toml(tmp_path):
+    import yaml
+
+    d = marinesmc.load_scenario("cybership2-pid-station").to_dict()
+    f = tmp_path / "s.yaml"
+    f.write_text(yaml.safe_dump(d))
+    assert marinesmc.load_scenario(f).to_dict() == d
+
+
+def test_studies_differ_only_where_the_variants_say():
+    assert set(builtin_studies()) >= {"rov6-pid-mismatch", "bluerov2-pid-delay"}
+    scs = marinesmc.load_study("bluerov2-pid-delay")
+    assert [s.name for s in scs] == ["bluerov2-pid-delay.no-delay", "bluerov2-pid-delay.pose-delay-200ms",
+                                     "bluerov2-pid-delay.full-delay-200ms"]
+    base = marinesmc.load_scenario("bluerov2-pid-circle").to_dict()
+    for s in scs:
+        d = s.to_dict()
+        assert d["study"] == "bluerov2-pid-delay"
+        diff = {k for k in d if d[k] != base[k]}
+        assert diff <= {"name", "study", "variant", "sensors", "description"}
+    delays = [(s.sensors.delay.eta, s.sensors.delay.nu) for s in scs]
+    assert delays == [(0, 0), (6, 0), (6, 6)]
+
+
+def test_mismatch_study_runs_and_is_ordered():
+    res = [marinesmc.simulate(s, {"timing.duration": 20.0}) for s in marinesmc.load_study("rov6-pid-mismatch")]
+    scales = [r.provenance["scenario"]["vehicle"]["mismatch"]["scale"] for r in res]
+    assert scales == [0.8, 1.0, 1.2]
+    # heavier plant, same gains: slower response, so a larger error early on
+    early = [np.abs(r.error()[:2000, 0]).mean() for r in res]
+    assert early[0] < early[1] < early[2]
+
+
+def test_load_study_errors():
+    with pytest.raises(ScenarioError, match="study"):
+        marinesmc.load_study("no-such-study")
+    with pytest.raises(ScenarioError, match="is a study"):
+        marinesmc.load_scenario("rov6-pid-mismatch")
