@@ -5,7 +5,8 @@ A digital controller meets a continuous plant: at every control instant t_k = k*
 1. logs the true state (every ``log_every``-th instant),
 2. measures eta, nu (plus seeded noise), passes them through per-signal delay lines,
 3. evaluates the reference, asks the observer for its estimate, runs the controller,
-4. saturates the input per channel, passes it through the actuation delay line,
+4. saturates the input per channel, passes it through the actuation delay line and the
+   optional first-order actuator lag (exact exponential update per plant step),
 5. updates the observer with the input that was sent,
 6. integrates the plant with fixed-step RK4 over ``n_sub`` plant steps (dt = Tc/n_sub) with the
    input held (zero-order hold); the disturbance is evaluated at every RK4 stage.
@@ -83,7 +84,7 @@ def run_loop(
     d_frame: int, d_terms: np.ndarray, d_tab_t: np.ndarray, d_tab_y: np.ndarray,
     ang: np.ndarray,
     buf_eta: np.ndarray, buf_nu: np.ndarray, noise_eta: np.ndarray, noise_nu: np.ndarray,
-    u_lo: np.ndarray, u_hi: np.ndarray, buf_u: np.ndarray,
+    u_lo: np.ndarray, u_hi: np.ndarray, buf_u: np.ndarray, lag_a: float, u_lag: np.ndarray,
     ck: int, cp: np.ndarray, cs: np.ndarray,
     ok: int, op: np.ndarray, os: np.ndarray,
     log_every: int, log: np.ndarray, n_int: int,
@@ -112,6 +113,7 @@ def run_loop(
     u_cmd = np.zeros(n_u)
     u_sat = np.zeros(n_u)
     u_app = np.zeros(n_u)
+    u_tgt = np.zeros(n_u)
     internals = np.zeros(max(n_int, 1))
     k1 = np.zeros(nx)
     k2 = np.zeros(nx)
@@ -169,6 +171,9 @@ def run_loop(
                 buf_u[j, :] = 0.0
         buf_u[k % D_u, :] = u_sat
         u_app[:] = buf_u[(k + 1) % D_u, :]
+        if lag_a > 0.0:  # first-order actuator lag: the plant sees the lag state
+            u_tgt[:] = u_app
+            u_app[:] = u_lag
         observer_update(ok, op, os, kind, p_nom, Tc, eta_m, nu_m, u_sat, dhat)
         # ---- log
         if k % log_every == 0:
@@ -201,6 +206,10 @@ def run_loop(
         # ---- plant: n_sub RK4 steps with the input held
         for sub in range(n_sub):
             ts = t + sub * dt
+            if lag_a > 0.0:
+                for i in range(n_u):
+                    u_lag[i] = u_tgt[i] + (u_lag[i] - u_tgt[i]) * lag_a
+                    u_app[i] = u_lag[i]
             _env_force(ts, kind, x, n, d_frame, d_terms, d_tab_t, d_tab_y, J, tmp, d)
             plant_deriv(kind, p_plant, x, u_app, d, k1, J, w1, w2)
             for i in range(nx):

@@ -201,11 +201,48 @@ class OpenLoopSpec(_Strict):
     channels: dict[str, DistChannel] = {}
 
 
-Controller = Annotated[PIDSpec | NoController | OpenLoopSpec, Field(discriminator="kind")]
+class SMCSpec(_Strict):
+    """Sliding-mode control on s = gamma*e + e_dot (e = eta_d - eta) with a reaching law:
+    fast (Zhou & Mu 2024 eq. 29/37: f(s) k sgn(s) + k tanh(s)), exponential (eps s + k sgn(s))
+    or constant (k sgn(s)). ``boundary_layer`` > 0 replaces sgn by sat(s/phi)."""
+
+    kind: Literal["smc"]
+    law: Literal["fast", "exponential", "constant"] = "fast"
+    gamma: PerDof
+    k: PerDof
+    alpha: PerDof = {}
+    beta: PerDof = {}
+    mu: PerDof = {}
+    eps: PerDof = {}
+    boundary_layer: PerDof = {}
+    tanh_term: bool = True
+    #: the fast law's scale is max(|s(0)|, s0_floor); 0 is the literal law (see Zhou spec A-11)
+    s0_floor: Annotated[float, Field(ge=0)] = 0.0
+
+
+Controller = Annotated[PIDSpec | NoController | OpenLoopSpec | SMCSpec, Field(discriminator="kind")]
 
 
 class NoObserver(_Strict):
     kind: Literal["none"] = "none"
+
+
+class FDOSpec(_Strict):
+    """Fixed-time disturbance observer (Zhou & Mu 2024 eq. 41-44): w_hat = z1 E + z2 sgn(E) +
+    z3 sig^delta(E) + z4 sig^zeta(E), E = M nu - Upsilon. ``include_g = false`` is the literal
+    printed form without the restoring term (spec A-6)."""
+
+    kind: Literal["fdo"]
+    z1: PerDof
+    z2: PerDof = {}
+    z3: PerDof = {}
+    z4: PerDof = {}
+    delta: Annotated[float, Field(gt=0, lt=1)] = 0.1
+    zeta: Annotated[float, Field(gt=1)] = 2.0
+    include_g: bool = True
+
+
+Observer = Annotated[NoObserver | FDOSpec, Field(discriminator="kind")]
 
 
 class SensorDelay(_Strict):
@@ -228,12 +265,14 @@ class SensorSpec(_Strict):
 
 
 class ActuatorSpec(_Strict):
-    """Per-channel input saturation (units of the plant input) and actuation delay (samples)."""
+    """Per-channel input saturation (units of the plant input), actuation delay (samples) and
+    an optional first-order actuator lag with time constant ``time_constant`` (s, 0 = none)."""
 
     limit: dict[str, PosFloat] | list[PosFloat] = {}
     lower: dict[str, float] = {}
     upper: dict[str, float] = {}
     delay: NonNegInt = 0
+    time_constant: Annotated[float, Field(ge=0)] = 0.0
 
 
 class MetricSpec(_Strict):
@@ -256,7 +295,7 @@ class Scenario(_Strict):
     reference: Reference = RefConstant(kind="constant", value={})
     disturbance: DisturbanceSpec = DisturbanceSpec()
     controller: Controller
-    observer: NoObserver = NoObserver()
+    observer: Observer = NoObserver()
     sensors: SensorSpec = SensorSpec()
     actuators: ActuatorSpec = ActuatorSpec()
     metrics: MetricSpec = MetricSpec()
@@ -407,9 +446,27 @@ def _fix_loc(data: dict[str, Any]) -> None:
             raise ScenarioError(f"{sect}.kind", "required field is missing")
 
 
+def resolve(data: dict[str, Any], overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Apply overrides and expand a paper preset: ``preset.*`` overrides act on the preset before
+    it expands, all others on the expanded scenario."""
+    from .papers import deep_merge, expand_preset
+
+    overrides = overrides or {}
+    pre = {k: v for k, v in overrides.items() if str(k) == "preset" or str(k).startswith("preset.")}
+    post = {k: v for k, v in overrides.items() if k not in pre}
+    data = apply_overrides(data, pre)
+    if "preset" in data:
+        data = dict(data)
+        preset = data.pop("preset")
+        data = deep_merge(expand_preset(preset), data)
+    return apply_overrides(data, post)
+
+
 def scenario_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Scenario:
     """Validate plain data into a :class:`Scenario` (tables read from files are inlined)."""
     data = copy.deepcopy(data)
+    if "preset" in data:
+        data = resolve(data)
     _fix_loc(data)
     try:
         sc = Scenario.model_validate(data)
@@ -500,8 +557,7 @@ def load_scenario(name_or_path: str | Path | dict[str, Any] | Scenario,
             raise ScenarioError(
                 "scenario", f"{str(name_or_path)!r} is neither a file nor a built-in id (see 'marinesmc list')"
             )
-    data = apply_overrides(data, overrides)
-    return scenario_from_dict(data, base_dir)
+    return scenario_from_dict(resolve(data, overrides), base_dir)
 
 
 def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None) -> list[Scenario]:
@@ -531,8 +587,7 @@ def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None
         if v.name in names:
             raise ScenarioError("variants.name", f"duplicate variant name {v.name!r}")
         names.add(v.name)
-        d = apply_overrides(base, v.set)
-        d = apply_overrides(d, overrides)
+        d = resolve(base, {**v.set, **(overrides or {})})
         d["name"] = f"{st.name}.{v.name}"
         d["study"] = st.name
         d["variant"] = v.name

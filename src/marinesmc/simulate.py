@@ -75,6 +75,7 @@ class Built:
     delay_eta: int
     delay_nu: int
     delay_u: int
+    lag_a: float
     noise_eta: np.ndarray
     noise_nu: np.ndarray
     extra: dict[str, Any] = field(default_factory=dict)
@@ -260,10 +261,38 @@ def build(sc: Scenario) -> Built:
         cp = sched.arrays()[1].ravel().copy()
         cs = np.zeros(0)
         ck = CK.CTRL_OPEN
+    elif c.kind == "smc":
+        law = {"fast": CK.LAW_FAST, "exponential": CK.LAW_EXPONENTIAL, "constant": CK.LAW_CONSTANT}[c.law]
+        vals = {f: per_dof(getattr(c, f), names, f"controller.{f}")
+                for f in ("gamma", "k", "alpha", "beta", "mu", "eps", "boundary_layer")}
+        if c.law == "fast":
+            active = vals["k"] != 0
+            for f in ("alpha", "beta", "mu"):
+                if np.any(vals[f][active] <= 0):
+                    raise ScenarioError(f"controller.{f}", "must be > 0 for every DOF with k != 0 (fast law)")
+        if np.any(vals["boundary_layer"] < 0):
+            raise ScenarioError("controller.boundary_layer", "must be >= 0")
+        cp = np.concatenate([vals[f] for f in ("gamma", "k", "alpha", "beta", "mu", "eps", "boundary_layer")]
+                            + [np.array([law, 1.0 if c.tanh_term else 0.0, c.s0_floor])])
+        cs = np.zeros(n + 1)
+        ck = CK.CTRL_SMC
+        internal_names = [f"s.{nm}" for nm in names] + [f"f.{nm}" for nm in names]
     else:
         cp = np.zeros(0)
         cs = np.zeros(0)
         ck = CK.CTRL_NONE
+
+    # observer
+    o = sc.observer
+    if o.kind == "fdo":
+        zs = [per_dof(getattr(o, f), names, f"observer.{f}") for f in ("z1", "z2", "z3", "z4")]
+        op = np.concatenate(zs + [np.array([o.delta, o.zeta, 1.0 if o.include_g else 0.0])])
+        os_ = np.zeros(n + 1)
+        ok = CK.OBS_FDO
+    else:
+        op = np.zeros(0)
+        os_ = np.zeros(0)
+        ok = CK.OBS_NONE
 
     # actuators
     inputs = info.inputs
@@ -299,9 +328,10 @@ def build(sc: Scenario) -> Built:
         scenario=sc, plant=plant, nominal=nominal, dt=dt, n_sub=n_sub, n_steps=n_steps,
         reference=ref, disturbance=dist, x0=x0,
         ctrl_kind=ck, ctrl_params=cp, ctrl_state=cs, internal_names=internal_names,
-        obs_kind=CK.OBS_NONE, obs_params=np.zeros(0), obs_state=np.zeros(0),
+        obs_kind=ok, obs_params=op, obs_state=os_,
         u_lo=u_lo, u_hi=u_hi,
         delay_eta=sc.sensors.delay.eta, delay_nu=sc.sensors.delay.nu, delay_u=a.delay,
+        lag_a=math.exp(-dt / a.time_constant) if a.time_constant > 0 else 0.0,
         noise_eta=noise_eta, noise_nu=noise_nu,
     )
 
@@ -329,6 +359,7 @@ def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> 
     buf_eta = np.zeros((b.delay_eta + 1, n))
     buf_nu = np.zeros((b.delay_nu + 1, n))
     buf_u = np.zeros((b.delay_u + 1, n_u))
+    u_lag = np.zeros(n_u)
     ref_args = b.reference.arrays()
     d_frame, d_terms, d_tab_t, d_tab_y = b.disturbance.arrays()
     ang = np.asarray(nom.info.angles, dtype=np.int64)
@@ -346,7 +377,7 @@ def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> 
             *ref_args,
             d_frame, d_terms, d_tab_t, d_tab_y,
             ang, buf_eta, buf_nu, b.noise_eta, b.noise_nu,
-            b.u_lo, b.u_hi, buf_u,
+            b.u_lo, b.u_hi, buf_u, b.lag_a, u_lag,
             b.ctrl_kind, b.ctrl_params, cs,
             b.obs_kind, b.obs_params, os_,
             log_every, log, n_int, sc.timing.max_abs_state,

@@ -12,6 +12,13 @@ Controller kinds
 ``CTRL_OPEN`` : scheduled input u(t) = sum of constant and cosine terms per input channel,
                evaluated at the control instants (so the plant sees it zero-order held).
                Parameters: the term rows of :mod:`marinesmc.disturbance`, flattened (m x 7).
+``CTRL_SMC``  : sliding-mode control on the linear surface s = Gamma e + e_dot (e = eta_d - eta),
+               equivalent control from the nominal model plus a reaching law (Zhou & Mu 2024):
+               tau = n(eta, nu) + M J^-1 (Gamma e_dot + eta_dd_d - J_dot nu + rho(s)) - d_hat,
+               u = B_u^-1 tau, so that the nominal closed loop is s_dot = -rho(s).
+               Parameters: ``[Gamma, k, alpha, beta, mu, eps, phi](n) + [law, use_tanh, s0_floor]``;
+               the fast law uses max(|s0|, s0_floor) as its scale (s0_floor = 0: literal law);
+               state: ``[s0(n), initialised]``; internals: s (n), f(s) (n).
 ``CTRL_PID``  : earth-frame PID with anti-windup, mapped to the body by J^T and to the plant
                input by B_u^-1. Parameter layout (n = number of DOF):
                ``[kp(n), ki(n), kd(n), i_max(n)]``; state: the error integral (n).
@@ -27,13 +34,107 @@ from numba import njit
 
 from ..disturbance import dist_eval
 from ..kinematics import wrap_pi
-from ..vehicles.kernels import input_map_inv, kin_J
+from ..vehicles.kernels import input_map, input_map_inv, kin_J, kin_Jdot, mass_mul, n_terms, restoring
 
 CTRL_NONE = 0
 CTRL_PID = 1
 CTRL_OPEN = 2
+CTRL_SMC = 3
+
+#: reaching laws rho(s) of CTRL_SMC
+LAW_FAST = 0  # Zhou eq. 29/37: f(s) k sgn(s) [+ k tanh(s)]
+LAW_EXPONENTIAL = 1  # eps s + k sgn(s)  (Zhou eq. 19)
+LAW_CONSTANT = 2  # k sgn(s)
 
 OBS_NONE = 0
+OBS_FDO = 1
+
+
+@njit(cache=True)
+def sgn(x: float) -> float:
+    """Sign with sgn(0) = 0."""
+    if x > 0.0:
+        return 1.0
+    if x < 0.0:
+        return -1.0
+    return 0.0
+
+
+@njit(cache=True)
+def switch(x: float, phi: float) -> float:
+    """sgn(x), or the saturation sat(x/phi) inside a boundary layer of half-width phi > 0."""
+    if phi <= 0.0:
+        return sgn(x)
+    y = x / phi
+    if y > 1.0:
+        return 1.0
+    if y < -1.0:
+        return -1.0
+    return y
+
+
+@njit(cache=True)
+def sig(x: float, a: float) -> float:
+    """sig^a(x) = sgn(x) |x|^a."""
+    return sgn(x) * abs(x) ** a
+
+
+@njit(cache=True)
+def fast_gain(s: float, s0: float, alpha: float, beta: float, mu: float) -> float:
+    """f(s) of the fast reaching law (Zhou & Mu 2024 eq. 29, spec 3.1):
+    f = (mu|s0| + |s|) / ((alpha + beta) mu |s0| + alpha |s|); 0 where mu|s0| + |s| = 0."""
+    num = mu * abs(s0) + abs(s)
+    if num == 0.0:
+        return 0.0
+    return num / ((alpha + beta) * mu * abs(s0) + alpha * abs(s))
+
+
+@njit(cache=True)
+def reaching(law: int, use_tanh: bool, s: float, s0: float, k: float, alpha: float, beta: float, mu: float,
+             eps: float, phi: float) -> float:
+    """rho(s) such that the nominal closed loop is s_dot = -rho(s)."""
+    if law == LAW_FAST:
+        r = fast_gain(s, s0, alpha, beta, mu) * k * switch(s, phi)
+        if use_tanh:
+            r += k * np.tanh(s)
+        return r
+    if law == LAW_EXPONENTIAL:
+        return eps * s + k * switch(s, phi)
+    return k * switch(s, phi)
+
+
+@njit(cache=True)
+def solve_into(A: np.ndarray, b: np.ndarray, x: np.ndarray, W: np.ndarray) -> bool:
+    """Solve A x = b (n <= 6) by Gauss-Jordan elimination with partial pivoting.
+
+    ``W`` is an n x (n+1) scratch matrix; A and b are not modified. Returns False if singular.
+    """
+    n = b.shape[0]
+    for i in range(n):
+        for j in range(n):
+            W[i, j] = A[i, j]
+        W[i, n] = b[i]
+    for c in range(n):
+        p = c
+        for r in range(c + 1, n):
+            if abs(W[r, c]) > abs(W[p, c]):
+                p = r
+        if W[p, c] == 0.0:
+            return False
+        if p != c:
+            for j in range(n + 1):
+                tmp = W[c, j]
+                W[c, j] = W[p, j]
+                W[p, j] = tmp
+        for r in range(n):
+            if r != c:
+                q = W[r, c] / W[c, c]
+                if q != 0.0:
+                    for j in range(c, n + 1):
+                        W[r, j] -= q * W[c, j]
+    for i in range(n):
+        x[i] = W[i, n] / W[i, i]
+    return True
 
 
 @njit(cache=True)
@@ -82,6 +183,53 @@ def pid_step(
 
 
 @njit(cache=True)
+def smc_step(
+    kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray,
+    eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray, dhat: np.ndarray,
+    ang: np.ndarray, u: np.ndarray, internals: np.ndarray,
+    J: np.ndarray, Jd: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray,
+) -> None:
+    n = eta.shape[0]
+    law = int(cp[7 * n])
+    use_tanh = cp[7 * n + 1] != 0.0
+    s0_floor = cp[7 * n + 2]
+    kin_J(kind, eta, J)
+    kin_Jdot(kind, eta, nu, Jd)
+    first = cs[n] == 0.0
+    for i in range(n):
+        e = r[i] - eta[i]
+        if ang[i] != 0:
+            e = wrap_pi(e)
+        etadot = 0.0
+        jdnu = 0.0
+        for j in range(n):
+            etadot += J[i, j] * nu[j]
+            jdnu += Jd[i, j] * nu[j]
+        ed = rd[i] - etadot
+        gam, k = cp[i], cp[n + i]
+        s = gam * e + ed
+        if first:
+            cs[i] = max(abs(s), s0_floor)
+        rho = reaching(law, use_tanh, s, cs[i], k, cp[2 * n + i], cp[3 * n + i], cp[4 * n + i], cp[5 * n + i],
+                       cp[6 * n + i])
+        w1[i] = gam * ed + rdd[i] - jdnu + rho
+        internals[i] = s
+        internals[n + i] = fast_gain(s, cs[i], cp[2 * n + i], cp[3 * n + i], cp[4 * n + i]) if law == LAW_FAST else 0.0
+    if first:
+        cs[n] = 1.0
+    W = np.empty((n, n + 1))
+    if not solve_into(J, w1, w2, W):
+        for i in range(u.shape[0]):
+            u[i] = np.nan
+        return
+    mass_mul(kind, pn, w2, w3)
+    n_terms(kind, pn, eta, nu, w1)
+    for i in range(n):
+        w1[i] = w1[i] + w3[i] - dhat[i]
+    input_map_inv(kind, pn, w1, u)
+
+
+@njit(cache=True)
 def controller_step(
     ck: int, kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray, t: float, Tc: float,
     eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray,
@@ -92,6 +240,8 @@ def controller_step(
     """Dispatch one control update; see the module docstring for the interface."""
     if ck == CTRL_PID:
         pid_step(kind, pn, cp, cs, Tc, eta, nu, r, rd, ang, u_lo, u_hi, u, internals, J, w1, w2, w3)
+    elif ck == CTRL_SMC:
+        smc_step(kind, pn, cp, cs, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, Jd, w1, w2, w3)
     elif ck == CTRL_OPEN:
         m = cp.shape[0] // 7
         dist_eval(t, cp[: m * 7].reshape((m, 7)), np.zeros(0), np.zeros((0, u.shape[0])), u)
@@ -101,15 +251,54 @@ def controller_step(
 
 
 @njit(cache=True)
+def _fdo_estimate(op: np.ndarray, os: np.ndarray, kind: int, pn: np.ndarray, nu: np.ndarray,
+                  dhat: np.ndarray) -> None:
+    n = nu.shape[0]
+    if os[n] == 0.0:  # first call: Upsilon(0) = M nu(0), so E(0) = 0 and w_hat(0) = 0
+        mass_mul(kind, pn, nu, os[:n])
+        os[n] = 1.0
+    delta, zeta = op[4 * n], op[4 * n + 1]
+    Mnu = np.empty(n)
+    mass_mul(kind, pn, nu, Mnu)
+    for i in range(n):
+        E = Mnu[i] - os[i]
+        dhat[i] = op[i] * E + op[n + i] * sgn(E) + op[2 * n + i] * sig(E, delta) + op[3 * n + i] * sig(E, zeta)
+
+
+@njit(cache=True)
 def observer_output(ok: int, op: np.ndarray, os: np.ndarray, kind: int, pn: np.ndarray,
                     eta: np.ndarray, nu: np.ndarray, dhat: np.ndarray) -> None:
-    """Disturbance estimate from the observer state and the current measurement."""
-    for i in range(dhat.shape[0]):
-        dhat[i] = 0.0
+    """Disturbance estimate (frame of nu) from the observer state and the current measurement.
+
+    ``OBS_FDO``: fixed-time disturbance observer (Zhou & Mu 2024 eq. 41-44, spec 3.3):
+    E = M nu - Upsilon, w_hat = Z1 E + Z2 sgn(E) + Z3 sig^delta(E) + Z4 sig^zeta(E).
+    Parameters ``[Z1, Z2, Z3, Z4](n) + [delta, zeta, include_g]``; state ``[Upsilon(n), init]``.
+    """
+    if ok == OBS_FDO:
+        _fdo_estimate(op, os, kind, pn, nu, dhat)
+    else:
+        for i in range(dhat.shape[0]):
+            dhat[i] = 0.0
 
 
 @njit(cache=True)
 def observer_update(ok: int, op: np.ndarray, os: np.ndarray, kind: int, pn: np.ndarray, Tc: float,
                     eta: np.ndarray, nu: np.ndarray, u: np.ndarray, dhat: np.ndarray) -> None:
-    """Advance the observer state by one control period with the input u that was sent."""
-    return
+    """Advance the observer state by one control period (explicit Euler) with the input u sent.
+
+    ``OBS_FDO``: Upsilon_dot = B_u u - n(eta, nu) + w_hat, with n = C nu + D nu + g; the flag
+    include_g = 0 drops g (the literal printed form, spec A-6).
+    """
+    if ok == OBS_FDO:
+        n = nu.shape[0]
+        tau = np.empty(n)
+        nn = np.empty(n)
+        input_map(kind, pn, u, tau)
+        n_terms(kind, pn, eta, nu, nn)
+        if op[4 * n + 2] == 0.0:
+            g = np.empty(n)
+            restoring(kind, pn, eta, g)
+            for i in range(n):
+                nn[i] -= g[i]
+        for i in range(n):
+            os[i] += Tc * (tau[i] - nn[i] + dhat[i])
