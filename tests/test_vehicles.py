@@ -157,3 +157,27 @@ def test_unknown_vehicle_and_param():
     with pytest.raises(ScenarioError, match="vehicle.variant"):
         build_vehicle("cybership2", "tan2026")
     assert set(MODELS) == {"zhou2024_rov", "bluerov2_heavy", "cybership2", "hydrofoil_liu2019"}
+
+
+@pytest.mark.parametrize("model,variant,options", ALL)
+def test_J_derived_shortcuts_equal_direct_forms(model, variant, options, rng):
+    """The hot path reads restoring terms, J^-1 and J_dot nu off J itself; they must equal the direct forms."""
+    v = build_vehicle(model, variant, options=options)
+    p, n = v.pack(), v.n
+    for _ in range(20):
+        eta = rng.normal(size=n) * 0.6
+        nu = rng.normal(size=n)
+        J, Jd = np.zeros((n, n)), np.zeros((n, n))
+        K.kin_J(v.kind, eta, J)
+        K.kin_Jdot(v.kind, eta, nu, Jd)
+        a, b = np.zeros(n), np.zeros(n)
+        K.n_terms(v.kind, p, eta, nu, a)
+        K.n_terms_J(v.kind, p, eta, nu, J, b)
+        np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12)
+        x = rng.normal(size=n)
+        K.kin_Jinv_mul_J(v.kind, J, x, a)
+        np.testing.assert_allclose(a, np.linalg.solve(J, x), rtol=1e-10, atol=1e-12)
+        K.kin_Jdot_nu_J(v.kind, nu, J, a)
+        np.testing.assert_allclose(a, Jd @ nu, rtol=1e-10, atol=1e-12)
+    assert (v.pack()[K.R6_DIAG] == 1.0) == (v.model == "zhou2024_rov" or v.variant == "vonbenzon2022") \
+        if v.kind == K.RIGID6 else True

@@ -6,8 +6,10 @@ Figures:
   with the numba cache warm (second subprocess on the same cache), both including the import;
 * the 100 s run of the 6-DOF ROV under PID at a 1 ms plant step, fully logged
   (``rov6-pid-station``): wall time of the compiled loop and of the whole ``simulate`` call;
-* per-step cost against the C reference ``shared/bench/rov6_ref.c`` compiled with ``gcc -O2``
-  and run in the same invocation (the ratio is the figure to read, not the absolute times).
+* per plant step: the Zhou & Mu case-2 FSMC-FDO loop (fully logged, and logging every 100th
+  sample), and the C reference's own workload (its reference, no disturbance) in our loop,
+  against ``shared/bench/rov6_ref.c`` compiled with ``gcc -O2``, timed interleaved in the same
+  invocation (best of ``repeats``; the ratio is the figure to read, not the absolute times).
 """
 
 from __future__ import annotations
@@ -55,22 +57,23 @@ def find_c_reference(path: Path | None = None) -> Path | None:
     return None
 
 
-def c_reference_ns(src: Path, steps: int = 2_000_000) -> tuple[float, str]:
-    """Compile the C reference with gcc -O2 and return (ns per step, its sanity line)."""
+def compile_c_reference(src: Path) -> Path:
+    """Compile the C reference with gcc -O2 into a temporary directory; return the executable."""
     cc = shutil.which("gcc") or shutil.which("cc")
     if cc is None:
         raise RuntimeError("no C compiler (gcc) on PATH")
-    with tempfile.TemporaryDirectory() as d:
-        exe = Path(d) / "rov6_ref"
-        subprocess.run([cc, "-O2", "-o", str(exe), str(src), "-lm"], check=True, capture_output=True)
-        best = float("inf")
-        line = ""
-        for _ in range(3):
-            out = subprocess.run([str(exe), str(steps)], check=True, capture_output=True, text=True).stdout
-            ns = float(re.search(r"ns_per_step ([0-9.]+)", out).group(1))
-            best = min(best, ns)
-            line = out.splitlines()[0]
-        return best, line
+    exe = Path(tempfile.mkdtemp(prefix="marinesmc-bench-")) / "rov6_ref"
+    subprocess.run([cc, "-O2", "-o", str(exe), str(src), "-lm"], check=True, capture_output=True)
+    return exe
+
+
+def run_c_reference(exe: Path, steps: int) -> tuple[float, str]:
+    """Run the compiled reference; (ns per step, its sanity line)."""
+    out = subprocess.run([str(exe), str(steps)], check=True, capture_output=True, text=True).stdout
+    m = re.search(r"ns_per_step ([0-9.]+)", out)
+    if m is None:
+        raise RuntimeError(f"unexpected output of the C reference: {out!r}")
+    return float(m.group(1)), out.splitlines()[0]
 
 
 def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | None = None) -> dict[str, float]:
@@ -95,36 +98,62 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
     say(f"first use, empty numba cache (import + compile + 10 ms run): {cold:8.2f} s")
     say(f"first use, numba cache warm  (import + load   + 10 ms run): {warm:8.2f} s")
 
-    # 2. the 100 s ROV PID run at a 1 ms step, fully logged
-    sc = marinesmc.load_scenario("rov6-pid-station")
-    b = build(sc)
-    run_built(b)  # make sure it is compiled in this process
-    best_loop = best_total = float("inf")
-    for _ in range(repeats):
-        t0 = time.perf_counter()
-        res = marinesmc.simulate(sc)
-        best_total = min(best_total, time.perf_counter() - t0)
-        best_loop = min(best_loop, res.provenance["wall_time_s"])
-    steps = b.n_steps * b.n_sub
-    ns_step = 1e9 * best_loop / steps
-    figures.update(rov6_pid_loop_s=best_loop, rov6_pid_simulate_s=best_total, rov6_pid_ns_per_step=ns_step)
-    say(f"rov6-pid-station, 100 s at 1 ms ({steps} RK4 steps, {len(res.t)} logged rows):")
-    say(f"  compiled loop {best_loop:8.3f} s   whole simulate() {best_total:8.3f} s   "
-              f"{ns_step:8.0f} ns/step (best of {repeats})")
-
-    # 3. the C reference, same invocation
+    # 2. the loops, timed interleaved with the C reference (best of `repeats`, so that machine
+    # noise hits both alike)
     src = find_c_reference(c_ref)
+    c_exe = None
     if src is None:
-        say("C reference rov6_ref.c not found (give --c-ref PATH or set MARINESMC_C_REF); ratio skipped")
-        return figures
-    try:
-        c_ns, line = c_reference_ns(src)
-    except (RuntimeError, subprocess.CalledProcessError, AttributeError) as exc:
-        say(f"C reference could not be built or run: {exc}; ratio skipped")
-        return figures
-    figures["c_ref_ns_per_step"] = c_ns
-    figures["ratio_rov6_pid_vs_c_fsmc"] = ns_step / c_ns
-    say(f"C reference {src} (gcc -O2, FSMC-FDO step): {c_ns:8.0f} ns/step   [{line}]")
-    say(f"ratio  marinesmc PID loop / C FSMC-FDO loop = {ns_step / c_ns:6.2f}  "
-              "(the C step does more work: FSMC law, 6x6 solve, FDO)")
+        say("C reference rov6_ref.c not found (give --c-ref PATH or set MARINESMC_C_REF); ratios skipped")
+    else:
+        try:
+            c_exe = compile_c_reference(src)
+        except (RuntimeError, subprocess.CalledProcessError) as exc:
+            say(f"C reference could not be built: {exc}; ratios skipped")
+    c_workload = {"timing.log_every": 100, "disturbance.channels": {},
+                  "reference.channels.z": {"terms": [{"amplitude": 2.0, "frequency": 0.1}]},
+                  "reference.channels.phi.terms": [{"amplitude": 0.2, "frequency": 0.1}],
+                  "reference.channels.psi.terms": [{"amplitude": 0.2, "frequency": 0.1}]}
+    loops = {
+        "rov6-pid-station (PID, 100 s, fully logged)": marinesmc.load_scenario("rov6-pid-station"),
+        "zhou2024-case2 FSMC-FDO (100 s, fully logged)": marinesmc.load_study("zhou2024-case2")[0],
+        "zhou2024-case2 FSMC-FDO (100 s, every 100th sample logged)":
+            marinesmc.load_study("zhou2024-case2", {"timing.log_every": 100})[0],
+        "C reference's own workload in our loop (no disturbance, its reference)":
+            marinesmc.load_study("zhou2024-case2", c_workload)[0],
+    }
+    built = {k: build(sc) for k, sc in loops.items()}
+    for b in built.values():
+        run_built(b)  # compiled (or loaded) before timing
+    best = {k: float("inf") for k in built}
+    best_total = float("inf")
+    c_best = float("inf")
+    c_line = ""
+    pid = loops["rov6-pid-station (PID, 100 s, fully logged)"]
+    for _ in range(repeats):
+        if c_exe is not None:
+            ns, c_line = run_c_reference(c_exe, 200_000)
+            c_best = min(c_best, ns)
+        for k, b in built.items():
+            best[k] = min(best[k], run_built(b).provenance["wall_time_s"] / (b.n_steps * b.n_sub))
+        t0 = time.perf_counter()
+        marinesmc.simulate(pid)
+        best_total = min(best_total, time.perf_counter() - t0)
+    pid_key = next(iter(built))
+    b = built[pid_key]
+    figures.update(rov6_pid_loop_s=best[pid_key] * b.n_steps * b.n_sub, rov6_pid_simulate_s=best_total)
+    say(f"rov6-pid-station, 100 s at 1 ms, fully logged: compiled loop {figures['rov6_pid_loop_s']:.3f} s, "
+        f"whole simulate() {best_total:.3f} s (best of {repeats})")
+    say("per plant step (1 ms RK4; controller and observer every step):")
+    for k, v in best.items():
+        ns = 1e9 * v
+        figures[k] = ns
+        ratio = f"   {ns / c_best:5.2f} x C" if c_exe is not None else ""
+        say(f"  {k:70s} {ns:7.0f} ns{ratio}")
+    if c_exe is not None:
+        figures["c_ref_ns_per_step"] = c_best
+        say(f"  {'C reference ' + src.name + ' (gcc -O2, FSMC-FDO step, no logging)':70s} {c_best:7.0f} ns   "
+            f"[{c_line}]")
+        ratio = 1e9 * best["zhou2024-case2 FSMC-FDO (100 s, fully logged)"] / c_best
+        figures["ratio_case2_fsmc_fdo_vs_c"] = ratio
+        say(f"ratio zhou2024-case2 FSMC-FDO loop / C reference = {ratio:.2f} (target <= 2)")
     return figures

@@ -28,12 +28,14 @@ FRAME_BODY = 0
 FRAME_EARTH = 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def dist_eval(t: float, terms: np.ndarray, tab_t: np.ndarray, tab_y: np.ndarray, out: np.ndarray) -> None:
     """Fill out with the disturbance at time t in the frame it was given in."""
     n = out.shape[0]
     for i in range(n):
         out[i] = 0.0
+    last_ph = math.nan
+    c = 1.0
     for k in range(terms.shape[0]):
         if t < terms[k, 5] or t >= terms[k, 6]:
             continue
@@ -41,7 +43,11 @@ def dist_eval(t: float, terms: np.ndarray, tab_t: np.ndarray, tab_y: np.ndarray,
         if int(terms[k, 1]) == CONST:
             out[i] += terms[k, 2]
         else:
-            out[i] += terms[k, 2] * math.cos(terms[k, 3] * t + terms[k, 4])
+            ph = terms[k, 3] * t + terms[k, 4]
+            if ph != last_ph:  # consecutive terms with the same phase share the cosine
+                c = math.cos(ph)
+                last_ph = ph
+            out[i] += terms[k, 2] * c
     nk = tab_t.shape[0]
     if nk > 1 and t >= tab_t[0] and t <= tab_t[nk - 1]:
         seg = np.searchsorted(tab_t, t, side="right") - 1

@@ -30,7 +30,7 @@ from numba import njit
 from .controllers.kernels import controller_step, observer_output, observer_update
 from .disturbance import FRAME_EARTH, dist_eval
 from .reference import ref_eval
-from .vehicles.kernels import attitude_ok, kin_J, plant_deriv
+from .vehicles.kernels import attitude_ok, kin_J, n_terms_J, plant_deriv
 
 OK = 0
 FAIL_NONFINITE = 1
@@ -46,11 +46,17 @@ FAIL_REASONS = {
 }
 
 
-def log_layout(n: int, n_u: int, n_int: int) -> dict[str, tuple[int, int]]:
-    """Column ranges of the log array: name -> (start, stop)."""
-    names = [("t", 1), ("eta", n), ("nu", n), ("eta_ref", n), ("eta_meas", n), ("nu_meas", n),
-             ("tau_cmd", n_u), ("tau_applied", n_u), ("disturbance", n), ("disturbance_estimate", n),
-             ("internals", n_int)]
+def log_layout(n: int, n_u: int, n_int: int, log_meas: bool = True, log_dhat: bool = True
+               ) -> dict[str, tuple[int, int]]:
+    """Column ranges of the log array: name -> (start, stop). Without delay or noise the
+    measurement equals the state and is not logged; without an observer neither is the estimate."""
+    names = [("t", 1), ("eta", n), ("nu", n), ("eta_ref", n)]
+    if log_meas:
+        names += [("eta_meas", n), ("nu_meas", n)]
+    names += [("tau_cmd", n_u), ("tau_applied", n_u), ("disturbance", n)]
+    if log_dhat:
+        names += [("disturbance_estimate", n)]
+    names += [("internals", n_int)]
     out = {}
     c = 0
     for name, w in names:
@@ -60,18 +66,28 @@ def log_layout(n: int, n_u: int, n_int: int) -> dict[str, tuple[int, int]]:
 
 
 @njit(cache=True)
-def _env_force(t, kind, x, n, d_frame, d_terms, d_tab_t, d_tab_y, J, tmp, d):
-    dist_eval(t, d_terms, d_tab_t, d_tab_y, tmp)
+def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage):
+    """Disturbance (in its own frame) at the RK4 stage times t + j dt/2, j = 0 .. 2 n_sub."""
+    n = tmp.shape[0]
+    for j in range(2 * n_sub + 1):
+        dist_eval(t + 0.5 * j * dt, d_terms, d_tab_t, d_tab_y, tmp)
+        for i in range(n):
+            dstage[j, i] = tmp[i]
+
+
+@njit(cache=True, inline="always")
+def _to_body(kind, x, n, d_frame, dstage, j, J, d):
+    """d = disturbance of stage j in the frame of nu: J(eta)^T tau_eta for an earth-frame one."""
     if d_frame == FRAME_EARTH:
-        kin_J(kind, x[:n], J)
+        kin_J(kind, x, J)  # J reads eta = x[:n] by index
         for i in range(n):
             s = 0.0
-            for j in range(n):
-                s += J[j, i] * tmp[j]
+            for l in range(n):
+                s += J[l, i] * dstage[j, l]
             d[i] = s
     else:
         for i in range(n):
-            d[i] = tmp[i]
+            d[i] = dstage[j, i]
 
 
 @njit(cache=True)
@@ -87,7 +103,7 @@ def run_loop(
     u_lo: np.ndarray, u_hi: np.ndarray, buf_u: np.ndarray, lag_a: float, u_lag: np.ndarray,
     ck: int, cp: np.ndarray, cs: np.ndarray,
     ok: int, op: np.ndarray, os: np.ndarray,
-    log_every: int, log: np.ndarray, n_int: int,
+    log_every: int, log: np.ndarray, n_int: int, log_meas: bool, log_dhat: bool,
     max_abs_state: float,
     status: np.ndarray, fail: np.ndarray,
 ) -> None:
@@ -98,12 +114,20 @@ def run_loop(
     Tc = dt * n_sub
     # scratch
     J = np.zeros((n, n))
-    Jd = np.zeros((n, n))
+    Jm = np.zeros((n, n))
+    nm = np.zeros(n)
+    w4 = np.zeros(n)
+    w5 = np.zeros(n)
+    se = np.zeros(n)
+    sn = np.zeros(n)
+    se2 = np.zeros(n)
     w1 = np.zeros(n)
     w2 = np.zeros(n)
     w3 = np.zeros(n)
     tmp = np.zeros(n)
     d = np.zeros(n)
+    dstage = np.zeros((2 * n_sub + 1, n))
+    has_dist = d_terms.shape[0] > 0 or d_tab_t.shape[0] > 1
     r = np.zeros(n)
     rd = np.zeros(n)
     rdd = np.zeros(n)
@@ -138,18 +162,27 @@ def run_loop(
                 nu_m[i] += noise_nu[k, i]
         if k == 0:
             for j in range(D_eta):
-                buf_eta[j, :] = eta_m
+                for i in range(n):
+                    buf_eta[j, i] = eta_m[i]
             for j in range(D_nu):
-                buf_nu[j, :] = nu_m
-        buf_eta[k % D_eta, :] = eta_m
-        buf_nu[k % D_nu, :] = nu_m
-        eta_m[:] = buf_eta[(k + 1) % D_eta, :]
-        nu_m[:] = buf_nu[(k + 1) % D_nu, :]
+                for i in range(n):
+                    buf_nu[j, i] = nu_m[i]
+        we, rd_e = k % D_eta, (k + 1) % D_eta
+        wn, rd_n = k % D_nu, (k + 1) % D_nu
+        for i in range(n):
+            buf_eta[we, i] = eta_m[i]
+            buf_nu[wn, i] = nu_m[i]
+        for i in range(n):
+            eta_m[i] = buf_eta[rd_e, i]
+            nu_m[i] = buf_nu[rd_n, i]
         # ---- reference, observer, controller
         ref_eval(t, ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, r, rd, rdd)
-        observer_output(ok, op, os, kind, p_nom, eta_m, nu_m, dhat)
+        # kinematics and model terms of the measured state, shared by observer and controller
+        kin_J(kind, eta_m, Jm)
+        n_terms_J(kind, p_nom, eta_m, nu_m, Jm, nm)
+        observer_output(ok, op, os, kind, p_nom, eta_m, nu_m, dhat, w1)
         controller_step(ck, kind, p_nom, cp, cs, t, Tc, eta_m, nu_m, r, rd, rdd, dhat, ang, u_lo, u_hi,
-                        u_cmd, internals, J, Jd, w1, w2, w3)
+                        u_cmd, internals, Jm, nm, w1, w2, w3)
         bad_u = False
         for i in range(n_u):
             if not math.isfinite(u_cmd[i]):
@@ -168,17 +201,23 @@ def run_loop(
             return
         if k == 0:
             for j in range(D_u):
-                buf_u[j, :] = 0.0
-        buf_u[k % D_u, :] = u_sat
-        u_app[:] = buf_u[(k + 1) % D_u, :]
-        if lag_a > 0.0:  # first-order actuator lag: the plant sees the lag state
-            u_tgt[:] = u_app
-            u_app[:] = u_lag
-        observer_update(ok, op, os, kind, p_nom, Tc, eta_m, nu_m, u_sat, dhat)
+                for i in range(n_u):
+                    buf_u[j, i] = 0.0
+        wu, ru = k % D_u, (k + 1) % D_u
+        for i in range(n_u):
+            buf_u[wu, i] = u_sat[i]
+        for i in range(n_u):
+            u_app[i] = buf_u[ru, i]
+            if lag_a > 0.0:  # first-order actuator lag: the plant sees the lag state
+                u_tgt[i] = u_app[i]
+                u_app[i] = u_lag[i]
+        observer_update(ok, op, os, kind, p_nom, Tc, eta_m, nu_m, u_sat, dhat, nm, w4, w5)
+        if has_dist:
+            _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage)
         # ---- log
         if k % log_every == 0:
             row = k // log_every
-            _env_force(t, kind, x, n, d_frame, d_terms, d_tab_t, d_tab_y, J, tmp, d)
+            _to_body(kind, x, n, d_frame, dstage, 0, J, d)
             c = 0
             log[row, c] = t
             c += 1
@@ -187,17 +226,23 @@ def run_loop(
             c += nx
             for i in range(n):
                 log[row, c + i] = r[i]
-                log[row, c + n + i] = eta_m[i]
-                log[row, c + 2 * n + i] = nu_m[i]
-            c += 3 * n
+            c += n
+            if log_meas:
+                for i in range(n):
+                    log[row, c + i] = eta_m[i]
+                    log[row, c + n + i] = nu_m[i]
+                c += 2 * n
             for i in range(n_u):
                 log[row, c + i] = u_cmd[i]
                 log[row, c + n_u + i] = u_app[i]
             c += 2 * n_u
             for i in range(n):
                 log[row, c + i] = d[i]
-                log[row, c + n + i] = dhat[i]
-            c += 2 * n
+            c += n
+            if log_dhat:
+                for i in range(n):
+                    log[row, c + i] = dhat[i]
+                c += n
             for i in range(n_int):
                 log[row, c + i] = internals[i]
             status[2] = row + 1
@@ -210,20 +255,21 @@ def run_loop(
                 for i in range(n_u):
                     u_lag[i] = u_tgt[i] + (u_lag[i] - u_tgt[i]) * lag_a
                     u_app[i] = u_lag[i]
-            _env_force(ts, kind, x, n, d_frame, d_terms, d_tab_t, d_tab_y, J, tmp, d)
-            plant_deriv(kind, p_plant, x, u_app, d, k1, J, w1, w2)
+            _to_body(kind, x, n, d_frame, dstage, 2 * sub, J, d)
+            plant_deriv(kind, p_plant, x, u_app, d, k1, J, w1, w2, se, sn)
             for i in range(nx):
                 xt[i] = x[i] + 0.5 * dt * k1[i]
-            _env_force(ts + 0.5 * dt, kind, xt, n, d_frame, d_terms, d_tab_t, d_tab_y, J, tmp, d)
-            plant_deriv(kind, p_plant, xt, u_app, d, k2, J, w1, w2)
+            _to_body(kind, xt, n, d_frame, dstage, 2 * sub + 1, J, d)
+            plant_deriv(kind, p_plant, xt, u_app, d, k2, J, w1, w2, se, sn)
             for i in range(nx):
                 xt[i] = x[i] + 0.5 * dt * k2[i]
-            _env_force(ts + 0.5 * dt, kind, xt, n, d_frame, d_terms, d_tab_t, d_tab_y, J, tmp, d)
-            plant_deriv(kind, p_plant, xt, u_app, d, k3, J, w1, w2)
+            if d_frame == FRAME_EARTH:  # a body-frame disturbance is the same at stages 2 and 3
+                _to_body(kind, xt, n, d_frame, dstage, 2 * sub + 1, J, d)
+            plant_deriv(kind, p_plant, xt, u_app, d, k3, J, w1, w2, se, sn)
             for i in range(nx):
                 xt[i] = x[i] + dt * k3[i]
-            _env_force(ts + dt, kind, xt, n, d_frame, d_terms, d_tab_t, d_tab_y, J, tmp, d)
-            plant_deriv(kind, p_plant, xt, u_app, d, k4, J, w1, w2)
+            _to_body(kind, xt, n, d_frame, dstage, 2 * sub + 2, J, d)
+            plant_deriv(kind, p_plant, xt, u_app, d, k4, J, w1, w2, se, sn)
             code = 0
             for i in range(nx):
                 xn = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
@@ -232,7 +278,10 @@ def run_loop(
                 elif abs(xn) > max_abs_state:
                     code = 2
                 xt[i] = xn
-            if code == 0 and not attitude_ok(kind, x[:n], xt[:n]):
+            for i in range(n):
+                se[i] = x[i]
+                se2[i] = xt[i]
+            if code == 0 and not attitude_ok(kind, se, se2):
                 code = 3
             if code != 0:
                 status[0] = code
@@ -240,4 +289,5 @@ def run_loop(
                 fail[0] = ts
                 fail[1:1 + nx] = x
                 return
-            x[:] = xt
+            for i in range(nx):
+                x[i] = xt[i]

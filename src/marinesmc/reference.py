@@ -53,6 +53,9 @@ def ref_eval(
         r[i] = 0.0
         rd[i] = 0.0
         rdd[i] = 0.0
+    last_ph = math.nan
+    s = 0.0
+    co = 1.0
     for k in range(terms.shape[0]):
         t_on = terms[k, 5]
         if t < t_on or t >= terms[k, 6]:
@@ -67,7 +70,9 @@ def ref_eval(
             rdd[i] += 2.0 * c
         else:
             ph = b * t + c
-            s, co = math.sin(ph), math.cos(ph)
+            if ph != last_ph:  # terms sharing a phase (same frequency and offset) share the trig
+                s, co = math.sin(ph), math.cos(ph)
+                last_ph = ph
             r[i] += a * s
             rd[i] += a * b * co
             rdd[i] -= a * b * b * s

@@ -348,7 +348,9 @@ def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> 
     n_int = len(b.internal_names)
     log_every = sc.timing.log_every
     n_rows = b.n_steps // log_every + 1
-    layout = log_layout(n, n_u, n_int)
+    log_meas = bool(b.delay_eta or b.delay_nu or b.noise_eta.shape[0] or b.noise_nu.shape[0])
+    log_dhat = b.obs_kind != CK.OBS_NONE
+    layout = log_layout(n, n_u, n_int, log_meas, log_dhat)
     width = max(stop for _, stop in layout.values())
     log = np.zeros((n_rows, width))
     x = b.x0.astype(np.float64).copy()
@@ -380,7 +382,7 @@ def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> 
             b.u_lo, b.u_hi, buf_u, b.lag_a, u_lag,
             b.ctrl_kind, b.ctrl_params, cs,
             b.obs_kind, b.obs_params, os_,
-            log_every, log, n_int, sc.timing.max_abs_state,
+            log_every, log, n_int, log_meas, log_dhat, sc.timing.max_abs_state,
             status, fail,
         )
         if status[0] != 0:
@@ -395,8 +397,11 @@ def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> 
     arrays = {name: log[:, a:b_] for name, (a, b_) in layout.items() if name != "internals"}
     arrays["t"] = arrays["t"][:, 0].copy()
     internals = {nm: log[:, layout["internals"][0] + i].copy() for i, nm in enumerate(b.internal_names)}
-    if b.obs_kind == CK.OBS_NONE:
+    if not log_dhat:
         arrays["disturbance_estimate"] = None
+    if not log_meas:  # the controller saw the true state: measurement = state, exactly
+        arrays["eta_meas"] = arrays["eta"].copy()
+        arrays["nu_meas"] = arrays["nu"].copy()
     for k, v in arrays.items():
         if v is not None:
             arrays[k] = np.ascontiguousarray(v)

@@ -4,7 +4,9 @@ Interface shared by every controller kernel: given the measured pose ``eta`` and
 ``nu`` (delayed and noisy, as the controller sees them), the reference ``r, rd, rdd`` (earth
 frame), the disturbance estimate ``dhat`` (frame of ``nu``; zero without observer) and the
 controller's nominal vehicle parameters ``pn``, write the plant input ``u`` and the
-controller's internals. ``cs`` is the controller's persistent state (float64 array).
+controller's internals. ``cs`` is the controller's persistent state (float64 array). The loop
+passes ``J = J(eta)`` and ``nn = n(eta, nu)`` of the nominal model already evaluated at the
+measurement, shared by controller and observer.
 
 Controller kinds
 ----------------
@@ -34,7 +36,14 @@ from numba import njit
 
 from ..disturbance import dist_eval
 from ..kinematics import wrap_pi
-from ..vehicles.kernels import input_map, input_map_inv, kin_J, kin_Jdot, mass_mul, n_terms, restoring
+from ..vehicles.kernels import (
+    input_map,
+    input_map_inv,
+    kin_Jdot_nu_J,
+    kin_Jinv_mul_J,
+    mass_mul,
+    restoring,
+)
 
 CTRL_NONE = 0
 CTRL_PID = 1
@@ -50,7 +59,7 @@ OBS_NONE = 0
 OBS_FDO = 1
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sgn(x: float) -> float:
     """Sign with sgn(0) = 0."""
     if x > 0.0:
@@ -60,7 +69,7 @@ def sgn(x: float) -> float:
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def switch(x: float, phi: float) -> float:
     """sgn(x), or the saturation sat(x/phi) inside a boundary layer of half-width phi > 0."""
     if phi <= 0.0:
@@ -73,13 +82,17 @@ def switch(x: float, phi: float) -> float:
     return y
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def sig(x: float, a: float) -> float:
     """sig^a(x) = sgn(x) |x|^a."""
+    if a == 2.0:
+        return x * abs(x)
+    if a == 1.0:
+        return x
     return sgn(x) * abs(x) ** a
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def fast_gain(s: float, s0: float, alpha: float, beta: float, mu: float) -> float:
     """f(s) of the fast reaching law (Zhou & Mu 2024 eq. 29, spec 3.1):
     f = (mu|s0| + |s|) / ((alpha + beta) mu |s0| + alpha |s|); 0 where mu|s0| + |s| = 0."""
@@ -89,52 +102,25 @@ def fast_gain(s: float, s0: float, alpha: float, beta: float, mu: float) -> floa
     return num / ((alpha + beta) * mu * abs(s0) + alpha * abs(s))
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def reaching(law: int, use_tanh: bool, s: float, s0: float, k: float, alpha: float, beta: float, mu: float,
              eps: float, phi: float) -> float:
     """rho(s) such that the nominal closed loop is s_dot = -rho(s)."""
+    return reaching_f(law, use_tanh, s, fast_gain(s, s0, alpha, beta, mu) if law == LAW_FAST else 0.0,
+                      k, eps, phi)
+
+
+@njit(cache=True, inline="always")
+def reaching_f(law: int, use_tanh: bool, s: float, f: float, k: float, eps: float, phi: float) -> float:
+    """rho(s) given the fast law's gain f = f(s) (ignored by the other laws)."""
     if law == LAW_FAST:
-        r = fast_gain(s, s0, alpha, beta, mu) * k * switch(s, phi)
+        r = f * k * switch(s, phi)
         if use_tanh:
             r += k * np.tanh(s)
         return r
     if law == LAW_EXPONENTIAL:
         return eps * s + k * switch(s, phi)
     return k * switch(s, phi)
-
-
-@njit(cache=True)
-def solve_into(A: np.ndarray, b: np.ndarray, x: np.ndarray, W: np.ndarray) -> bool:
-    """Solve A x = b (n <= 6) by Gauss-Jordan elimination with partial pivoting.
-
-    ``W`` is an n x (n+1) scratch matrix; A and b are not modified. Returns False if singular.
-    """
-    n = b.shape[0]
-    for i in range(n):
-        for j in range(n):
-            W[i, j] = A[i, j]
-        W[i, n] = b[i]
-    for c in range(n):
-        p = c
-        for r in range(c + 1, n):
-            if abs(W[r, c]) > abs(W[p, c]):
-                p = r
-        if W[p, c] == 0.0:
-            return False
-        if p != c:
-            for j in range(n + 1):
-                tmp = W[c, j]
-                W[c, j] = W[p, j]
-                W[p, j] = tmp
-        for r in range(n):
-            if r != c:
-                q = W[r, c] / W[c, c]
-                if q != 0.0:
-                    for j in range(c, n + 1):
-                        W[r, j] -= q * W[c, j]
-    for i in range(n):
-        x[i] = W[i, n] / W[i, i]
-    return True
 
 
 @njit(cache=True)
@@ -146,7 +132,6 @@ def pid_step(
     w1: np.ndarray,
 ) -> None:
     n = eta.shape[0]
-    kin_J(kind, eta, J)
     for i in range(n):
         ei = r[i] - eta[i]
         if ang[i] != 0:
@@ -187,45 +172,37 @@ def smc_step(
     kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray,
     eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray, dhat: np.ndarray,
     ang: np.ndarray, u: np.ndarray, internals: np.ndarray,
-    J: np.ndarray, Jd: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray,
+    J: np.ndarray, nn: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray,
 ) -> None:
     n = eta.shape[0]
     law = int(cp[7 * n])
     use_tanh = cp[7 * n + 1] != 0.0
     s0_floor = cp[7 * n + 2]
-    kin_J(kind, eta, J)
-    kin_Jdot(kind, eta, nu, Jd)
+    kin_Jdot_nu_J(kind, nu, J, w3)  # w3 = J_dot nu
     first = cs[n] == 0.0
     for i in range(n):
         e = r[i] - eta[i]
         if ang[i] != 0:
             e = wrap_pi(e)
         etadot = 0.0
-        jdnu = 0.0
         for j in range(n):
             etadot += J[i, j] * nu[j]
-            jdnu += Jd[i, j] * nu[j]
         ed = rd[i] - etadot
         gam, k = cp[i], cp[n + i]
         s = gam * e + ed
         if first:
             cs[i] = max(abs(s), s0_floor)
-        rho = reaching(law, use_tanh, s, cs[i], k, cp[2 * n + i], cp[3 * n + i], cp[4 * n + i], cp[5 * n + i],
-                       cp[6 * n + i])
-        w1[i] = gam * ed + rdd[i] - jdnu + rho
+        f = fast_gain(s, cs[i], cp[2 * n + i], cp[3 * n + i], cp[4 * n + i]) if law == LAW_FAST else 0.0
+        rho = reaching_f(law, use_tanh, s, f, k, cp[5 * n + i], cp[6 * n + i])
+        w1[i] = gam * ed + rdd[i] - w3[i] + rho
         internals[i] = s
-        internals[n + i] = fast_gain(s, cs[i], cp[2 * n + i], cp[3 * n + i], cp[4 * n + i]) if law == LAW_FAST else 0.0
+        internals[n + i] = f
     if first:
         cs[n] = 1.0
-    W = np.empty((n, n + 1))
-    if not solve_into(J, w1, w2, W):
-        for i in range(u.shape[0]):
-            u[i] = np.nan
-        return
+    kin_Jinv_mul_J(kind, J, w1, w2)
     mass_mul(kind, pn, w2, w3)
-    n_terms(kind, pn, eta, nu, w1)
     for i in range(n):
-        w1[i] = w1[i] + w3[i] - dhat[i]
+        w1[i] = nn[i] + w3[i] - dhat[i]
     input_map_inv(kind, pn, w1, u)
 
 
@@ -235,13 +212,15 @@ def controller_step(
     eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray,
     dhat: np.ndarray, ang: np.ndarray, u_lo: np.ndarray, u_hi: np.ndarray,
     u: np.ndarray, internals: np.ndarray,
-    J: np.ndarray, Jd: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray,
+    J: np.ndarray, nn: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray,
 ) -> None:
-    """Dispatch one control update; see the module docstring for the interface."""
+    """Dispatch one control update; see the module docstring for the interface.
+
+    ``J`` and ``nn`` hold J(eta) and n(eta, nu) (read only); ``w1..w3`` (n) are scratch."""
     if ck == CTRL_PID:
         pid_step(kind, pn, cp, cs, Tc, eta, nu, r, rd, ang, u_lo, u_hi, u, internals, J, w1, w2, w3)
     elif ck == CTRL_SMC:
-        smc_step(kind, pn, cp, cs, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, Jd, w1, w2, w3)
+        smc_step(kind, pn, cp, cs, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, nn, w1, w2, w3)
     elif ck == CTRL_OPEN:
         m = cp.shape[0] // 7
         dist_eval(t, cp[: m * 7].reshape((m, 7)), np.zeros(0), np.zeros((0, u.shape[0])), u)
@@ -250,15 +229,14 @@ def controller_step(
             u[i] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def _fdo_estimate(op: np.ndarray, os: np.ndarray, kind: int, pn: np.ndarray, nu: np.ndarray,
-                  dhat: np.ndarray) -> None:
+                  dhat: np.ndarray, Mnu: np.ndarray) -> None:
     n = nu.shape[0]
     if os[n] == 0.0:  # first call: Upsilon(0) = M nu(0), so E(0) = 0 and w_hat(0) = 0
         mass_mul(kind, pn, nu, os[:n])
         os[n] = 1.0
     delta, zeta = op[4 * n], op[4 * n + 1]
-    Mnu = np.empty(n)
     mass_mul(kind, pn, nu, Mnu)
     for i in range(n):
         E = Mnu[i] - os[i]
@@ -267,7 +245,7 @@ def _fdo_estimate(op: np.ndarray, os: np.ndarray, kind: int, pn: np.ndarray, nu:
 
 @njit(cache=True)
 def observer_output(ok: int, op: np.ndarray, os: np.ndarray, kind: int, pn: np.ndarray,
-                    eta: np.ndarray, nu: np.ndarray, dhat: np.ndarray) -> None:
+                    eta: np.ndarray, nu: np.ndarray, dhat: np.ndarray, w1: np.ndarray) -> None:
     """Disturbance estimate (frame of nu) from the observer state and the current measurement.
 
     ``OBS_FDO``: fixed-time disturbance observer (Zhou & Mu 2024 eq. 41-44, spec 3.3):
@@ -275,7 +253,7 @@ def observer_output(ok: int, op: np.ndarray, os: np.ndarray, kind: int, pn: np.n
     Parameters ``[Z1, Z2, Z3, Z4](n) + [delta, zeta, include_g]``; state ``[Upsilon(n), init]``.
     """
     if ok == OBS_FDO:
-        _fdo_estimate(op, os, kind, pn, nu, dhat)
+        _fdo_estimate(op, os, kind, pn, nu, dhat, w1)
     else:
         for i in range(dhat.shape[0]):
             dhat[i] = 0.0
@@ -283,22 +261,21 @@ def observer_output(ok: int, op: np.ndarray, os: np.ndarray, kind: int, pn: np.n
 
 @njit(cache=True)
 def observer_update(ok: int, op: np.ndarray, os: np.ndarray, kind: int, pn: np.ndarray, Tc: float,
-                    eta: np.ndarray, nu: np.ndarray, u: np.ndarray, dhat: np.ndarray) -> None:
+                    eta: np.ndarray, nu: np.ndarray, u: np.ndarray, dhat: np.ndarray, nn: np.ndarray,
+                    tau: np.ndarray, g: np.ndarray) -> None:
     """Advance the observer state by one control period (explicit Euler) with the input u sent.
 
+    ``nn`` = n(eta, nu) of the nominal model (read only).
     ``OBS_FDO``: Upsilon_dot = B_u u - n(eta, nu) + w_hat, with n = C nu + D nu + g; the flag
     include_g = 0 drops g (the literal printed form, spec A-6).
     """
     if ok == OBS_FDO:
         n = nu.shape[0]
-        tau = np.empty(n)
-        nn = np.empty(n)
         input_map(kind, pn, u, tau)
-        n_terms(kind, pn, eta, nu, nn)
         if op[4 * n + 2] == 0.0:
-            g = np.empty(n)
             restoring(kind, pn, eta, g)
+        else:
             for i in range(n):
-                nn[i] -= g[i]
+                g[i] = 0.0
         for i in range(n):
-            os[i] += Tc * (tau[i] - nn[i] + dhat[i])
+            os[i] += Tc * (tau[i] - (nn[i] - g[i]) + dhat[i])

@@ -43,7 +43,8 @@ R6_W = 120  # weight (N)
 R6_B = 121  # buoyancy (N)
 R6_RG = 122  # centre of gravity (3, body, m)
 R6_RB = 125  # centre of buoyancy (3, body, m)
-R6_LEN = 128
+R6_DIAG = 128  # 1.0 if M and MC are both diagonal (then only their diagonals are used)
+R6_LEN = 129
 
 # ---- SURFACE3 layout -----------------------------------------------------------------------
 S3_M = 0  # 3x3 M
@@ -61,7 +62,7 @@ H2_D = 19  # 2x2 wave map D (W = [Z'_S, M'_S] -> generalised disturbance)
 H2_LEN = 23
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def n_dof(kind: int) -> int:
     if kind == RIGID6:
         return 6
@@ -71,7 +72,7 @@ def n_dof(kind: int) -> int:
 
 
 # ------------------------------------------------------------------ kinematics -------------
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def kin_J(kind: int, eta: np.ndarray, J: np.ndarray) -> None:
     """Fill J(eta) with eta_dot = J nu."""
     if kind == RIGID6:
@@ -85,7 +86,7 @@ def kin_J(kind: int, eta: np.ndarray, J: np.ndarray) -> None:
         J[1, 1] = 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def kin_Jdot(kind: int, eta: np.ndarray, nu: np.ndarray, Jd: np.ndarray) -> None:
     """Fill dJ/dt along the motion."""
     if kind == RIGID6:
@@ -98,7 +99,7 @@ def kin_Jdot(kind: int, eta: np.ndarray, nu: np.ndarray, Jd: np.ndarray) -> None
                 Jd[i, j] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def attitude_ok(kind: int, eta_old: np.ndarray, eta_new: np.ndarray) -> bool:
     """False where a step reached or crossed the zyx Euler singularity theta = +-pi/2.
 
@@ -132,7 +133,7 @@ def mass_matrix(kind: int, p: np.ndarray, M: np.ndarray) -> None:
             M[i, j] = p[o + i * n + j]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def mass_inv_mul(kind: int, p: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """out = M^-1 x."""
     n = n_dof(kind)
@@ -141,6 +142,10 @@ def mass_inv_mul(kind: int, p: np.ndarray, x: np.ndarray, out: np.ndarray) -> No
         out[1] = x[1]
         return
     o = R6_MINV if kind == RIGID6 else S3_MINV
+    if kind == RIGID6 and p[R6_DIAG] != 0.0:
+        for i in range(6):
+            out[i] = p[o + 7 * i] * x[i]
+        return
     for i in range(n):
         s = 0.0
         for j in range(n):
@@ -148,7 +153,7 @@ def mass_inv_mul(kind: int, p: np.ndarray, x: np.ndarray, out: np.ndarray) -> No
         out[i] = s
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def mass_mul(kind: int, p: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """out = M x."""
     n = n_dof(kind)
@@ -157,6 +162,10 @@ def mass_mul(kind: int, p: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
         out[1] = x[1]
         return
     o = R6_M if kind == RIGID6 else S3_M
+    if kind == RIGID6 and p[R6_DIAG] != 0.0:
+        for i in range(6):
+            out[i] = p[o + 7 * i] * x[i]
+        return
     for i in range(n):
         s = 0.0
         for j in range(n):
@@ -231,7 +240,7 @@ def damping_matrix(kind: int, p: np.ndarray, nu: np.ndarray, D: np.ndarray) -> N
         D[2, 2] = -c[12] - c[13] * abs(v) - c[14] * abs(r)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def restoring(kind: int, p: np.ndarray, eta: np.ndarray, g: np.ndarray) -> None:
     """Fill the restoring vector g(eta) (Fossen 2011 eq. 4.6); zero for surface and hydrofoil."""
     if kind == RIGID6:
@@ -251,25 +260,30 @@ def restoring(kind: int, p: np.ndarray, eta: np.ndarray, g: np.ndarray) -> None:
             g[i] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _dot6(p: np.ndarray, off: int, x: np.ndarray) -> float:
+    return (p[off] * x[0] + p[off + 1] * x[1] + p[off + 2] * x[2] + p[off + 3] * x[3] + p[off + 4] * x[4]
+            + p[off + 5] * x[5])
+
+
+@njit(cache=True, inline="always")
 def n_terms(kind: int, p: np.ndarray, eta: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
     """out = n(eta, nu) = C(nu) nu + D(nu) nu + g(eta) (hydrofoil: -(f1 + f2))."""
     if kind == RIGID6:
-        a0 = 0.0
-        a = np.empty(6)
-        for i in range(6):
-            a0 = 0.0
-            for j in range(6):
-                a0 += p[R6_MC + i * 6 + j] * nu[j]
-            a[i] = a0
+        a0 = _dot6(p, R6_MC, nu)
+        a1 = _dot6(p, R6_MC + 6, nu)
+        a2 = _dot6(p, R6_MC + 12, nu)
+        a3 = _dot6(p, R6_MC + 18, nu)
+        a4 = _dot6(p, R6_MC + 24, nu)
+        a5 = _dot6(p, R6_MC + 30, nu)
         # C nu = [w x a1 ; v x a1 + w x a2] with v = nu[0:3], w = nu[3:6]
         v0, v1, v2, w0, w1, w2 = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
-        out[0] = w1 * a[2] - w2 * a[1]
-        out[1] = w2 * a[0] - w0 * a[2]
-        out[2] = w0 * a[1] - w1 * a[0]
-        out[3] = v1 * a[2] - v2 * a[1] + w1 * a[5] - w2 * a[4]
-        out[4] = v2 * a[0] - v0 * a[2] + w2 * a[3] - w0 * a[5]
-        out[5] = v0 * a[1] - v1 * a[0] + w0 * a[4] - w1 * a[3]
+        out[0] = w1 * a2 - w2 * a1
+        out[1] = w2 * a0 - w0 * a2
+        out[2] = w0 * a1 - w1 * a0
+        out[3] = v1 * a2 - v2 * a1 + w1 * a5 - w2 * a4
+        out[4] = v2 * a0 - v0 * a2 + w2 * a3 - w0 * a5
+        out[5] = v0 * a1 - v1 * a0 + w0 * a4 - w1 * a3
         for i in range(6):
             out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * nu[i]
         W, B = p[R6_W], p[R6_B]
@@ -315,7 +329,109 @@ def n_terms(kind: int, p: np.ndarray, eta: np.ndarray, nu: np.ndarray, out: np.n
             out[i] = -f
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def n_terms_J(kind: int, p: np.ndarray, eta: np.ndarray, nu: np.ndarray, J: np.ndarray, out: np.ndarray) -> None:
+    """n(eta, nu) like :func:`n_terms`, given J(eta) already filled: for RIGID6 the restoring terms
+    need only s(theta) = -J[2,0], c(theta)s(phi) = J[2,1], c(theta)c(phi) = J[2,2], so no trig."""
+    if kind != RIGID6:
+        n_terms(kind, p, eta, nu, out)
+        return
+    if p[R6_DIAG] != 0.0:
+        a0 = p[R6_MC] * nu[0]
+        a1 = p[R6_MC + 7] * nu[1]
+        a2 = p[R6_MC + 14] * nu[2]
+        a3 = p[R6_MC + 21] * nu[3]
+        a4 = p[R6_MC + 28] * nu[4]
+        a5 = p[R6_MC + 35] * nu[5]
+    else:
+        a0 = _dot6(p, R6_MC, nu)
+        a1 = _dot6(p, R6_MC + 6, nu)
+        a2 = _dot6(p, R6_MC + 12, nu)
+        a3 = _dot6(p, R6_MC + 18, nu)
+        a4 = _dot6(p, R6_MC + 24, nu)
+        a5 = _dot6(p, R6_MC + 30, nu)
+    v0, v1, v2, w0, w1, w2 = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+    out[0] = w1 * a2 - w2 * a1
+    out[1] = w2 * a0 - w0 * a2
+    out[2] = w0 * a1 - w1 * a0
+    out[3] = v1 * a2 - v2 * a1 + w1 * a5 - w2 * a4
+    out[4] = v2 * a0 - v0 * a2 + w2 * a3 - w0 * a5
+    out[5] = v0 * a1 - v1 * a0 + w0 * a4 - w1 * a3
+    for i in range(6):
+        out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * nu[i]
+    W, B = p[R6_W], p[R6_B]
+    xg, yg, zg = p[R6_RG], p[R6_RG + 1], p[R6_RG + 2]
+    xb, yb, zb = p[R6_RB], p[R6_RB + 1], p[R6_RB + 2]
+    sth = -J[2, 0]
+    cs = J[2, 1]  # c(theta) s(phi)
+    cc = J[2, 2]  # c(theta) c(phi)
+    out[0] += (W - B) * sth
+    out[1] += -(W - B) * cs
+    out[2] += -(W - B) * cc
+    out[3] += -(yg * W - yb * B) * cc + (zg * W - zb * B) * cs
+    out[4] += (zg * W - zb * B) * sth + (xg * W - xb * B) * cc
+    out[5] += -(xg * W - xb * B) * cs - (yg * W - yb * B) * sth
+
+
+@njit(cache=True, inline="always")
+def kin_Jinv_mul_J(kind: int, J: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
+    """out = J^-1 x given J filled: blkdiag(R^T, T^-1), T^-1 = [[1, 0, J20], [0, J44, J21], [0, J45, J22]]."""
+    if kind == RIGID6:
+        x0, x1, x2 = x[0], x[1], x[2]
+        for i in range(3):
+            out[i] = J[0, i] * x0 + J[1, i] * x1 + J[2, i] * x2
+        x3, x4, x5 = x[3], x[4], x[5]
+        out[3] = x3 + J[2, 0] * x5
+        out[4] = J[4, 4] * x4 + J[2, 1] * x5
+        out[5] = J[4, 5] * x4 + J[2, 2] * x5
+    elif kind == SURFACE3:
+        x0, x1 = x[0], x[1]
+        out[0] = J[0, 0] * x0 + J[1, 0] * x1
+        out[1] = J[0, 1] * x0 + J[1, 1] * x1
+        out[2] = x[2]
+    else:
+        out[0] = x[0]
+        out[1] = x[1]
+
+
+@njit(cache=True, inline="always")
+def kin_Jdot_nu_J(kind: int, nu: np.ndarray, J: np.ndarray, out: np.ndarray) -> None:
+    """out = J_dot(eta, nu) nu given J filled (no trig): translational R (w x v); rotational
+    d/dt(T) w with c(phi) = J44, s(phi) = -J45, tan(theta), sec(theta) from rows 3 and 5."""
+    if kind == RIGID6:
+        v0, v1, v2, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+        c0 = q * v2 - r * v1
+        c1 = r * v0 - p * v2
+        c2 = p * v1 - q * v0
+        for i in range(3):
+            out[i] = J[i, 0] * c0 + J[i, 1] * c1 + J[i, 2] * c2
+        cf = J[4, 4]
+        sf = -J[4, 5]
+        if abs(cf) >= abs(sf):
+            tt = J[3, 5] / cf
+            sec = J[5, 5] / cf
+        else:
+            tt = J[3, 4] / sf
+            sec = J[5, 4] / sf
+        sec2 = sec * sec
+        sth = tt / sec
+        fd = p + sf * tt * q + cf * tt * r
+        td = cf * q - sf * r
+        out[3] = (cf * tt * fd + sf * sec2 * td) * q + (-sf * tt * fd + cf * sec2 * td) * r
+        out[4] = -sf * fd * q - cf * fd * r
+        out[5] = (cf * sec * fd + sf * sth * sec2 * td) * q + (-sf * sec * fd + cf * sth * sec2 * td) * r
+    elif kind == SURFACE3:
+        u, v, r = nu[0], nu[1], nu[2]
+        c, s = J[0, 0], J[1, 0]
+        out[0] = r * (-s * u - c * v)
+        out[1] = r * (c * u - s * v)
+        out[2] = 0.0
+    else:
+        out[0] = 0.0
+        out[1] = 0.0
+
+
+@njit(cache=True, inline="always")
 def input_map(kind: int, p: np.ndarray, u: np.ndarray, out: np.ndarray) -> None:
     """out = B_u u: generalised force produced by the plant input (identity except hydrofoil)."""
     if kind == HYDROFOIL2:
@@ -326,7 +442,7 @@ def input_map(kind: int, p: np.ndarray, u: np.ndarray, out: np.ndarray) -> None:
             out[i] = u[i]
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
 def input_map_inv(kind: int, p: np.ndarray, f: np.ndarray, out: np.ndarray) -> None:
     """out = B_u^-1 f: plant input that produces the generalised force f."""
     if kind == HYDROFOIL2:
@@ -340,22 +456,24 @@ def input_map_inv(kind: int, p: np.ndarray, f: np.ndarray, out: np.ndarray) -> N
 @njit(cache=True)
 def plant_deriv(
     kind: int, p: np.ndarray, x: np.ndarray, u: np.ndarray, d: np.ndarray, dx: np.ndarray,
-    J: np.ndarray, w1: np.ndarray, w2: np.ndarray,
+    J: np.ndarray, w1: np.ndarray, w2: np.ndarray, eta: np.ndarray, nu: np.ndarray,
 ) -> None:
     """State derivative of x = [eta, nu] under input u and disturbance d (frame of nu).
 
-    ``J``, ``w1`` and ``w2`` are scratch arrays (n x n, n, n) so that nothing is allocated.
+    ``J``, ``w1``, ``w2``, ``eta`` and ``nu`` are scratch arrays (n x n and n) so that nothing is
+    allocated or sliced per call.
     """
     n = n_dof(kind)
-    eta = x[:n]
-    nu = x[n:]
+    for i in range(n):
+        eta[i] = x[i]
+        nu[i] = x[n + i]
     kin_J(kind, eta, J)
     for i in range(n):
         s = 0.0
         for j in range(n):
             s += J[i, j] * nu[j]
         dx[i] = s
-    n_terms(kind, p, eta, nu, w1)
+    n_terms_J(kind, p, eta, nu, J, w1)
     input_map(kind, p, u, w2)
     for i in range(n):
         w2[i] = w2[i] + d[i] - w1[i]

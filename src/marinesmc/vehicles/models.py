@@ -341,6 +341,8 @@ def _pack_rigid6(p: dict[str, float], options: dict[str, Any]) -> np.ndarray:
     out[K.R6_B] = B
     out[K.R6_RG:K.R6_RG + 3] = rg
     out[K.R6_RB:K.R6_RB + 3] = rb
+    diag = not np.any(M - np.diag(np.diag(M))) and not np.any(MC - np.diag(np.diag(MC)))
+    out[K.R6_DIAG] = 1.0 if diag else 0.0
     return out
 
 
