@@ -173,3 +173,14 @@ def test_console_script_prints_no_traceback(tmp_path):
                        capture_output=True, text=True)
     assert p.returncode == 2
     assert len(p.stderr.strip().splitlines()) == 1 and "Traceback" not in p.stderr
+
+
+def test_reproduce_writes_the_papers_figures(tmp_path, capsys):
+    rc, out, err = _run(["reproduce", "zhou2024-case3", "--out", str(tmp_path)], capsys)
+    assert rc == 0, err
+    figs = sorted(p.name for p in (tmp_path / "figures").glob("*.png"))
+    assert figs == ["zhou2024_fig10_12_disturbance.png", "zhou2024_fig6_9_path.png"]
+    assert all((tmp_path / "figures" / f).stat().st_size > 20_000 for f in figs)
+    doc = json.loads((tmp_path / "metrics.json").read_text())
+    labels = {r["controller"] for r in doc["records"]}
+    assert labels == {"FSMC-FDO", "CSMC"}

@@ -199,3 +199,27 @@ def test_fsmc_fdo_runs_on_bluerov2():
     assert np.max(np.abs(r.error()[late, :3])) < 0.01
     err = r.disturbance_estimate[late, 0] - r.disturbance[late, 0]
     assert abs(err.mean()) < 0.2 and np.sqrt(np.mean(err ** 2)) < 6.0
+
+
+def test_overshoot_study_no_candidate_reproduces_table2():
+    """Table 2 (2.4-40 % overshoot, FSMC-FDO below CSMC) is not reproduced by plant mismatch of
+    +-10-30 %, a 10-50 ms sample period or a 20-100 ms actuator lag: every overshoot stays below 2 %."""
+    worst = {"FSMC-FDO": 0.0, "CSMC": 0.0}
+    for sc in marinesmc.load_study("zhou2024-overshoot"):
+        m = _metrics(marinesmc.simulate(sc))
+        label = sc.options["controller_label"]
+        worst[label] = max(worst[label], max(m[("overshoot", d)]["value"] for d in
+                                             ("x", "y", "z", "phi", "theta", "psi")))
+    assert worst["FSMC-FDO"] < 2.0 and worst["CSMC"] < 2.0, worst
+
+
+def test_spec_literal_csmc_gain_is_more_accurate_but_chatters_more():
+    """A-5 as the spec reads it (k_c = k): the CSMC switching force exceeds the disturbance, so the
+    CSMC tracks better than FSMC-FDO (the paper's claim fails) while chattering several times more."""
+    f = _metrics(marinesmc.simulate(marinesmc.load_study("zhou2024-case3")[0]))
+    c = _metrics(marinesmc.simulate(marinesmc.load_study("zhou2024-case3", {"preset.csmc_k_scale": 1.0})[1]))
+    for d in ("x", "y"):
+        assert c[("rmse", d)]["value"] < 0.1 * f[("rmse", d)]["value"]
+    chans = ("X", "Y", "Z", "K", "M", "N")
+    assert sum(c[("chattering", ch)]["value"] for ch in chans) > 5 * sum(f[("chattering", ch)]["value"]
+                                                                         for ch in chans)

@@ -45,38 +45,76 @@ def _out_dir(out: Path) -> Path:
     return out
 
 
-def _run_scenarios(scenarios: list, out: Path, title: str) -> tuple[list[dict], list[dict]]:
-    """Simulate scenarios with a progress bar; write Parquet per scenario; return records."""
+def _run_one(scenario: dict, out: str) -> tuple[list[dict], dict]:
+    """Simulate one scenario, write its Parquet and resolved scenario, return (records, run info).
+
+    Top level so that a process pool can run it; the scenario travels as plain data."""
     from .metrics import compute_metrics
+    from .scenario import load_scenario
     from .simulate import build, run_built
 
-    records: list[dict] = []
-    runs: list[dict] = []
-    built = [build(sc) for sc in scenarios]  # validate everything before running anything
+    sc = load_scenario(scenario)
+    b = build(sc)
+    t0 = time.perf_counter()
+    res = run_built(b, chunks=int(min(100, max(1, b.n_steps * b.n_sub // 100_000))))
+    wall = time.perf_counter() - t0
+    res.provenance["wall_time_s"] = wall
+    records = compute_metrics(res)  # from the full log, before any storage decimation
+    outp = Path(out)
+    path = res.decimated(sc.output.every).to_parquet(outp / f"{_safe_name(sc.name)}.parquet")
+    (outp / f"{_safe_name(sc.name)}.scenario.json").write_text(json.dumps(sc.to_dict(), indent=1), encoding="utf-8")
+    info = {"scenario": sc.name, "study": sc.study, "file": path.name, "wall_time_s": wall,
+            "description": sc.description, "paper": sc.paper, "stored_every": sc.output.every}
+    return records, info
+
+
+def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1) -> tuple[list[dict], list[dict]]:
+    """Simulate scenarios (in ``jobs`` processes) with a progress bar; records in scenario order."""
+    from concurrent.futures import ProcessPoolExecutor
+
+    from .simulate import build
+
+    for sc in scenarios:  # validate and build everything before running anything
+        build(sc)
+    datas = [sc.to_dict() for sc in scenarios]
+    results: list[tuple[list[dict], dict] | None] = [None] * len(datas)
     with Progress(
-        TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.percentage:>5.1f}%"),
+        TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
         TimeElapsedColumn(), console=err_console, transient=False, disable=not err_console.is_terminal,
     ) as prog:
-        overall = prog.add_task(title, total=len(built))
-        for b in built:
-            sc = b.scenario
-            steps = b.n_steps * b.n_sub
-            chunks = int(min(100, max(1, steps // 100_000)))
-            task = prog.add_task(f"  {sc.name}", total=b.n_steps + 1)
-            t0 = time.perf_counter()
-            res = run_built(b, progress=lambda done, tot, task=task: prog.update(task, completed=done),
-                            chunks=chunks)
-            wall = time.perf_counter() - t0
-            res.provenance["wall_time_s"] = wall
-            path = res.to_parquet(out / f"{_safe_name(sc.name)}.parquet")
-            (out / f"{_safe_name(sc.name)}.scenario.json").write_text(
-                json.dumps(sc.to_dict(), indent=1), encoding="utf-8")
-            records.extend(compute_metrics(res))
-            runs.append({"scenario": sc.name, "study": sc.study, "file": path.name, "wall_time_s": wall,
-                         "description": sc.description, "paper": sc.paper})
-            prog.update(task, completed=b.n_steps + 1, visible=False)
-            prog.advance(overall)
+        task = prog.add_task(title, total=len(datas))
+        if jobs <= 1 or len(datas) <= 1:
+            for i, d in enumerate(datas):
+                prog.update(task, description=f"{title}: {d['name']}")
+                results[i] = _run_one(d, str(out))
+                prog.advance(task)
+        else:
+            with ProcessPoolExecutor(max_workers=jobs) as pool:
+                futs = {pool.submit(_run_one, d, str(out)): i for i, d in enumerate(datas)}
+                from concurrent.futures import as_completed
+
+                for f in as_completed(futs):
+                    results[futs[f]] = f.result()
+                    prog.advance(task)
+    records = [r for res in results for r in res[0]]
+    runs = [res[1] for res in results]
     return records, runs
+
+
+def _paper_figures(scenarios: list, out: Path) -> list[Path]:
+    """Each paper's figures from the Parquet results just written (DIR/figures/*.png)."""
+    from .papers import paper_module
+    from .result import read_result
+
+    figs: list[Path] = []
+    for paper in sorted({sc.paper for sc in scenarios if sc.paper}):
+        mod = paper_module(paper)
+        if mod is None or not hasattr(mod, "figures"):
+            continue
+        results = {sc.name: read_result(out / f"{_safe_name(sc.name)}.parquet") for sc in scenarios
+                   if sc.paper == paper}
+        figs.extend(mod.figures(results, out / "figures"))
+    return figs
 
 
 def _write_outputs(out: Path, records: list[dict], runs: list[dict], wall: float) -> None:
@@ -123,6 +161,7 @@ def run_cmd(
 def reproduce_cmd(
     ids: Annotated[list[str] | None, typer.Argument(help="study or scenario ids (default: all built-in)")] = None,
     out: Annotated[Path, typer.Option("--out", help="output directory")] = Path("marinesmc-report"),
+    jobs: Annotated[int, typer.Option("--jobs", min=0, help="worker processes (0: one per CPU)")] = 0,
 ) -> None:
     """Run built-in studies and scenarios (all by default); write metrics.json and Parquet files."""
     from .registry import builtin_path, builtin_scenarios, builtin_studies, builtin_study_path
@@ -141,10 +180,13 @@ def reproduce_cmd(
         else:
             raise ScenarioError("ID", f"{sid!r} is not a built-in study or scenario (see 'marinesmc list')")
     out = _out_dir(out)
-    records, runs = _run_scenarios(scenarios, out, "reproduce")
+    import os
+
+    records, runs = _run_scenarios(scenarios, out, "reproduce", jobs or min(os.cpu_count() or 1, 8))
+    figs = _paper_figures(scenarios, out)
     wall = time.perf_counter() - t0
     _write_outputs(out, records, runs, wall)
-    console.print(f"{len(runs)} scenarios -> {out / 'metrics.json'}")
+    console.print(f"{len(runs)} scenarios -> {out / 'metrics.json'}; {len(figs)} figures in {out / 'figures'}")
     console.print(f"wall time {wall:.2f} s")
 
 

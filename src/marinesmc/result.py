@@ -63,6 +63,18 @@ class Result:
                 e[:, i] = np.angle(np.exp(1j * e[:, i]))
         return e
 
+    def decimated(self, every: int) -> Result:
+        """A copy keeping every ``every``-th sample (the provenance records it as ``stored_every``)."""
+        if every <= 1:
+            return self
+        sl = slice(None, None, every)
+        kw = {k: (None if a is None else np.ascontiguousarray(a[sl])) for k, a in self.arrays().items()}
+        prov = dict(self.provenance)
+        prov["stored_every"] = every * int(prov.get("stored_every", 1))
+        return Result(dof=self.dof, inputs=self.inputs, dof_units=self.dof_units, input_units=self.input_units,
+                      angles=self.angles, internals={k: v[sl].copy() for k, v in self.internals.items()},
+                      provenance=prov, vel=self.vel, **kw)
+
     def arrays(self) -> dict[str, np.ndarray | None]:
         out: dict[str, np.ndarray | None] = {"t": self.t}
         for k in _ARRAYS:
@@ -97,7 +109,7 @@ class Result:
         table = table.replace_schema_metadata({b"marinesmc": json.dumps(meta).encode()})
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
-        pq.write_table(table, path)
+        pq.write_table(table, path, compression="zstd")
         return path
 
 

@@ -275,6 +275,13 @@ class ActuatorSpec(_Strict):
     time_constant: Annotated[float, Field(ge=0)] = 0.0
 
 
+class OutputSpec(_Strict):
+    """What the command line stores: every k-th logged sample goes to the Parquet file.
+    Metrics are always computed from the full log before that."""
+
+    every: Annotated[int, Field(ge=1)] = 1
+
+
 class MetricSpec(_Strict):
     """Options of the metrics: steady-state window [t0, t1] (s), settling band, channels."""
 
@@ -299,6 +306,7 @@ class Scenario(_Strict):
     sensors: SensorSpec = SensorSpec()
     actuators: ActuatorSpec = ActuatorSpec()
     metrics: MetricSpec = MetricSpec()
+    output: OutputSpec = OutputSpec()
     #: choices made where a paper is ambiguous (A-n of the spec), recorded in every result
     options: dict[str, Any] = {}
     #: published numbers keyed "metric.channel" (e.g. "rmse.x"), copied into metric records

@@ -34,6 +34,15 @@ def expand_preset(preset: dict[str, Any]) -> dict[str, Any]:
     return reg[name](preset)
 
 
+def paper_module(name: str):
+    """The module of a paper preset (with its ``figures(results, outdir)``), or None."""
+    import importlib
+
+    if name not in _registry():
+        return None
+    return importlib.import_module(f"{__name__}.{name}")
+
+
 def deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     """``over`` merged into ``base`` recursively (tables merge, everything else replaces)."""
     out = dict(base)

@@ -206,7 +206,120 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
         "observer": obs,
         "actuators": {"time_constant": p.actuator_time_constant},
         "metrics": {"steady_state_window": [30.0, 70.0] if p.case == 2 else [duration / 2, duration]},
+        "output": {"every": max(1, int(round(p.control_rate_hz / 100.0)))},
         "paper_values": paper_values(p),
         "options": {"preset": "zhou2024", "case": p.case, "controller": p.controller, "controller_label": label,
                     "ambiguities": amb},
     }
+
+
+# ------------------------------------------------------------------------------------ figures
+_DOF_LABEL = {"x": "x (m)", "y": "y (m)", "z": "z (m)", "phi": "φ (deg)", "theta": "θ (deg)", "psi": "ψ (deg)"}
+_ANG = {"phi", "theta", "psi"}
+
+
+def _scale(dof: str) -> float:
+    return 180.0 / math.pi if dof in _ANG else 1.0
+
+
+def figures(results: dict[str, Any], outdir) -> list:
+    """The paper's figures from the results of the zhou2024-case{1,2,3} studies (keyed by name).
+
+    Fig. 3/4: per-DOF trajectories (case 2); Fig. 5: tracking errors (case 2); Figs 6-9: 3-D path
+    and projections (case 3); Figs 10-12: true vs estimated disturbance (case 3); case-1 steps.
+    """
+    from pathlib import Path
+
+    from ..plotting import color, decimate, pyplot, save
+
+    outdir = Path(outdir)
+    plt = pyplot()
+    out = []
+
+    def pair(case: int) -> dict[str, Any]:
+        return {LABELS[v]: results[f"zhou2024-case{case}.{v}"] for v in ("fsmc-fdo", "csmc")
+                if f"zhou2024-case{case}.{v}" in results}
+
+    for case, title, fname in ((1, "Case 1: step responses", "zhou2024_case1_steps.png"),
+                               (2, "Case 2: trajectories (Figs 3-4)", "zhou2024_fig3_4_trajectories.png")):
+        runs = pair(case)
+        if not runs:
+            continue
+        fig, axes = plt.subplots(3, 2, figsize=(10, 7.5), sharex=True)
+        ref = next(iter(runs.values()))
+        sl = decimate(ref.t)
+        for ax, (i, d) in zip(axes.T.ravel(), enumerate(DOF), strict=True):
+            ax.plot(ref.t[sl], ref.eta_ref[sl, i] * _scale(d), color=color("reference"), ls="--", lw=1.2,
+                    label="reference")
+            for lab, r in runs.items():
+                ax.plot(r.t[sl], r.eta[sl, i] * _scale(d), color=color(lab), lw=1.0, label=lab)
+            ax.set_ylabel(_DOF_LABEL[d])
+        for ax in axes[-1]:
+            ax.set_xlabel("t (s)")
+        axes[0, 0].legend(loc="best")
+        fig.suptitle(f"Zhou & Mu 2024 — {title}")
+        out.append(save(fig, outdir / fname))
+
+    runs = pair(2)
+    if runs:
+        fig, axes = plt.subplots(3, 2, figsize=(10, 7.5), sharex=True)
+        for ax, (i, d) in zip(axes.T.ravel(), enumerate(DOF), strict=True):
+            for lab, r in runs.items():
+                sl = decimate(r.t)
+                ax.plot(r.t[sl], r.error()[sl, i] * _scale(d), color=color(lab), lw=0.9, label=lab)
+            ax.axvspan(30, 70, color="0.9", zorder=0)
+            ax.set_ylabel("e_" + _DOF_LABEL[d])
+        for ax in axes[-1]:
+            ax.set_xlabel("t (s)")
+        axes[0, 0].legend(loc="best")
+        fig.suptitle("Zhou & Mu 2024 — Case 2: tracking errors e = η_d − η (Fig. 5; shaded: disturbance on)")
+        out.append(save(fig, outdir / "zhou2024_fig5_errors.png"))
+
+    runs = pair(3)
+    if runs:
+        ref = next(iter(runs.values()))
+        sl = decimate(ref.t)
+        fig = plt.figure(figsize=(11, 8))
+        ax3 = fig.add_subplot(2, 2, 1, projection="3d")
+        ax3.plot(ref.eta_ref[sl, 0], ref.eta_ref[sl, 1], ref.eta_ref[sl, 2], color=color("reference"), ls="--",
+                 label="reference")
+        for lab, r in runs.items():
+            ax3.plot(r.eta[sl, 0], r.eta[sl, 1], r.eta[sl, 2], color=color(lab), lw=1.0, label=lab)
+        ax3.set_xlabel("x (m)")
+        ax3.set_ylabel("y (m)")
+        ax3.set_zlabel("z (m, down)")
+        ax3.invert_zaxis()
+        ax3.legend(loc="best")
+        ax3.set_title("3-D path (Fig. 6)")
+        for k, (a, b, fig_no) in enumerate(((0, 1, 7), (0, 2, 8), (1, 2, 9))):
+            ax = fig.add_subplot(2, 2, k + 2)
+            ax.plot(ref.eta_ref[sl, a], ref.eta_ref[sl, b], color=color("reference"), ls="--", label="reference")
+            for lab, r in runs.items():
+                ax.plot(r.eta[sl, a], r.eta[sl, b], color=color(lab), lw=1.0, label=lab)
+            ax.set_xlabel(_DOF_LABEL[DOF[a]])
+            ax.set_ylabel(_DOF_LABEL[DOF[b]])
+            ax.set_title(f"{DOF[a]}-{DOF[b]} projection (Fig. {fig_no})")
+        fig.suptitle("Zhou & Mu 2024 — Case 3: helix tracking")
+        fig.tight_layout()
+        out.append(save(fig, outdir / "zhou2024_fig6_9_path.png"))
+
+        r = runs.get("FSMC-FDO")
+        if r is not None and r.disturbance_estimate is not None:
+            fig, axes = plt.subplots(3, 2, figsize=(11, 7.5), sharex="col")
+            full = decimate(r.t)
+            zoom = (r.t >= 10) & (r.t <= 12)
+            for i, (axis, fig_no) in enumerate((("x", 10), ("y", 11), ("z", 12))):
+                for col, (mask, span) in enumerate(((full, "whole run"), (zoom, "10-12 s"))):
+                    ax = axes[i, col]
+                    ax.plot(r.t[mask], r.disturbance[mask, i], color=color("true"), lw=1.2, label="true w")
+                    ax.plot(r.t[mask], r.disturbance_estimate[mask, i], color=color("estimate"), lw=0.8,
+                            label="FDO estimate ŵ")
+                    ax.set_ylabel(f"w_{axis} (N)")
+                    ax.set_title(f"Fig. {fig_no}: {axis} axis, {span}")
+            for ax in axes[-1]:
+                ax.set_xlabel("t (s)")
+            axes[0, 0].legend(loc="best")
+            fig.suptitle("Zhou & Mu 2024 — Case 3: true vs estimated disturbance (FSMC-FDO)")
+            fig.tight_layout()
+            out.append(save(fig, outdir / "zhou2024_fig10_12_disturbance.png"))
+    return out

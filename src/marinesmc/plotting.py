@@ -1,0 +1,59 @@
+"""Figure helpers: one colour per controller everywhere, labelled axes with units, PNG output.
+
+Angles are plotted in degrees where the axis says so (deg); everything inside stays in radians.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+#: one colour per controller label, used by every figure and the report
+CONTROLLER_COLORS = {
+    "reference": "#222222",
+    "FSMC-FDO": "#1f77b4",
+    "FSMC": "#17becf",
+    "CSMC": "#d62728",
+    "PID": "#2ca02c",
+    "MACSMC-NDOB": "#1f77b4",
+    "CSMC-NDOB": "#ff7f0e",
+    "AFONFTSMC": "#1f77b4",
+    "NTSMC": "#d62728",
+    "SMC-TDE": "#1f77b4",
+    "true": "#222222",
+    "estimate": "#1f77b4",
+}
+_FALLBACK = ["#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22"]
+
+
+def color(label: str) -> str:
+    if label in CONTROLLER_COLORS:
+        return CONTROLLER_COLORS[label]
+    return _FALLBACK[sum(map(ord, label)) % len(_FALLBACK)]
+
+
+def pyplot():
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"figure.dpi": 100, "axes.grid": True, "grid.alpha": 0.3, "font.size": 9,
+                         "legend.fontsize": 8, "axes.titlesize": 10})
+    return plt
+
+
+def decimate(t: np.ndarray, n_max: int = 4000) -> slice:
+    """A slice that keeps at most about n_max samples of a time series (for plotting only)."""
+    step = max(1, len(t) // n_max)
+    return slice(None, None, step)
+
+
+def save(fig, path: Path) -> Path:
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, bbox_inches="tight")
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return path
