@@ -73,3 +73,11 @@ def test_load_study_errors():
         marinesmc.load_study("no-such-study")
     with pytest.raises(ScenarioError, match="is a study"):
         marinesmc.load_scenario("rov6-pid-mismatch")
+
+
+def test_study_variant_ids_load_with_preset_overrides():
+    sc = marinesmc.load_scenario("zhou2024-case2.csmc", {"preset.phase_units": "rad", "timing.duration": 5.0})
+    assert sc.name == "zhou2024-case2.csmc" and sc.options["controller_label"] == "CSMC"
+    assert sc.disturbance.channels["x"].phase == -120.0 and sc.timing.duration == 5.0
+    with pytest.raises(ScenarioError, match="no variant"):
+        marinesmc.load_scenario("zhou2024-case2.pid")

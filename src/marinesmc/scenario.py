@@ -560,7 +560,15 @@ def load_scenario(name_or_path: str | Path | dict[str, Any] | Scenario,
             data = _read_file(bp)
             base_dir = bp.parent
         elif builtin_study_path(str(name_or_path)) is not None:
-            raise ScenarioError("scenario", f"{name_or_path!r} is a study; use load_study")
+            raise ScenarioError("scenario", f"{name_or_path!r} is a study; use load_study or a variant id "
+                                "STUDY.VARIANT")
+        elif "." in str(name_or_path) and builtin_study_path(str(name_or_path).split(".", 1)[0]) is not None:
+            study, variant = str(name_or_path).split(".", 1)
+            for sc in load_study(study, overrides):
+                if sc.variant == variant:
+                    return sc
+            names = ", ".join(v.name for v in study_info(study).variants)
+            raise ScenarioError("scenario", f"study {study!r} has no variant {variant!r}; allowed: {names}")
         else:
             raise ScenarioError(
                 "scenario", f"{str(name_or_path)!r} is neither a file nor a built-in id (see 'marinesmc list')"
