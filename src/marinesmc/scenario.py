@@ -220,7 +220,29 @@ class SMCSpec(_Strict):
     s0_floor: Annotated[float, Field(ge=0)] = 0.0
 
 
-Controller = Annotated[PIDSpec | NoController | OpenLoopSpec | SMCSpec, Field(discriminator="kind")]
+class ComplementarySMCSpec(_Strict):
+    """Complementary sliding-mode control (Liu et al. 2019): ``variant`` csmc (K sgn(sigma)),
+    csmc_ndob (plus the observer's estimate) or macsmc_ndob (lambda d_hat in the surfaces,
+    adaptive mu_hat tanh(sigma/eps) term; needs an ndob observer, whose L gives ||P|| and ||lambda L||).
+    Errors are actual minus desired. ``leakage`` > 0 adds -leakage*mu_hat to the adaptive law (a
+    flagged deviation: the literal law makes mu_hat grow without bound, Liu spec A-3)."""
+
+    kind: Literal["complementary_smc"]
+    variant: Literal["csmc", "csmc_ndob", "macsmc_ndob"]
+    eta: PerDof
+    K: PerDof = {}
+    lam: Annotated[float, Field(ge=0)] = 0.01
+    eps: Annotated[float, Field(gt=0)] = 0.2
+    beta: Annotated[float, Field(ge=0)] = 0.01
+    M_bound: Annotated[float, Field(ge=0)] = 1.0
+    mu0: float = 0.0
+    eps_sigma: Annotated[float, Field(gt=0)] = 1e-3
+    leakage: Annotated[float, Field(ge=0)] = 0.0
+    k1: Annotated[float, Field(gt=0)] = 0.2785
+
+
+Controller = Annotated[PIDSpec | NoController | OpenLoopSpec | SMCSpec | ComplementarySMCSpec,
+                       Field(discriminator="kind")]
 
 
 class NoObserver(_Strict):
@@ -242,7 +264,15 @@ class FDOSpec(_Strict):
     include_g: bool = True
 
 
-Observer = Annotated[NoObserver | FDOSpec, Field(discriminator="kind")]
+class NDOBSpec(_Strict):
+    """Nonlinear disturbance observer (Liu et al. 2019 eq. 19-21): d_hat_dot = L (d - d_hat),
+    d_hat = p + L M nu; gains L (1/s) per DOF."""
+
+    kind: Literal["ndob"]
+    L: PerDof
+
+
+Observer = Annotated[NoObserver | FDOSpec | NDOBSpec, Field(discriminator="kind")]
 
 
 class SensorDelay(_Strict):

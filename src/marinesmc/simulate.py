@@ -277,6 +277,29 @@ def build(sc: Scenario) -> Built:
         cs = np.zeros(n + 1)
         ck = CK.CTRL_SMC
         internal_names = [f"s.{nm}" for nm in names] + [f"f.{nm}" for nm in names]
+    elif c.kind == "complementary_smc":
+        variant = {"csmc": CK.COMP_CSMC, "csmc_ndob": CK.COMP_CSMC_NDOB, "macsmc_ndob": CK.COMP_MACSMC_NDOB}[
+            c.variant]
+        eg = per_dof(c.eta, names, "controller.eta")
+        Kg = per_dof(c.K, names, "controller.K")
+        if np.any(eg < 0):
+            raise ScenarioError("controller.eta", "must be >= 0")
+        normP = normLamL = normIlamL = 0.0
+        if c.variant != "csmc":
+            if sc.observer.kind != "ndob":
+                raise ScenarioError("observer.kind", f"controller variant {c.variant} needs the ndob observer")
+            L = per_dof(sc.observer.L, names, "observer.L")
+            if np.any(L <= 0):
+                raise ScenarioError("observer.L", "must be > 0 for every DOF")
+            normP = float(np.max(1.0 / (2.0 * L)))  # P = Q/(2L) with Q = I (Liu spec 3.1)
+            normLamL = c.lam * float(np.max(L))
+            normIlamL = 1.0 + c.lam * float(np.max(L))
+        cp = np.concatenate([eg, Kg, np.array([variant, c.lam, c.eps, c.beta, c.M_bound, normP, normLamL,
+                                               normIlamL, c.k1, c.eps_sigma, c.leakage])])
+        cs = np.zeros(n + 2)
+        cs[n] = c.mu0
+        ck = CK.CTRL_COMPLEMENTARY
+        internal_names = [f"sigma.{nm}" for nm in names] + ["mu_hat"]
     else:
         cp = np.zeros(0)
         cs = np.zeros(0)
@@ -289,6 +312,12 @@ def build(sc: Scenario) -> Built:
         op = np.concatenate(zs + [np.array([o.delta, o.zeta, 1.0 if o.include_g else 0.0])])
         os_ = np.zeros(n + 1)
         ok = CK.OBS_FDO
+    elif o.kind == "ndob":
+        op = per_dof(o.L, names, "observer.L")
+        if np.any(op <= 0):
+            raise ScenarioError("observer.L", "must be > 0 for every DOF")
+        os_ = np.zeros(n + 1)
+        ok = CK.OBS_NDOB
     else:
         op = np.zeros(0)
         os_ = np.zeros(0)

@@ -21,6 +21,14 @@ Controller kinds
                Parameters: ``[Gamma, k, alpha, beta, mu, eps, phi](n) + [law, use_tanh, s0_floor]``;
                the fast law uses max(|s0|, s0_floor) as its scale (s0_floor = 0: literal law);
                state: ``[s0(n), initialised]``; internals: s (n), f(s) (n).
+``CTRL_COMPLEMENTARY``: complementary sliding surfaces (Liu et al. 2019, spec 3.2-3.4) on
+               e = eta - eta_d (actual minus desired), for any model eta_dd = f + B u + d:
+               S_m = e_dot + 2 eta e + eta^2 int(e) [+ lambda d_hat], S_h = e_dot - eta^2 int(e)
+               [+ lambda d_hat], sigma = S_m + S_h; the law gives a desired acceleration v and
+               tau = n + M J^-1 (v - J_dot nu), u = B_u^-1 tau. d_hat is the observer's estimate
+               mapped to eta-acceleration (J M^-1 d_hat).
+               Parameters ``[eta_g, K](n) + [variant, lam, eps, beta, M, normP, normLamL, normIlamL, k1,
+               eps_sigma, leak]``; state ``[int_e(n), mu_hat, init]``; internals sigma (n), mu_hat.
 ``CTRL_PID``  : earth-frame PID with anti-windup, mapped to the body by J^T and to the plant
                input by B_u^-1. Parameter layout (n = number of DOF):
                ``[kp(n), ki(n), kd(n), i_max(n)]``; state: the error integral (n).
@@ -41,6 +49,7 @@ from ..vehicles.kernels import (
     input_map_inv,
     kin_Jdot_nu_J,
     kin_Jinv_mul_J,
+    mass_inv_mul,
     mass_mul,
     restoring,
 )
@@ -49,6 +58,12 @@ CTRL_NONE = 0
 CTRL_PID = 1
 CTRL_OPEN = 2
 CTRL_SMC = 3
+CTRL_COMPLEMENTARY = 4
+
+#: variants of CTRL_COMPLEMENTARY (Liu et al. 2019)
+COMP_CSMC = 0  # complementary SMC with K sgn(sigma)
+COMP_CSMC_NDOB = 1  # ... plus the disturbance estimate
+COMP_MACSMC_NDOB = 2  # modified adaptive complementary SMC with lambda d_hat in the surfaces
 
 #: reaching laws rho(s) of CTRL_SMC
 LAW_FAST = 0  # Zhou eq. 29/37: f(s) k sgn(s) [+ k tanh(s)]
@@ -57,6 +72,7 @@ LAW_CONSTANT = 2  # k sgn(s)
 
 OBS_NONE = 0
 OBS_FDO = 1
+OBS_NDOB = 2
 
 
 @njit(cache=True, inline="always")
@@ -207,6 +223,77 @@ def smc_step(
 
 
 @njit(cache=True)
+def complementary_step(
+    kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray, Tc: float,
+    eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray, dhat: np.ndarray,
+    ang: np.ndarray, u: np.ndarray, internals: np.ndarray,
+    J: np.ndarray, nn: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray,
+) -> None:
+    n = eta.shape[0]
+    o = 2 * n
+    variant = int(cp[o])
+    lam, eps, beta, Mb = cp[o + 1], cp[o + 2], cp[o + 3], cp[o + 4]
+    normP, normLamL, normIlamL, k1 = cp[o + 5], cp[o + 6], cp[o + 7], cp[o + 8]
+    eps_sigma, leak = cp[o + 9], cp[o + 10]
+    mu_hat = cs[n]
+    # disturbance estimate as an eta-acceleration: J M^-1 d_hat  (w2)
+    mass_inv_mul(kind, pn, dhat, w1)
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += J[i, j] * w1[j]
+        w2[i] = acc
+    kin_Jdot_nu_J(kind, nu, J, w3)  # J_dot nu
+    use_dh = 1.0 if variant != COMP_CSMC else 0.0
+    lam_s = lam if variant == COMP_MACSMC_NDOB else 0.0
+    ss = 0.0
+    X = 0.0
+    # pass 1: errors, surfaces, sigma; w1 <- 2 eta e_dot + eta^2 e (per DOF)
+    for i in range(n):
+        e = eta[i] - r[i]
+        if ang[i] != 0:
+            e = wrap_pi(e)
+        etadot = 0.0
+        for j in range(n):
+            etadot += J[i, j] * nu[j]
+        ed = etadot - rd[i]
+        g = cp[i]
+        Sm = ed + 2.0 * g * e + g * g * cs[i] + lam_s * w2[i]
+        Sh = ed - g * g * cs[i] + lam_s * w2[i]
+        sig_i = Sm + Sh
+        internals[i] = sig_i
+        ss += sig_i * sig_i
+        X += Sm * g * sig_i + 2.0 * lam_s * Sh * g * w2[i]
+        w1[i] = 2.0 * g * ed + g * g * e
+        u[i] = e  # u is free scratch until the end: keep e for the integral and pass 2
+    norm_s = np.sqrt(ss)
+    # pass 2: desired eta-acceleration v (into w1)
+    for i in range(n):
+        sig_i = internals[i]
+        g = cp[i]
+        if variant == COMP_MACSMC_NDOB:
+            sp = sig_i / (ss + eps_sigma)
+            extra = w2[i] + sp * X + sp * mu_hat * (normLamL * norm_s + 2.0 * k1 * eps + 2.0 * normP * Mb) \
+                + mu_hat * np.tanh(sig_i / eps)
+        else:
+            # (eta/2)(S_g - S_c) = eta^2 e + eta^3 int(e), S_g - S_c = 2 eta e + 2 eta^2 int(e)
+            extra = g * g * u[i] + g * g * g * cs[i] + use_dh * w2[i] + cp[n + i] * sgn(sig_i)
+        w1[i] = rdd[i] - w1[i] - extra - w3[i]
+    # integral of e, adaptive gain
+    for i in range(n):
+        cs[i] += Tc * u[i]
+    if variant == COMP_MACSMC_NDOB:
+        cs[n] = mu_hat + Tc * (beta * (normIlamL * norm_s + 2.0 * Mb * normP) - leak * mu_hat)
+    internals[n] = cs[n]
+    # tau = n + M J^-1 (v - J_dot nu), u = B_u^-1 tau
+    kin_Jinv_mul_J(kind, J, w1, w2)
+    mass_mul(kind, pn, w2, w3)
+    for i in range(n):
+        w1[i] = nn[i] + w3[i]
+    input_map_inv(kind, pn, w1, u)
+
+
+@njit(cache=True)
 def controller_step(
     ck: int, kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray, t: float, Tc: float,
     eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray,
@@ -221,6 +308,8 @@ def controller_step(
         pid_step(kind, pn, cp, cs, Tc, eta, nu, r, rd, ang, u_lo, u_hi, u, internals, J, w1, w2, w3)
     elif ck == CTRL_SMC:
         smc_step(kind, pn, cp, cs, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, nn, w1, w2, w3)
+    elif ck == CTRL_COMPLEMENTARY:
+        complementary_step(kind, pn, cp, cs, Tc, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, nn, w1, w2, w3)
     elif ck == CTRL_OPEN:
         m = cp.shape[0] // 7
         dist_eval(t, cp[: m * 7].reshape((m, 7)), np.zeros(0), np.zeros((0, u.shape[0])), u)
@@ -248,12 +337,23 @@ def observer_output(ok: int, op: np.ndarray, os: np.ndarray, kind: int, pn: np.n
                     eta: np.ndarray, nu: np.ndarray, dhat: np.ndarray, w1: np.ndarray) -> None:
     """Disturbance estimate (frame of nu) from the observer state and the current measurement.
 
+    ``OBS_NDOB``: nonlinear disturbance observer (Liu et al. 2019 eq. 19-21; Chen-type, the same
+    as Tan et al.'s NLDO): d_hat = p + L M nu, parameters ``L(n)``, state ``[p(n), init]``.
     ``OBS_FDO``: fixed-time disturbance observer (Zhou & Mu 2024 eq. 41-44, spec 3.3):
     E = M nu - Upsilon, w_hat = Z1 E + Z2 sgn(E) + Z3 sig^delta(E) + Z4 sig^zeta(E).
     Parameters ``[Z1, Z2, Z3, Z4](n) + [delta, zeta, include_g]``; state ``[Upsilon(n), init]``.
     """
     if ok == OBS_FDO:
         _fdo_estimate(op, os, kind, pn, nu, dhat, w1)
+    elif ok == OBS_NDOB:
+        n = nu.shape[0]
+        mass_mul(kind, pn, nu, w1)
+        if os[n] == 0.0:  # p(0) = -L M nu(0): d_hat(0) = 0
+            for i in range(n):
+                os[i] = -op[i] * w1[i]
+            os[n] = 1.0
+        for i in range(n):
+            dhat[i] = os[i] + op[i] * w1[i]
     else:
         for i in range(dhat.shape[0]):
             dhat[i] = 0.0
@@ -279,3 +379,11 @@ def observer_update(ok: int, op: np.ndarray, os: np.ndarray, kind: int, pn: np.n
                 g[i] = 0.0
         for i in range(n):
             os[i] += Tc * (tau[i] - (nn[i] - g[i]) + dhat[i])
+    elif ok == OBS_NDOB:
+        # p_dot = -L p - L (B_u u - n + L M nu)  =>  d_hat_dot = L (d - d_hat)
+        n = nu.shape[0]
+        input_map(kind, pn, u, tau)
+        mass_mul(kind, pn, nu, g)
+        for i in range(n):
+            L = op[i]
+            os[i] += Tc * (-L * os[i] - L * (tau[i] - nn[i] + L * g[i]))

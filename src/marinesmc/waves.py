@@ -1,0 +1,141 @@
+"""Irregular seas: wave spectra, their discretisation into components, elevation and orbital
+velocity, encounter frequency, and wave-to-force maps.
+
+Units: SI, angular frequencies in rad/s, headings in rad. Deep water (k = omega^2 / g).
+
+Spectra
+-------
+``pierson_moskowitz_ittc(omega, Hs)``  ITTC one-parameter form used by Liu et al. 2019:
+    S = A / omega^5 exp(-B / omega^4), A = 8.1e-3 g^2, B = 3.11 / Hs^2.
+``pierson_moskowitz(omega, Hs, Tp)``   two-parameter form: 5/16 Hs^2 wp^4 / w^5 exp(-5/4 (wp/w)^4).
+``jonswap(omega, Hs, Tp, gamma)``      (1 - 0.287 ln gamma) PM(Hs, Tp) gamma^r, r = exp(-(w - wp)^2 /
+    (2 s^2 wp^2)), s = 0.07 (w <= wp) or 0.09 (DNV-RP-C205); gamma = 1 gives PM(Hs, Tp) exactly.
+
+Components (Liu et al. 2019 eq. 14-18 with the spec's discretisation, section 4): midpoints
+omega_i = omega_lo + (i - 1/2) d_omega, amplitudes a_i = sqrt(2 S(omega_i) d_omega), phases
+eps_i ~ U[0, 2 pi) from a seeded generator, encounter frequency omega_e = k U cos(chi) - omega
+(the paper's sign; the textbook omega - k U cos(chi) is its negative and, with uniform phases,
+statistically identical).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+G = 9.81
+
+
+def pierson_moskowitz_ittc(omega: np.ndarray, Hs: float, g: float = G) -> np.ndarray:
+    """ITTC one-parameter Pierson-Moskowitz spectrum S(omega) (m^2 s/rad)."""
+    w = np.asarray(omega, float)
+    A = 8.1e-3 * g * g
+    B = 3.11 / (Hs * Hs)
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        S = A / w**5 * np.exp(-B / w**4)
+    return np.where(w > 0, S, 0.0)
+
+
+def pierson_moskowitz(omega: np.ndarray, Hs: float, Tp: float) -> np.ndarray:
+    """Two-parameter Pierson-Moskowitz spectrum with significant height Hs (m), peak period Tp (s)."""
+    w = np.asarray(omega, float)
+    wp = 2 * math.pi / Tp
+    with np.errstate(divide="ignore", over="ignore", invalid="ignore"):
+        S = 5.0 / 16.0 * Hs * Hs * wp**4 / w**5 * np.exp(-1.25 * (wp / w) ** 4)
+    return np.where(w > 0, S, 0.0)
+
+
+def jonswap(omega: np.ndarray, Hs: float, Tp: float, gamma: float = 3.3) -> np.ndarray:
+    """JONSWAP spectrum (DNV normalisation); gamma = 1 is the two-parameter Pierson-Moskowitz."""
+    w = np.asarray(omega, float)
+    wp = 2 * math.pi / Tp
+    sigma = np.where(w <= wp, 0.07, 0.09)
+    r = np.exp(-((w - wp) ** 2) / (2 * sigma**2 * wp**2))
+    return (1 - 0.287 * math.log(gamma)) * pierson_moskowitz(w, Hs, Tp) * gamma**r
+
+
+def ittc_peak_period(Hs: float, g: float = G) -> float:
+    """Peak period (s) of the ITTC one-parameter spectrum: wp = (4 B / 5)^(1/4), B = 3.11 / Hs^2."""
+    return 2 * math.pi / (4 * 3.11 / (5 * Hs * Hs)) ** 0.25
+
+
+@dataclass(frozen=True)
+class WaveComponents:
+    """A discretised sea: component i has amplitude a (m), frequency omega (rad/s), wave number
+    k (rad/m), encounter frequency omega_e (rad/s) and random phase eps (rad)."""
+
+    a: np.ndarray
+    omega: np.ndarray
+    k: np.ndarray
+    omega_e: np.ndarray
+    eps: np.ndarray
+    chi: float
+    d_omega: float
+
+    def m0(self) -> float:
+        """Zeroth moment of the discretised spectrum, sum S(omega_i) d_omega = sum a_i^2 / 2 (m^2)."""
+        return float(np.sum(self.a**2) / 2)
+
+    def elevation(self, t: np.ndarray, x: float = 0.0, y: float = 0.0) -> np.ndarray:
+        """Surface elevation zeta(t) (m, positive up) at body-frame point (x, y), eq. 14."""
+        t = np.atleast_1d(np.asarray(t, float))
+        psi = self.k * (x * math.cos(self.chi) + y * math.sin(self.chi))
+        return np.cos(np.outer(t, self.omega_e) + self.eps + psi) @ self.a
+
+    def vertical_orbital_velocity_terms(self, x: float, depth: float) -> tuple[np.ndarray, np.ndarray]:
+        """w_orb(t) = sum A_i cos(omega_e,i t + phi_i) at body-frame x and depth (m below the mean
+        surface), body z down: w_orb = -sum a_i omega_i e^(-k_i d) sin(omega_e t + eps + k x cos chi)."""
+        A = self.a * self.omega * np.exp(-self.k * depth)
+        phi = self.eps + self.k * x * math.cos(self.chi) + math.pi / 2  # -sin(u) = cos(u + pi/2)
+        return A, phi
+
+
+def discretise(spectrum: str, Hs: float, *, Tp: float | None = None, gamma: float = 3.3,
+               omega_lo: float = 0.1, omega_hi: float = 1.5, d_omega: float = 0.04, speed: float = 0.0,
+               chi: float = 0.0, seed: int = 0, g: float = G) -> WaveComponents:
+    """Components of a spectrum on midpoints of [omega_lo, omega_hi] with step d_omega."""
+    n = int(round((omega_hi - omega_lo) / d_omega))
+    if n < 1 or abs(n * d_omega - (omega_hi - omega_lo)) > 1e-9 * max(1.0, omega_hi):
+        raise ValueError("the band must hold a whole number of d_omega steps")
+    w = omega_lo + (np.arange(1, n + 1) - 0.5) * d_omega
+    if spectrum == "pm_ittc":
+        S = pierson_moskowitz_ittc(w, Hs, g)
+    elif spectrum == "pm":
+        S = pierson_moskowitz(w, Hs, Tp if Tp is not None else ittc_peak_period(Hs, g))
+    elif spectrum == "jonswap":
+        S = jonswap(w, Hs, Tp if Tp is not None else ittc_peak_period(Hs, g), gamma)
+    else:
+        raise ValueError(f"unknown spectrum {spectrum!r}")
+    a = np.sqrt(2 * S * d_omega)
+    k = w * w / g
+    eps = np.random.default_rng(seed).uniform(0.0, 2 * math.pi, n)
+    we = k * speed * math.cos(chi) - w
+    return WaveComponents(a=a, omega=w, k=k, omega_e=we, eps=eps, chi=chi, d_omega=d_omega)
+
+
+def liu2019_foil_map(comp: WaveComponents, *, x_a: float, x_b: float, depth_a: float, depth_b: float,
+                     a1: float, b4: float, D: np.ndarray) -> list[tuple[int, float, float, float]]:
+    """Generalised hydrofoil disturbance d = D W as cosine terms (channel, amplitude, omega, phase).
+
+    Spec section 4 (assumed map): w_bar = w_b + x_b q_bar, q_bar = (w_a - w_b) / (x_b - x_a),
+    Z'_S = -a1 w_bar, M'_S = -b4 q_bar, W = [Z'_S, M'_S], d = D W (m/s^2, rad/s^2). Component by
+    component the two foil contributions are phasors at the same encounter frequency, summed here.
+    """
+    Aa, pa = comp.vertical_orbital_velocity_terms(x_a, depth_a)
+    Ab, pb = comp.vertical_orbital_velocity_terms(x_b, depth_b)
+    za = Aa * np.exp(1j * pa)  # phasors of w_orb at the aft (a) and bow (b) foils
+    zb = Ab * np.exp(1j * pb)
+    q = (za - zb) / (x_b - x_a)
+    wbar = zb + x_b * q
+    Zs = -a1 * wbar
+    Ms = -b4 * q
+    out = []
+    for ch in range(2):
+        ph = D[ch, 0] * Zs + D[ch, 1] * Ms
+        for i in range(len(comp.a)):
+            amp = abs(ph[i])
+            if amp > 0:
+                out.append((ch, float(amp), float(comp.omega_e[i]), float(np.angle(ph[i]))))
+    return out
