@@ -22,6 +22,10 @@ error_norm     Euclidean norm sqrt(sum_i sum_k e_ik^2) over the metric channels,
                (Tugal et al. 2022, Table II), channel "all".
 control_energy integral of tau_applied^2 dt per input channel.
 chattering     total variation of tau_cmd per second, sum_k |tau_k - tau_{k-1}| / T, per input.
+max_abs_input  peak |tau_applied| per input channel (e.g. the peak flap deflection).
+
+With ``metrics.angle_unit = "deg"`` angle-valued quantities (errors of angle DOFs, inputs in rad)
+are reported in degrees; inside the package everything stays in radians.
 """
 
 from __future__ import annotations
@@ -75,6 +79,7 @@ def compute_metrics(res: Result, controller: str | None = None) -> list[dict[str
     win = mspec.get("steady_state_window") or [t[0] + 0.5 * T, t[-1]]
     wmask = (t >= win[0]) & (t <= win[1])
     is_step = sc.get("reference", {}).get("kind") in ("step", "constant")
+    deg = mspec.get("angle_unit", "rad") == "deg"
     recs: list[dict[str, Any]] = []
 
     def add(metric: str, channel: str, value: float | None, unit: str) -> None:
@@ -89,6 +94,9 @@ def compute_metrics(res: Result, controller: str | None = None) -> list[dict[str
         unit = res.dof_units[i]
         ei = e[:, i]
         sq_total += float(np.sum(ei * ei))
+        if deg and unit == "rad":
+            ei = np.degrees(ei)
+            unit = "deg"
         if is_step:
             add("overshoot", ch, overshoot(res.eta[:, i], float(res.eta_ref[-1, i])), "%")
         add("mae", ch, float(np.mean(np.abs(ei))), unit)
@@ -108,10 +116,13 @@ def compute_metrics(res: Result, controller: str | None = None) -> list[dict[str
     for j, ch in enumerate(res.inputs):
         unit = res.input_units[j]
         u = res.tau_applied[:, j]
-        add("control_energy", ch, float(np.sum(u * u) * dt_log), f"({unit})^2*s")
         uc = res.tau_cmd[:, j]
+        if deg and unit == "rad":
+            u, uc, unit = np.degrees(u), np.degrees(uc), "deg"
+        add("control_energy", ch, float(np.sum(u * u) * dt_log), f"({unit})^2*s")
         tv = float(np.sum(np.abs(np.diff(uc)))) / T if T > 0 else 0.0
         add("chattering", ch, tv, f"{unit}/s")
+        add("max_abs_input", ch, float(np.max(np.abs(u))), unit)
     return recs
 
 

@@ -174,10 +174,34 @@ class DistTable(_Strict):
     file: str | None = None
 
 
+class WaveSpec(_Strict):
+    """Irregular sea (see :mod:`marinesmc.waves`) mapped to a disturbance by ``map``.
+
+    ``chi_deg``: encounter angle between the forward speed and the wave direction (degrees, an edge
+    unit); ``speed``: forward speed (m/s; default: the vehicle's U_e); ``seed``: random phases
+    (default: the scenario seed). ``liu2019_foil``: the foil angle-of-attack map of the Liu spec
+    section 4 for the hydrofoil, foils at body x = foil_x (aft, bow) and depths foil_depth (m)."""
+
+    spectrum: Literal["pm_ittc", "pm", "jonswap"] = "pm_ittc"
+    Hs: PosFloat
+    Tp: PosFloat | None = None
+    gamma: Annotated[float, Field(ge=1)] = 3.3
+    omega_lo: PosFloat = 0.1
+    omega_hi: PosFloat = 1.5
+    d_omega: PosFloat = 0.04
+    chi_deg: float = 45.0
+    speed: float | None = None
+    seed: NonNegInt | None = None
+    map: Literal["liu2019_foil"] = "liu2019_foil"
+    foil_x: list[float] = [-8.93, 8.93]
+    foil_depth: list[PosFloat] = [2.0, 2.0]
+
+
 class DisturbanceSpec(_Strict):
     frame: Literal["body", "earth"] = "body"
     channels: dict[str, DistChannel] = {}
     table: DistTable | None = None
+    waves: WaveSpec | None = None
 
 
 # ------------------------------------------------------------------------------ control
@@ -319,6 +343,8 @@ class MetricSpec(_Strict):
     settling_band: PosFloat = 0.02
     settling_tolerance: PosFloat = 0.05
     channels: list[str] | None = None
+    #: report angle errors and angle-valued inputs in degrees (an edge conversion; default rad)
+    angle_unit: Literal["rad", "deg"] = "rad"
 
 
 class Scenario(_Strict):

@@ -188,6 +188,8 @@ def build_disturbance(sc: Scenario, veh: Vehicle) -> CompiledDisturbance:
     spec = sc.disturbance
     dist = CompiledDisturbance(len(names), FRAME_EARTH if spec.frame == "earth" else FRAME_BODY)
     _add_channels(dist, spec.channels, names, "disturbance.channels")
+    if spec.waves is not None:
+        _add_waves(dist, sc, veh)
     if spec.table is not None:
         tab = spec.table
         y = np.zeros((len(tab.t), len(names)))
@@ -197,6 +199,32 @@ def build_disturbance(sc: Scenario, veh: Vehicle) -> CompiledDisturbance:
             y[:, names.index(ch)] = v
         dist.table(np.asarray(tab.t, float), y)
     return dist
+
+
+def _add_waves(dist: CompiledDisturbance, sc: Scenario, veh: Vehicle) -> None:
+    """Expand the irregular sea into cosine terms of the disturbance (time-only, frame of nu)."""
+    from . import waves as W
+
+    w = sc.disturbance.waves
+    if w.map == "liu2019_foil":
+        if veh.model != "hydrofoil_liu2019":
+            raise ScenarioError("disturbance.waves.map",
+                                f"liu2019_foil needs vehicle hydrofoil_liu2019, not {veh.model}")
+        if len(w.foil_x) != 2 or len(w.foil_depth) != 2 or w.foil_x[0] == w.foil_x[1]:
+            raise ScenarioError("disturbance.waves.foil_x", "needs two distinct foil positions (aft, bow)")
+    speed = w.speed if w.speed is not None else veh.params.get("U_e", 0.0)
+    try:
+        comp = W.discretise(w.spectrum, w.Hs, Tp=w.Tp, gamma=w.gamma, omega_lo=w.omega_lo, omega_hi=w.omega_hi,
+                            d_omega=w.d_omega, speed=speed, chi=math.radians(w.chi_deg),
+                            seed=sc.seed if w.seed is None else w.seed)
+    except ValueError as exc:
+        raise ScenarioError("disturbance.waves.d_omega", str(exc)) from None
+    p = veh.pack()
+    D = p[VK.H2_D:VK.H2_D + 4].reshape(2, 2)
+    for ch, amp, om, ph in W.liu2019_foil_map(comp, x_a=w.foil_x[0], x_b=w.foil_x[1], depth_a=w.foil_depth[0],
+                                              depth_b=w.foil_depth[1], a1=veh.params["a1"], b4=veh.params["b4"],
+                                              D=D):
+        dist.cos(ch, amp, om, ph)
 
 
 def build(sc: Scenario) -> Built:
@@ -225,7 +253,7 @@ def build(sc: Scenario) -> Built:
         raise ScenarioError("timing.duration", "too many plant steps (> 2e9)")
 
     ref = build_reference(sc, nominal)
-    dist = build_disturbance(sc, nominal)
+    dist = build_disturbance(sc, plant)  # the true plant's coefficients map waves to forces
 
     eta0 = per_dof(sc.initial.eta, names, "initial.eta")
     nu0 = per_dof(sc.initial.nu, info.vel, "initial.nu")
