@@ -263,6 +263,8 @@ class ComplementarySMCSpec(_Strict):
     eps_sigma: Annotated[float, Field(gt=0)] = 1e-3
     leakage: Annotated[float, Field(ge=0)] = 0.0
     k1: Annotated[float, Field(gt=0)] = 0.2785
+    #: Liu spec A-4: "sigma_plus" (the paper) or "eta_sm" (eta*S_m replaces sigma+ S_m' eta sigma; flagged)
+    x_term: Literal["sigma_plus", "eta_sm"] = "sigma_plus"
 
 
 Controller = Annotated[PIDSpec | NoController | OpenLoopSpec | SMCSpec | ComplementarySMCSpec,

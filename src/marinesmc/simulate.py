@@ -323,7 +323,8 @@ def build(sc: Scenario) -> Built:
             normLamL = c.lam * float(np.max(L))
             normIlamL = 1.0 + c.lam * float(np.max(L))
         cp = np.concatenate([eg, Kg, np.array([variant, c.lam, c.eps, c.beta, c.M_bound, normP, normLamL,
-                                               normIlamL, c.k1, c.eps_sigma, c.leakage])])
+                                               normIlamL, c.k1, c.eps_sigma, c.leakage,
+                                               1.0 if c.x_term == "eta_sm" else 0.0])])
         cs = np.zeros(n + 2)
         cs[n] = c.mu0
         ck = CK.CTRL_COMPLEMENTARY

@@ -28,7 +28,7 @@ Controller kinds
                tau = n + M J^-1 (v - J_dot nu), u = B_u^-1 tau. d_hat is the observer's estimate
                mapped to eta-acceleration (J M^-1 d_hat).
                Parameters ``[eta_g, K](n) + [variant, lam, eps, beta, M, normP, normLamL, normIlamL, k1,
-               eps_sigma, leak]``; state ``[int_e(n), mu_hat, init]``; internals sigma (n), mu_hat.
+               eps_sigma, leak, eta_sm]``; state ``[int_e(n), mu_hat, init]``; internals sigma (n), mu_hat.
 ``CTRL_PID``  : earth-frame PID with anti-windup, mapped to the body by J^T and to the plant
                input by B_u^-1. Parameter layout (n = number of DOF):
                ``[kp(n), ki(n), kd(n), i_max(n)]``; state: the error integral (n).
@@ -235,6 +235,7 @@ def complementary_step(
     lam, eps, beta, Mb = cp[o + 1], cp[o + 2], cp[o + 3], cp[o + 4]
     normP, normLamL, normIlamL, k1 = cp[o + 5], cp[o + 6], cp[o + 7], cp[o + 8]
     eps_sigma, leak = cp[o + 9], cp[o + 10]
+    eta_sm = cp[o + 11] != 0.0  # A-4 flagged variant: eta*S_m in place of sigma+ (S_m' eta sigma)
     mu_hat = cs[n]
     # disturbance estimate as an eta-acceleration: J M^-1 d_hat  (w2)
     mass_inv_mul(kind, pn, dhat, w1)
@@ -263,8 +264,10 @@ def complementary_step(
         sig_i = Sm + Sh
         internals[i] = sig_i
         ss += sig_i * sig_i
-        X += Sm * g * sig_i + 2.0 * lam_s * Sh * g * w2[i]
+        X += (0.0 if eta_sm else Sm * g * sig_i) + 2.0 * lam_s * Sh * g * w2[i]
         w1[i] = 2.0 * g * ed + g * g * e
+        if eta_sm:
+            w1[i] += g * Sm
         u[i] = e  # u is free scratch until the end: keep e for the integral and pass 2
     norm_s = np.sqrt(ss)
     # pass 2: desired eta-acceleration v (into w1)
