@@ -96,7 +96,8 @@ def test_eta_sm_variant_a4_changes_the_law_but_not_the_ordering(chi45):
     """A-4's flagged variant (eta S_m instead of sigma+ S_m' eta sigma) removes the cross-channel
     coupling: pitch error drops (0.025 -> 0.018 deg measured) but stays above CSMC-NDOB's."""
     base = _m(chi45["macsmc-ndob-nominal"])
-    r = marinesmc.simulate(marinesmc.load_scenario("liu2019-chi45.macsmc-ndob-nominal", {"controller.x_term": "eta_sm"}))
+    sc = marinesmc.load_scenario("liu2019-chi45.macsmc-ndob-nominal", {"controller.x_term": "eta_sm"})
+    r = marinesmc.simulate(sc)
     alt = _m(r)
     assert alt[("ss_rmse", "theta")]["value"] < 0.9 * base[("ss_rmse", "theta")]["value"]
     assert alt[("ss_rmse", "theta")]["value"] > _m(chi45["csmc-ndob-nominal"])[("ss_rmse", "theta")]["value"]
