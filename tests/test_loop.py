@@ -134,3 +134,18 @@ def test_singular_attitude_stops_the_run():
                   "params": {"zB": 0.0, "M_q": 0.0, "M_qq": 0.0}}, timing={"duration": 5.0})
     with pytest.raises(NumericalError, match="singularity"):
         marinesmc.simulate(sc)
+
+
+def test_rate_limit_is_exact_and_per_channel():
+    sc = scenario("bluerov2_heavy", timing={"duration": 1.0, "plant_rate_hz": 1000, "control_rate_hz": 50},
+                  controller={"kind": "open_loop", "channels": {"X": {"offset": 10.0, "t_on": 0.2},
+                                                                "Z": {"offset": -4.0, "t_on": 0.2}}},
+                  actuators={"rate_limit": {"X": 20.0}})
+    r = marinesmc.simulate(sc)
+    # X ramps at exactly 20 N/s from t = 0.2 s (logged at the control instants, 1 ms plant steps)
+    t = r.t
+    expect = np.clip(20.0 * (t - 0.2), 0.0, 10.0)
+    np.testing.assert_allclose(r.tau_applied[:, 0], expect, atol=1e-9)
+    # an unlimited channel steps at once
+    assert r.tau_applied[np.argmax(t >= 0.2), 2] == -4.0
+    assert np.max(np.abs(np.diff(r.tau_applied[:, 0]))) <= 20.0 * 0.02 + 1e-9

@@ -5,8 +5,8 @@ A digital controller meets a continuous plant: at every control instant t_k = k*
 1. logs the true state (every ``log_every``-th instant),
 2. measures eta, nu (plus seeded noise), passes them through per-signal delay lines,
 3. evaluates the reference, asks the observer for its estimate, runs the controller,
-4. saturates the input per channel, passes it through the actuation delay line and the
-   optional first-order actuator lag (exact exponential update per plant step),
+4. saturates the input per channel, passes it through the actuation delay line, the optional
+   first-order actuator lag (exact exponential update per plant step) and rate limit,
 5. updates the observer with the input that was sent,
 6. integrates the plant with fixed-step RK4 over ``n_sub`` plant steps (dt = Tc/n_sub) with the
    input held (zero-order hold); the disturbance is evaluated at every RK4 stage.
@@ -101,6 +101,7 @@ def run_loop(
     ang: np.ndarray,
     buf_eta: np.ndarray, buf_nu: np.ndarray, noise_eta: np.ndarray, noise_nu: np.ndarray,
     u_lo: np.ndarray, u_hi: np.ndarray, buf_u: np.ndarray, lag_a: float, u_lag: np.ndarray,
+    du_max: np.ndarray, u_rl: np.ndarray,
     ck: int, cp: np.ndarray, cs: np.ndarray,
     ok: int, op: np.ndarray, os: np.ndarray,
     log_every: int, log: np.ndarray, n_int: int, log_meas: bool, log_dhat: bool,
@@ -128,6 +129,10 @@ def run_loop(
     d = np.zeros(n)
     dstage = np.zeros((2 * n_sub + 1, n))
     has_dist = d_terms.shape[0] > 0 or d_tab_t.shape[0] > 1
+    has_rate = False
+    for i in range(n_u):
+        if du_max[i] < 1e300:
+            has_rate = True
     r = np.zeros(n)
     rd = np.zeros(n)
     rdd = np.zeros(n)
@@ -208,9 +213,12 @@ def run_loop(
             buf_u[wu, i] = u_sat[i]
         for i in range(n_u):
             u_app[i] = buf_u[ru, i]
-            if lag_a > 0.0:  # first-order actuator lag: the plant sees the lag state
+            if lag_a > 0.0 or has_rate:  # lag and/or rate limit: the plant sees the actuator state
                 u_tgt[i] = u_app[i]
-                u_app[i] = u_lag[i]
+                if has_rate and du_max[i] < 1e300:
+                    u_app[i] = u_rl[i]
+                elif lag_a > 0.0:
+                    u_app[i] = u_lag[i]
         observer_update(ok, op, os, kind, p_nom, Tc, eta_m, nu_m, u_sat, dhat, nm, w4, w5)
         if has_dist:
             _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage)
@@ -251,10 +259,21 @@ def run_loop(
         # ---- plant: n_sub RK4 steps with the input held
         for sub in range(n_sub):
             ts = t + sub * dt
-            if lag_a > 0.0:
+            if lag_a > 0.0 or has_rate:
                 for i in range(n_u):
-                    u_lag[i] = u_tgt[i] + (u_lag[i] - u_tgt[i]) * lag_a
-                    u_app[i] = u_lag[i]
+                    v = u_tgt[i]
+                    if lag_a > 0.0:
+                        u_lag[i] = v + (u_lag[i] - v) * lag_a
+                        v = u_lag[i]
+                    if du_max[i] < 1e300:  # move at most du_max = rate * dt per plant step
+                        dv = v - u_rl[i]
+                        if dv > du_max[i]:
+                            dv = du_max[i]
+                        elif dv < -du_max[i]:
+                            dv = -du_max[i]
+                        u_rl[i] += dv
+                        v = u_rl[i]
+                    u_app[i] = v
             _to_body(kind, x, n, d_frame, dstage, 2 * sub, J, d)
             plant_deriv(kind, p_plant, x, u_app, d, k1, J, w1, w2, se, sn)
             for i in range(nx):

@@ -321,14 +321,17 @@ class SensorSpec(_Strict):
 
 
 class ActuatorSpec(_Strict):
-    """Per-channel input saturation (units of the plant input), actuation delay (samples) and
-    an optional first-order actuator lag with time constant ``time_constant`` (s, 0 = none)."""
+    """Per-channel input saturation (units of the plant input), actuation delay (samples), an
+    optional first-order actuator lag with time constant ``time_constant`` (s, 0 = none) and an
+    optional rate limit per channel (units/s)."""
 
     limit: dict[str, PosFloat] | list[PosFloat] = {}
     lower: dict[str, float] = {}
     upper: dict[str, float] = {}
     delay: NonNegInt = 0
     time_constant: Annotated[float, Field(ge=0)] = 0.0
+    #: maximum rate of the applied input per channel (units/s), applied per plant step; none by default
+    rate_limit: dict[str, PosFloat] = {}
 
 
 class OutputSpec(_Strict):

@@ -76,6 +76,7 @@ class Built:
     delay_nu: int
     delay_u: int
     lag_a: float
+    rate: np.ndarray
     noise_eta: np.ndarray
     noise_nu: np.ndarray
     extra: dict[str, Any] = field(default_factory=dict)
@@ -367,6 +368,11 @@ def build(sc: Scenario) -> Built:
             arr[inputs.index(k)] = val
     if np.any(u_lo >= u_hi):
         raise ScenarioError("actuators", "every lower limit must be below its upper limit")
+    rate = np.full(len(inputs), np.inf)
+    for k, val in a.rate_limit.items():
+        if k not in inputs:
+            raise ScenarioError(f"actuators.rate_limit.{k}", f"unknown input channel; allowed: {', '.join(inputs)}")
+        rate[inputs.index(k)] = val
 
     # sensors
     ns = sc.sensors.noise
@@ -390,6 +396,7 @@ def build(sc: Scenario) -> Built:
         u_lo=u_lo, u_hi=u_hi,
         delay_eta=sc.sensors.delay.eta, delay_nu=sc.sensors.delay.nu, delay_u=a.delay,
         lag_a=math.exp(-dt / a.time_constant) if a.time_constant > 0 else 0.0,
+        rate=rate,
         noise_eta=noise_eta, noise_nu=noise_nu,
     )
 
@@ -420,6 +427,7 @@ def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> 
     buf_nu = np.zeros((b.delay_nu + 1, n))
     buf_u = np.zeros((b.delay_u + 1, n_u))
     u_lag = np.zeros(n_u)
+    u_rl = np.zeros(n_u)
     ref_args = b.reference.arrays()
     d_frame, d_terms, d_tab_t, d_tab_y = b.disturbance.arrays()
     ang = np.asarray(nom.info.angles, dtype=np.int64)
@@ -437,7 +445,7 @@ def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> 
             *ref_args,
             d_frame, d_terms, d_tab_t, d_tab_y,
             ang, buf_eta, buf_nu, b.noise_eta, b.noise_nu,
-            b.u_lo, b.u_hi, buf_u, b.lag_a, u_lag,
+            b.u_lo, b.u_hi, buf_u, b.lag_a, u_lag, b.rate * b.dt, u_rl,
             b.ctrl_kind, b.ctrl_params, cs,
             b.obs_kind, b.obs_params, os_,
             log_every, log, n_int, log_meas, log_dhat, sc.timing.max_abs_state,
