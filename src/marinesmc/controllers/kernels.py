@@ -183,6 +183,19 @@ def pid_step(
         internals[i] = cs[i]
 
 
+@njit(cache=True, inline="always")
+def _tracking(i: int, eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, ang: np.ndarray,
+              J: np.ndarray) -> tuple[float, float]:
+    """(eta_i - r_i, (J nu)_i - rd_i): actual minus desired pose (angles wrapped) and its rate."""
+    e = eta[i] - r[i]
+    if ang[i] != 0:
+        e = wrap_pi(e)
+    etadot = 0.0
+    for j in range(eta.shape[0]):
+        etadot += J[i, j] * nu[j]
+    return e, etadot - rd[i]
+
+
 @njit(cache=True)
 def smc_step(
     kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray,
@@ -197,13 +210,8 @@ def smc_step(
     kin_Jdot_nu_J(kind, nu, J, w3)  # w3 = J_dot nu
     first = cs[n] == 0.0
     for i in range(n):
-        e = r[i] - eta[i]
-        if ang[i] != 0:
-            e = wrap_pi(e)
-        etadot = 0.0
-        for j in range(n):
-            etadot += J[i, j] * nu[j]
-        ed = rd[i] - etadot
+        e, ed = _tracking(i, eta, nu, r, rd, ang, J)
+        e, ed = -e, -ed  # Zhou's convention: desired minus actual
         gam, k = cp[i], cp[n + i]
         s = gam * e + ed
         if first:
@@ -251,13 +259,7 @@ def complementary_step(
     X = 0.0
     # pass 1: errors, surfaces, sigma; w1 <- 2 eta e_dot + eta^2 e (per DOF)
     for i in range(n):
-        e = eta[i] - r[i]
-        if ang[i] != 0:
-            e = wrap_pi(e)
-        etadot = 0.0
-        for j in range(n):
-            etadot += J[i, j] * nu[j]
-        ed = etadot - rd[i]
+        e, ed = _tracking(i, eta, nu, r, rd, ang, J)
         g = cp[i]
         Sm = ed + 2.0 * g * e + g * g * cs[i] + lam_s * w2[i]
         Sh = ed - g * g * cs[i] + lam_s * w2[i]

@@ -43,6 +43,19 @@ def paper_module(name: str):
     return importlib.import_module(f"{__name__}.{name}")
 
 
+def validate_preset(model: type, preset: dict[str, Any]):
+    """Validate a preset table with its pydantic model; errors name the field as preset.<field>."""
+    from pydantic import ValidationError
+
+    try:
+        return model.model_validate(preset)
+    except ValidationError as exc:
+        err = exc.errors()[0]
+        loc = ".".join(str(x) for x in err["loc"])
+        msg = "unknown option" if err["type"] == "extra_forbidden" else err["msg"]
+        raise ScenarioError(f"preset.{loc}", msg) from None
+
+
 def deep_merge(base: dict[str, Any], over: dict[str, Any]) -> dict[str, Any]:
     """``over`` merged into ``base`` recursively (tables merge, everything else replaces)."""
     out = dict(base)

@@ -14,9 +14,7 @@ import math
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
-
-from ..errors import ScenarioError
+from pydantic import BaseModel, ConfigDict, Field
 
 L_SETS = {"L1": (18.0, 9.0), "L2": (2.0, 3.0), "L3": (30.0, 20.0)}
 GAIN_SETS = {"Gain1": (0.4, 5.2), "Gain2": (0.4, 2.4), "Gain3": (1.5, 5.8)}
@@ -91,13 +89,9 @@ def paper_values(p: LiuPreset) -> dict[str, float]:
 
 
 def expand(preset: dict[str, Any]) -> dict[str, Any]:
-    try:
-        p = LiuPreset.model_validate(preset)
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = ".".join(str(x) for x in err["loc"])
-        msg = "unknown option" if err["type"] == "extra_forbidden" else err["msg"]
-        raise ScenarioError(f"preset.{loc}", msg) from None
+    from . import validate_preset
+
+    p = validate_preset(LiuPreset, preset)
     label = LABELS[p.controller]
     ctrl = {"kind": "complementary_smc", "variant": _VARIANT[p.controller], "eta": list(GAIN_SETS[p.controller_gains]),
             "K": [p.K, p.K], "lam": p.lam, "eps": p.eps, "beta": p.beta, "M_bound": p.M_bound, "mu0": p.mu0,

@@ -13,9 +13,7 @@ from __future__ import annotations
 import math
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
-
-from ..errors import ScenarioError
+from pydantic import BaseModel, ConfigDict, Field
 
 DOF = ("x", "y", "z", "phi", "theta", "psi")
 
@@ -163,13 +161,9 @@ def paper_values(p: ZhouPreset) -> dict[str, float]:
 
 
 def expand(preset: dict[str, Any]) -> dict[str, Any]:
-    try:
-        p = ZhouPreset.model_validate(preset)
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        loc = ".".join(str(x) for x in err["loc"])
-        msg = "unknown option" if err["type"] == "extra_forbidden" else err["msg"]
-        raise ScenarioError(f"preset.{loc}", msg) from None
+    from . import validate_preset
+
+    p = validate_preset(ZhouPreset, preset)
     duration = {1: 20.0, 2: 100.0, 3: p.case3_duration}[p.case]
     ctrl, obs = controller(p)
     label = LABELS[p.controller]

@@ -267,36 +267,50 @@ def _dot6(p: np.ndarray, off: int, x: np.ndarray) -> float:
 
 
 @njit(cache=True, inline="always")
-def n_terms(kind: int, p: np.ndarray, eta: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
-    """out = n(eta, nu) = C(nu) nu + D(nu) nu + g(eta) (hydrofoil: -(f1 + f2))."""
-    if kind == RIGID6:
+def _rigid6_n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray) -> None:
+    """C(nu) nu + D(nu) nu + g(eta) of a RIGID6 vehicle, g from s(theta), c(theta)s(phi), c(theta)c(phi)."""
+    if p[R6_DIAG] != 0.0:
+        a0 = p[R6_MC] * nu[0]
+        a1 = p[R6_MC + 7] * nu[1]
+        a2 = p[R6_MC + 14] * nu[2]
+        a3 = p[R6_MC + 21] * nu[3]
+        a4 = p[R6_MC + 28] * nu[4]
+        a5 = p[R6_MC + 35] * nu[5]
+    else:
         a0 = _dot6(p, R6_MC, nu)
         a1 = _dot6(p, R6_MC + 6, nu)
         a2 = _dot6(p, R6_MC + 12, nu)
         a3 = _dot6(p, R6_MC + 18, nu)
         a4 = _dot6(p, R6_MC + 24, nu)
         a5 = _dot6(p, R6_MC + 30, nu)
-        # C nu = [w x a1 ; v x a1 + w x a2] with v = nu[0:3], w = nu[3:6]
-        v0, v1, v2, w0, w1, w2 = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
-        out[0] = w1 * a2 - w2 * a1
-        out[1] = w2 * a0 - w0 * a2
-        out[2] = w0 * a1 - w1 * a0
-        out[3] = v1 * a2 - v2 * a1 + w1 * a5 - w2 * a4
-        out[4] = v2 * a0 - v0 * a2 + w2 * a3 - w0 * a5
-        out[5] = v0 * a1 - v1 * a0 + w0 * a4 - w1 * a3
-        for i in range(6):
-            out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * nu[i]
-        W, B = p[R6_W], p[R6_B]
-        xg, yg, zg = p[R6_RG], p[R6_RG + 1], p[R6_RG + 2]
-        xb, yb, zb = p[R6_RB], p[R6_RB + 1], p[R6_RB + 2]
+    # C nu = [w x a1 ; v x a1 + w x a2] with v = nu[0:3], w = nu[3:6]
+    v0, v1, v2, w0, w1, w2 = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+    out[0] = w1 * a2 - w2 * a1
+    out[1] = w2 * a0 - w0 * a2
+    out[2] = w0 * a1 - w1 * a0
+    out[3] = v1 * a2 - v2 * a1 + w1 * a5 - w2 * a4
+    out[4] = v2 * a0 - v0 * a2 + w2 * a3 - w0 * a5
+    out[5] = v0 * a1 - v1 * a0 + w0 * a4 - w1 * a3
+    for i in range(6):
+        out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * nu[i]
+    W, B = p[R6_W], p[R6_B]
+    xg, yg, zg = p[R6_RG], p[R6_RG + 1], p[R6_RG + 2]
+    xb, yb, zb = p[R6_RB], p[R6_RB + 1], p[R6_RB + 2]
+    out[0] += (W - B) * sth
+    out[1] += -(W - B) * cs
+    out[2] += -(W - B) * cc
+    out[3] += -(yg * W - yb * B) * cc + (zg * W - zb * B) * cs
+    out[4] += (zg * W - zb * B) * sth + (xg * W - xb * B) * cc
+    out[5] += -(xg * W - xb * B) * cs - (yg * W - yb * B) * sth
+
+
+@njit(cache=True, inline="always")
+def n_terms(kind: int, p: np.ndarray, eta: np.ndarray, nu: np.ndarray, out: np.ndarray) -> None:
+    """out = n(eta, nu) = C(nu) nu + D(nu) nu + g(eta) (hydrofoil: -(f1 + f2))."""
+    if kind == RIGID6:
         cphi, sphi = math.cos(eta[3]), math.sin(eta[3])
         cth, sth = math.cos(eta[4]), math.sin(eta[4])
-        out[0] += (W - B) * sth
-        out[1] += -(W - B) * cth * sphi
-        out[2] += -(W - B) * cth * cphi
-        out[3] += -(yg * W - yb * B) * cth * cphi + (zg * W - zb * B) * cth * sphi
-        out[4] += (zg * W - zb * B) * sth + (xg * W - xb * B) * cth * cphi
-        out[5] += -(xg * W - xb * B) * cth * sphi - (yg * W - yb * B) * sth
+        _rigid6_n(p, nu, sth, cth * sphi, cth * cphi, out)
     elif kind == SURFACE3:
         u, v, r = nu[0], nu[1], nu[2]
         m11 = p[S3_M + 0]
@@ -336,41 +350,7 @@ def n_terms_J(kind: int, p: np.ndarray, eta: np.ndarray, nu: np.ndarray, J: np.n
     if kind != RIGID6:
         n_terms(kind, p, eta, nu, out)
         return
-    if p[R6_DIAG] != 0.0:
-        a0 = p[R6_MC] * nu[0]
-        a1 = p[R6_MC + 7] * nu[1]
-        a2 = p[R6_MC + 14] * nu[2]
-        a3 = p[R6_MC + 21] * nu[3]
-        a4 = p[R6_MC + 28] * nu[4]
-        a5 = p[R6_MC + 35] * nu[5]
-    else:
-        a0 = _dot6(p, R6_MC, nu)
-        a1 = _dot6(p, R6_MC + 6, nu)
-        a2 = _dot6(p, R6_MC + 12, nu)
-        a3 = _dot6(p, R6_MC + 18, nu)
-        a4 = _dot6(p, R6_MC + 24, nu)
-        a5 = _dot6(p, R6_MC + 30, nu)
-    v0, v1, v2, w0, w1, w2 = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
-    out[0] = w1 * a2 - w2 * a1
-    out[1] = w2 * a0 - w0 * a2
-    out[2] = w0 * a1 - w1 * a0
-    out[3] = v1 * a2 - v2 * a1 + w1 * a5 - w2 * a4
-    out[4] = v2 * a0 - v0 * a2 + w2 * a3 - w0 * a5
-    out[5] = v0 * a1 - v1 * a0 + w0 * a4 - w1 * a3
-    for i in range(6):
-        out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * nu[i]
-    W, B = p[R6_W], p[R6_B]
-    xg, yg, zg = p[R6_RG], p[R6_RG + 1], p[R6_RG + 2]
-    xb, yb, zb = p[R6_RB], p[R6_RB + 1], p[R6_RB + 2]
-    sth = -J[2, 0]
-    cs = J[2, 1]  # c(theta) s(phi)
-    cc = J[2, 2]  # c(theta) c(phi)
-    out[0] += (W - B) * sth
-    out[1] += -(W - B) * cs
-    out[2] += -(W - B) * cc
-    out[3] += -(yg * W - yb * B) * cc + (zg * W - zb * B) * cs
-    out[4] += (zg * W - zb * B) * sth + (xg * W - xb * B) * cc
-    out[5] += -(xg * W - xb * B) * cs - (yg * W - yb * B) * sth
+    _rigid6_n(p, nu, -J[2, 0], J[2, 1], J[2, 2], out)
 
 
 @njit(cache=True, inline="always")
