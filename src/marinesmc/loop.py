@@ -30,6 +30,7 @@ from numba import njit
 from .controllers.kernels import controller_step, observer_output, observer_update
 from .disturbance import FRAME_EARTH, dist_eval
 from .reference import ref_eval
+from .thrusters import thrusters_apply
 from .vehicles.kernels import attitude_ok, kin_J, n_terms_J, plant_deriv
 
 OK = 0
@@ -46,7 +47,7 @@ FAIL_REASONS = {
 }
 
 
-def log_layout(n: int, n_u: int, n_int: int, log_meas: bool = True, log_dhat: bool = True
+def log_layout(n: int, n_u: int, n_int: int, log_meas: bool = True, log_dhat: bool = True, n_thr: int = 0
                ) -> dict[str, tuple[int, int]]:
     """Column ranges of the log array: name -> (start, stop). Without delay or noise the
     measurement equals the state and is not logged; without an observer neither is the estimate."""
@@ -56,7 +57,7 @@ def log_layout(n: int, n_u: int, n_int: int, log_meas: bool = True, log_dhat: bo
     names += [("tau_cmd", n_u), ("tau_applied", n_u), ("disturbance", n)]
     if log_dhat:
         names += [("disturbance_estimate", n)]
-    names += [("internals", n_int)]
+    names += [("internals", n_int), ("thrusters", n_thr)]
     out = {}
     c = 0
     for name, w in names:
@@ -101,7 +102,7 @@ def run_loop(
     ang: np.ndarray,
     buf_eta: np.ndarray, buf_nu: np.ndarray, noise_eta: np.ndarray, noise_nu: np.ndarray,
     u_lo: np.ndarray, u_hi: np.ndarray, buf_u: np.ndarray, lag_a: float, u_lag: np.ndarray,
-    du_max: np.ndarray, u_rl: np.ndarray,
+    du_max: np.ndarray, u_rl: np.ndarray, tp: np.ndarray,
     ck: int, cp: np.ndarray, cs: np.ndarray,
     ok: int, op: np.ndarray, os: np.ndarray,
     log_every: int, log: np.ndarray, n_int: int, log_meas: bool, log_dhat: bool,
@@ -129,6 +130,9 @@ def run_loop(
     d = np.zeros(n)
     dstage = np.zeros((2 * n_sub + 1, n))
     has_dist = d_terms.shape[0] > 0 or d_tab_t.shape[0] > 1
+    n_thr = int(tp[0]) if tp.shape[0] > 0 else 0
+    u_raw = np.zeros(max(n_thr, 1))
+    w6 = np.zeros(n_u)
     has_rate = False
     for i in range(n_u):
         if du_max[i] < 1e300:
@@ -213,6 +217,11 @@ def run_loop(
             buf_u[wu, i] = u_sat[i]
         for i in range(n_u):
             u_app[i] = buf_u[ru, i]
+        if n_thr > 0:  # thruster chain: allocation, saturation, PWM, dead zones, thrust; T thrust
+            thrusters_apply(tp, u_app, w6, u_raw)
+            for i in range(n_u):
+                u_app[i] = w6[i]
+        for i in range(n_u):
             if lag_a > 0.0 or has_rate:  # lag and/or rate limit: the plant sees the actuator state
                 u_tgt[i] = u_app[i]
                 if has_rate and du_max[i] < 1e300:
@@ -253,6 +262,9 @@ def run_loop(
                 c += n
             for i in range(n_int):
                 log[row, c + i] = internals[i]
+            c += n_int
+            for i in range(n_thr):
+                log[row, c + i] = u_raw[i]
             status[2] = row + 1
         if k >= n_steps:
             break

@@ -320,6 +320,21 @@ class SensorSpec(_Strict):
     noise: SensorNoise = SensorNoise()
 
 
+class ThrusterSpec(_Strict):
+    """Thruster allocation chain (see :mod:`marinesmc.thrusters`): ``layout`` bluerov2_heavy or
+    custom ``positions``/``directions`` (body frame, m); ``f_max`` normalisation thrust (N);
+    ``model`` ideal (dead band + linear) or t200 (von Benzon polynomial); ``deadband_us`` the
+    compensator's dead band, ``plant_deadband_us`` the thrusters' own (a mismatch option)."""
+
+    layout: Literal["bluerov2_heavy", "custom"] = "bluerov2_heavy"
+    positions: list[list[float]] | None = None
+    directions: list[list[float]] | None = None
+    f_max: PosFloat = 40.0
+    model: Literal["ideal", "t200"] = "ideal"
+    deadband_us: list[float] = [1475.0, 1525.0]
+    plant_deadband_us: list[float] = [1475.0, 1525.0]
+
+
 class ActuatorSpec(_Strict):
     """Per-channel input saturation (units of the plant input), actuation delay (samples), an
     optional first-order actuator lag with time constant ``time_constant`` (s, 0 = none) and an
@@ -332,6 +347,7 @@ class ActuatorSpec(_Strict):
     time_constant: Annotated[float, Field(ge=0)] = 0.0
     #: maximum rate of the applied input per channel (units/s), applied per plant step; none by default
     rate_limit: dict[str, PosFloat] = {}
+    thrusters: ThrusterSpec | None = None
 
 
 class OutputSpec(_Strict):

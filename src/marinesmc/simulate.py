@@ -77,6 +77,8 @@ class Built:
     delay_u: int
     lag_a: float
     rate: np.ndarray
+    thruster_params: np.ndarray
+    thruster_names: list[str]
     noise_eta: np.ndarray
     noise_nu: np.ndarray
     extra: dict[str, Any] = field(default_factory=dict)
@@ -228,6 +230,32 @@ def _add_waves(dist: CompiledDisturbance, sc: Scenario, veh: Vehicle) -> None:
         dist.cos(ch, amp, om, ph)
 
 
+def _build_thrusters(spec, veh: Vehicle) -> tuple[np.ndarray, list[str]]:
+    from . import thrusters as TH
+
+    if veh.kind != VK.RIGID6:
+        raise ScenarioError("actuators.thrusters", f"thruster allocation needs a 6-DOF vehicle, not {veh.model}")
+    if spec.layout == "bluerov2_heavy":
+        pos, dirs = TH.BLUEROV2_HEAVY_POSITIONS, TH.BLUEROV2_HEAVY_DIRECTIONS
+    else:
+        if not spec.positions or not spec.directions:
+            raise ScenarioError("actuators.thrusters.positions", "a custom layout needs positions and directions")
+        pos, dirs = spec.positions, spec.directions
+    try:
+        T = TH.allocation_matrix(pos, dirs)
+    except ValueError as exc:
+        raise ScenarioError("actuators.thrusters.positions", str(exc)) from None
+    if np.linalg.matrix_rank(T) < 6:
+        raise ScenarioError("actuators.thrusters", f"allocation matrix has rank {np.linalg.matrix_rank(T)} < 6")
+    for fld in ("deadband_us", "plant_deadband_us"):
+        lo, hi = getattr(spec, fld)
+        if not 1100 < lo <= 1500 <= hi < 1900:
+            raise ScenarioError(f"actuators.thrusters.{fld}", "needs 1100 < low <= 1500 <= high < 1900 (us)")
+    model = TH.MODEL_T200 if spec.model == "t200" else TH.MODEL_IDEAL
+    tp = TH.pack(T, spec.f_max, model, tuple(spec.deadband_us), tuple(spec.plant_deadband_us))
+    return tp, [f"T{i + 1}" for i in range(T.shape[1])]
+
+
 def build(sc: Scenario) -> Built:
     """Resolve a validated scenario into the arrays of the compiled loop."""
     v = sc.vehicle
@@ -368,6 +396,10 @@ def build(sc: Scenario) -> Built:
             arr[inputs.index(k)] = val
     if np.any(u_lo >= u_hi):
         raise ScenarioError("actuators", "every lower limit must be below its upper limit")
+    tp = np.zeros(0)
+    thruster_names: list[str] = []
+    if a.thrusters is not None:
+        tp, thruster_names = _build_thrusters(a.thrusters, nominal)
     rate = np.full(len(inputs), np.inf)
     for k, val in a.rate_limit.items():
         if k not in inputs:
@@ -396,7 +428,7 @@ def build(sc: Scenario) -> Built:
         u_lo=u_lo, u_hi=u_hi,
         delay_eta=sc.sensors.delay.eta, delay_nu=sc.sensors.delay.nu, delay_u=a.delay,
         lag_a=math.exp(-dt / a.time_constant) if a.time_constant > 0 else 0.0,
-        rate=rate,
+        rate=rate, thruster_params=tp, thruster_names=thruster_names,
         noise_eta=noise_eta, noise_nu=noise_nu,
     )
 
@@ -415,7 +447,8 @@ def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> 
     n_rows = b.n_steps // log_every + 1
     log_meas = bool(b.delay_eta or b.delay_nu or b.noise_eta.shape[0] or b.noise_nu.shape[0])
     log_dhat = b.obs_kind != CK.OBS_NONE
-    layout = log_layout(n, n_u, n_int, log_meas, log_dhat)
+    n_thr = len(b.thruster_names)
+    layout = log_layout(n, n_u, n_int, log_meas, log_dhat, n_thr)
     width = max(stop for _, stop in layout.values())
     log = np.zeros((n_rows, width))
     x = b.x0.astype(np.float64).copy()
@@ -445,7 +478,7 @@ def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> 
             *ref_args,
             d_frame, d_terms, d_tab_t, d_tab_y,
             ang, buf_eta, buf_nu, b.noise_eta, b.noise_nu,
-            b.u_lo, b.u_hi, buf_u, b.lag_a, u_lag, b.rate * b.dt, u_rl,
+            b.u_lo, b.u_hi, buf_u, b.lag_a, u_lag, b.rate * b.dt, u_rl, b.thruster_params,
             b.ctrl_kind, b.ctrl_params, cs,
             b.obs_kind, b.obs_params, os_,
             log_every, log, n_int, log_meas, log_dhat, sc.timing.max_abs_state,
@@ -460,9 +493,11 @@ def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> 
     wall = time.perf_counter() - t0
     rows = int(status[2])
     log = log[:rows]
-    arrays = {name: log[:, a:b_] for name, (a, b_) in layout.items() if name != "internals"}
+    arrays = {name: log[:, a:b_] for name, (a, b_) in layout.items() if name not in ("internals", "thrusters")}
     arrays["t"] = arrays["t"][:, 0].copy()
     internals = {nm: log[:, layout["internals"][0] + i].copy() for i, nm in enumerate(b.internal_names)}
+    for i, nm in enumerate(b.thruster_names):  # unclipped normalised command per thruster
+        internals[f"thruster.u.{nm}"] = log[:, layout["thrusters"][0] + i].copy()
     if not log_dhat:
         arrays["disturbance_estimate"] = None
     if not log_meas:  # the controller saw the true state: measurement = state, exactly

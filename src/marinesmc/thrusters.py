@@ -1,0 +1,119 @@
+"""Thrusters: allocation, normalisation, saturation, PWM, inverse dead zone and thruster models.
+
+Chain (Tugal et al. 2022, spec 1 and 3.4), applied to the body wrench tau (N, N*m) each control
+step after the actuation delay:
+
+    f = T^+ tau                        thrust demand per thruster (N), T^+ = T^T (T T^T)^-1
+    u = f / f_max, clipped to [-1, 1]  normalised command (saturation events are logged)
+    v = 1500 + 400 u                   PWM command (us), range 1100-1900
+    pwm = inverse dead zone(v)         b_r + (v - b0)/s_r (v > b0), b_l + (v - b0)/s_l (v < b0)
+    thrust = thruster model(pwm)       ideal: dead band + linear to +-f_max at 1900/1100 us;
+                                       t200: von Benzon polynomial F(V), V = (pwm - 1500)/400
+    tau_delivered = T thrust           what the plant receives (logged as tau_applied)
+
+T = [d_i; r_i x d_i] in R^{6 x m} from thruster positions r_i and unit directions d_i (body
+frame, NED: x forward, y starboard, z down).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit
+
+MODEL_IDEAL = 0
+MODEL_T200 = 1
+
+#: BlueROV2 Heavy (von Benzon et al. 2022 via two public ports; vehicles.md c), body frame, m
+BLUEROV2_HEAVY_POSITIONS = (
+    (0.156, 0.111, 0.085), (0.156, -0.111, 0.085), (-0.156, 0.111, 0.085), (-0.156, -0.111, 0.085),
+    (0.12, 0.218, 0.0), (0.12, -0.218, 0.0), (-0.12, 0.218, 0.0), (-0.12, -0.218, 0.0),
+)
+_S = 1.0 / math.sqrt(2.0)
+BLUEROV2_HEAVY_DIRECTIONS = (
+    (_S, -_S, 0.0), (_S, _S, 0.0), (-_S, -_S, 0.0), (-_S, _S, 0.0),
+    (0.0, 0.0, -1.0), (0.0, 0.0, -1.0), (0.0, 0.0, -1.0), (0.0, 0.0, -1.0),
+)
+
+# packed layout: [m, f_max, model, b0, b_r, b_l, s_r, s_l, p_r, p_l, F_fwd, F_rev, T (6m), T+ (6m)]
+TP_HEAD = 12
+
+
+def allocation_matrix(positions, directions) -> np.ndarray:
+    """T = [d_i; r_i x d_i] (6 x m)."""
+    r = np.asarray(positions, float)
+    d = np.asarray(directions, float)
+    if r.shape != d.shape or r.ndim != 2 or r.shape[1] != 3:
+        raise ValueError("positions and directions must both be m x 3")
+    d = d / np.linalg.norm(d, axis=1, keepdims=True)
+    return np.vstack([d.T, np.cross(r, d).T])
+
+
+def pack(T: np.ndarray, f_max: float, model: int, deadband=(1475.0, 1525.0), plant_deadband=(1475.0, 1525.0),
+         thrust_max=(None, None)) -> np.ndarray:
+    """Parameters of :func:`thrusters_apply`; thrust_max = (forward, reverse) of the ideal model (N)."""
+    m = T.shape[1]
+    Tp = T.T @ np.linalg.inv(T @ T.T)
+    b_l, b_r = deadband
+    p_l, p_r = plant_deadband
+    Ff = f_max if thrust_max[0] is None else thrust_max[0]
+    Fr = f_max if thrust_max[1] is None else thrust_max[1]
+    head = [m, f_max, model, 1500.0, b_r, b_l, 400.0 / (1900.0 - b_r), 400.0 / (b_l - 1100.0), p_r, p_l, Ff, Fr]
+    return np.concatenate([np.array(head, float), T.ravel(), Tp.ravel()])
+
+
+@njit(cache=True, inline="always")
+def inverse_dead_zone(v: float, b0: float, b_r: float, b_l: float, s_r: float, s_l: float) -> float:
+    """Tao & Kokotovic inverse dead zone on a PWM command v (us)."""
+    if v > b0:
+        return b_r + (v - b0) / s_r
+    if v < b0:
+        return b_l + (v - b0) / s_l
+    return b0
+
+
+@njit(cache=True, inline="always")
+def thrust_of_pwm(pwm: float, model: int, p_r: float, p_l: float, F_fwd: float, F_rev: float) -> float:
+    """Thrust (N) of one thruster at a PWM input (us)."""
+    if model == MODEL_T200:
+        V = (pwm - 1500.0) / 400.0
+        V2 = V * V
+        return V * (8.9 + V2 * (176.0 + V2 * (-404.1 + V2 * (389.9 - 140.3 * V2))))
+    if pwm > p_r:
+        return F_fwd * (pwm - p_r) / (1900.0 - p_r)
+    if pwm < p_l:
+        return F_rev * (pwm - p_l) / (p_l - 1100.0)
+    return 0.0
+
+
+@njit(cache=True)
+def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.ndarray) -> bool:
+    """Map a body wrench through the thruster chain; out = delivered wrench, u_raw = unclipped
+    normalised commands. Returns True if any thruster saturated."""
+    m = int(tp[0])
+    f_max, model = tp[1], int(tp[2])
+    b0, b_r, b_l, s_r, s_l = tp[3], tp[4], tp[5], tp[6], tp[7]
+    p_r, p_l, F_fwd, F_rev = tp[8], tp[9], tp[10], tp[11]
+    oT = TP_HEAD
+    oP = TP_HEAD + 6 * m
+    for i in range(6):
+        out[i] = 0.0
+    sat = False
+    for j in range(m):
+        f = 0.0
+        for i in range(6):
+            f += tp[oP + j * 6 + i] * tau[i]
+        u = f / f_max
+        u_raw[j] = u
+        if u > 1.0:
+            u = 1.0
+            sat = True
+        elif u < -1.0:
+            u = -1.0
+            sat = True
+        pwm = inverse_dead_zone(1500.0 + 400.0 * u, b0, b_r, b_l, s_r, s_l)
+        thrust = thrust_of_pwm(pwm, model, p_r, p_l, F_fwd, F_rev)
+        for i in range(6):
+            out[i] += tp[oT + i * m + j] * thrust
+    return sat

@@ -1,0 +1,87 @@
+"""Thruster chain (Tugal et al. 2022 spec 1 and 3.4): allocation, saturation, PWM, dead zones."""
+
+import numpy as np
+import pytest
+
+import marinesmc
+from marinesmc import thrusters as TH
+
+from .conftest import scenario
+
+T = TH.allocation_matrix(TH.BLUEROV2_HEAVY_POSITIONS, TH.BLUEROV2_HEAVY_DIRECTIONS)
+
+
+def _apply(tau, tp=None):
+    tp = TH.pack(T, 40.0, TH.MODEL_IDEAL) if tp is None else tp
+    out, u = np.zeros(6), np.zeros(8)
+    sat = TH.thrusters_apply(tp, np.asarray(tau, float), out, u)
+    return out, u * 40.0, sat
+
+
+def test_allocation_matrix_matches_spec_and_has_full_rank():
+    spec = np.array([[.7071, .7071, -.7071, -.7071, 0, 0, 0, 0], [-.7071, .7071, -.7071, .7071, 0, 0, 0, 0],
+                     [0, 0, 0, 0, -1, -1, -1, -1], [.0601, -.0601, .0601, -.0601, -.218, .218, -.218, .218],
+                     [.0601, .0601, -.0601, -.0601, .120, .120, -.120, -.120],
+                     [-.1888, .1888, .1888, -.1888, 0, 0, 0, 0]])
+    np.testing.assert_allclose(T, spec, atol=6e-5)
+    assert np.linalg.matrix_rank(T) == 6
+    Tp = T.T @ np.linalg.inv(T @ T.T)
+    np.testing.assert_allclose(T @ Tp, np.eye(6), atol=1e-12)
+
+
+def test_pure_wrenches_give_the_expected_patterns():
+    out, f, _ = _apply([10, 0, 0, 0, 0, 0])  # surge: front pair forward, rear pair reversed (45 deg mounts)
+    assert np.all(f[:2] > 0) and np.all(f[2:4] < 0) and np.allclose(np.abs(f[:4]), f[0])
+    np.testing.assert_allclose(out, [10, 0, 0, 0, 0, 0], atol=1e-12)
+    out, f, _ = _apply([0, 0, 10, 0, 0, 0])  # heave down: verticals (thrust up positive) push down
+    np.testing.assert_allclose(f, [0, 0, 0, 0, -2.5, -2.5, -2.5, -2.5], atol=1e-12)
+    out, f, _ = _apply([0, 0, 0, 0, 0, 1.0])  # yaw: horizontal pairs in opposition, verticals idle
+    assert np.allclose(f[4:], 0, atol=1e-12) and f[0] < 0 < f[1] and f[2] > 0 > f[3]
+    np.testing.assert_allclose(out, [0, 0, 0, 0, 0, 1.0], atol=1e-12)
+
+
+def test_dead_zone_after_inverse_is_identity_outside_the_band():
+    tp = TH.pack(T, 40.0, TH.MODEL_IDEAL)
+    for u in np.r_[np.linspace(-1, -1e-6, 200), np.linspace(1e-6, 1, 200)]:
+        pwm = TH.inverse_dead_zone(1500 + 400 * u, 1500.0, tp[4], tp[5], tp[6], tp[7])
+        assert not 1475 < pwm < 1525
+        assert TH.thrust_of_pwm(pwm, TH.MODEL_IDEAL, tp[8], tp[9], 40.0, 40.0) == pytest.approx(40 * u, abs=1e-9)
+    assert TH.inverse_dead_zone(1900.0, 1500.0, tp[4], tp[5], tp[6], tp[7]) == pytest.approx(1900.0)
+    assert TH.inverse_dead_zone(1100.0, 1500.0, tp[4], tp[5], tp[6], tp[7]) == pytest.approx(1100.0)
+
+
+def test_t200_polynomial_end_points():
+    assert TH.thrust_of_pwm(1900.0, TH.MODEL_T200, 0, 0, 0, 0) == pytest.approx(30.4, abs=0.05)
+    assert TH.thrust_of_pwm(1100.0, TH.MODEL_T200, 0, 0, 0, 0) == pytest.approx(-30.4, abs=0.05)
+    assert TH.thrust_of_pwm(1500.0, TH.MODEL_T200, 0, 0, 0, 0) == 0.0
+
+
+def test_saturation_never_exceeds_the_thrust_limit_and_is_logged():
+    sc = scenario("bluerov2_heavy", timing={"duration": 5.0, "plant_rate_hz": 990, "control_rate_hz": 30},
+                  reference={"kind": "constant", "value": {"x": 3.0, "psi": 1.0}},
+                  controller={"kind": "pid", "kp": {"x": 400, "psi": 50}, "kd": {"x": 100, "psi": 5}},
+                  actuators={"thrusters": {"f_max": 40.0}})
+    r = marinesmc.simulate(sc)
+    u = np.column_stack([r.internals[f"thruster.u.T{i}"] for i in range(1, 9)])
+    assert np.max(np.abs(u)) > 1.0  # the demand saturates
+    thrust = 40.0 * np.clip(u, -1, 1)
+    np.testing.assert_allclose(r.tau_applied, thrust @ T.T, atol=1e-9)  # delivered = T * clipped thrust
+    assert np.max(np.abs(thrust)) <= 40.0
+    m = {(x["metric"], x["channel"]): x["value"] for x in marinesmc.compute_metrics(r)}
+    assert 0.0 < m[("saturation_fraction", "all")] < 1.0
+
+
+def test_plant_deadband_mismatch_loses_small_thrust():
+    tp = TH.pack(T, 40.0, TH.MODEL_IDEAL, plant_deadband=(1470.0, 1530.0))
+    out, _, _ = _apply([0, 0, 0.5, 0, 0, 0], tp)  # 0.125 N per vertical: inside the wider plant band
+    np.testing.assert_allclose(out, 0.0, atol=1e-12)
+
+
+def test_thruster_bad_input():
+    with pytest.raises(marinesmc.ScenarioError, match="actuators.thrusters"):
+        marinesmc.simulate(scenario("cybership2", actuators={"thrusters": {}}))
+    flat = {"layout": "custom", "positions": [[0, 0, 0]] * 4, "directions": [[1, 0, 0]] * 4}
+    with pytest.raises(marinesmc.ScenarioError, match="rank"):
+        marinesmc.simulate(scenario("bluerov2_heavy", actuators={"thrusters": flat}))
+    with pytest.raises(marinesmc.ScenarioError, match="deadband_us"):
+        marinesmc.simulate(scenario("bluerov2_heavy", actuators={"thrusters": {"deadband_us": [1525, 1475]}}))
