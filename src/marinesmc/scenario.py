@@ -267,7 +267,26 @@ class ComplementarySMCSpec(_Strict):
     x_term: Literal["sigma_plus", "eta_sm"] = "sigma_plus"
 
 
-Controller = Annotated[PIDSpec | NoController | OpenLoopSpec | SMCSpec | ComplementarySMCSpec,
+class SMCTDESpec(_Strict):
+    """Sliding-mode control with time-delay estimation (Tugal et al. 2022 eq. 2), earth frame; DOFs
+    with kd = 0 get no force. ``mbar`` is the diagonal nominal inertia (kg, kg m^2), ``mu`` and
+    ``beta`` the linear and tanh boundary constants, ``k_s`` the weight of the TDE term, ``delta``,
+    ``delta_d``, ``delta_c`` the constants of the Upsilon update (implemented literally)."""
+
+    kind: Literal["smc_tde"]
+    kp: PerDof
+    ki: PerDof = {}
+    kd: PerDof
+    mbar: PerDof
+    mu: PosFloat = 0.01
+    beta: PosFloat = 1e-5
+    k_s: Annotated[float, Field(ge=0, le=1)] = 0.2
+    delta: Annotated[float, Field(gt=0)] = 0.001
+    delta_d: float = 200.0
+    delta_c: float = 100.0
+
+
+Controller = Annotated[PIDSpec | NoController | OpenLoopSpec | SMCSpec | ComplementarySMCSpec | SMCTDESpec,
                        Field(discriminator="kind")]
 
 
@@ -474,6 +493,22 @@ def apply_overrides(data: dict[str, Any], overrides: dict[str, Any] | None) -> d
     return out
 
 
+def _union_tags() -> dict[str, set[str]]:
+    """The ``kind`` tags of the discriminated unions (reference, controller, observer)."""
+    import typing
+
+    def members(t):
+        if isinstance(t, type) and issubclass(t, BaseModel):
+            return [t]
+        return [m for a in typing.get_args(t) for m in members(a)]
+
+    out = {}
+    for name in ("reference", "controller", "observer"):
+        out[name] = {typing.get_args(m.model_fields["kind"].annotation)[0]
+                     for m in members(Scenario.model_fields[name].annotation)}
+    return out
+
+
 def _allowed_fields(model: type[BaseModel], loc: tuple) -> list[str] | None:
     """Field names allowed at ``loc`` (the path of an unknown field), where they can be resolved."""
     import typing
@@ -502,7 +537,11 @@ def _validation_error(exc: ValidationError, model: type[BaseModel] | None = None
     # a misspelt field also makes the real one "missing": report the misspelling first
     errors.sort(key=lambda e: 0 if e["type"] == "extra_forbidden" else 1)
     err = errors[0]
-    loc = ".".join(str(p) for p in err["loc"] if not str(p).startswith("function-"))
+    parts = [str(p) for p in err["loc"] if not str(p).startswith("function-")]
+    # pydantic puts the tag of a discriminated union into the path (controller.smc.k): drop it
+    if len(parts) > 1 and parts[0] in _UNION_TAGS and parts[1] in _UNION_TAGS[parts[0]]:
+        del parts[1]
+    loc = ".".join(parts)
     msg = err["msg"]
     if err["type"] == "extra_forbidden":
         msg = "unknown field"
@@ -547,11 +586,16 @@ def resolve(data: dict[str, Any], overrides: dict[str, Any] | None = None) -> di
     return apply_overrides(data, post)
 
 
+_UNION_TAGS: dict[str, set[str]] = {}
+
+
 def scenario_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Scenario:
     """Validate plain data into a :class:`Scenario` (tables read from files are inlined)."""
     data = copy.deepcopy(data)
     if "preset" in data:
         data = resolve(data)
+    if not _UNION_TAGS:
+        _UNION_TAGS.update(_union_tags())
     _fix_loc(data)
     try:
         sc = Scenario.model_validate(data)

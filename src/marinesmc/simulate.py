@@ -358,6 +358,16 @@ def build(sc: Scenario) -> Built:
         cs[n] = c.mu0
         ck = CK.CTRL_COMPLEMENTARY
         internal_names = [f"sigma.{nm}" for nm in names] + ["mu_hat"]
+    elif c.kind == "smc_tde":
+        kp, ki, kd = (per_dof(getattr(c, f), names, f"controller.{f}") for f in ("kp", "ki", "kd"))
+        mbar = per_dof(c.mbar, names, "controller.mbar")
+        active = kd != 0
+        if np.any(mbar[active] <= c.delta):
+            raise ScenarioError("controller.mbar", f"must exceed delta = {c.delta:g} for every DOF with kd != 0")
+        cp = np.concatenate([kp, ki, kd, mbar, np.array([c.mu, c.beta, c.k_s, c.delta, c.delta_d, c.delta_c])])
+        cs = np.zeros(5 * n + 1)
+        ck = CK.CTRL_SMC_TDE
+        internal_names = [f"s.{nm}" for nm in names] + [f"upsilon.{nm}" for nm in names]
     else:
         cp = np.zeros(0)
         cs = np.zeros(0)

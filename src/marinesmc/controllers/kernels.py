@@ -29,6 +29,15 @@ Controller kinds
                mapped to eta-acceleration (J M^-1 d_hat).
                Parameters ``[eta_g, K](n) + [variant, lam, eps, beta, M, normP, normLamL, normIlamL, k1,
                eps_sigma, leak, eta_sm]``; state ``[int_e(n), mu_hat, init]``; internals sigma (n), mu_hat.
+``CTRL_SMC_TDE``: SMC with time-delay estimation (Tugal et al. 2022 eq. 2), earth frame, e = eta_r - eta:
+               s = Kp e + Ki int(e) + Kd e_dot,
+               tau_eta = Mb (eta_dd_r + Kd^-1 (Kp e_dot + Ki e + s/mu + Ups tanh(s/beta)))
+                         + k_s (tau_eta(t-L) - Mb eta_dd(t-L)),
+               Ups(t) = delta (Ups(t-L) + Kd delta_d + Kd delta_c) / (Mb - delta), L = one control
+               period; eta_dd(t-L) is the backward difference of the measured J nu. tau = J^T tau_eta,
+               u = B_u^-1 tau. DOFs with Kd = 0 get no force (roll and pitch left passive).
+               Parameters ``[Kp, Ki, Kd, Mb](n) + [mu, beta, k_s, delta, delta_d, delta_c]``; state
+               ``[int_e, Ups, tau_prev, etadot_1, etadot_2](n) + [steps]``; internals s (n), Ups (n).
 ``CTRL_PID``  : earth-frame PID with anti-windup, mapped to the body by J^T and to the plant
                input by B_u^-1. Parameter layout (n = number of DOF):
                ``[kp(n), ki(n), kd(n), i_max(n)]``; state: the error integral (n).
@@ -59,6 +68,7 @@ CTRL_PID = 1
 CTRL_OPEN = 2
 CTRL_SMC = 3
 CTRL_COMPLEMENTARY = 4
+CTRL_SMC_TDE = 5
 
 #: variants of CTRL_COMPLEMENTARY (Liu et al. 2019)
 COMP_CSMC = 0  # complementary SMC with K sgn(sigma)
@@ -299,6 +309,49 @@ def complementary_step(
 
 
 @njit(cache=True)
+def smc_tde_step(
+    kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray, Tc: float,
+    eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray,
+    ang: np.ndarray, u: np.ndarray, internals: np.ndarray, J: np.ndarray, w1: np.ndarray, w2: np.ndarray,
+) -> None:
+    n = eta.shape[0]
+    mu, beta, ks = cp[4 * n], cp[4 * n + 1], cp[4 * n + 2]
+    delta, dd, dc = cp[4 * n + 3], cp[4 * n + 4], cp[4 * n + 5]
+    steps = cs[5 * n]
+    for i in range(n):
+        e, ed = _tracking(i, eta, nu, r, rd, ang, J)
+        e, ed = -e, -ed  # e = eta_r - eta
+        Kp, Ki, Kd, Mb = cp[i], cp[n + i], cp[2 * n + i], cp[3 * n + i]
+        etadot = ed + rd[i]  # measured (J nu)_i
+        # eta_dd(t - L): backward difference of the last two measured earth-frame velocities
+        acc_prev = (cs[3 * n + i] - cs[4 * n + i]) / Tc if steps >= 2 else 0.0
+        if Kd == 0.0:
+            w1[i] = 0.0
+            internals[i] = 0.0
+        else:
+            s = Kp * e + Ki * cs[i] + Kd * ed
+            ups = cs[n + i]
+            tau_i = Mb * (rdd[i] + (Kp * ed + Ki * e + s / mu + ups * np.tanh(s / beta)) / Kd) \
+                + ks * (cs[2 * n + i] - Mb * acc_prev)
+            w1[i] = tau_i
+            internals[i] = s
+            cs[n + i] = delta * (ups + Kd * dd + Kd * dc) / (Mb - delta)
+            cs[i] += Tc * e
+        internals[n + i] = cs[n + i]
+        cs[2 * n + i] = w1[i]
+        cs[4 * n + i] = cs[3 * n + i]
+        cs[3 * n + i] = etadot
+    cs[5 * n] = steps + 1.0
+    # body frame: J^T tau_eta, then the plant input
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += J[j, i] * w1[j]
+        w2[i] = acc
+    input_map_inv(kind, pn, w2, u)
+
+
+@njit(cache=True)
 def controller_step(
     ck: int, kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray, t: float, Tc: float,
     eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray,
@@ -315,6 +368,8 @@ def controller_step(
         smc_step(kind, pn, cp, cs, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, nn, w1, w2, w3)
     elif ck == CTRL_COMPLEMENTARY:
         complementary_step(kind, pn, cp, cs, Tc, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, nn, w1, w2, w3)
+    elif ck == CTRL_SMC_TDE:
+        smc_tde_step(kind, pn, cp, cs, Tc, eta, nu, r, rd, rdd, ang, u, internals, J, w1, w2)
     elif ck == CTRL_OPEN:
         m = cp.shape[0] // 7
         dist_eval(t, cp[: m * 7].reshape((m, 7)), np.zeros(0), np.zeros((0, u.shape[0])), u)
