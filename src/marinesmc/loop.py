@@ -76,16 +76,22 @@ def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage):
             dstage[j, i] = tmp[i]
 
 
+@njit(cache=True)
+def _earth_to_body(kind, x, n, dstage, j, J, d):
+    """d = J(eta)^T tau_eta for an earth-frame disturbance of stage j (J reads eta = x[:n])."""
+    kin_J(kind, x, J)
+    for i in range(n):
+        s = 0.0
+        for l in range(n):
+            s += J[l, i] * dstage[j, l]
+        d[i] = s
+
+
 @njit(cache=True, inline="always")
 def _to_body(kind, x, n, d_frame, dstage, j, J, d):
-    """d = disturbance of stage j in the frame of nu: J(eta)^T tau_eta for an earth-frame one."""
+    """d = disturbance of stage j in the frame of nu (a copy for a body-frame one)."""
     if d_frame == FRAME_EARTH:
-        kin_J(kind, x, J)  # J reads eta = x[:n] by index
-        for i in range(n):
-            s = 0.0
-            for l in range(n):
-                s += J[l, i] * dstage[j, l]
-            d[i] = s
+        _earth_to_body(kind, x, n, dstage, j, J, d)
     else:
         for i in range(n):
             d[i] = dstage[j, i]
