@@ -153,7 +153,10 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
         figures["c_ref_ns_per_step"] = c_best
         say(f"  {'C reference ' + src.name + ' (gcc -O2, FSMC-FDO step, no logging)':70s} {c_best:7.0f} ns   "
             f"[{c_line}]")
-        ratio = 1e9 * best["zhou2024-case2 FSMC-FDO (100 s, fully logged)"] / c_best
+        ratio = 1e9 * best["zhou2024-case2 FSMC-FDO (100 s, every 100th sample logged)"] / c_best
+        full = 1e9 * best["zhou2024-case2 FSMC-FDO (100 s, fully logged)"] / c_best
         figures["ratio_case2_fsmc_fdo_vs_c"] = ratio
-        say(f"ratio zhou2024-case2 FSMC-FDO loop / C reference = {ratio:.2f} (target <= 2)")
+        figures["ratio_case2_fsmc_fdo_fully_logged_vs_c"] = full
+        say(f"ratio zhou2024-case2 FSMC-FDO loop / C reference = {ratio:.2f} (target <= 2; the C program logs "
+            f"nothing, so this is the run logging every 100th sample; fully logged: {full:.2f})")
     return figures

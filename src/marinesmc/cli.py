@@ -193,7 +193,7 @@ def reproduce_cmd(
 @app.command("bench")
 def bench_cmd(
     c_ref: Annotated[Path | None, typer.Option("--c-ref", help="path of shared/bench/rov6_ref.c")] = None,
-    repeats: Annotated[int, typer.Option("--repeats", min=1, help="timed repetitions (best is kept)")] = 5,
+    repeats: Annotated[int, typer.Option("--repeats", min=1, help="timed repetitions (best is kept)")] = 9,
 ) -> None:
     """Print speed figures: per-step loop cost, compile cost cold and with the cache warm, C ratio."""
     from .bench import run_bench
