@@ -31,7 +31,7 @@ from .controllers.kernels import controller_step, observer_output, observer_upda
 from .disturbance import FRAME_EARTH, dist_eval
 from .reference import ref_eval
 from .thrusters import thrusters_apply
-from .vehicles.kernels import attitude_ok, kin_J, n_terms_J, plant_deriv
+from .vehicles.kernels import attitude_ok, env_wrench, kin_J, n_terms_J, plant_deriv
 
 OK = 0
 FAIL_NONFINITE = 1
@@ -108,7 +108,7 @@ def run_loop(
     ang: np.ndarray,
     buf_eta: np.ndarray, buf_nu: np.ndarray, noise_eta: np.ndarray, noise_nu: np.ndarray,
     u_lo: np.ndarray, u_hi: np.ndarray, buf_u: np.ndarray, lag_a: float, u_lag: np.ndarray,
-    du_max: np.ndarray, u_rl: np.ndarray, tp: np.ndarray,
+    du_max: np.ndarray, u_rl: np.ndarray, tp: np.ndarray, ep: np.ndarray,
     ck: int, cp: np.ndarray, cs: np.ndarray,
     ok: int, op: np.ndarray, os: np.ndarray,
     log_every: int, log: np.ndarray, n_int: int, log_meas: bool, log_dhat: bool,
@@ -137,6 +137,11 @@ def run_loop(
     dstage = np.zeros((2 * n_sub + 1, n))
     has_dist = d_terms.shape[0] > 0 or d_tab_t.shape[0] > 1
     n_thr = int(tp[0]) if tp.shape[0] > 0 else 0
+    snr = np.zeros(n)
+    svw = np.zeros(3)
+    saw = np.zeros(3)
+    has_env = ep.shape[0] > 0 and ep[0] != 0.0
+    denv = np.zeros(n)
     u_raw = np.zeros(max(n_thr, 1))
     w6 = np.zeros(n_u)
     has_rate = False
@@ -241,6 +246,10 @@ def run_loop(
         if k % log_every == 0:
             row = k // log_every
             _to_body(kind, x, n, d_frame, dstage, 0, J, d)
+            if has_env:  # ground truth includes the water's effective wrench
+                env_wrench(p_plant, ep, t, x, denv)
+                for i in range(n):
+                    d[i] += denv[i]
             c = 0
             log[row, c] = t
             c += 1
@@ -293,20 +302,20 @@ def run_loop(
                         v = u_rl[i]
                     u_app[i] = v
             _to_body(kind, x, n, d_frame, dstage, 2 * sub, J, d)
-            plant_deriv(kind, p_plant, x, u_app, d, k1, J, w1, w2, se, sn)
+            plant_deriv(kind, p_plant, x, u_app, d, k1, J, w1, w2, se, sn, ts, ep, snr, svw, saw)
             for i in range(nx):
                 xt[i] = x[i] + 0.5 * dt * k1[i]
             _to_body(kind, xt, n, d_frame, dstage, 2 * sub + 1, J, d)
-            plant_deriv(kind, p_plant, xt, u_app, d, k2, J, w1, w2, se, sn)
+            plant_deriv(kind, p_plant, xt, u_app, d, k2, J, w1, w2, se, sn, ts + 0.5 * dt, ep, snr, svw, saw)
             for i in range(nx):
                 xt[i] = x[i] + 0.5 * dt * k2[i]
             if d_frame == FRAME_EARTH:  # a body-frame disturbance is the same at stages 2 and 3
                 _to_body(kind, xt, n, d_frame, dstage, 2 * sub + 1, J, d)
-            plant_deriv(kind, p_plant, xt, u_app, d, k3, J, w1, w2, se, sn)
+            plant_deriv(kind, p_plant, xt, u_app, d, k3, J, w1, w2, se, sn, ts + 0.5 * dt, ep, snr, svw, saw)
             for i in range(nx):
                 xt[i] = x[i] + dt * k3[i]
             _to_body(kind, xt, n, d_frame, dstage, 2 * sub + 2, J, d)
-            plant_deriv(kind, p_plant, xt, u_app, d, k4, J, w1, w2, se, sn)
+            plant_deriv(kind, p_plant, xt, u_app, d, k4, J, w1, w2, se, sn, ts + dt, ep, snr, svw, saw)
             code = 0
             for i in range(nx):
                 xn = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])

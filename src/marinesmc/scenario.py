@@ -197,6 +197,21 @@ class WaveSpec(_Strict):
     foil_depth: list[PosFloat] = [2.0, 2.0]
 
 
+class EnvironmentSpec(_Strict):
+    """Water velocity field acting through relative-velocity damping and the inertial
+    (Froude-Krylov + added-mass) force, for 6-DOF vehicles. ``airy_progressive``: deep-water wave
+    along +x; ``airy_standing``: antinode at x = 0, amplitude ramped in over ``ramp`` s. ``height``
+    is the wave height H (amplitude H/2, m), ``period`` the wave period (s), ``current`` a
+    uniform earth-frame current (m/s, NED)."""
+
+    kind: Literal["none", "current", "airy_progressive", "airy_standing"] = "none"
+    height: Annotated[float, Field(ge=0)] = 0.0
+    period: PosFloat = 2.0
+    ramp: Annotated[float, Field(ge=0)] = 0.0
+    current: list[float] = [0.0, 0.0, 0.0]
+    g: PosFloat = 9.81
+
+
 class DisturbanceSpec(_Strict):
     frame: Literal["body", "earth"] = "body"
     channels: dict[str, DistChannel] = {}
@@ -397,6 +412,7 @@ class Scenario(_Strict):
     timing: TimingSpec
     reference: Reference = RefConstant(kind="constant", value={})
     disturbance: DisturbanceSpec = DisturbanceSpec()
+    environment: EnvironmentSpec = EnvironmentSpec()
     controller: Controller
     observer: Observer = NoObserver()
     sensors: SensorSpec = SensorSpec()

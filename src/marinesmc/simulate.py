@@ -79,6 +79,7 @@ class Built:
     rate: np.ndarray
     thruster_params: np.ndarray
     thruster_names: list[str]
+    env_params: np.ndarray
     noise_eta: np.ndarray
     noise_nu: np.ndarray
     extra: dict[str, Any] = field(default_factory=dict)
@@ -254,6 +255,26 @@ def _build_thrusters(spec, veh: Vehicle) -> tuple[np.ndarray, list[str]]:
     model = TH.MODEL_T200 if spec.model == "t200" else TH.MODEL_IDEAL
     tp = TH.pack(T, spec.f_max, model, tuple(spec.deadband_us), tuple(spec.plant_deadband_us))
     return tp, [f"T{i + 1}" for i in range(T.shape[1])]
+
+
+def _build_environment(spec, plant: Vehicle) -> np.ndarray:
+    if spec.kind == "none":
+        return np.zeros(0)
+    if plant.kind != VK.RIGID6:
+        raise ScenarioError("environment.kind", f"a water velocity field needs a 6-DOF vehicle, not {plant.model}")
+    if len(spec.current) != 3:
+        raise ScenarioError("environment.current", f"needs 3 values (north, east, down), got {len(spec.current)}")
+    kind = {"current": VK.ENV_CURRENT, "airy_progressive": VK.ENV_AIRY_PROGRESSIVE,
+            "airy_standing": VK.ENV_AIRY_STANDING}[spec.kind]
+    w = 2 * math.pi / spec.period
+    p = plant.pack()
+    rho_vol = p[VK.R6_B] / plant.params["g"]  # displaced mass rho * volume (kg)
+    madd = [-plant.params[k] for k in ("X_udot", "Y_vdot", "Z_wdot")]
+    ep = np.zeros(VK.ENV_LEN)
+    ep[:5] = [kind, spec.height / 2, w, w * w / spec.g, spec.ramp]
+    ep[5:8] = spec.current
+    ep[8:11] = [rho_vol + m for m in madd]
+    return ep
 
 
 def build(sc: Scenario) -> Built:
@@ -439,6 +460,7 @@ def build(sc: Scenario) -> Built:
         delay_eta=sc.sensors.delay.eta, delay_nu=sc.sensors.delay.nu, delay_u=a.delay,
         lag_a=math.exp(-dt / a.time_constant) if a.time_constant > 0 else 0.0,
         rate=rate, thruster_params=tp, thruster_names=thruster_names,
+        env_params=_build_environment(sc.environment, plant),
         noise_eta=noise_eta, noise_nu=noise_nu,
     )
 
@@ -488,7 +510,7 @@ def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> 
             *ref_args,
             d_frame, d_terms, d_tab_t, d_tab_y,
             ang, buf_eta, buf_nu, b.noise_eta, b.noise_nu,
-            b.u_lo, b.u_hi, buf_u, b.lag_a, u_lag, b.rate * b.dt, u_rl, b.thruster_params,
+            b.u_lo, b.u_hi, buf_u, b.lag_a, u_lag, b.rate * b.dt, u_rl, b.thruster_params, b.env_params,
             b.ctrl_kind, b.ctrl_params, cs,
             b.obs_kind, b.obs_params, os_,
             log_every, log, n_int, log_meas, log_dhat, sc.timing.max_abs_state,

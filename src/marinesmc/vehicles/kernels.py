@@ -267,8 +267,10 @@ def _dot6(p: np.ndarray, off: int, x: np.ndarray) -> float:
 
 
 @njit(cache=True, inline="always")
-def _rigid6_n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray) -> None:
-    """C(nu) nu + D(nu) nu + g(eta) of a RIGID6 vehicle, g from s(theta), c(theta)s(phi), c(theta)c(phi)."""
+def _rigid6_n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray,
+              nur: np.ndarray) -> None:
+    """C(nu) nu + D(nu_r) nu_r + g(eta) of a RIGID6 vehicle, g from s(theta), c(theta)s(phi),
+    c(theta)c(phi); nu_r is the velocity relative to the water (= nu without current)."""
     if p[R6_DIAG] != 0.0:
         a0 = p[R6_MC] * nu[0]
         a1 = p[R6_MC + 7] * nu[1]
@@ -292,7 +294,7 @@ def _rigid6_n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, o
     out[4] = v2 * a0 - v0 * a2 + w2 * a3 - w0 * a5
     out[5] = v0 * a1 - v1 * a0 + w0 * a4 - w1 * a3
     for i in range(6):
-        out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * nu[i]
+        out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nur[i])) * nur[i]
     W, B = p[R6_W], p[R6_B]
     xg, yg, zg = p[R6_RG], p[R6_RG + 1], p[R6_RG + 2]
     xb, yb, zb = p[R6_RB], p[R6_RB + 1], p[R6_RB + 2]
@@ -310,7 +312,7 @@ def n_terms(kind: int, p: np.ndarray, eta: np.ndarray, nu: np.ndarray, out: np.n
     if kind == RIGID6:
         cphi, sphi = math.cos(eta[3]), math.sin(eta[3])
         cth, sth = math.cos(eta[4]), math.sin(eta[4])
-        _rigid6_n(p, nu, sth, cth * sphi, cth * cphi, out)
+        _rigid6_n(p, nu, sth, cth * sphi, cth * cphi, out, nu)
     elif kind == SURFACE3:
         u, v, r = nu[0], nu[1], nu[2]
         m11 = p[S3_M + 0]
@@ -350,7 +352,7 @@ def n_terms_J(kind: int, p: np.ndarray, eta: np.ndarray, nu: np.ndarray, J: np.n
     if kind != RIGID6:
         n_terms(kind, p, eta, nu, out)
         return
-    _rigid6_n(p, nu, -J[2, 0], J[2, 1], J[2, 2], out)
+    _rigid6_n(p, nu, -J[2, 0], J[2, 1], J[2, 2], out, nu)
 
 
 @njit(cache=True, inline="always")
@@ -433,14 +435,89 @@ def input_map_inv(kind: int, p: np.ndarray, f: np.ndarray, out: np.ndarray) -> N
             out[i] = f[i]
 
 
+# ---- environment (water velocity field, RIGID6 only) --------------------------------------
+ENV_NONE = 0
+ENV_CURRENT = 1  # uniform current only
+ENV_AIRY_PROGRESSIVE = 2  # deep-water Airy wave travelling along +x (earth), plus the current
+ENV_AIRY_STANDING = 3  # standing wave with its antinode at x = 0, amplitude ramped over `ramp` s
+# layout: [kind, a (m), omega (rad/s), k (rad/m), ramp (s), vc_x, vc_y, vc_z (m/s, earth),
+#          m_fk_x, m_fk_y, m_fk_z (kg: rho*volume + added mass, per translational axis)]
+ENV_LEN = 11
+
+
+@njit(cache=True, inline="always")
+def water_velocity(ep: np.ndarray, t: float, x: float, z: float, vw: np.ndarray, aw: np.ndarray) -> None:
+    """Water velocity vw and its local time derivative aw (earth frame, NED) at (x, z), time t.
+
+    Progressive: u = a w e^(-k z) cos(k x - w t), w_z = -a w e^(-k z) sin(k x - w t).
+    Standing: u = 0, w_z = a(t) w e^(-k z) sin(w t), a(t) = a min(t / ramp, 1).
+    z is the depth (positive down); a uniform current is added to both."""
+    kind = int(ep[0])
+    a, w, k, ramp = ep[1], ep[2], ep[3], ep[4]
+    for i in range(3):
+        vw[i] = ep[5 + i]
+        aw[i] = 0.0
+    if kind == ENV_AIRY_PROGRESSIVE:
+        dec = a * w * math.exp(-k * z)
+        ph = k * x - w * t
+        c, s = math.cos(ph), math.sin(ph)
+        vw[0] += dec * c
+        vw[2] += -dec * s
+        aw[0] += dec * w * s
+        aw[2] += dec * w * c
+    elif kind == ENV_AIRY_STANDING:
+        if ramp > 0.0 and t < ramp:
+            at, dat = a * max(t, 0.0) / ramp, a / ramp
+        else:
+            at, dat = a, 0.0
+        dec = w * math.exp(-k * z)
+        s, c = math.sin(w * t), math.cos(w * t)
+        vw[2] += at * dec * s
+        aw[2] += at * dec * w * c + dat * dec * s
+
+
+@njit(cache=True, inline="always")
+def env_forces(p: np.ndarray, ep: np.ndarray, t: float, eta: np.ndarray, nu: np.ndarray, J: np.ndarray,
+               nur: np.ndarray, f: np.ndarray, vw: np.ndarray, aw: np.ndarray) -> None:
+    """Relative velocity nu_r = nu - [R^T v_w; 0] and the inertial (Froude-Krylov + added-mass)
+    force f = [M_fk R^T a_w; 0] for a RIGID6 vehicle, with J = J(eta) filled (R = J[:3, :3])."""
+    water_velocity(ep, t, eta[0], eta[2], vw, aw)
+    for i in range(3):
+        vb = J[0, i] * vw[0] + J[1, i] * vw[1] + J[2, i] * vw[2]
+        ab = J[0, i] * aw[0] + J[1, i] * aw[1] + J[2, i] * aw[2]
+        nur[i] = nu[i] - vb
+        f[i] = ep[8 + i] * ab
+    for i in range(3, 6):
+        nur[i] = nu[i]
+        f[i] = 0.0
+
+
+@njit(cache=True)
+def env_wrench(p: np.ndarray, ep: np.ndarray, t: float, x: np.ndarray, out: np.ndarray) -> None:
+    """The environment's effective wrench on a RIGID6 vehicle (logged as ground truth):
+    D(nu) nu - D(nu_r) nu_r + inertial force."""
+    eta = x[:6].copy()
+    nu = x[6:].copy()
+    J = np.zeros((6, 6))
+    kin_J(RIGID6, eta, J)
+    nur, f, vw, aw = np.zeros(6), np.zeros(6), np.zeros(3), np.zeros(3)
+    env_forces(p, ep, t, eta, nu, J, nur, f, vw, aw)
+    for i in range(6):
+        dn = (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * nu[i]
+        dr = (p[R6_DL + i] + p[R6_DQ + i] * abs(nur[i])) * nur[i]
+        out[i] = dn - dr + f[i]
+
+
 @njit(cache=True)
 def plant_deriv(
     kind: int, p: np.ndarray, x: np.ndarray, u: np.ndarray, d: np.ndarray, dx: np.ndarray,
     J: np.ndarray, w1: np.ndarray, w2: np.ndarray, eta: np.ndarray, nu: np.ndarray,
+    t: float, ep: np.ndarray, nur: np.ndarray, vw: np.ndarray, aw: np.ndarray,
 ) -> None:
-    """State derivative of x = [eta, nu] under input u and disturbance d (frame of nu).
+    """State derivative of x = [eta, nu] at time t under input u and disturbance d (frame of nu).
 
-    ``J``, ``w1``, ``w2``, ``eta`` and ``nu`` are scratch arrays (n x n and n) so that nothing is
+    ``ep`` is the environment (empty or kind ENV_NONE: still water). ``J``, ``w1``, ``w2``,
+    ``eta``, ``nu``, ``nur`` (n) and ``vw``, ``aw`` (3) are scratch arrays, so nothing is
     allocated or sliced per call.
     """
     n = n_dof(kind)
@@ -453,7 +530,13 @@ def plant_deriv(
         for j in range(n):
             s += J[i, j] * nu[j]
         dx[i] = s
-    n_terms_J(kind, p, eta, nu, J, w1)
+    if kind == RIGID6 and ep.shape[0] > 0 and ep[0] != ENV_NONE:
+        env_forces(p, ep, t, eta, nu, J, nur, w2, vw, aw)  # w2 = inertial force
+        _rigid6_n(p, nu, -J[2, 0], J[2, 1], J[2, 2], w1, nur)
+        for i in range(n):
+            w1[i] -= w2[i]  # the force enters with a minus inside n
+    else:
+        n_terms_J(kind, p, eta, nu, J, w1)
     input_map(kind, p, u, w2)
     for i in range(n):
         w2[i] = w2[i] + d[i] - w1[i]

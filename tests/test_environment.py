@@ -1,0 +1,88 @@
+"""Water velocity field: currents and Airy waves acting through relative-velocity damping and the
+inertial (Froude-Krylov + added-mass) force (Tugal spec section 4)."""
+
+import math
+
+import numpy as np
+import pytest
+
+import marinesmc
+from marinesmc.kinematics import Rzyx
+
+from .conftest import scenario
+
+NEUTRAL = {"model": "bluerov2_heavy", "params": {"volume": 0.0135}}  # B = W
+
+
+def test_still_water_equals_no_environment():
+    base = dict(scenario("bluerov2_heavy", initial={"nu": [0.3, 0.1, -0.2, 0.1, 0.0, 0.2]}))
+    a = marinesmc.simulate(base)
+    b = marinesmc.simulate(dict(base, environment={"kind": "current", "current": [0.0, 0.0, 0.0]}))
+    np.testing.assert_array_equal(a.eta, b.eta)
+    np.testing.assert_array_equal(a.nu, b.nu)
+
+
+def test_free_vehicle_drifts_with_the_current():
+    sc = scenario("bluerov2_heavy", vehicle=NEUTRAL, controller={"kind": "none"},
+                  timing={"duration": 60.0, "plant_rate_hz": 200, "control_rate_hz": 20},
+                  environment={"kind": "current", "current": [0.3, -0.2, 0.0]})
+    r = marinesmc.simulate(sc)
+    v_earth = (r.eta[-1, :3] - r.eta[-201, :3]) / 10.0
+    np.testing.assert_allclose(v_earth, [0.3, -0.2, 0.0], atol=0.005)
+
+
+def _wave_wrench(p, H, T, t, eta, nu, g=9.81):
+    """Independent numpy form of the progressive-wave wrench (translational part)."""
+    a, w = H / 2, 2 * math.pi / T
+    k = w * w / g
+    x, z = eta[0], eta[2]
+    ph = k * x - w * t
+    vw = np.array([a * w * math.exp(-k * z) * math.cos(ph), 0.0, -a * w * math.exp(-k * z) * math.sin(ph)])
+    aw = np.array([a * w * w * math.exp(-k * z) * math.sin(ph), 0.0, a * w * w * math.exp(-k * z) * math.cos(ph)])
+    R = Rzyx(*eta[3:])
+    vw, aw = R.T @ vw, R.T @ aw  # water velocity and acceleration in the body frame
+    Dl = -np.array([p[k_] for k_ in ("X_u", "Y_v", "Z_w")])
+    Dq = -np.array([p[k_] for k_ in ("X_uu", "Y_vv", "Z_ww")])
+    nur = nu[:3] - vw
+    mfk = 1000.0 * p["volume"] - np.array([p["X_udot"], p["Y_vdot"], p["Z_wdot"]])
+    return (Dl + Dq * np.abs(nu[:3])) * nu[:3] - (Dl + Dq * np.abs(nur)) * nur + mfk * aw
+
+
+def test_progressive_wave_wrench_matches_an_independent_formula():
+    sc = scenario("bluerov2_heavy", vehicle=NEUTRAL, initial={"eta": [0, 0, 1.0, 0, 0, 0]},
+                  timing={"duration": 6.0, "plant_rate_hz": 1000, "control_rate_hz": 50},
+                  reference={"kind": "constant", "value": {"z": 1.0}},
+                  controller={"kind": "pid", "kp": [300, 300, 300, 0, 0, 20], "kd": [200, 200, 200, 0, 0, 5]},
+                  environment={"kind": "airy_progressive", "height": 0.4, "period": 2.0})
+    r = marinesmc.simulate(sc)
+    v = marinesmc.vehicles.build_vehicle("bluerov2_heavy", params=NEUTRAL["params"])
+    assert np.max(np.abs(r.eta[:, 4])) > 1e-3  # the waves pitch the vehicle: attitude matters here
+    for k in (10, 77, 150, 299):
+        expect = _wave_wrench(v.params, 0.4, 2.0, r.t[k], r.eta[k], r.nu[k])
+        np.testing.assert_allclose(r.disturbance[k, :3], expect, rtol=1e-9, atol=1e-9)
+    # the surge force oscillates at the wave frequency with the inertial amplitude m_fk a w^2 e^-kz
+    fx = r.disturbance[r.t > 2, 0]
+    a, w = 0.2, math.pi
+    mfk = 1000 * 0.0135 + 6.36
+    assert np.max(np.abs(fx)) == pytest.approx(mfk * a * w * w * math.exp(-(w * w / 9.81) * 1.0), rel=0.25)
+
+
+def test_standing_wave_amplitude_ramps_in():
+    sc = scenario("bluerov2_heavy", vehicle=NEUTRAL, initial={"eta": [0, 0, 1.0, 0, 0, 0]},
+                  timing={"duration": 30.0, "plant_rate_hz": 500, "control_rate_hz": 50},
+                  reference={"kind": "constant", "value": {"z": 1.0}},
+                  controller={"kind": "pid", "kp": [300, 300, 300, 0, 0, 20], "kd": [200, 200, 200, 0, 0, 5]},
+                  environment={"kind": "airy_standing", "height": 0.45, "period": 2.0, "ramp": 20.0})
+    r = marinesmc.simulate(sc)
+    fz = np.abs(r.disturbance[:, 2])
+    early, mid, late = (fz[(r.t > a) & (r.t < b)].max() for a, b in ((2, 4), (9, 11), (24, 28)))
+    assert early < mid < late
+    assert mid == pytest.approx(0.5 * late, rel=0.15)  # amplitude ~ t/20 until 20 s
+    assert np.max(np.abs(r.disturbance[:, 0])) < 1e-9  # no horizontal water motion at the antinode
+
+
+def test_environment_bad_input():
+    with pytest.raises(marinesmc.ScenarioError, match="environment.kind"):
+        marinesmc.simulate(scenario("cybership2", environment={"kind": "current", "current": [0.1, 0, 0]}))
+    with pytest.raises(marinesmc.ScenarioError, match="environment.current"):
+        marinesmc.simulate(scenario("bluerov2_heavy", environment={"kind": "current", "current": [0.1]}))
