@@ -509,6 +509,16 @@ def env_wrench(p: np.ndarray, ep: np.ndarray, t: float, x: np.ndarray, out: np.n
 
 
 @njit(cache=True)
+def _n_in_water(p, ep, t, eta, nu, J, nur, vw, aw, out, f):
+    """n(eta, nu) in moving water, minus the inertial force (kept out of line: still water is the
+    common case and the hot path stays small)."""
+    env_forces(p, ep, t, eta, nu, J, nur, f, vw, aw)
+    _rigid6_n(p, nu, -J[2, 0], J[2, 1], J[2, 2], out, nur)
+    for i in range(6):
+        out[i] -= f[i]  # the force enters with a minus inside n
+
+
+@njit(cache=True)
 def plant_deriv(
     kind: int, p: np.ndarray, x: np.ndarray, u: np.ndarray, d: np.ndarray, dx: np.ndarray,
     J: np.ndarray, w1: np.ndarray, w2: np.ndarray, eta: np.ndarray, nu: np.ndarray,
@@ -531,10 +541,7 @@ def plant_deriv(
             s += J[i, j] * nu[j]
         dx[i] = s
     if kind == RIGID6 and ep.shape[0] > 0 and ep[0] != ENV_NONE:
-        env_forces(p, ep, t, eta, nu, J, nur, w2, vw, aw)  # w2 = inertial force
-        _rigid6_n(p, nu, -J[2, 0], J[2, 1], J[2, 2], w1, nur)
-        for i in range(n):
-            w1[i] -= w2[i]  # the force enters with a minus inside n
+        _n_in_water(p, ep, t, eta, nu, J, nur, vw, aw, w1, w2)
     else:
         n_terms_J(kind, p, eta, nu, J, w1)
     input_map(kind, p, u, w2)
