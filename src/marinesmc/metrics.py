@@ -23,6 +23,7 @@ error_norm     Euclidean norm sqrt(sum_i sum_k e_ik^2) over the metric channels,
 control_energy integral of tau_applied^2 dt per input channel.
 chattering     total variation of tau_cmd per second, sum_k |tau_k - tau_{k-1}| / T, per input.
 max_abs_input  peak |tau_applied| per input channel (e.g. the peak flap deflection).
+control_effort sum over samples of ||tau_cmd||^2 (Tugal et al. 2022), channel "all".
 saturation_fraction  with thrusters: fraction of samples in which any thruster's normalised
                command exceeded 1 (channel "all").
 
@@ -125,6 +126,7 @@ def compute_metrics(res: Result, controller: str | None = None) -> list[dict[str
         tv = float(np.sum(np.abs(np.diff(uc)))) / T if T > 0 else 0.0
         add("chattering", ch, tv, f"{unit}/s")
         add("max_abs_input", ch, float(np.max(np.abs(u))), unit)
+    add("control_effort", "all", float(np.sum(res.tau_cmd ** 2)), "(input units)^2")
     thr = [v for k, v in res.internals.items() if k.startswith("thruster.u.")]
     if thr:
         add("saturation_fraction", "all", float(np.mean(np.max(np.abs(np.column_stack(thr)), axis=1) > 1.0)), "1")

@@ -200,7 +200,7 @@ class WaveSpec(_Strict):
 class EnvironmentSpec(_Strict):
     """Water velocity field acting through relative-velocity damping and the inertial
     (Froude-Krylov + added-mass) force, for 6-DOF vehicles. ``airy_progressive``: deep-water wave
-    along +x; ``airy_standing``: antinode at x = 0, amplitude ramped in over ``ramp`` s. ``height``
+    along +x; ``airy_standing``: antinode at x = 0; either amplitude ramps in over ``ramp`` s. ``height``
     is the wave height H (amplitude H/2, m), ``period`` the wave period (s), ``current`` a
     uniform earth-frame current (m/s, NED)."""
 

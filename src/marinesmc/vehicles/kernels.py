@@ -449,27 +449,27 @@ ENV_LEN = 11
 def water_velocity(ep: np.ndarray, t: float, x: float, z: float, vw: np.ndarray, aw: np.ndarray) -> None:
     """Water velocity vw and its local time derivative aw (earth frame, NED) at (x, z), time t.
 
-    Progressive: u = a w e^(-k z) cos(k x - w t), w_z = -a w e^(-k z) sin(k x - w t).
-    Standing: u = 0, w_z = a(t) w e^(-k z) sin(w t), a(t) = a min(t / ramp, 1).
+    Progressive: u = a(t) w e^(-k z) cos(k x - w t), w_z = -a(t) w e^(-k z) sin(k x - w t).
+    Standing: u = 0, w_z = a(t) w e^(-k z) sin(w t). a(t) = a min(t / ramp, 1) (ramp = 0: a).
     z is the depth (positive down); a uniform current is added to both."""
     kind = int(ep[0])
     a, w, k, ramp = ep[1], ep[2], ep[3], ep[4]
     for i in range(3):
         vw[i] = ep[5 + i]
         aw[i] = 0.0
+    if ramp > 0.0 and t < ramp:  # amplitude grows linearly to a over `ramp` s
+        at, dat = a * max(t, 0.0) / ramp, a / ramp
+    else:
+        at, dat = a, 0.0
     if kind == ENV_AIRY_PROGRESSIVE:
-        dec = a * w * math.exp(-k * z)
+        dec = w * math.exp(-k * z)
         ph = k * x - w * t
         c, s = math.cos(ph), math.sin(ph)
-        vw[0] += dec * c
-        vw[2] += -dec * s
-        aw[0] += dec * w * s
-        aw[2] += dec * w * c
+        vw[0] += at * dec * c
+        vw[2] += -at * dec * s
+        aw[0] += at * dec * w * s + dat * dec * c
+        aw[2] += at * dec * w * c - dat * dec * s
     elif kind == ENV_AIRY_STANDING:
-        if ramp > 0.0 and t < ramp:
-            at, dat = a * max(t, 0.0) / ramp, a / ramp
-        else:
-            at, dat = a, 0.0
         dec = w * math.exp(-k * z)
         s, c = math.sin(w * t), math.cos(w * t)
         vw[2] += at * dec * s

@@ -1,0 +1,105 @@
+"""Tugal et al. 2022 (ICRA): SMC with time-delay estimation vs PID on a BlueROV2 Heavy in a wave
+tank, 30 Hz control, 200 ms communication delay, 8-thruster allocation.
+
+Implements ``shared/spec/tugal2022_smc_tde_bluerov2.md``. The preset ``tugal2022`` expands an
+experiment (``circle``: Exp. 1 with a progressive wave; ``vertical``: Exp. 2 with a central wave
+growing over 20 s), a controller (``smc-tde`` or ``pid``, Table I gains), a delay mode (A-10) and
+a wave model into an explicit scenario; every ambiguity is recorded under ``options``.
+Timing: control at 30 Hz; the plant step is 1/990 s (33 steps per control period), because 1 ms
+does not divide 1/30 s.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+LABELS = {"smc-tde": "SMC-TDE", "pid": "PID"}
+SMC = {"kp": [50, 50, 110, 0, 0, 0.1], "ki": [5, 5, 2, 0, 0, 0.1], "kd": [150, 150, 350, 0, 0, 0.5],
+       "mbar": [1.5, 1.5, 3, 1, 1, 0.1]}
+PID = {"kp": [60, 60, 120, 0, 0, 5], "ki": [2, 2, 2, 0, 0, 0.5], "kd": [200, 200, 410, 0, 0, 25]}
+TABLE2 = {("circle", "pid"): 6.8349, ("circle", "smc-tde"): 3.9051, ("vertical", "pid"): 7.8494,
+          ("vertical", "smc-tde"): 5.2695}
+
+
+class TugalPreset(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+
+    name: Literal["tugal2022"]
+    experiment: Literal["circle", "vertical"] = "circle"
+    controller: Literal["smc-tde", "pid"] = "smc-tde"
+    # A-10: where the 0.2 s round trip (6 samples at 30 Hz) sits
+    delay_mode: Literal["position_only", "full_state", "split_sense_act", "none"] = "position_only"
+    delay_samples: Annotated[int, Field(ge=0)] = 6
+    # section 4 / A-6: waves; "standing" is the spec's Exp. 2 model, "progressive" its Exp. 1 model
+    waves: Literal["spec", "none", "progressive_growing"] = "spec"
+    wave_height: Annotated[float, Field(ge=0)] | None = None  # H (m); default 0.4 circle, 0.45 vertical
+    wave_period: Annotated[float, Field(gt=0)] = 2.0
+    wave_ramp: Annotated[float, Field(ge=0)] = 20.0
+    # thrusters (A-4, A-5)
+    thruster_model: Literal["ideal", "t200"] = "ideal"
+    f_max: Annotated[float, Field(gt=0)] = 40.0
+    plant_deadband_us: list[float] = [1475.0, 1525.0]
+    # model set (A-7) and SMC-TDE's k_s
+    vehicle_variant: Literal["vonbenzon2022", "wu2018"] = "vonbenzon2022"
+    k_s: Annotated[float, Field(ge=0, le=1)] = 0.2
+
+
+def expand(preset: dict[str, Any]) -> dict[str, Any]:
+    from . import validate_preset
+
+    p = validate_preset(TugalPreset, preset)
+    label = LABELS[p.controller]
+    if p.experiment == "circle":
+        duration, z0 = 2 * math.pi / 0.1, 0.5
+        ref = {"kind": "circle", "center": [-1.0, 0.0], "radius": 1.0, "omega": 0.1, "depth": z0,
+               "heading": "tangent"}
+        H = 0.4 if p.wave_height is None else p.wave_height
+        env = {"kind": "airy_progressive", "height": H, "period": p.wave_period}
+    else:
+        duration, z0 = 60.0, 1.0
+        ref = {"kind": "sinusoids", "channels": {"z": {"offset": z0, "terms": [{"amplitude": 0.5, "frequency": 0.2}]}}}
+        H = 0.45 if p.wave_height is None else p.wave_height
+        env = {"kind": "airy_standing", "height": H, "period": p.wave_period, "ramp": p.wave_ramp}
+    if p.waves == "none":
+        env = {"kind": "none"}
+    elif p.waves == "progressive_growing":
+        # "extreme waves after 20 s" as a progressive wave whose height grows to H over wave_ramp s:
+        # it moves the water horizontally and vertically (the standing antinode moves it vertically only)
+        env = {"kind": "airy_progressive", "height": H, "period": p.wave_period, "ramp": p.wave_ramp}
+    k = p.delay_samples
+    delay = {"none": (0, 0, 0), "position_only": (k, 0, 0), "full_state": (k, k, 0),
+             "split_sense_act": (k // 2, k // 2, k - k // 2)}[p.delay_mode]
+    ctrl = ({"kind": "smc_tde", **SMC, "mu": 0.01, "beta": 1e-5, "k_s": p.k_s, "delta": 0.001,
+             "delta_d": 200.0, "delta_c": 100.0} if p.controller == "smc-tde" else {"kind": "pid", **PID})
+    return {
+        "description": f"Tugal et al. 2022 {p.experiment} experiment, {label}, delay {p.delay_mode}, waves {p.waves}",
+        "paper": "tugal2022",
+        "vehicle": {"model": "bluerov2_heavy", "variant": p.vehicle_variant},
+        "initial": {"from_reference": True},
+        "timing": {"duration": duration, "plant_rate_hz": 990.0, "control_rate_hz": 30.0},
+        "reference": ref,
+        "environment": env,
+        "controller": ctrl,
+        "sensors": {"delay": {"eta": delay[0], "nu": delay[1]}},
+        "actuators": {"delay": delay[2], "thrusters": {"f_max": p.f_max, "model": p.thruster_model,
+                                                       "plant_deadband_us": p.plant_deadband_us}},
+        "metrics": {"channels": ["x", "y", "z", "psi"]},
+        "paper_values": {"error_norm.all": TABLE2[(p.experiment, p.controller)]},
+        "options": {"preset": "tugal2022", "experiment": p.experiment, "controller": p.controller,
+                    "controller_label": label, "ambiguities": {
+                        "A-1": "L = one control period (1/30 s)", "A-2": "Upsilon update literal",
+                        "A-3": "tau_eta earth frame, mapped by J^T; roll/pitch entries 0",
+                        "A-4": {"allocation": "unweighted pseudo-inverse, saturation after allocation",
+                                "f_max": p.f_max},
+                        "A-5": {"deadband_us": [1475, 1525], "plant_deadband_us": p.plant_deadband_us,
+                                "thruster_model": p.thruster_model},
+                        "A-6": {"waves": p.waves, "wave_height_m": H, "wave_period_s": p.wave_period,
+                                "wave_ramp_s": p.wave_ramp, "duration_s": duration, "z0_m": z0},
+                        "A-7": {"vehicle_variant": p.vehicle_variant},
+                        "A-10": {"delay_mode": p.delay_mode, "delay_samples": k,
+                                 "eta_nu_actuation_samples": list(delay)},
+                        "plant_step": "1/990 s (1 ms does not divide 1/30 s)"}},
+    }

@@ -1,0 +1,54 @@
+"""Tugal et al. 2022: what the reproduction shows with the spec's defaults (issue 6 is open)."""
+
+import numpy as np
+import pytest
+
+import marinesmc
+from marinesmc.metrics import compute_metrics
+
+
+def _m(sc):
+    return {(r["metric"], r["channel"]): r for r in compute_metrics(marinesmc.simulate(sc))}
+
+
+@pytest.fixture(scope="module")
+def circle():
+    return {sc.variant: _m(sc) for sc in marinesmc.load_study("tugal2022-circle")}
+
+
+def test_circle_smc_tde_beats_pid(circle):
+    """Exp. 1: the error norm of SMC-TDE is below PID's (spec's own check: 3.11 vs 3.63)."""
+    p, s = circle["pid"][("error_norm", "all")], circle["smc-tde"][("error_norm", "all")]
+    assert s["value"] < 0.95 * p["value"]
+    assert 2.0 < s["value"] < 5.0 and 2.5 < p["value"] < 6.0
+    assert p["paper_value"] == 6.8349 and s["paper_value"] == 3.9051
+    assert circle["pid"][("saturation_fraction", "all")]["value"] < 0.05
+
+
+def test_vertical_standing_wave_does_not_separate_the_controllers():
+    """Exp. 2 with the spec's standing-wave model (and with a growing progressive wave): PID and
+    SMC-TDE within 10 % of each other, so the paper's situation (PID error surging after 20 s) does
+    not appear; the control effort of SMC-TDE is not above PID's (that claim holds)."""
+    res = {sc.variant: _m(sc) for sc in marinesmc.load_study("tugal2022-vertical")}
+    for a, b in (("pid", "smc-tde"), ("pid-progressive", "smc-tde-progressive")):
+        pa, sb = res[a][("error_norm", "all")]["value"], res[b][("error_norm", "all")]["value"]
+        assert abs(sb - pa) / pa < 0.10
+    assert res["smc-tde"][("control_effort", "all")]["value"] <= res["pid"][("control_effort", "all")]["value"]
+
+
+@pytest.mark.parametrize("controller", ["pid", "smc-tde"])
+def test_full_state_delay_is_a_saturated_limit_cycle(controller):
+    """A-10: delaying pose and velocity by 200 ms drives both controllers into a saturated limit
+    cycle (reported as what it is); delaying the pose only keeps them tracking."""
+    full = _m(marinesmc.load_scenario(f"tugal2022-delay.{controller}-full_state"))
+    pose = _m(marinesmc.load_scenario(f"tugal2022-delay.{controller}-position_only"))
+    assert full[("saturation_fraction", "all")]["value"] > 0.8 and full[("error_norm", "all")]["value"] > 20
+    assert pose[("saturation_fraction", "all")]["value"] < 0.05 and pose[("error_norm", "all")]["value"] < 6
+
+
+def test_tugal_options_are_recorded():
+    sc = marinesmc.load_scenario("tugal2022-delay.smc-tde-split_sense_act")
+    assert (sc.sensors.delay.eta, sc.sensors.delay.nu, sc.actuators.delay) == (3, 3, 3)
+    assert sc.options["ambiguities"]["A-10"]["delay_mode"] == "split_sense_act"
+    assert sc.timing.control_rate_hz == 30.0 and sc.actuators.thrusters.f_max == 40.0
+    assert np.isclose(sc.timing.duration, 2 * np.pi / 0.1)
