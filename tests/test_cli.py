@@ -184,3 +184,10 @@ def test_reproduce_writes_the_papers_figures(tmp_path, capsys):
     doc = json.loads((tmp_path / "metrics.json").read_text())
     labels = {r["controller"] for r in doc["records"]}
     assert labels == {"FSMC-FDO", "CSMC"}
+
+
+def test_reproduce_writes_tugal_figures(tmp_path, capsys):
+    rc, out, err = _run(["reproduce", "tugal2022-circle", "--out", str(tmp_path)], capsys)
+    assert rc == 0, err
+    figs = sorted(p.name for p in (tmp_path / "figures").glob("*.png"))
+    assert figs == ["tugal2022_fig5_path.png", "tugal2022_fig6_errors_circle.png", "tugal2022_fig7_effort_circle.png"]

@@ -103,3 +103,55 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
                                  "eta_nu_actuation_samples": list(delay)},
                         "plant_step": "1/990 s (1 ms does not divide 1/30 s)"}},
     }
+
+
+# ------------------------------------------------------------------------------------ figures
+def figures(results: dict[str, Any], outdir) -> list:
+    """Fig. 5 (path of the circle), Figs 6 and 8 (per-axis errors), Figs 7 and 9 (control efforts)."""
+    from pathlib import Path
+
+    from ..plotting import color, decimate, pyplot, save
+
+    outdir = Path(outdir)
+    plt = pyplot()
+    out = []
+    for exp, figs in (("circle", (6, 7)), ("vertical", (8, 9))):
+        runs = {LABELS[c]: results.get(f"tugal2022-{exp}.{c}") for c in ("pid", "smc-tde")}
+        runs = {k: v for k, v in runs.items() if v is not None}
+        if not runs:
+            continue
+        if exp == "circle":
+            fig, ax = plt.subplots(figsize=(6, 6))
+            ref = next(iter(runs.values()))
+            ax.plot(ref.eta_ref[:, 1], ref.eta_ref[:, 0], color=color("reference"), ls="--", label="reference")
+            for lab, r in runs.items():
+                ax.plot(r.eta[:, 1], r.eta[:, 0], color=color(lab), lw=1.0, label=lab)
+            ax.set_xlabel("y east (m)")
+            ax.set_ylabel("x north (m)")
+            ax.set_aspect("equal")
+            ax.legend(loc="best")
+            ax.set_title("Tugal et al. 2022 — Fig. 5: circle in a progressive wave, 200 ms pose delay")
+            out.append(save(fig, outdir / "tugal2022_fig5_path.png"))
+        fig, axes = plt.subplots(4, 1, figsize=(10, 8), sharex=True)
+        for ax, (i, lab_axis) in zip(axes, ((0, "e_x (m)"), (1, "e_y (m)"), (2, "e_z (m)"), (5, "e_ψ (deg)")),
+                                     strict=True):
+            for lab, r in runs.items():
+                sl = decimate(r.t)
+                ax.plot(r.t[sl], r.error()[sl, i] * (180 / math.pi if i == 5 else 1.0), color=color(lab), lw=0.9,
+                        label=lab)
+            ax.set_ylabel(lab_axis)
+        axes[-1].set_xlabel("t (s)")
+        axes[0].legend(loc="best")
+        fig.suptitle(f"Tugal et al. 2022 — Fig. {figs[0]}: tracking errors, {exp} experiment")
+        out.append(save(fig, outdir / f"tugal2022_fig{figs[0]}_errors_{exp}.png"))
+        fig, axes = plt.subplots(4, 1, figsize=(10, 8), sharex=True)
+        for ax, (i, lab_axis) in zip(axes, ((0, "X (N)"), (1, "Y (N)"), (2, "Z (N)"), (5, "N (N·m)")), strict=True):
+            for lab, r in runs.items():
+                sl = decimate(r.t)
+                ax.plot(r.t[sl], r.tau_cmd[sl, i], color=color(lab), lw=0.9, label=lab)
+            ax.set_ylabel(lab_axis)
+        axes[-1].set_xlabel("t (s)")
+        axes[0].legend(loc="best")
+        fig.suptitle(f"Tugal et al. 2022 — Fig. {figs[1]}: commanded body wrench, {exp} experiment")
+        out.append(save(fig, outdir / f"tugal2022_fig{figs[1]}_effort_{exp}.png"))
+    return out
