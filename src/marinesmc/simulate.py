@@ -11,7 +11,7 @@ import math
 import platform
 import time
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -82,7 +82,6 @@ class Built:
     env_params: np.ndarray
     noise_eta: np.ndarray
     noise_nu: np.ndarray
-    extra: dict[str, Any] = field(default_factory=dict)
 
     @property
     def Tc(self) -> float:

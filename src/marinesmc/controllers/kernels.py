@@ -149,6 +149,32 @@ def reaching_f(law: int, use_tanh: bool, s: float, f: float, k: float, eps: floa
     return k * switch(s, phi)
 
 
+@njit(cache=True, inline="always")
+def _tracking(i: int, eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, ang: np.ndarray,
+              J: np.ndarray) -> tuple[float, float]:
+    """(eta_i - r_i, (J nu)_i - rd_i): actual minus desired pose (angles wrapped) and its rate."""
+    e = eta[i] - r[i]
+    if ang[i] != 0:
+        e = wrap_pi(e)
+    etadot = 0.0
+    for j in range(eta.shape[0]):
+        etadot += J[i, j] * nu[j]
+    return e, etadot - rd[i]
+
+
+@njit(cache=True, inline="always")
+def earth_to_input(kind: int, pn: np.ndarray, J: np.ndarray, tau_eta: np.ndarray, w: np.ndarray,
+                   u: np.ndarray) -> None:
+    """u = B_u^-1 J^T tau_eta: an earth-frame generalised force as the plant input (w: scratch)."""
+    n = tau_eta.shape[0]
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += J[j, i] * tau_eta[j]
+        w[i] = acc
+    input_map_inv(kind, pn, w, u)
+
+
 @njit(cache=True)
 def pid_step(
     kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray, Tc: float,
@@ -159,24 +185,13 @@ def pid_step(
 ) -> None:
     n = eta.shape[0]
     for i in range(n):
-        ei = r[i] - eta[i]
-        if ang[i] != 0:
-            ei = wrap_pi(ei)
-        e[i] = ei
-        s = 0.0
-        for j in range(n):
-            s += J[i, j] * nu[j]
-        ed[i] = rd[i] - s
-    # earth-frame generalised force
+        ei, edi = _tracking(i, eta, nu, r, rd, ang, J)
+        e[i] = -ei  # desired minus actual
+        ed[i] = -edi
+    # earth-frame generalised force, then the plant input
     for i in range(n):
         ed[i] = cp[i] * e[i] + cp[n + i] * cs[i] + cp[2 * n + i] * ed[i]
-    # body frame: J^T tau_eta
-    for i in range(n):
-        s = 0.0
-        for j in range(n):
-            s += J[j, i] * ed[j]
-        w1[i] = s
-    input_map_inv(kind, pn, w1, u)
+    earth_to_input(kind, pn, J, ed, w1, u)
     saturated = False
     for i in range(u.shape[0]):
         if u[i] > u_hi[i] or u[i] < u_lo[i]:
@@ -191,19 +206,6 @@ def pid_step(
         elif cs[i] < -lim:
             cs[i] = -lim
         internals[i] = cs[i]
-
-
-@njit(cache=True, inline="always")
-def _tracking(i: int, eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, ang: np.ndarray,
-              J: np.ndarray) -> tuple[float, float]:
-    """(eta_i - r_i, (J nu)_i - rd_i): actual minus desired pose (angles wrapped) and its rate."""
-    e = eta[i] - r[i]
-    if ang[i] != 0:
-        e = wrap_pi(e)
-    etadot = 0.0
-    for j in range(eta.shape[0]):
-        etadot += J[i, j] * nu[j]
-    return e, etadot - rd[i]
 
 
 @njit(cache=True)
@@ -342,13 +344,7 @@ def smc_tde_step(
         cs[4 * n + i] = cs[3 * n + i]
         cs[3 * n + i] = etadot
     cs[5 * n] = steps + 1.0
-    # body frame: J^T tau_eta, then the plant input
-    for i in range(n):
-        acc = 0.0
-        for j in range(n):
-            acc += J[j, i] * w1[j]
-        w2[i] = acc
-    input_map_inv(kind, pn, w2, u)
+    earth_to_input(kind, pn, J, w1, w2, u)
 
 
 @njit(cache=True)
