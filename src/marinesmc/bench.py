@@ -159,4 +159,25 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
         figures["ratio_case2_fsmc_fdo_fully_logged_vs_c"] = full
         say(f"ratio zhou2024-case2 FSMC-FDO loop / C reference = {ratio:.2f} (target <= 2; the C program logs "
             f"nothing, so this is the run logging every 100th sample; fully logged: {full:.2f})")
+
+    # 3. fractional memory: Tan S2 (AFONFTSMC + NLDO) over 200 s at 10 ms, full history vs windows
+    frac = {"full memory": None, "30 s window": 30.0, "10 s window": 10.0, "1 s window": 1.0}
+    fb = {k: build(marinesmc.load_scenario("tan2025-s2.afonftsmc", {"timing.duration": 200.0,
+                                                                      "preset.memory": m}))
+          for k, m in frac.items()}
+    for b in fb.values():
+        run_built(b)
+    fbest = {k: float("inf") for k in fb}
+    for _ in range(repeats):
+        for k, b in fb.items():
+            fbest[k] = min(fbest[k], run_built(b).provenance["wall_time_s"])
+    say("tan2025-s2 AFONFTSMC + NLDO, 200 s at 10 ms (20 000 control steps, 6 fractional sums per step):")
+    for k, v in fbest.items():
+        figures[f"tan2025_s2_200s_{k.replace(' ', '_')}_s"] = v
+        say(f"  {k:12s} {v:7.3f} s   ({1e6 * v / 20000:6.1f} us per control step)")
+    r = fbest["full memory"] / fbest["10 s window"]
+    figures["tan2025_full_over_10s_window"] = r
+    figures["tan2025_full_over_30s_window"] = fbest["full memory"] / fbest["30 s window"]
+    say(f"  full / 30 s window = {figures['tan2025_full_over_30s_window']:.2f}, full / 10 s window = {r:.2f}, "
+        f"full / 1 s window = {fbest['full memory'] / fbest['1 s window']:.2f} (target <= 3)")
     return figures

@@ -45,37 +45,62 @@ def _out_dir(out: Path) -> Path:
     return out
 
 
-def _run_one(scenario: dict, out: str) -> tuple[list[dict], dict]:
-    """Simulate one scenario, write its Parquet and resolved scenario, return (records, run info).
+def _run_one(scenario: dict, out: str, record_failure: bool = False) -> tuple[list[dict], list[dict]]:
+    """Simulate one scenario (every vessel of a fleet), write its Parquet file(s) and resolved
+    scenario, return (records, run infos). With ``record_failure`` a numerical failure becomes a
+    ``failed_at`` record (the time, s) and a run info with the message instead of an exception.
 
     Top level so that a process pool can run it; the scenario travels as plain data."""
-    from .metrics import compute_metrics
+    from .metrics import compute_metrics, fleet_metrics
     from .scenario import load_scenario
-    from .simulate import build, run_built
+    from .simulate import build, run_built, simulate_fleet
 
     sc = load_scenario(scenario)
-    b = build(sc)
     t0 = time.perf_counter()
-    res = run_built(b, chunks=int(min(100, max(1, b.n_steps * b.n_sub // 100_000))))
+    try:
+        if sc.fleet is not None:
+            results = simulate_fleet(sc)
+        else:
+            b = build(sc)
+            results = [run_built(b, chunks=int(min(100, max(1, b.n_steps * b.n_sub // 100_000))))]
+    except NumericalError as exc:
+        if not record_failure:
+            raise
+        ctrl = sc.options.get("controller_label") or sc.controller.kind
+        rec = {"scenario": sc.name, "controller": ctrl, "metric": "failed_at", "channel": "t", "value": exc.t,
+               "unit": "s", "paper_value": None}
+        info = {"scenario": sc.name, "study": sc.study, "file": None, "wall_time_s": time.perf_counter() - t0,
+                "description": sc.description, "paper": sc.paper, "failed": str(exc),
+                "expected_failure": bool(sc.options.get("expected_failure", False))}
+        return [rec], [info]
     wall = time.perf_counter() - t0
-    res.provenance["wall_time_s"] = wall
-    records = compute_metrics(res)  # from the full log, before any storage decimation
     outp = Path(out)
-    path = res.decimated(sc.output.every).to_parquet(outp / f"{_safe_name(sc.name)}.parquet")
+    records: list[dict] = []
+    infos = []
+    for res in results:
+        rsc = res.provenance["scenario"]
+        res.provenance["wall_time_s"] = wall / len(results)
+        records.extend(compute_metrics(res))  # from the full log, before any storage decimation
+        path = res.decimated(sc.output.every).to_parquet(outp / f"{_safe_name(rsc['name'])}.parquet")
+        infos.append({"scenario": rsc["name"], "study": sc.study, "file": path.name,
+                      "wall_time_s": wall / len(results), "description": sc.description, "paper": sc.paper,
+                      "stored_every": sc.output.every, "fleet": sc.name if sc.fleet is not None else None})
+    if sc.fleet is not None:
+        records.extend(fleet_metrics(results))
     (outp / f"{_safe_name(sc.name)}.scenario.json").write_text(json.dumps(sc.to_dict(), indent=1), encoding="utf-8")
-    info = {"scenario": sc.name, "study": sc.study, "file": path.name, "wall_time_s": wall,
-            "description": sc.description, "paper": sc.paper, "stored_every": sc.output.every}
-    return records, info
+    return records, infos
 
 
-def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1) -> tuple[list[dict], list[dict]]:
+def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record_failures: bool = False
+                   ) -> tuple[list[dict], list[dict]]:
     """Simulate scenarios (in ``jobs`` processes) with a progress bar; records in scenario order."""
     from concurrent.futures import ProcessPoolExecutor
 
-    from .simulate import build
+    from .simulate import build, fleet_scenarios
 
     for sc in scenarios:  # validate and build everything before running anything
-        build(sc)
+        for vs in fleet_scenarios(sc):
+            build(vs)
     datas = [sc.to_dict() for sc in scenarios]
     results: list[tuple[list[dict], dict] | None] = [None] * len(datas)
     with Progress(
@@ -86,19 +111,28 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1) -> tup
         if jobs <= 1 or len(datas) <= 1:
             for i, d in enumerate(datas):
                 prog.update(task, description=f"{title}: {d['name']}")
-                results[i] = _run_one(d, str(out))
+                results[i] = _run_one(d, str(out), record_failures)
                 prog.advance(task)
         else:
+            _warm_up()  # compile (or load) the kernels once here, not in every worker at the same time
             with ProcessPoolExecutor(max_workers=jobs) as pool:
-                futs = {pool.submit(_run_one, d, str(out)): i for i, d in enumerate(datas)}
+                futs = {pool.submit(_run_one, d, str(out), record_failures): i for i, d in enumerate(datas)}
                 from concurrent.futures import as_completed
 
                 for f in as_completed(futs):
                     results[futs[f]] = f.result()
                     prog.advance(task)
     records = [r for res in results for r in res[0]]
-    runs = [res[1] for res in results]
+    runs = [info for res in results for info in res[1]]
     return records, runs
+
+
+def _warm_up() -> None:
+    """Run a tiny closed loop so that the compiled kernels are in the on-disk cache."""
+    from .simulate import simulate
+
+    simulate({"name": "warm-up", "vehicle": {"model": "cybership2"}, "timing": {"duration": 0.01},
+              "controller": {"kind": "none"}})
 
 
 def _paper_figures(scenarios: list, out: Path) -> list[Path]:
@@ -111,8 +145,11 @@ def _paper_figures(scenarios: list, out: Path) -> list[Path]:
         mod = paper_module(paper)
         if mod is None or not hasattr(mod, "figures"):
             continue
-        results = {sc.name: read_result(out / f"{_safe_name(sc.name)}.parquet") for sc in scenarios
-                   if sc.paper == paper}
+        from .simulate import fleet_scenarios
+
+        results = {vs.name: read_result(out / f"{_safe_name(vs.name)}.parquet") for sc in scenarios
+                   if sc.paper == paper for vs in fleet_scenarios(sc)
+                   if (out / f"{_safe_name(vs.name)}.parquet").exists()}
         figs.extend(mod.figures(results, out / "figures"))
     return figs
 
@@ -154,7 +191,7 @@ def run_cmd(
     records, runs = _run_scenarios([sc], out, "run")
     wall = time.perf_counter() - t0
     _write_outputs(out, records, runs, wall)
-    console.print(f"wrote {out / 'metrics.json'} and {runs[0]['file']} ({wall:.2f} s)")
+    console.print(f"wrote {out / 'metrics.json'} and {', '.join(r['file'] for r in runs)} ({wall:.2f} s)")
 
 
 @app.command("reproduce")
@@ -182,12 +219,19 @@ def reproduce_cmd(
     out = _out_dir(out)
     import os
 
-    records, runs = _run_scenarios(scenarios, out, "reproduce", jobs or min(os.cpu_count() or 1, 8))
+    records, runs = _run_scenarios(scenarios, out, "reproduce", jobs or min(os.cpu_count() or 1, 8),
+                                   record_failures=True)
     figs = _paper_figures(scenarios, out)
     wall = time.perf_counter() - t0
     _write_outputs(out, records, runs, wall)
     console.print(f"{len(runs)} scenarios -> {out / 'metrics.json'}; {len(figs)} figures in {out / 'figures'}")
+    failed = [r for r in runs if r.get("failed")]
+    for r in failed:
+        tag = "expected" if r["expected_failure"] else "UNEXPECTED"
+        err_console.print(f"{tag} failure: {r['failed']}", markup=False)
     console.print(f"wall time {wall:.2f} s")
+    if any(not r["expected_failure"] for r in failed):
+        raise typer.Exit(1)
 
 
 @app.command("bench")

@@ -4,7 +4,7 @@ A digital controller meets a continuous plant: at every control instant t_k = k*
 
 1. logs the true state (every ``log_every``-th instant),
 2. measures eta, nu (plus seeded noise), passes them through per-signal delay lines,
-3. evaluates the reference, asks the observer for its estimate, runs the controller,
+3. evaluates the reference (shifted by the potential field, if any), asks the observer for its estimate, runs the controller,
 4. saturates the input per channel, passes it through the actuation delay line, the optional
    first-order actuator lag (exact exponential update per plant step) and rate limit,
 5. updates the observer with the input that was sent,
@@ -27,6 +27,7 @@ import math
 import numpy as np
 from numba import njit
 
+from .apf import apf_apply
 from .controllers.kernels import controller_step, observer_output, observer_update
 from .disturbance import FRAME_EARTH, dist_eval
 from .reference import ref_eval
@@ -109,6 +110,7 @@ def run_loop(
     buf_eta: np.ndarray, buf_nu: np.ndarray, noise_eta: np.ndarray, noise_nu: np.ndarray,
     u_lo: np.ndarray, u_hi: np.ndarray, buf_u: np.ndarray, lag_a: float, u_lag: np.ndarray,
     du_max: np.ndarray, u_rl: np.ndarray, tp: np.ndarray, ep: np.ndarray,
+    ap: np.ndarray, apf_obs: np.ndarray, apf_st: np.ndarray,
     ck: int, cp: np.ndarray, cs: np.ndarray,
     ok: int, op: np.ndarray, os: np.ndarray,
     log_every: int, log: np.ndarray, n_int: int, log_meas: bool, log_dhat: bool,
@@ -197,6 +199,8 @@ def run_loop(
             nu_m[i] = buf_nu[rd_n, i]
         # ---- reference, observer, controller
         ref_eval(t, ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, r, rd, rdd)
+        if ap.shape[0] > 0:  # potential-field avoidance shifts the reference (see marinesmc.apf)
+            apf_apply(t, Tc, ap, apf_obs, apf_st, heading, ix, iy, ipsi, r, rd, rdd)
         # kinematics and model terms of the measured state, shared by observer and controller
         kin_J(kind, eta_m, Jm)
         n_terms_J(kind, p_nom, eta_m, nu_m, Jm, nm)

@@ -24,6 +24,18 @@ control_energy integral of tau_applied^2 dt per input channel.
 chattering     total variation of tau_cmd per second, sum_k |tau_k - tau_{k-1}| / T, per input.
 max_abs_input  peak |tau_applied| per input channel (e.g. the peak flap deflection).
 control_effort sum over samples of ||tau_cmd||^2 (Tugal et al. 2022), channel "all".
+position_rmse, position_mae, ss_position_rmse, position_settling_time
+               vehicles with x and y: RMS / mean of ||(e_x, e_y)|| (m) over all samples and the
+               steady-state window; first time after which it stays below position_tolerance (s).
+               Channel "xy".
+estimate_rmse  with an observer: RMS of d - d_hat per DOF from metrics.observer_from on.
+min_clearance  with avoidance: min over the run of ||p - p_j(t)|| - r_j per obstacle (m; < 0 is a
+               collision). Channel = the obstacle's name.
+recovery_time  with avoidance, per avoidance event (an interval in which the potential field
+               pushes the reference): time from the peak of the manoeuvre (the largest ||p - p_d||
+               in the event, p_d the nominal path without avoidance) until ||p - p_d|| stays below
+               recovery_tolerance, within the record or before the next event; None if it never does. Channel "event<k>@<start time>"; also
+               max_deviation (m), the largest ||p - p_d|| during the event and its recovery.
 saturation_fraction  with thrusters: fraction of samples in which any thruster's normalised
                command exceeded 1 (channel "all").
 
@@ -127,9 +139,94 @@ def compute_metrics(res: Result, controller: str | None = None) -> list[dict[str
         add("chattering", ch, tv, f"{unit}/s")
         add("max_abs_input", ch, float(np.max(np.abs(u))), unit)
     add("control_effort", "all", float(np.sum(res.tau_cmd ** 2)), "(input units)^2")
+    if "x" in res.dof and "y" in res.dof and "x" in channels and "y" in channels:
+        ix, iy = res.dof.index("x"), res.dof.index("y")
+        ep = np.hypot(e[:, ix], e[:, iy])
+        add("position_rmse", "xy", float(np.sqrt(np.mean(ep * ep))), "m")
+        add("position_mae", "xy", float(np.mean(ep)), "m")
+        if np.any(wmask):
+            add("ss_position_rmse", "xy", float(np.sqrt(np.mean(ep[wmask] ** 2))), "m")
+        add("position_settling_time", "xy", settling_time(t, ep, mspec.get("position_tolerance", 0.1)), "s")
+    if res.disturbance_estimate is not None:
+        t_from = mspec.get("observer_from")
+        om = t >= (t[0] if t_from is None else t_from)
+        if np.any(om):
+            dd = res.disturbance[om] - res.disturbance_estimate[om]
+            for i, ch in enumerate(res.dof):
+                add("estimate_rmse", ch, float(np.sqrt(np.mean(dd[:, i] ** 2))), "generalised force (N, N·m)")
+    if sc.get("avoidance"):
+        _avoidance_metrics(res, sc, add)
     thr = [v for k, v in res.internals.items() if k.startswith("thruster.u.")]
     if thr:
         add("saturation_fraction", "all", float(np.mean(np.max(np.abs(np.column_stack(thr)), axis=1) > 1.0)), "1")
+    return recs
+
+
+def _avoidance_metrics(res: Result, sc: dict[str, Any], add) -> None:
+    """min_clearance per obstacle, recovery_time and max_deviation per avoidance event (see above)."""
+    from .apf import apf_push, clearances
+    from .scenario import load_scenario
+    from .simulate import build
+
+    av = sc["avoidance"]
+    obs = np.array([[*o["position"], *o["velocity"], o["radius"], o["time"]] for o in av["obstacles"]],
+                   dtype=float).reshape(-1, 6)
+    ix, iy = res.dof.index("x"), res.dof.index("y")
+    t = res.t
+    if obs.shape[0]:
+        c = clearances(t, res.eta[:, ix], res.eta[:, iy], obs)
+        for j, o in enumerate(av["obstacles"]):
+            add("min_clearance", o.get("name") or f"obstacle{j + 1}", float(np.min(c[:, j])), "m")
+    b = build(load_scenario({k: v for k, v in sc.items() if k != "fleet"}))
+    R, Rd, _ = b.reference.evaluate(t)
+    dev = np.hypot(res.eta[:, ix] - R[:, ix], res.eta[:, iy] - R[:, iy])
+    ap = b.apf_params
+    # the push the loop saw: evaluated at the logged (shifted) reference and its velocity
+    vref = np.gradient(res.eta_ref[:, [ix, iy]], t, axis=0) if len(t) > 1 else np.zeros((len(t), 2))
+    push = np.array([np.hypot(*apf_push(float(t[k]), float(res.eta_ref[k, ix]), float(res.eta_ref[k, iy]),
+                                        float(vref[k, 0]), float(vref[k, 1]), ap, obs)) for k in range(len(t))])
+    active = push > 1e-6
+    edges = np.flatnonzero(np.diff(active.astype(np.int8)))
+    starts = [0] if active[0] else []
+    ends: list[int] = []
+    for e_ in edges:
+        (starts if not active[e_] else ends).append(int(e_ + 1))
+    if len(ends) < len(starts):
+        ends.append(len(t) - 1)
+    tol = sc.get("metrics", {}).get("recovery_tolerance", 0.2)
+    for k, (a, z_end) in enumerate(zip(starts, ends, strict=True)):
+        nxt = starts[k + 1] if k + 1 < len(starts) else len(t)
+        z = a + int(np.argmax(dev[a:max(z_end, a + 1)]))  # the peak of the manoeuvre
+        seg = dev[z:nxt]
+        bad = np.flatnonzero(seg >= tol)
+        if len(bad) == 0:
+            rec = 0.0
+        elif bad[-1] == len(seg) - 1:
+            rec = None
+        else:
+            rec = float(t[z + bad[-1] + 1] - t[z])
+        chan = f"event{k + 1}@{t[a]:.1f}s"
+        add("recovery_time", chan, rec, "s")
+        add("max_deviation", chan, float(np.max(dev[a:nxt])), "m")
+
+
+def fleet_metrics(results: list[Result]) -> list[dict[str, Any]]:
+    """min_clearance between the vessels of a fleet (m; distance less both vessels' radii), one record
+    per vessel and other vessel (channel "vessel:<name>")."""
+    recs = []
+    for i, ri in enumerate(results):
+        sc = ri.provenance["scenario"]
+        fl = sc.get("options", {}).get("fleet", {})
+        rad = float(fl.get("vessel_radius", 0.0))
+        ix, iy = ri.dof.index("x"), ri.dof.index("y")
+        for j, rj in enumerate(results):
+            if i == j:
+                continue
+            d = np.hypot(ri.eta[:, ix] - rj.eta[:, ix], ri.eta[:, iy] - rj.eta[:, iy]) - 2 * rad
+            other = rj.provenance["scenario"]["options"].get("fleet", {}).get("vessel", str(j))
+            ctrl = sc.get("options", {}).get("controller_label") or sc.get("controller", {}).get("kind", "")
+            recs.append({"scenario": sc["name"], "controller": ctrl, "metric": "min_clearance",
+                         "channel": f"vessel:{other}", "value": float(np.min(d)), "unit": "m", "paper_value": None})
     return recs
 
 

@@ -139,8 +139,23 @@ class RefTable(_Strict):
     heading: Literal["none", "tangent"] = "none"
 
 
+class RefPath(_Strict):
+    """A horizontal path through ``waypoints`` (x, y in m, earth frame) with circular corners of
+    radius ``corner_radius`` (m), traversed at constant ``speed`` (m/s) from arc length ``start`` (m)
+    at t = 0, heading along the path. ``closed`` joins the last waypoint to the first; an open path
+    ends at its last point."""
+
+    kind: Literal["path"]
+    waypoints: list[list[float]]
+    corner_radius: Annotated[float, Field(ge=0)] = 0.0
+    speed: PosFloat
+    start: float = 0.0
+    closed: bool = True
+    depth: float = 0.0
+
+
 Reference = Annotated[
-    RefConstant | RefStep | RefSinusoids | RefCircle | RefHelix | RefTable, Field(discriminator="kind")
+    RefConstant | RefStep | RefSinusoids | RefCircle | RefHelix | RefTable | RefPath, Field(discriminator="kind")
 ]
 
 
@@ -301,8 +316,58 @@ class SMCTDESpec(_Strict):
     delta_c: float = 100.0
 
 
-Controller = Annotated[PIDSpec | NoController | OpenLoopSpec | SMCSpec | ComplementarySMCSpec | SMCTDESpec,
-                       Field(discriminator="kind")]
+PerDofOrScalar = PerDof | float
+
+ReachingMode = Literal["R", "MR", "literal"]
+
+
+class FONTSMCSpec(_Strict):
+    """Adaptive fractional-order nonsingular fast terminal SMC (Tan et al. 2025 eq. 17-23, spec 3.2-3.3),
+    e = eta - eta_d. Surface s = e' + c1 D^(lambda1-1)[sig^(p/q)(e)] + c2 I^(lambda2)[sig^phi(e)] with
+    Grünwald-Letnikov operators on the control grid; ``memory`` is the short-memory window (s;
+    none: the full history). Reaching term -m1 sgn(s) - m2 s - (n1 + n2|e| + n3|e'| + chi) sgn(s)
+    with n1' = eta1|s|, n2' = eta2|e||s|, n3' = eta3|e'||s| from n_i(0) = ``n0`` (spec A-4); it enters
+    by J^T (``reaching_mode`` R), M J^-1 (MR) or as printed (literal) (spec A-3)."""
+
+    kind: Literal["afonftsmc"]
+    c1: PerDofOrScalar
+    c2: PerDofOrScalar
+    m1: PerDofOrScalar
+    m2: PerDofOrScalar
+    lambda1: PerDofOrScalar
+    lambda2: PerDofOrScalar
+    p_over_q: Annotated[float, Field(gt=1, lt=2)] = 5.0 / 3.0
+    phi: Annotated[float, Field(ge=1)] = 1.5
+    chi: Annotated[float, Field(ge=0)] = 3.0
+    n0: list[float] = [0.01, 0.01, 0.01]
+    eta_adapt: list[float] = [0.01, 0.01, 0.01]
+    reaching_mode: ReachingMode = "R"
+    memory: PosFloat | None = None
+
+
+class NTSMCSpec(_Strict):
+    """Nonsingular terminal SMC (Feng, Yu & Man 2002): s = e + sig^gamma(e')/beta, e = eta - eta_d,
+    1 < gamma < 2; switching force -k_n sgn(s) - k2 s entering like AFONFTSMC's (``reaching_mode``)."""
+
+    kind: Literal["ntsmc"]
+    beta: PerDofOrScalar = 1.0
+    gamma: Annotated[float, Field(gt=1, lt=2)] = 5.0 / 3.0
+    k_n: PerDofOrScalar
+    k2: PerDofOrScalar = 0.0
+    reaching_mode: ReachingMode = "R"
+
+
+class BacksteppingSpec(_Strict):
+    """Vectorial backstepping (Fossen 2011 ch. 12): z1 = eta - eta_d, z2 = nu - J^-1(eta_d' - K1 z1),
+    tau = M nu_r' + (C + D) nu_r + g - J^T z1 - K2 z2 - d_hat. Gains K1 (1/s), K2 (kg/s, kg m^2/s)."""
+
+    kind: Literal["backstepping"]
+    K1: PerDofOrScalar
+    K2: PerDofOrScalar
+
+
+Controller = Annotated[PIDSpec | NoController | OpenLoopSpec | SMCSpec | ComplementarySMCSpec | SMCTDESpec
+                       | FONTSMCSpec | NTSMCSpec | BacksteppingSpec, Field(discriminator="kind")]
 
 
 class NoObserver(_Strict):
@@ -326,10 +391,11 @@ class FDOSpec(_Strict):
 
 class NDOBSpec(_Strict):
     """Nonlinear disturbance observer (Liu et al. 2019 eq. 19-21): d_hat_dot = L (d - d_hat),
-    d_hat = p + L M nu; gains L (1/s) per DOF."""
+    d_hat = p + L M nu; gains L (1/s) per DOF. Tan et al. 2025's lumped observer NLDO (spec 3.1, with
+    X = M^-1/l_d) is the same observer with L = l_d."""
 
     kind: Literal["ndob"]
-    L: PerDof
+    L: PerDofOrScalar
 
 
 Observer = Annotated[NoObserver | FDOSpec | NDOBSpec, Field(discriminator="kind")]
@@ -398,8 +464,64 @@ class MetricSpec(_Strict):
     settling_band: PosFloat = 0.02
     settling_tolerance: PosFloat = 0.05
     channels: list[str] | None = None
+    #: threshold of the position settling time on ||(e_x, e_y)|| (m)
+    position_tolerance: PosFloat = 0.1
+    #: with avoidance: the tracking error (w.r.t. the nominal path) that counts as recovered (m)
+    recovery_tolerance: PosFloat = 0.2
+    #: observer metrics use samples from this time on (s; default: all)
+    observer_from: float | None = None
     #: report angle errors and angle-valued inputs in degrees (an edge conversion; default rad)
     angle_unit: Literal["rad", "deg"] = "rad"
+
+
+class Obstacle(_Strict):
+    """A circular obstacle in the horizontal plane: at ``position`` (x, y, m) at time ``time`` (s),
+    moving at constant ``velocity`` (m/s, earth frame); ``radius`` in m."""
+
+    name: str = ""
+    position: list[float]
+    radius: PosFloat
+    velocity: list[float] = [0.0, 0.0]
+    time: float = 0.0
+
+
+class AvoidanceSpec(_Strict):
+    """Artificial potential field on the reference (see :mod:`marinesmc.apf`): influence distance
+    ``influence`` (rho0, m), gain ``gain`` (k_rep, m^3), offset clipped to ``max_offset`` (m),
+    filtered by a second-order filter (``filter_omega`` rad/s, ``filter_zeta``); ``min_clearance``
+    floors rho in the push (m); ``circulation`` adds a tangential push that leads the reference around
+    an obstacle (see :mod:`marinesmc.apf`)."""
+
+    method: Literal["apf"] = "apf"
+    influence: PosFloat = 5.0
+    gain: PosFloat = 20.0
+    max_offset: PosFloat = 4.0
+    filter_omega: PosFloat = 1.0
+    filter_zeta: PosFloat = 1.0
+    min_clearance: PosFloat = 0.05
+    #: circulation: tangential push as a fraction of the radial one (0 = plain Khatib field)
+    circulation: Annotated[float, Field(ge=0)] = 1.0
+    obstacles: list[Obstacle] = []
+
+
+class Vessel(_Strict):
+    """One vessel of a fleet: its name and the dotted overrides that make its scenario from the base
+    (e.g. ``{"reference.start" = 30.0, "initial.eta" = [34, -1, 0]}``)."""
+
+    name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_-]+$")]
+    set: dict[str, Any] = {}
+
+
+class FleetSpec(_Strict):
+    """Several vessels in one scenario, simulated in lockstep. Each has its own controller state and
+    reference; obstacles are shared; with ``others_as_obstacles`` each vessel's potential field
+    also avoids the others (circles of ``vessel_radius`` m), whose position and velocity it learns
+    every ``exchange_period`` s (default: every control period) and extrapolates in between."""
+
+    vessels: Annotated[list[Vessel], Field(min_length=1)]
+    others_as_obstacles: bool = True
+    vessel_radius: PosFloat = 0.65
+    exchange_period: PosFloat | None = None
 
 
 class Scenario(_Strict):
@@ -415,6 +537,8 @@ class Scenario(_Strict):
     environment: EnvironmentSpec = EnvironmentSpec()
     controller: Controller
     observer: Observer = NoObserver()
+    avoidance: AvoidanceSpec | None = None
+    fleet: FleetSpec | None = None
     sensors: SensorSpec = SensorSpec()
     actuators: ActuatorSpec = ActuatorSpec()
     metrics: MetricSpec = MetricSpec()

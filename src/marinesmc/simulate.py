@@ -82,6 +82,9 @@ class Built:
     env_params: np.ndarray
     noise_eta: np.ndarray
     noise_nu: np.ndarray
+    apf_params: np.ndarray
+    apf_obstacles: np.ndarray
+    obstacle_names: list[str]
 
     @property
     def Tc(self) -> float:
@@ -162,6 +165,23 @@ def build_reference(sc: Scenario, veh: Vehicle) -> CompiledReference:
         ref.table(np.asarray(spec.t, float), values)
         if spec.heading == "tangent":
             need("x", "y", "psi")
+            ref.heading = HEADING_TANGENT
+    elif kind == "path":
+        need("x", "y")
+        from .paths import RoundedPath
+
+        try:
+            path = RoundedPath(spec.waypoints, spec.corner_radius, spec.closed)
+        except ValueError as exc:
+            raise ScenarioError("reference.waypoints", str(exc)) from None
+        step = min(0.05, 0.5 / spec.speed)  # at most 0.5 m between spline knots
+        tt = np.arange(0.0, sc.timing.duration + 4 * step, step)
+        px, py = path.point(spec.start + spec.speed * tt)
+        values = {idx["x"]: px, idx["y"]: py}
+        if "z" in idx:
+            values[idx["z"]] = np.full_like(tt, spec.depth)
+        ref.table(tt, values)
+        if "psi" in idx:
             ref.heading = HEADING_TANGENT
     if ref.heading == HEADING_TANGENT:
         ref.ix, ref.iy, ref.ipsi = idx["x"], idx["y"], idx["psi"]
@@ -388,6 +408,26 @@ def build(sc: Scenario) -> Built:
         cs = np.zeros(5 * n + 1)
         ck = CK.CTRL_SMC_TDE
         internal_names = [f"s.{nm}" for nm in names] + [f"upsilon.{nm}" for nm in names]
+    elif c.kind == "afonftsmc":
+        cp, cs = _fontsmc_arrays(c, names, 1.0 / tm.control_rate_hz, n_steps)
+        ck = CK.CTRL_FONTSMC
+        internal_names = [f"{q}.{nm}" for q in ("s", "n1", "n2", "n3") for nm in names]
+    elif c.kind == "ntsmc":
+        beta = per_dof(c.beta, names, "controller.beta")
+        if np.any(beta <= 0):
+            raise ScenarioError("controller.beta", "must be > 0")
+        cp = np.concatenate([beta, np.full(n, c.gamma), per_dof(c.k_n, names, "controller.k_n"),
+                             per_dof(c.k2, names, "controller.k2"), np.array([_REACH[c.reaching_mode]])])
+        cs = np.zeros(0)
+        ck = CK.CTRL_NTSMC
+        internal_names = [f"s.{nm}" for nm in names]
+    elif c.kind == "backstepping":
+        if nominal.kind == VK.HYDROFOIL2:
+            raise ScenarioError("controller.kind", "backstepping needs a vehicle with M, C, D (not the hydrofoil)")
+        cp = np.concatenate([per_dof(c.K1, names, "controller.K1"), per_dof(c.K2, names, "controller.K2")])
+        cs = np.zeros(3 * n * n + 3 * n)
+        ck = CK.CTRL_BACKSTEPPING
+        internal_names = [f"z2.{nm}" for nm in info.vel]
     else:
         cp = np.zeros(0)
         cs = np.zeros(0)
@@ -461,93 +501,279 @@ def build(sc: Scenario) -> Built:
         rate=rate, thruster_params=tp, thruster_names=thruster_names,
         env_params=_build_environment(sc.environment, plant),
         noise_eta=noise_eta, noise_nu=noise_nu,
+        **_build_avoidance(sc, nominal, ref),
     )
+
+
+_REACH = {"R": CK.REACH_R, "MR": CK.REACH_MR, "literal": CK.REACH_LITERAL}
+
+
+def _fontsmc_arrays(c, names: tuple[str, ...], h: float, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
+    """Parameters and state of CTRL_FONTSMC (layout in controllers.kernels): the G-L weights of the
+    orders lambda1 - 1 and -lambda2 per DOF, reversed, for a window of L samples (full: L = N)."""
+    from .controllers.fractional import gl_groups, memory_samples
+
+    n = len(names)
+    vals = {f: per_dof(getattr(c, f), names, f"controller.{f}") for f in ("c1", "c2", "m1", "m2", "lambda1",
+                                                                         "lambda2")}
+    for f in ("lambda1", "lambda2"):
+        if np.any(vals[f] <= 0) or np.any(vals[f] > 1):
+            raise ScenarioError(f"controller.{f}", "must lie in (0, 1] for every DOF")
+    for f in ("m1", "m2"):
+        if np.any(vals[f] < 0):
+            raise ScenarioError(f"controller.{f}", "must be >= 0")
+    for f in ("n0", "eta_adapt"):
+        v = getattr(c, f)
+        if len(v) != 3 or any(x < 0 for x in v):
+            raise ScenarioError(f"controller.{f}", "needs 3 values >= 0 (for n1, n2, n3)")
+    N = n_steps + 2  # the loop asks the controller n_steps + 1 times
+    L = memory_samples(c.memory, h, N)
+    orders = np.concatenate([vals["lambda1"] - 1.0, -vals["lambda2"]])
+    scale = h ** (-orders)
+    chunks, weights = gl_groups(orders, L)
+    eta_a = [np.full(n, x) for x in c.eta_adapt]
+    cp = np.concatenate([vals["c1"], vals["c2"], vals["m1"], vals["m2"], *eta_a,
+                         np.array([c.p_over_q, c.phi, c.chi, _REACH[c.reaching_mode], L, N, len(chunks)]), scale,
+                         chunks.ravel(), weights])
+    cs = np.zeros(5 * n + 1 + 4 * n + 2 * n * N)
+    for j, x in enumerate(c.n0):
+        cs[j * n:(j + 1) * n] = x
+    return cp, cs
+
+
+def _build_avoidance(sc: Scenario, veh: Vehicle, ref: CompiledReference) -> dict[str, Any]:
+    from .apf import OBS_COLS
+
+    a = sc.avoidance
+    if a is None:
+        return {"apf_params": np.zeros(0), "apf_obstacles": np.zeros((0, OBS_COLS)), "obstacle_names": []}
+    names = veh.info.dof
+    if "x" not in names or "y" not in names:
+        raise ScenarioError("avoidance", f"potential-field avoidance needs DOF x and y; {veh.model} has "
+                            f"{', '.join(names)}")
+    if a.filter_zeta <= 0:
+        raise ScenarioError("avoidance.filter_zeta", "must be > 0")
+    rows = []
+    onames = []
+    for j, ob in enumerate(a.obstacles):
+        for fld in ("position", "velocity"):
+            if len(getattr(ob, fld)) != 2:
+                raise ScenarioError(f"avoidance.obstacles.{j}.{fld}", "needs 2 values (x, y)")
+        rows.append([*ob.position, *ob.velocity, ob.radius, ob.time])
+        onames.append(ob.name or f"obstacle{j + 1}")
+    ref.ix, ref.iy = names.index("x"), names.index("y")
+    if "psi" in names:
+        ref.ipsi = names.index("psi")
+    ap = np.array([a.influence, a.gain, a.max_offset, a.filter_omega, a.filter_zeta, a.min_clearance, a.circulation])
+    return {"apf_params": ap, "apf_obstacles": np.asarray(rows, float).reshape(-1, OBS_COLS),
+            "obstacle_names": onames}
 
 
 ProgressFn = Callable[[int, int], None]
 
 
+class _Runner:
+    """The loop's arrays for one built scenario, stepped in chunks of control steps."""
+
+    def __init__(self, b: Built, extra_obstacles: int = 0):
+        from .apf import AS_LEN, OBS_COLS
+
+        self.b = b
+        sc = b.scenario
+        nom = b.nominal
+        n = nom.n
+        n_u = len(nom.info.inputs)
+        self.n_int = len(b.internal_names)
+        self.log_every = sc.timing.log_every
+        n_rows = b.n_steps // self.log_every + 1
+        self.log_meas = bool(b.delay_eta or b.delay_nu or b.noise_eta.shape[0] or b.noise_nu.shape[0])
+        self.log_dhat = b.obs_kind != CK.OBS_NONE
+        self.layout = log_layout(n, n_u, self.n_int, self.log_meas, self.log_dhat, len(b.thruster_names))
+        width = max(stop for _, stop in self.layout.values())
+        self.log = np.zeros((n_rows, width))
+        self.x = b.x0.astype(np.float64).copy()
+        self.cs = b.ctrl_state.astype(np.float64).copy()
+        self.os = b.obs_state.astype(np.float64).copy()
+        self.status = np.zeros(3, dtype=np.int64)
+        self.fail = np.zeros(1 + 2 * n)
+        self.buf_eta = np.zeros((b.delay_eta + 1, n))
+        self.buf_nu = np.zeros((b.delay_nu + 1, n))
+        self.buf_u = np.zeros((b.delay_u + 1, n_u))
+        self.u_lag = np.zeros(n_u)
+        self.u_rl = np.zeros(n_u)
+        self.ref_args = b.reference.arrays()
+        self.dist_args = b.disturbance.arrays()
+        self.ang = np.asarray(nom.info.angles, dtype=np.int64)
+        self.p_plant = b.plant.pack()
+        self.p_nom = nom.pack()
+        self.du_max = b.rate * b.dt
+        # obstacles: the scenario's, then rows that a fleet driver refreshes (other vessels)
+        obs = b.apf_obstacles
+        self.n_fixed_obstacles = obs.shape[0]
+        self.obstacles = np.ascontiguousarray(np.vstack([obs, np.zeros((extra_obstacles, OBS_COLS))]))
+        if extra_obstacles:
+            self.obstacles[self.n_fixed_obstacles:, 4] = 1.0
+            self.obstacles[self.n_fixed_obstacles:, 0] = 1e9  # far away until the first exchange
+        self.apf_state = np.zeros(AS_LEN)
+        self.wall = 0.0
+        self.total = b.n_steps + 1
+
+    def step(self, k0: int, k1: int) -> None:
+        """Run control steps k0 .. k1-1; raise NumericalError on failure."""
+        b = self.b
+        t0 = time.perf_counter()
+        run_loop(
+            int(k0), int(k1), b.n_steps, b.dt, b.n_sub,
+            b.nominal.kind, self.p_plant, self.p_nom, self.x,
+            *self.ref_args, *self.dist_args,
+            self.ang, self.buf_eta, self.buf_nu, b.noise_eta, b.noise_nu,
+            b.u_lo, b.u_hi, self.buf_u, b.lag_a, self.u_lag, self.du_max, self.u_rl, b.thruster_params,
+            b.env_params, b.apf_params, self.obstacles, self.apf_state,
+            b.ctrl_kind, b.ctrl_params, self.cs,
+            b.obs_kind, b.obs_params, self.os,
+            self.log_every, self.log, self.n_int, self.log_meas, self.log_dhat, b.scenario.timing.max_abs_state,
+            self.status, self.fail,
+        )
+        self.wall += time.perf_counter() - t0
+        if self.status[0] != 0:
+            nom = b.nominal
+            names = [f"eta.{d}" for d in nom.info.dof] + [f"nu.{d}" for d in nom.info.vel]
+            state = {nm: float(v) for nm, v in zip(names, self.fail[1:], strict=True)}
+            raise NumericalError(FAIL_REASONS[int(self.status[0])], float(self.fail[0]), state, b.scenario.name)
+
+    def result(self) -> Result:
+        b = self.b
+        nom = b.nominal
+        layout = self.layout
+        log = self.log[:int(self.status[2])]
+        arrays = {name: log[:, a:b_] for name, (a, b_) in layout.items() if name not in ("internals", "thrusters")}
+        arrays["t"] = arrays["t"][:, 0].copy()
+        internals = {nm: log[:, layout["internals"][0] + i].copy() for i, nm in enumerate(b.internal_names)}
+        for i, nm in enumerate(b.thruster_names):  # unclipped normalised command per thruster
+            internals[f"thruster.u.{nm}"] = log[:, layout["thrusters"][0] + i].copy()
+        if not self.log_dhat:
+            arrays["disturbance_estimate"] = None
+        if not self.log_meas:  # the controller saw the true state: measurement = state, exactly
+            arrays["eta_meas"] = arrays["eta"].copy()
+            arrays["nu_meas"] = arrays["nu"].copy()
+        for k, v in arrays.items():
+            if v is not None:
+                arrays[k] = np.ascontiguousarray(v)
+        return Result(
+            dof=nom.info.dof, inputs=nom.info.inputs, vel=nom.info.vel,
+            dof_units=nom.info.dof_units, input_units=nom.info.input_units,
+            angles=nom.info.angles,
+            t=arrays["t"], eta=arrays["eta"], nu=arrays["nu"], eta_ref=arrays["eta_ref"],
+            eta_meas=arrays["eta_meas"], nu_meas=arrays["nu_meas"],
+            tau_cmd=arrays["tau_cmd"], tau_applied=arrays["tau_applied"],
+            disturbance=arrays["disturbance"], disturbance_estimate=arrays["disturbance_estimate"],
+            internals=internals, provenance=provenance(b, self.wall),
+        )
+
+
 def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> Result:
     """Run the compiled loop on built blocks; raises NumericalError on failure."""
-    sc = b.scenario
-    nom = b.nominal
-    n = nom.n
-    n_u = len(nom.info.inputs)
-    n_int = len(b.internal_names)
-    log_every = sc.timing.log_every
-    n_rows = b.n_steps // log_every + 1
-    log_meas = bool(b.delay_eta or b.delay_nu or b.noise_eta.shape[0] or b.noise_nu.shape[0])
-    log_dhat = b.obs_kind != CK.OBS_NONE
-    n_thr = len(b.thruster_names)
-    layout = log_layout(n, n_u, n_int, log_meas, log_dhat, n_thr)
-    width = max(stop for _, stop in layout.values())
-    log = np.zeros((n_rows, width))
-    x = b.x0.astype(np.float64).copy()
-    cs = b.ctrl_state.astype(np.float64).copy()
-    os_ = b.obs_state.astype(np.float64).copy()
-    status = np.zeros(3, dtype=np.int64)
-    fail = np.zeros(1 + 2 * n)
-    buf_eta = np.zeros((b.delay_eta + 1, n))
-    buf_nu = np.zeros((b.delay_nu + 1, n))
-    buf_u = np.zeros((b.delay_u + 1, n_u))
-    u_lag = np.zeros(n_u)
-    u_rl = np.zeros(n_u)
-    ref_args = b.reference.arrays()
-    d_frame, d_terms, d_tab_t, d_tab_y = b.disturbance.arrays()
-    ang = np.asarray(nom.info.angles, dtype=np.int64)
-    p_plant = b.plant.pack()
-    p_nom = nom.pack()
-    total = b.n_steps + 1
-    edges = np.linspace(0, total, max(1, chunks) + 1).astype(np.int64)
-    t0 = time.perf_counter()
+    if b.scenario.fleet is not None:
+        raise ScenarioError("fleet", "a fleet scenario gives one result per vessel: use simulate_fleet")
+    run = _Runner(b)
+    edges = np.linspace(0, run.total, max(1, chunks) + 1).astype(np.int64)
     for c0, c1 in zip(edges[:-1], edges[1:], strict=True):
         if c1 <= c0:
             continue
-        run_loop(
-            int(c0), int(c1), b.n_steps, b.dt, b.n_sub,
-            nom.kind, p_plant, p_nom, x,
-            *ref_args,
-            d_frame, d_terms, d_tab_t, d_tab_y,
-            ang, buf_eta, buf_nu, b.noise_eta, b.noise_nu,
-            b.u_lo, b.u_hi, buf_u, b.lag_a, u_lag, b.rate * b.dt, u_rl, b.thruster_params, b.env_params,
-            b.ctrl_kind, b.ctrl_params, cs,
-            b.obs_kind, b.obs_params, os_,
-            log_every, log, n_int, log_meas, log_dhat, sc.timing.max_abs_state,
-            status, fail,
-        )
-        if status[0] != 0:
-            names = [f"eta.{d}" for d in nom.info.dof] + [f"nu.{d}" for d in nom.info.vel]
-            state = {nm: float(v) for nm, v in zip(names, fail[1:], strict=True)}
-            raise NumericalError(FAIL_REASONS[int(status[0])], float(fail[0]), state, sc.name)
+        run.step(int(c0), int(c1))
         if progress is not None:
-            progress(int(c1), total)
-    wall = time.perf_counter() - t0
-    rows = int(status[2])
-    log = log[:rows]
-    arrays = {name: log[:, a:b_] for name, (a, b_) in layout.items() if name not in ("internals", "thrusters")}
-    arrays["t"] = arrays["t"][:, 0].copy()
-    internals = {nm: log[:, layout["internals"][0] + i].copy() for i, nm in enumerate(b.internal_names)}
-    for i, nm in enumerate(b.thruster_names):  # unclipped normalised command per thruster
-        internals[f"thruster.u.{nm}"] = log[:, layout["thrusters"][0] + i].copy()
-    if not log_dhat:
-        arrays["disturbance_estimate"] = None
-    if not log_meas:  # the controller saw the true state: measurement = state, exactly
-        arrays["eta_meas"] = arrays["eta"].copy()
-        arrays["nu_meas"] = arrays["nu"].copy()
-    for k, v in arrays.items():
-        if v is not None:
-            arrays[k] = np.ascontiguousarray(v)
-    prov = provenance(b, wall)
-    return Result(
-        dof=nom.info.dof, inputs=nom.info.inputs, vel=nom.info.vel,
-        dof_units=nom.info.dof_units, input_units=nom.info.input_units,
-        angles=nom.info.angles,
-        t=arrays["t"], eta=arrays["eta"], nu=arrays["nu"], eta_ref=arrays["eta_ref"],
-        eta_meas=arrays["eta_meas"], nu_meas=arrays["nu_meas"],
-        tau_cmd=arrays["tau_cmd"], tau_applied=arrays["tau_applied"],
-        disturbance=arrays["disturbance"], disturbance_estimate=arrays["disturbance_estimate"],
-        internals=internals, provenance=prov,
-    )
+            progress(int(c1), run.total)
+    return run.result()
+
+
+def fleet_scenarios(sc: Scenario) -> list[Scenario]:
+    """One scenario per vessel of a fleet: the base without ``fleet``, plus the vessel's overrides;
+    named ``<scenario>.<vessel>``."""
+    from .scenario import apply_overrides, scenario_from_dict
+
+    if sc.fleet is None:
+        return [sc]
+    base = sc.to_dict()
+    fleet = base.pop("fleet")
+    names = set()
+    out = []
+    for i, v in enumerate(sc.fleet.vessels):
+        if v.name in names:
+            raise ScenarioError(f"fleet.vessels.{i}.name", f"duplicate vessel name {v.name!r}")
+        names.add(v.name)
+        d = apply_overrides(base, v.set)
+        d["name"] = f"{sc.name}.{v.name}"
+        d.setdefault("options", {})
+        d["options"] = {**d["options"], "fleet": {"scenario": sc.name, "vessel": v.name,
+                                                  "vessels": [w.name for w in sc.fleet.vessels],
+                                                  "others_as_obstacles": fleet["others_as_obstacles"],
+                                                  "vessel_radius": fleet["vessel_radius"],
+                                                  "exchange_period": fleet["exchange_period"]}}
+        try:
+            vs = scenario_from_dict(d)
+        except ScenarioError as exc:
+            raise ScenarioError(f"fleet.vessels.{i}.set ({exc.field})", exc.message) from None
+        if vs.fleet is not None:
+            raise ScenarioError(f"fleet.vessels.{i}.set", "a vessel cannot hold a fleet")
+        out.append(vs)
+    ref = out[0]
+    for i, vs in enumerate(out[1:], start=1):
+        if vs.timing != ref.timing:
+            raise ScenarioError(f"fleet.vessels.{i}.set", "every vessel must share the timing section")
+    return out
+
+
+def simulate_fleet(scenario: Scenario | str | Path | dict[str, Any], overrides: dict[str, Any] | None = None
+                   ) -> list[Result]:
+    """Simulate the vessels of a fleet scenario in lockstep; one Result per vessel.
+
+    Every ``exchange_period`` each vessel's potential field learns the others' positions and
+    earth-frame velocities (as moving obstacles of radius ``vessel_radius``); in between the loop
+    extrapolates them at constant velocity. Metrics of clearance between vessels are added by
+    :func:`fleet_metrics`."""
+    if not isinstance(scenario, Scenario) or overrides:
+        scenario = load_scenario(scenario, overrides)
+    if scenario.fleet is None:
+        return [simulate(scenario)]
+    fl = scenario.fleet
+    scs = fleet_scenarios(scenario)
+    builts = [build(s) for s in scs]
+    m = len(builts)
+    share = fl.others_as_obstacles and m > 1
+    if share:
+        for i, b in enumerate(builts):
+            if b.apf_params.shape[0] == 0:
+                raise ScenarioError("fleet.others_as_obstacles", f"vessel {scs[i].name} has no avoidance section")
+            if "x" not in b.nominal.info.dof or "y" not in b.nominal.info.dof:
+                raise ScenarioError("fleet.others_as_obstacles", "needs vessels with DOF x and y")
+    runs = [_Runner(b, extra_obstacles=m - 1 if share else 0) for b in builts]
+    Tc = builts[0].Tc
+    every = 1 if fl.exchange_period is None else max(1, int(round(fl.exchange_period / Tc)))
+    total = runs[0].total
+    J = np.zeros((6, 6))
+    for k0 in range(0, total, every):
+        k1 = min(total, k0 + every)
+        if share:
+            states = []
+            for r in runs:
+                info = r.b.nominal.info
+                ix, iy = info.dof.index("x"), info.dof.index("y")
+                n = r.b.nominal.n
+                Jn = J[:n, :n]
+                VK.kin_J(r.b.nominal.kind, r.x[:n].copy(), Jn)
+                vel = Jn @ r.x[n:]
+                states.append((r.x[ix], r.x[iy], vel[ix], vel[iy]))
+            for i, r in enumerate(runs):
+                row = r.n_fixed_obstacles
+                for j in range(m):
+                    if j == i:
+                        continue
+                    px, py, vx, vy = states[j]
+                    r.obstacles[row, :] = [px, py, vx, vy, fl.vessel_radius, k0 * Tc]
+                    row += 1
+        for r in runs:
+            r.step(k0, k1)
+    return [r.result() for r in runs]
 
 
 def provenance(b: Built, wall: float) -> dict[str, Any]:
@@ -588,5 +814,7 @@ def simulate(scenario: Scenario | str | Path | dict[str, Any], overrides: dict[s
     """
     if not isinstance(scenario, Scenario) or overrides:
         scenario = load_scenario(scenario, overrides)
+    if scenario.fleet is not None:
+        raise ScenarioError("fleet", "a fleet scenario gives one result per vessel: use simulate_fleet")
     b = build(scenario)
     return run_built(b, progress=progress, chunks=chunks)

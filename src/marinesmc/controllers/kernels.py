@@ -38,6 +38,25 @@ Controller kinds
                u = B_u^-1 tau. DOFs with Kd = 0 get no force (roll and pitch left passive).
                Parameters ``[Kp, Ki, Kd, Mb](n) + [mu, beta, k_s, delta, delta_d, delta_c]``; state
                ``[int_e, Ups, tau_prev, etadot_1, etadot_2](n) + [steps]``; internals s (n), Ups (n).
+``CTRL_FONTSMC``: adaptive fractional-order nonsingular fast terminal SMC (Tan et al. 2025, spec 3.2-3.3),
+               e = eta - eta_d (actual minus desired), per DOF:
+               s = e_dot + c1 D^(lam1-1)[sig^(p/q)(e)] + c2 I^(lam2)[sig^phi(e)]  (G-L, RL type),
+               F = backward difference of the two fractional terms (F_0 = 0, the consistency rule),
+               tau = n(eta, nu) + M J^-1 (eta_dd_d - F - J_dot nu) - d_hat + map(tau_r),
+               tau_r = -m1 sgn(s) - m2 s - (n1 + n2 |e| + n3 |e_dot| + chi) sgn(s),
+               n1' = eta1 |s|, n2' = eta2 |e||s|, n3' = eta3 |e_dot||s|; map = J^T (REACH_R),
+               M J^-1 (REACH_MR) or identity (REACH_LITERAL). Parameters
+               ``[c1, c2, m1, m2, eta1, eta2, eta3](n) + [p/q, phi, chi, mode, L, N, n_chunks] + h^-alpha(2n)
+               + chunks (n_chunks x 5, see fractional.gl_groups) + reversed G-L weights per distinct order
+               (L each)``; state ``[n1, n2, n3, T1_prev, T2_prev](n) + [k] + scratch (4n) + histories
+               (2n x N)``; internals s, n1, n2, n3 (n each).
+``CTRL_NTSMC``: nonsingular terminal SMC (Feng-Yu-Man), e = eta - eta_d: s = e + sig^gamma(e_dot)/beta,
+               tau = n + M J^-1 (eta_dd_d - (beta/gamma) sig^(2-gamma)(e_dot) - J_dot nu) - d_hat
+               + map(-k_n sgn(s) - k2 s). Parameters ``[beta, gamma, k_n, k2](n) + [mode]``; internals s.
+``CTRL_BACKSTEPPING``: Fossen's vectorial backstepping, z1 = e = eta - eta_d, alpha1 = eta_d' - K1 z1,
+               nu_r = J^-1 alpha1, z2 = nu - nu_r, nu_r' = J^-1 (alpha1' - J_dot nu_r),
+               tau = M nu_r' + C(nu) nu_r + D(nu) nu_r + g(eta) - J^T z1 - K2 z2 - d_hat.
+               Parameters ``[K1, K2](n)``; state: scratch (3 n^2 + 3 n); internals z2 (n).
 ``CTRL_PID``  : earth-frame PID with anti-windup, mapped to the body by J^T and to the plant
                input by B_u^-1. Parameter layout (n = number of DOF):
                ``[kp(n), ki(n), kd(n), i_max(n)]``; state: the error integral (n).
@@ -52,10 +71,14 @@ import numpy as np
 from numba import njit
 
 from ..disturbance import dist_eval
+from .fractional import gl_sum3
 from ..kinematics import wrap_pi
 from ..vehicles.kernels import (
     input_map,
     input_map_inv,
+    coriolis_matrix,
+    damping_matrix,
+    kin_Jdot,
     kin_Jdot_nu_J,
     kin_Jinv_mul_J,
     mass_inv_mul,
@@ -69,6 +92,14 @@ CTRL_OPEN = 2
 CTRL_SMC = 3
 CTRL_COMPLEMENTARY = 4
 CTRL_SMC_TDE = 5
+CTRL_FONTSMC = 6
+CTRL_NTSMC = 7
+CTRL_BACKSTEPPING = 8
+
+#: where the reaching term tau_r of CTRL_FONTSMC / CTRL_NTSMC enters (Tan spec A-3)
+REACH_R = 0  # tau += J^T tau_r (force units, earth axes rotated to the body; default)
+REACH_MR = 1  # tau += M J^-1 tau_r (acceleration units; what the Lyapunov proof assumes)
+REACH_LITERAL = 2  # tau += tau_r (eq. 23 as printed; frame-inconsistent)
 
 #: variants of CTRL_COMPLEMENTARY (Liu et al. 2019)
 COMP_CSMC = 0  # complementary SMC with K sgn(sigma)
@@ -347,6 +378,162 @@ def smc_tde_step(
     earth_to_input(kind, pn, J, w1, w2, u)
 
 
+@njit(cache=True, inline="always")
+def _reach_map(mode: int, kind: int, pn: np.ndarray, J: np.ndarray, tr: np.ndarray, w: np.ndarray,
+               out: np.ndarray) -> None:
+    """out = the body-frame force of the reaching term tau_r (see REACH_*); w: scratch."""
+    n = tr.shape[0]
+    if mode == REACH_R:
+        for i in range(n):
+            acc = 0.0
+            for j in range(n):
+                acc += J[j, i] * tr[j]
+            out[i] = acc
+    elif mode == REACH_MR:
+        kin_Jinv_mul_J(kind, J, tr, w)
+        mass_mul(kind, pn, w, out)
+    else:
+        for i in range(n):
+            out[i] = tr[i]
+
+
+@njit(cache=True, inline="always")
+def _model_force(kind: int, pn: np.ndarray, J: np.ndarray, a: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
+    """out = M J^-1 a (a: an earth-frame acceleration less J_dot nu); w: scratch."""
+    kin_Jinv_mul_J(kind, J, a, w)
+    mass_mul(kind, pn, w, out)
+
+
+@njit(cache=True)
+def fontsmc_step(
+    kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray, Tc: float,
+    eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray, dhat: np.ndarray,
+    ang: np.ndarray, u: np.ndarray, internals: np.ndarray,
+    J: np.ndarray, nn: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray,
+) -> None:
+    n = eta.shape[0]
+    b = 7 * n
+    pq, phi, chi, mode = cp[b], cp[b + 1], cp[b + 2], int(cp[b + 3])
+    nw, N, n_chunks = int(cp[b + 4]), int(cp[b + 5]), int(cp[b + 6])
+    so = b + 7  # h^-alpha per fractional term m (m < n: first term of DOF m, else second of DOF m - n)
+    go = so + 2 * n  # chunks [count, m0, m1, m2, weight offset]
+    wo = go + 5 * n_chunks  # reversed weights per distinct order
+    k = int(cs[5 * n])
+    kk = k if k < N else N - 1
+    sums = 5 * n + 1
+    eo = sums + 2 * n
+    ho = eo + 2 * n  # histories, term m at ho + m*N
+    for i in range(n):
+        e, ed = _tracking(i, eta, nu, r, rd, ang, J)
+        cs[eo + i] = e
+        cs[eo + n + i] = ed
+        cs[ho + i * N + kk] = sig(e, pq)
+        cs[ho + (n + i) * N + kk] = sig(e, phi)
+    for g in range(n_chunks):
+        row = go + 5 * g
+        cnt = int(cp[row])
+        m0, m1, m2 = int(cp[row + 1]), int(cp[row + 2]), int(cp[row + 3])
+        x, y, z = gl_sum3(cs, ho + m0 * N, ho + m1 * N, ho + m2 * N, kk, cp, wo + int(cp[row + 4]), nw)
+        cs[sums + m0] = x
+        if cnt > 1:
+            cs[sums + m1] = y
+        if cnt > 2:
+            cs[sums + m2] = z
+    kin_Jdot_nu_J(kind, nu, J, w3)  # J_dot nu
+    for i in range(n):
+        e, ed = cs[eo + i], cs[eo + n + i]
+        c1, c2, m1, m2 = cp[i], cp[n + i], cp[2 * n + i], cp[3 * n + i]
+        T1 = c1 * cp[so + i] * cs[sums + i]
+        T2 = c2 * cp[so + n + i] * cs[sums + n + i]
+        F = 0.0 if k == 0 else (T1 + T2 - cs[3 * n + i] - cs[4 * n + i]) / Tc
+        cs[3 * n + i] = T1
+        cs[4 * n + i] = T2
+        s = ed + T1 + T2
+        n1, n2, n3 = cs[i], cs[n + i], cs[2 * n + i]
+        u[i] = -m2 * s - (m1 + n1 + n2 * abs(e) + n3 * abs(ed) + chi) * sgn(s)  # tau_r (u: scratch)
+        w1[i] = rdd[i] - F - w3[i]
+        internals[i] = s
+        internals[n + i] = n1
+        internals[2 * n + i] = n2
+        internals[3 * n + i] = n3
+        cs[i] = n1 + Tc * cp[4 * n + i] * abs(s)
+        cs[n + i] = n2 + Tc * cp[5 * n + i] * abs(e) * abs(s)
+        cs[2 * n + i] = n3 + Tc * cp[6 * n + i] * abs(ed) * abs(s)
+    cs[5 * n] = k + 1.0
+    _model_force(kind, pn, J, w1, w2, w3)  # w3 = M J^-1 (eta_dd_d - F - J_dot nu)
+    _reach_map(mode, kind, pn, J, u, w2, w1)  # w1 = mapped tau_r
+    for i in range(n):
+        w2[i] = nn[i] + w3[i] - dhat[i] + w1[i]
+    input_map_inv(kind, pn, w2, u)
+
+
+@njit(cache=True)
+def ntsmc_step(
+    kind: int, pn: np.ndarray, cp: np.ndarray,
+    eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray, dhat: np.ndarray,
+    ang: np.ndarray, u: np.ndarray, internals: np.ndarray,
+    J: np.ndarray, nn: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray,
+) -> None:
+    n = eta.shape[0]
+    mode = int(cp[4 * n])
+    kin_Jdot_nu_J(kind, nu, J, w3)
+    for i in range(n):
+        e, ed = _tracking(i, eta, nu, r, rd, ang, J)
+        beta, gam, kn, k2 = cp[i], cp[n + i], cp[2 * n + i], cp[3 * n + i]
+        s = e + sig(ed, gam) / beta
+        internals[i] = s
+        u[i] = -kn * sgn(s) - k2 * s
+        w1[i] = rdd[i] - beta / gam * sig(ed, 2.0 - gam) - w3[i]
+    _model_force(kind, pn, J, w1, w2, w3)
+    _reach_map(mode, kind, pn, J, u, w2, w1)
+    for i in range(n):
+        w2[i] = nn[i] + w3[i] - dhat[i] + w1[i]
+    input_map_inv(kind, pn, w2, u)
+
+
+@njit(cache=True)
+def backstepping_step(
+    kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray,
+    eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray, dhat: np.ndarray,
+    ang: np.ndarray, u: np.ndarray, internals: np.ndarray,
+    J: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray,
+) -> None:
+    n = eta.shape[0]
+    nn2 = n * n
+    C = cs[0:nn2].reshape((n, n))
+    D = cs[nn2:2 * nn2].reshape((n, n))
+    Jd = cs[2 * nn2:3 * nn2].reshape((n, n))
+    nur = cs[3 * nn2:3 * nn2 + n]
+    z1 = cs[3 * nn2 + n:3 * nn2 + 2 * n]
+    v = cs[3 * nn2 + 2 * n:3 * nn2 + 3 * n]
+    for i in range(n):
+        e, ed = _tracking(i, eta, nu, r, rd, ang, J)
+        K1 = cp[i]
+        z1[i] = e
+        w1[i] = rd[i] - K1 * e  # alpha1
+        w2[i] = rdd[i] - K1 * ed  # alpha1_dot
+    kin_Jinv_mul_J(kind, J, w1, nur)  # nu_r = J^-1 alpha1
+    kin_Jdot(kind, eta, nu, Jd)
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += Jd[i, j] * nur[j]
+        w2[i] -= acc  # alpha1_dot - J_dot nu_r
+    kin_Jinv_mul_J(kind, J, w2, w1)  # nu_r_dot
+    mass_mul(kind, pn, w1, w3)  # M nu_r_dot
+    coriolis_matrix(kind, pn, nu, C)
+    damping_matrix(kind, pn, nu, D)
+    restoring(kind, pn, eta, v)
+    for i in range(n):
+        acc = w3[i] + v[i] - dhat[i]
+        for j in range(n):
+            acc += (C[i, j] + D[i, j]) * nur[j] - J[j, i] * z1[j]
+        z2 = nu[i] - nur[i]
+        internals[i] = z2
+        w2[i] = acc - cp[n + i] * z2
+    input_map_inv(kind, pn, w2, u)
+
+
 @njit(cache=True)
 def controller_step(
     ck: int, kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray, t: float, Tc: float,
@@ -366,6 +553,12 @@ def controller_step(
         complementary_step(kind, pn, cp, cs, Tc, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, nn, w1, w2, w3)
     elif ck == CTRL_SMC_TDE:
         smc_tde_step(kind, pn, cp, cs, Tc, eta, nu, r, rd, rdd, ang, u, internals, J, w1, w2)
+    elif ck == CTRL_FONTSMC:
+        fontsmc_step(kind, pn, cp, cs, Tc, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, nn, w1, w2, w3)
+    elif ck == CTRL_NTSMC:
+        ntsmc_step(kind, pn, cp, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, nn, w1, w2, w3)
+    elif ck == CTRL_BACKSTEPPING:
+        backstepping_step(kind, pn, cp, cs, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, w1, w2, w3)
     elif ck == CTRL_OPEN:
         m = cp.shape[0] // 7
         dist_eval(t, cp[: m * 7].reshape((m, 7)), np.zeros(0), np.zeros((0, u.shape[0])), u)

@@ -18,9 +18,10 @@ Expander = Callable[[dict[str, Any]], dict[str, Any]]
 
 
 def _registry() -> dict[str, Expander]:
-    from . import liu2019, tugal2022, zhou2024
+    from . import liu2019, tan2025, tugal2022, zhou2024
 
-    return {"zhou2024": zhou2024.expand, "liu2019": liu2019.expand, "tugal2022": tugal2022.expand}
+    return {"zhou2024": zhou2024.expand, "liu2019": liu2019.expand, "tugal2022": tugal2022.expand,
+            "tan2025": tan2025.expand}
 
 
 def expand_preset(preset: dict[str, Any]) -> dict[str, Any]:
