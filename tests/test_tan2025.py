@@ -168,8 +168,7 @@ def test_two_vessels_head_on_avoid_each_other():
 
 def test_bad_inputs_name_the_field():
     with pytest.raises(ScenarioError, match="controller.lambda1"):
-        marinesmc.load_scenario("tan2025-s1.afonftsmc", {"controller.lambda1": [1.5, 0.99, 0.01]}) and \
-            marinesmc.simulate(marinesmc.load_scenario("tan2025-s1.afonftsmc", {"controller.lambda1": [1.5, 0.99, 0.01]}))
+        marinesmc.simulate(marinesmc.load_scenario("tan2025-s1.afonftsmc", {"controller.lambda1": [1.5, 0.99, 0.01]}))
     with pytest.raises(ScenarioError, match="preset.reaching_mode"):
         marinesmc.load_scenario({"name": "x", "preset": {"name": "tan2025", "reaching_mode": "sideways"}})
     with pytest.raises(ScenarioError, match="reference.waypoints"):

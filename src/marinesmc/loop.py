@@ -4,7 +4,8 @@ A digital controller meets a continuous plant: at every control instant t_k = k*
 
 1. logs the true state (every ``log_every``-th instant),
 2. measures eta, nu (plus seeded noise), passes them through per-signal delay lines,
-3. evaluates the reference (shifted by the potential field, if any), asks the observer for its estimate, runs the controller,
+3. evaluates the reference (shifted by the potential field, if any), asks the observer for its
+   estimate, runs the controller,
 4. saturates the input per channel, passes it through the actuation delay line, the optional
    first-order actuator lag (exact exponential update per plant step) and rate limit,
 5. updates the observer with the input that was sent,

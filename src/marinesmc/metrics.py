@@ -34,7 +34,8 @@ min_clearance  with avoidance: min over the run of ||p - p_j(t)|| - r_j per obst
 recovery_time  with avoidance, per avoidance event (an interval in which the potential field
                pushes the reference): time from the peak of the manoeuvre (the largest ||p - p_d||
                in the event, p_d the nominal path without avoidance) until ||p - p_d|| stays below
-               recovery_tolerance, within the record or before the next event; None if it never does. Channel "event<k>@<start time>"; also
+               recovery_tolerance, within the record or before the next event; None if it never does.
+               Channel "event<k>@<start time>"; also
                max_deviation (m), the largest ||p - p_d|| during the event and its recovery.
 saturation_fraction  with thrusters: fraction of samples in which any thruster's normalised
                command exceeded 1 (channel "all").

@@ -71,13 +71,12 @@ import numpy as np
 from numba import njit
 
 from ..disturbance import dist_eval
-from .fractional import gl_sum3
 from ..kinematics import wrap_pi
 from ..vehicles.kernels import (
-    input_map,
-    input_map_inv,
     coriolis_matrix,
     damping_matrix,
+    input_map,
+    input_map_inv,
     kin_Jdot,
     kin_Jdot_nu_J,
     kin_Jinv_mul_J,
@@ -85,6 +84,7 @@ from ..vehicles.kernels import (
     mass_mul,
     restoring,
 )
+from .fractional import gl_sum3
 
 CTRL_NONE = 0
 CTRL_PID = 1

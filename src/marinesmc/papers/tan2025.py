@@ -122,7 +122,8 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
         out["options"]["ambiguities"]["S3"] = (
             "rectangle 60 x 30 m, corner radius 5 m, 0.5 m/s, x then y (counter-clockwise in the paper's x-right, "
             "y-up plots); USV2 30 m ahead; 4 buoys r = 0.5 m 1 m inside each side's midpoint; 2 boats r = 1.5 m at "
-            "0.3 m/s crossing the first long side at USV1's point at t = 40 s and t = 90 s; both start on their path point; APF rho0 = 5 m, "
+            "0.3 m/s crossing the first long side at USV1's point at t = 40 s and t = 90 s; both start on their path "
+            "point; APF rho0 = 5 m, "
             "k_rep = 20 m^3, |offset| <= 4 m, evaluated at the filtered reference point")
     return out
 
