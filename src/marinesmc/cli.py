@@ -7,6 +7,7 @@ with the time and state where it happened). No traceback is printed for either.
 from __future__ import annotations
 
 import json
+import os
 import sys
 import time
 from pathlib import Path
@@ -159,9 +160,13 @@ def _write_outputs(out: Path, records: list[dict], runs: list[dict], wall: float
 
     from .metrics import write_metrics
 
+    import platform
+
     write_metrics(out / "metrics.json", records, {
         "runs": runs, "numba_version": numba.__version__, "wall_time_s": wall,
         "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
+        "machine": f"{platform.system()} {platform.machine()}, {os.cpu_count()} CPUs ({platform.node()})",
+        "python_version": platform.python_version(),
     })
 
 
@@ -217,14 +222,16 @@ def reproduce_cmd(
         else:
             raise ScenarioError("ID", f"{sid!r} is not a built-in study or scenario (see 'marinesmc list')")
     out = _out_dir(out)
-    import os
-
     records, runs = _run_scenarios(scenarios, out, "reproduce", jobs or min(os.cpu_count() or 1, 8),
                                    record_failures=True)
     figs = _paper_figures(scenarios, out)
     wall = time.perf_counter() - t0
     _write_outputs(out, records, runs, wall)
+    from .report import render
+
+    page = render(out)
     console.print(f"{len(runs)} scenarios -> {out / 'metrics.json'}; {len(figs)} figures in {out / 'figures'}")
+    console.print(f"report: {page}")
     failed = [r for r in runs if r.get("failed")]
     for r in failed:
         tag = "expected" if r["expected_failure"] else "UNEXPECTED"
@@ -232,6 +239,19 @@ def reproduce_cmd(
     console.print(f"wall time {wall:.2f} s")
     if any(not r["expected_failure"] for r in failed):
         raise typer.Exit(1)
+
+
+@app.command("report")
+def report_cmd(
+    directory: Annotated[Path, typer.Argument(help="output directory of 'marinesmc reproduce'")] = Path(
+        "marinesmc-report"),
+) -> None:
+    """Rebuild DIR/index.html from the saved results in DIR, without rerunning anything."""
+    from .report import render
+
+    t0 = time.perf_counter()
+    page = render(directory)
+    console.print(f"report: {page} ({time.perf_counter() - t0:.2f} s)")
 
 
 @app.command("bench")

@@ -1,0 +1,402 @@
+"""The reproduction report: one offline HTML page (``DIR/index.html``) built from saved results.
+
+Inputs, all written by ``marinesmc reproduce`` into DIR: ``metrics.json`` (metric records and run
+metadata), ``<scenario>.scenario.json`` (the resolved scenarios, with every option and ambiguity
+choice) and ``figures/*.png``. Nothing is simulated here, so ``marinesmc report DIR`` rebuilds
+the page in about a second. The page has no scripts or styles from outside (it works from
+file://); a small inline script only marks, for the browser test, whether every image loaded.
+
+Sections: a summary table of every claim of every paper (holds / does not hold / not run, with the
+numbers that decide it), then per paper its claims, a table of our values beside the published
+ones with the ratio, the figures, the assumptions and options of the runs (each ambiguity with
+its number A-n in the paper's spec) and the run metadata (package version, date, machine, wall
+time per scenario).
+"""
+
+from __future__ import annotations
+
+import html
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from .errors import ScenarioError
+
+PAPERS = {
+    "zhou2024": ("Zhou & Mu 2024", "6-DOF ROV: fast sliding-mode control with a fixed-time disturbance observer",
+                 "zhou2024_fsmc_fdo.md"),
+    "liu2019": ("Liu et al. 2019", "Hydrofoil craft: modified adaptive complementary SMC with a nonlinear "
+                "disturbance observer", "liu2019_macsmc_ndob_hydrofoil.md"),
+    "tan2025": ("Tan, Liu & Zhou 2025", "Cybership II: fractional-order terminal SMC, lumped disturbance "
+                "observer, potential-field avoidance", "tan2025_afonftsmc_nldo_usv.md"),
+    "tugal2022": ("Tugal et al. 2022", "BlueROV2 Heavy: SMC with time-delay estimation vs PID",
+                  "tugal2022_smc_tde_bluerov2.md"),
+}
+
+
+@dataclass
+class Claim:
+    paper: str
+    text: str
+    holds: bool | None  # None: the scenarios that decide it were not run
+    evidence: str
+
+
+class _Index:
+    def __init__(self, records: list[dict[str, Any]]):
+        self.v = {(r["scenario"], r["metric"], r["channel"]): r["value"] for r in records}
+        self.records = records
+
+    def get(self, scenario: str, metric: str, channel: str) -> float | None:
+        return self.v.get((scenario, metric, channel))
+
+    def all(self, scenario: str, metric: str) -> dict[str, float | None]:
+        return {c: v for (s, m, c), v in self.v.items() if s == scenario and m == metric}
+
+    def has(self, *scenarios: str) -> bool:
+        names = {s for (s, _, _) in self.v}
+        return all(s in names for s in scenarios)
+
+
+def _f(v: float | None) -> str:
+    if v is None:
+        return "—"
+    if v == 0:
+        return "0"
+    a = abs(v)
+    return f"{v:.3g}" if 1e-3 <= a < 1e4 else f"{v:.2e}"
+
+
+def _claim(paper: str, text: str, idx: _Index, need: list[str], decide) -> Claim:
+    if not idx.has(*need):
+        return Claim(paper, text, None, "not run (scenarios missing: " + ", ".join(n for n in need
+                                                                               if not idx.has(n)) + ")")
+    try:
+        holds, ev = decide()
+    except (TypeError, KeyError, ValueError) as exc:  # a metric missing from a partial run
+        return Claim(paper, text, None, f"undecided: {exc}")
+    return Claim(paper, text, bool(holds), ev)
+
+
+def _sum(d: dict[str, float | None]) -> float:
+    return float(sum(v for v in d.values() if v is not None))
+
+
+def claims(records: list[dict[str, Any]]) -> list[Claim]:
+    """Every paper's claims, decided from our metric records."""
+    ix = _Index(records)
+    out: list[Claim] = []
+    dofs6 = ("x", "y", "z", "phi", "theta", "psi")
+
+    # ---- Zhou & Mu 2024
+    f2, c2 = "zhou2024-case2.fsmc-fdo", "zhou2024-case2.csmc"
+
+    def z1():
+        worse = [d for d in dofs6 if not ix.get(f2, "ss_rmse", d) < ix.get(c2, "ss_rmse", d)]
+        ev = ", ".join(f"{d}: {_f(ix.get(f2, 'ss_rmse', d))} vs {_f(ix.get(c2, 'ss_rmse', d))}" for d in dofs6)
+        return not worse, f"RMS error 30–70 s, FSMC-FDO vs CSMC: {ev}"
+    out.append(_claim("zhou2024", "FSMC-FDO tracks with lower error than CSMC under the case-2 disturbance "
+                                  "(every DOF)", ix, [f2, c2], z1))
+
+    def z2():
+        parts, ok = [], True
+        for c in (1, 2, 3):
+            a, b = _sum(ix.all(f"zhou2024-case{c}.fsmc-fdo", "chattering")), _sum(
+                ix.all(f"zhou2024-case{c}.csmc", "chattering"))
+            ok &= a < b
+            parts.append(f"case {c}: {_f(a)} vs {_f(b)}")
+        return ok, "chattering index (sum over inputs, N/s), FSMC-FDO vs CSMC: " + "; ".join(parts)
+    out.append(_claim("zhou2024", "FSMC-FDO chatters less than CSMC", ix,
+                      [f"zhou2024-case{c}.{v}" for c in (1, 2, 3) for v in ("fsmc-fdo", "csmc")], z2))
+    f3, c3 = "zhou2024-case3.fsmc-fdo", "zhou2024-case3.csmc"
+
+    def z3():
+        ok = all(ix.get(f3, "rmse", d) < ix.get(c3, "rmse", d) for d in ("x", "y"))
+        ev = ", ".join(f"{d}: {_f(ix.get(f3, 'rmse', d))} vs {_f(ix.get(c3, 'rmse', d))} m" for d in ("x", "y"))
+        return ok, f"case-3 RMSE FSMC-FDO vs CSMC: {ev} (Table 3: x 0.0022 vs 0.0066, y 0.0040 vs 0.0118)"
+    out.append(_claim("zhou2024", "Case 3: FSMC-FDO has lower x and y RMSE than CSMC (Table 3)", ix, [f3, c3], z3))
+    f1, c1 = "zhou2024-case1.fsmc-fdo", "zhou2024-case1.csmc"
+
+    def z4():
+        of = max(ix.all(f1, "overshoot").values(), default=0.0) or 0.0
+        oc = max(ix.all(c1, "overshoot").values(), default=0.0) or 0.0
+        return of > 1.0 and oc > 1.0, (f"largest step overshoot over the 6 DOF: FSMC-FDO {_f(of)} %, CSMC {_f(oc)} % "
+                                       "(Table 2: several %; no candidate in zhou2024-overshoot reaches 2 %)")
+    out.append(_claim("zhou2024", "Case 1: the step responses overshoot by a few percent (Table 2)", ix, [f1, c1], z4))
+
+    # ---- Liu et al. 2019
+    names = {c: f"liu2019-chi45.{c}-nominal" for c in ("macsmc-ndob", "csmc-ndob", "csmc")}
+
+    def l1():
+        z = {c: ix.get(s, "ss_rmse", "z") for c, s in names.items()}
+        th = {c: ix.get(s, "ss_rmse", "theta") for c, s in names.items()}
+        ok = z["macsmc-ndob"] < z["csmc-ndob"] < z["csmc"] and th["macsmc-ndob"] < th["csmc-ndob"] < th["csmc"]
+        return ok, ("steady-state RMS heave (m) MACSMC-NDOB / CSMC-NDOB / CSMC: "
+                    + " / ".join(_f(z[c]) for c in names) + "; pitch (deg): " + " / ".join(_f(th[c]) for c in names))
+    out.append(_claim("liu2019", "MACSMC-NDOB < CSMC-NDOB < CSMC in heave and pitch error (χ = 45°, Tables 2–3)",
+                      ix, list(names.values()), l1))
+
+    def l2():
+        a, b = ix.all(names["macsmc-ndob"], "chattering"), ix.all(names["csmc"], "chattering")
+        pk = ix.all(names["macsmc-ndob"], "max_abs_input")
+        ok = _sum(a) < _sum(b) and all(v is not None and v < 10.0 for v in pk.values())
+        return ok, (f"flap chattering MACSMC-NDOB {_f(_sum(a))} vs CSMC {_f(_sum(b))} deg/s; peak flap angles "
+                    + ", ".join(f"{k} {_f(v)}°" for k, v in pk.items()))
+    out.append(_claim("liu2019", "MACSMC-NDOB is chattering-free and needs only a few degrees of flap", ix,
+                      [names["macsmc-ndob"], names["csmc"]], l2))
+    pert = "liu2019-chi45.macsmc-ndob-perturbed"
+
+    def l3():
+        rel = [abs(ix.get(pert, "ss_rmse", d) - ix.get(names["macsmc-ndob"], "ss_rmse", d))
+               / ix.get(names["macsmc-ndob"], "ss_rmse", d) for d in ("z", "theta")]
+        return max(rel) < 0.1, f"change of the RMS heave / pitch error under ±10 % parameters: " \
+                               f"{100 * rel[0]:.2g} % / {100 * rel[1]:.2g} %"
+    out.append(_claim("liu2019", "MACSMC-NDOB is robust to ±10 % model perturbation", ix, [pert, names["macsmc-ndob"]],
+                      l3))
+
+    # ---- Tugal et al. 2022
+    def t_norm(exp):
+        p, s = f"tugal2022-{exp}.pid", f"tugal2022-{exp}.smc-tde"
+
+        def d():
+            a, b = ix.get(s, "error_norm", "all"), ix.get(p, "error_norm", "all")
+            return a < b, f"error norm SMC-TDE {_f(a)} vs PID {_f(b)} (Table II: " + (
+                "3.91 vs 6.83)" if exp == "circle" else "5.27 vs 7.85)")
+        return d, [p, s]
+    d, need = t_norm("circle")
+    out.append(_claim("tugal2022", "Exp. 1 (circle, progressive wave): SMC-TDE tracks better than PID", ix, need, d))
+    d, need = t_norm("vertical")
+    out.append(_claim("tugal2022", "Exp. 2 (vertical, extreme waves after 20 s): SMC-TDE tracks better than PID",
+                      ix, need, d))
+
+    def t3():
+        a = ix.get("tugal2022-vertical.smc-tde", "control_effort", "all")
+        b = ix.get("tugal2022-vertical.pid", "control_effort", "all")
+        return a <= b, f"control effort Σ‖τ‖² SMC-TDE {_f(a)} vs PID {_f(b)}"
+    out.append(_claim("tugal2022", "SMC-TDE needs no more control effort than PID (Exp. 2)", ix,
+                      ["tugal2022-vertical.smc-tde", "tugal2022-vertical.pid"], t3))
+
+    # ---- Tan et al. 2025
+    def tpos(a, b, case, what):
+        def d():
+            x, y = ix.get(a, "ss_position_rmse", "xy"), ix.get(b, "ss_position_rmse", "xy")
+            return x < y, f"{case} RMS position error after 20 s: {what} {_f(x)} m vs {_f(y)} m"
+        return d
+    out.append(_claim("tan2025", "S1: AFONFTSMC tracks with lower position error than NTSMC", ix,
+                      ["tan2025-s1.afonftsmc", "tan2025-s1.ntsmc"],
+                      tpos("tan2025-s1.afonftsmc", "tan2025-s1.ntsmc", "S1", "AFONFTSMC vs NTSMC")))
+    out.append(_claim("tan2025", "S2: AFONFTSMC tracks with lower position error than backstepping", ix,
+                      ["tan2025-s2.afonftsmc", "tan2025-s2.backstepping"],
+                      tpos("tan2025-s2.afonftsmc", "tan2025-s2.backstepping", "S2", "AFONFTSMC vs backstepping")))
+    out.append(_claim("tan2025", "S2: the NLDO improves tracking (with vs without)", ix,
+                      ["tan2025-s2.afonftsmc", "tan2025-s2.afonftsmc-no-nldo"],
+                      tpos("tan2025-s2.afonftsmc", "tan2025-s2.afonftsmc-no-nldo", "S2", "with vs without NLDO")))
+
+    def tch():
+        a, b = ix.all("tan2025-s1.afonftsmc", "chattering"), ix.all("tan2025-s1.ntsmc", "chattering")
+        return _sum(a) < _sum(b), "S1 chattering index per input AFONFTSMC vs NTSMC: " + ", ".join(
+            f"{k} {_f(a[k])} vs {_f(b.get(k))}" for k in a)
+    out.append(_claim("tan2025", "AFONFTSMC chatters less than NTSMC", ix,
+                      ["tan2025-s1.afonftsmc", "tan2025-s1.ntsmc"], tch))
+    s3 = ["tan2025-s3.afonftsmc.USV1", "tan2025-s3.afonftsmc.USV2"]
+
+    def tcl():
+        cl = {(s, c): v for s in s3 for c, v in ix.all(s, "min_clearance").items()}
+        worst = min(cl.items(), key=lambda kv: kv[1])
+        return worst[1] > 0, (f"{len(cl)} clearances (obstacles and the other vessel), smallest "
+                              f"{_f(worst[1])} m ({worst[0][0].rsplit('.', 1)[1]} to {worst[0][1]})")
+    out.append(_claim("tan2025", "S3: both vessels keep clear of every obstacle and of each other", ix, s3, tcl))
+
+    def trec():
+        rec = {(s, c): v for s in s3 for c, v in ix.all(s, "recovery_time").items()}
+        bad = [k for k, v in rec.items() if v is None or v > 25.0]
+        mx = max((v for v in rec.values() if v is not None), default=0.0)
+        return not bad, (f"{len(rec)} avoidance events; longest recovery to ‖e‖ < 0.2 m of the nominal path "
+                         f"{_f(mx)} s (stated bound 25 s)" + (f"; not recovered: {bad}" if bad else ""))
+    out.append(_claim("tan2025", "S3: tracking recovers (error < 0.2 m) within 25 s after each avoidance", ix, s3,
+                      trec))
+    return out
+
+
+# ------------------------------------------------------------------------------------- HTML
+_CSS = """
+body{font-family:system-ui,-apple-system,Segoe UI,Roboto,sans-serif;margin:0;color:#1a1a1a;background:#fafafa}
+header{background:#0b3d5c;color:#fff;padding:18px 32px}header h1{margin:0 0 4px;font-size:22px}
+header p{margin:0;opacity:.85;font-size:13px}main{padding:8px 32px 48px;max-width:1200px}
+h2{border-bottom:2px solid #0b3d5c;padding-bottom:4px;margin-top:36px}h3{margin-top:24px}
+table{border-collapse:collapse;margin:8px 0 16px;font-size:13px;background:#fff}
+th,td{border:1px solid #d0d7de;padding:4px 8px;text-align:left;vertical-align:top}th{background:#eef2f5}
+td.num{text-align:right;font-variant-numeric:tabular-nums}
+.holds{color:#0a6b2b;font-weight:600}.fails{color:#a11;font-weight:600}.notrun{color:#777}
+figure{display:inline-block;margin:8px 12px 16px 0;max-width:100%}figure img{max-width:560px;width:100%;
+border:1px solid #d0d7de;background:#fff}figcaption{font-size:12px;color:#555}
+nav a{margin-right:14px;color:#0b3d5c}code{background:#eef2f5;padding:0 3px;border-radius:3px}
+details{margin:8px 0}.small{font-size:12px;color:#555}
+"""
+
+_CHECK_JS = """
+window.__errors=[];window.addEventListener('error',function(e){window.__errors.push(String(e.message||e));});
+window.addEventListener('load',function(){var imgs=document.images,bad=[];for(var i=0;i<imgs.length;i++){
+if(!(imgs[i].complete&&imgs[i].naturalWidth>0)){bad.push(imgs[i].getAttribute('src'));}}
+document.body.setAttribute('data-images',String(imgs.length));document.body.setAttribute('data-bad-images',bad.join(' '));
+document.body.setAttribute('data-errors',String(window.__errors.length));document.body.setAttribute('data-ready','1');});
+"""
+
+
+def _e(s: Any) -> str:
+    return html.escape(str(s))
+
+
+def _status(h: bool | None) -> str:
+    if h is None:
+        return '<span class="notrun">not run</span>'
+    return '<span class="holds">holds</span>' if h else '<span class="fails">does not hold</span>'
+
+
+def _paper_of(name: str, runs: list[dict[str, Any]]) -> str | None:
+    for r in runs:
+        if r["scenario"] == name:
+            return r.get("paper")
+    return None
+
+
+def _fmt_option(v: Any) -> str:
+    if isinstance(v, dict):
+        return "; ".join(f"{k} = {_fmt_option(x)}" for k, x in v.items())
+    if isinstance(v, float):
+        return _f(v)
+    return str(v)
+
+
+def _ambiguities(out: Path, runs: list[dict[str, Any]], paper: str) -> dict[str, dict[str, list[str]]]:
+    """A-n (or option name) -> {choice text: [scenario, ...]} over the paper's runs."""
+    table: dict[str, dict[str, list[str]]] = {}
+    seen: set[str] = set()
+    for r in runs:
+        if r.get("paper") != paper:
+            continue
+        src = r.get("fleet") or r["scenario"]
+        if src in seen:
+            continue
+        seen.add(src)
+        p = out / f"{_safe(src)}.scenario.json"
+        if not p.exists():
+            continue
+        opts = json.loads(p.read_text(encoding="utf-8")).get("options", {})
+        for k, v in (opts.get("ambiguities") or {}).items():
+            table.setdefault(k, {}).setdefault(_fmt_option(v), []).append(src)
+        for k, v in opts.items():
+            if k in ("ambiguities", "controller_label", "preset", "fleet"):
+                continue
+            table.setdefault(f"option {k}", {}).setdefault(_fmt_option(v), []).append(src)
+    return table
+
+
+def _safe(name: str) -> str:
+    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
+
+
+def _akey(k: str) -> tuple:
+    if k.startswith("A-"):
+        try:
+            return (0, int(k[2:]), k)
+        except ValueError:
+            return (0, 999, k)
+    return (1, 0, k)
+
+
+def render(out: Path) -> Path:
+    """Write ``out/index.html`` from the saved results in ``out``; return its path."""
+    out = Path(out)
+    mpath = out / "metrics.json"
+    if not mpath.exists():
+        raise ScenarioError("DIR", f"{out} has no metrics.json (run 'marinesmc reproduce --out {out}' first)")
+    try:
+        doc = json.loads(mpath.read_text(encoding="utf-8"))
+        records, runs = doc["records"], doc.get("runs", [])
+    except (json.JSONDecodeError, KeyError) as exc:
+        raise ScenarioError("DIR", f"{mpath} is not a marinesmc metrics file: {exc}") from None
+    cl = claims(records)
+    figs = sorted((out / "figures").glob("*.png")) if (out / "figures").is_dir() else []
+    parts: list[str] = []
+    n_hold = sum(c.holds is True for c in cl)
+    n_fail = sum(c.holds is False for c in cl)
+    n_nr = sum(c.holds is None for c in cl)
+    parts.append(f"<header><h1>marinesmc reproduction report</h1><p>marinesmc {_e(doc.get('package_version'))} · "
+                 f"created {_e(doc.get('created', ''))} · {len(runs)} runs · wall time "
+                 f"{_f(doc.get('wall_time_s'))} s · machine {_e(doc.get('machine', 'unknown'))} · python "
+                 f"{_e(doc.get('python_version', ''))} · numba {_e(doc.get('numba_version', ''))}</p></header><main>")
+    parts.append("<nav>" + "".join(f'<a href="#{p}">{_e(PAPERS[p][0])}</a>' for p in PAPERS) + '<a href="#runs">'
+                 "Runs</a></nav>")
+    parts.append(f'<h2 id="summary">Summary: every claim</h2><p>{n_hold} hold, {n_fail} do not hold, {n_nr} not run. '
+                 "Each claim is decided from our metrics with the spec's defaults; the numbers are in the last column. "
+                 "The papers' own tables and figures were made with details the papers do not give (see each "
+                 "section's assumptions).</p>")
+    parts.append('<table id="claims"><tr><th>paper</th><th>claim</th><th>ours</th><th>numbers that decide it</th></tr>')
+    for c in cl:
+        parts.append(f"<tr><td>{_e(PAPERS[c.paper][0])}</td><td>{_e(c.text)}</td><td>{_status(c.holds)}</td>"
+                     f"<td>{_e(c.evidence)}</td></tr>")
+    parts.append("</table>")
+    for paper, (title, sub, spec) in PAPERS.items():
+        parts.append(f'<section id="{paper}" class="paper"><h2>{_e(title)} — {_e(sub)}</h2>')
+        pr = [r for r in runs if r.get("paper") == paper]
+        parts.append(f'<p class="small">{len(pr)} runs; equations, parameters and ambiguities from '
+                     f"<code>shared/spec/{_e(spec)}</code>.</p>")
+        parts.append("<h3>Claims</h3><table><tr><th>claim</th><th>ours</th><th>numbers</th></tr>")
+        for c in (c for c in cl if c.paper == paper):
+            parts.append(f"<tr><td>{_e(c.text)}</td><td>{_status(c.holds)}</td><td>{_e(c.evidence)}</td></tr>")
+        parts.append("</table>")
+        pv = [r for r in records if r.get("paper_value") is not None and _paper_of(r["scenario"], runs) == paper]
+        if pv:
+            parts.append("<h3>Our values beside the paper's</h3><table><tr><th>scenario</th><th>metric</th>"
+                         "<th>channel</th><th>unit</th><th>ours</th><th>paper</th><th>ours / paper</th></tr>")
+            for r in pv:
+                ratio = (r["value"] / r["paper_value"]) if r["value"] is not None and r["paper_value"] else None
+                parts.append(f"<tr><td>{_e(r['scenario'])}</td><td>{_e(r['metric'])}</td><td>{_e(r['channel'])}</td>"
+                             f"<td>{_e(r['unit'])}</td><td class=num>{_f(r['value'])}</td>"
+                             f"<td class=num>{_f(r['paper_value'])}</td><td class=num>{_f(ratio)}</td></tr>")
+            parts.append("</table>")
+        elif pr:
+            parts.append("<h3>Our values beside the paper's</h3><p>The paper publishes no numbers for these runs "
+                         "(figures only); the claims above are comparative.</p>")
+        pf = [f for f in figs if f.name.startswith(paper + "_")]
+        parts.append("<h3>Figures</h3>")
+        if pf:
+            for f in pf:
+                parts.append(f'<figure><img src="figures/{_e(f.name)}" alt="{_e(f.stem)}" loading="eager">'
+                             f"<figcaption>{_e(f.stem)}</figcaption></figure>")
+        else:
+            parts.append("<p class=notrun>no figures (the paper's scenarios were not run)</p>")
+        amb = _ambiguities(out, runs, paper)
+        parts.append(f"<h3>Assumptions and options</h3><p class=small>A-n: the ambiguity of that number in "
+                     f"<code>shared/spec/{_e(spec)}</code> (section 'Ambiguities and our choice'); where runs differ, "
+                     "each choice lists its scenarios.</p>")
+        if amb:
+            parts.append("<table><tr><th>item</th><th>choice</th><th>runs</th></tr>")
+            for k in sorted(amb, key=_akey):
+                for choice, scs in amb[k].items():
+                    who = "all" if len(amb[k]) == 1 else ", ".join(scs)
+                    parts.append(f"<tr><td>{_e(k)}</td><td>{_e(choice)}</td><td>{_e(who)}</td></tr>")
+            parts.append("</table>")
+        parts.append("</section>")
+    parts.append('<h2 id="runs">Runs</h2><details><summary>wall time per scenario</summary><table><tr><th>scenario'
+                 "</th><th>paper</th><th>wall time (s)</th><th>file</th><th>status</th></tr>")
+    for r in runs:
+        st = ("failed (" + ("expected" if r.get("expected_failure") else "UNEXPECTED") + "): " + r["failed"]) \
+            if r.get("failed") else "ok"
+        parts.append(f"<tr><td>{_e(r['scenario'])}</td><td>{_e(r.get('paper') or '')}</td>"
+                     f"<td class=num>{_f(r.get('wall_time_s'))}</td><td>{_e(r.get('file') or '')}</td>"
+                     f"<td>{_e(st)}</td></tr>")
+    parts.append("</table></details></main>")
+    page = ("<!DOCTYPE html><html lang=en><head><meta charset=utf-8><title>marinesmc reproduction report</title>"
+            f"<style>{_CSS}</style><script>{_CHECK_JS}</script></head><body>" + "".join(parts) + "</body></html>")
+    path = out / "index.html"
+    path.write_text(page, encoding="utf-8")
+    return path
+
+
+def claims_json(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The claims as plain data (for metrics consumers and tests)."""
+    return [{"paper": c.paper, "claim": c.text, "holds": c.holds, "evidence": c.evidence} for c in claims(records)]
+
