@@ -136,31 +136,45 @@ def _warm_up() -> None:
               "controller": {"kind": "none"}})
 
 
-def _paper_figures(scenarios: list, out: Path) -> list[Path]:
-    """Each paper's figures from the Parquet results just written (DIR/figures/*.png)."""
+def _figures_of(paper: str, names: list[str], out: str) -> list[str]:
+    """One paper's figures from the Parquet results just written (top level: runs in a worker)."""
     from .papers import paper_module
     from .result import read_result
 
-    figs: list[Path] = []
-    for paper in sorted({sc.paper for sc in scenarios if sc.paper}):
-        mod = paper_module(paper)
-        if mod is None or not hasattr(mod, "figures"):
-            continue
-        from .simulate import fleet_scenarios
+    mod = paper_module(paper)
+    if mod is None or not hasattr(mod, "figures"):
+        return []
+    outp = Path(out)
+    results = {n: read_result(outp / f"{_safe_name(n)}.parquet") for n in names
+               if (outp / f"{_safe_name(n)}.parquet").exists()}
+    return [str(p) for p in mod.figures(results, outp / "figures")]
 
-        results = {vs.name: read_result(out / f"{_safe_name(vs.name)}.parquet") for sc in scenarios
-                   if sc.paper == paper for vs in fleet_scenarios(sc)
-                   if (out / f"{_safe_name(vs.name)}.parquet").exists()}
-        figs.extend(mod.figures(results, out / "figures"))
-    return figs
+
+def _paper_figures(scenarios: list, out: Path, jobs: int = 1) -> list[Path]:
+    """Each paper's figures (DIR/figures/*.png), one paper per worker process."""
+    from .simulate import fleet_scenarios
+
+    papers: dict[str, list[str]] = {}
+    for sc in scenarios:
+        if sc.paper:
+            papers.setdefault(sc.paper, []).extend(vs.name for vs in fleet_scenarios(sc))
+    if jobs <= 1 or len(papers) <= 1:
+        return [Path(f) for p, names in sorted(papers.items()) for f in _figures_of(p, names, str(out))]
+    from concurrent.futures import ProcessPoolExecutor
+
+    # the slowest papers first, so that the two workers finish together
+    order = sorted(papers, key=lambda p: -len(papers[p]))
+    with ProcessPoolExecutor(max_workers=jobs) as pool:
+        futs = [pool.submit(_figures_of, p, papers[p], str(out)) for p in order]
+        return [Path(f) for fut in futs for f in fut.result()]
 
 
 def _write_outputs(out: Path, records: list[dict], runs: list[dict], wall: float) -> None:
+    import platform
+
     import numba
 
     from .metrics import write_metrics
-
-    import platform
 
     write_metrics(out / "metrics.json", records, {
         "runs": runs, "numba_version": numba.__version__, "wall_time_s": wall,
@@ -222,9 +236,9 @@ def reproduce_cmd(
         else:
             raise ScenarioError("ID", f"{sid!r} is not a built-in study or scenario (see 'marinesmc list')")
     out = _out_dir(out)
-    records, runs = _run_scenarios(scenarios, out, "reproduce", jobs or min(os.cpu_count() or 1, 8),
-                                   record_failures=True)
-    figs = _paper_figures(scenarios, out)
+    jobs = jobs or min(os.cpu_count() or 1, 8)
+    records, runs = _run_scenarios(scenarios, out, "reproduce", jobs, record_failures=True)
+    figs = _paper_figures(scenarios, out, jobs)
     wall = time.perf_counter() - t0
     _write_outputs(out, records, runs, wall)
     from .report import render

@@ -239,7 +239,8 @@ _CHECK_JS = """
 window.__errors=[];window.addEventListener('error',function(e){window.__errors.push(String(e.message||e));});
 window.addEventListener('load',function(){var imgs=document.images,bad=[];for(var i=0;i<imgs.length;i++){
 if(!(imgs[i].complete&&imgs[i].naturalWidth>0)){bad.push(imgs[i].getAttribute('src'));}}
-document.body.setAttribute('data-images',String(imgs.length));document.body.setAttribute('data-bad-images',bad.join(' '));
+document.body.setAttribute('data-images',String(imgs.length));
+document.body.setAttribute('data-bad-images',bad.join(' '));
 document.body.setAttribute('data-errors',String(window.__errors.length));document.body.setAttribute('data-ready','1');});
 """
 
