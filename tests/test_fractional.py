@@ -92,3 +92,21 @@ def test_fused_sums_match_single_sums(rng):
 def test_bad_step_is_refused():
     with pytest.raises(ValueError, match="h must be"):
         gl_series(np.ones(3), 0.5, 0.0)
+
+
+def test_blocked_full_memory_sum_equals_the_direct_sum(rng):
+    """The controller's full-memory path (far part once per block + near part per step) gives the
+    same sums as the direct G-L sum, to rounding."""
+    from marinesmc.controllers.fractional import gl_far3, gl_near3
+
+    N, B = 256, 32
+    hist = rng.standard_normal(3 * N)
+    _, wr = gl_groups(np.array([-0.99, -0.99, -0.99]), N)
+    far = np.zeros(3 * B)
+    for k in range(N):
+        q0 = (k // B) * B
+        if k == q0:
+            gl_far3(hist, 0, N, 2 * N, q0, wr, 0, N, B, far, 0, B, 2 * B)
+        x, y, z = gl_near3(hist, 0, N, 2 * N, q0, k, wr, 0, N)
+        got = np.array([x + far[k - q0], y + far[B + k - q0], z + far[2 * B + k - q0]])
+        np.testing.assert_allclose(got, gl_sum3(hist, 0, N, 2 * N, k, wr, 0, N), rtol=1e-11, atol=1e-12)

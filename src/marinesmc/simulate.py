@@ -505,6 +505,7 @@ def build(sc: Scenario) -> Built:
     )
 
 
+_GL_BLOCK = 32  # steps per block of the full-memory G-L sums (see controllers.fractional.gl_far3)
 _REACH = {"R": CK.REACH_R, "MR": CK.REACH_MR, "literal": CK.REACH_LITERAL}
 
 
@@ -526,16 +527,17 @@ def _fontsmc_arrays(c, names: tuple[str, ...], h: float, n_steps: int) -> tuple[
         v = getattr(c, f)
         if len(v) != 3 or any(x < 0 for x in v):
             raise ScenarioError(f"controller.{f}", "needs 3 values >= 0 (for n1, n2, n3)")
-    N = n_steps + 2  # the loop asks the controller n_steps + 1 times
+    # the loop asks the controller n_steps + 1 times; whole blocks of _GL_BLOCK (see gl_far3)
+    N = -(-(n_steps + 2) // _GL_BLOCK) * _GL_BLOCK
     L = memory_samples(c.memory, h, N)
     orders = np.concatenate([vals["lambda1"] - 1.0, -vals["lambda2"]])
     scale = h ** (-orders)
     chunks, weights = gl_groups(orders, L)
     eta_a = [np.full(n, x) for x in c.eta_adapt]
     cp = np.concatenate([vals["c1"], vals["c2"], vals["m1"], vals["m2"], *eta_a,
-                         np.array([c.p_over_q, c.phi, c.chi, _REACH[c.reaching_mode], L, N, len(chunks)]), scale,
-                         chunks.ravel(), weights])
-    cs = np.zeros(5 * n + 1 + 4 * n + 2 * n * N)
+                         np.array([c.p_over_q, c.phi, c.chi, _REACH[c.reaching_mode], L, N, len(chunks),
+                                   _GL_BLOCK]), scale, chunks.ravel(), weights])
+    cs = np.zeros(5 * n + 1 + 4 * n + 2 * n * _GL_BLOCK + 2 * n * N)
     for j, x in enumerate(c.n0):
         cs[j * n:(j + 1) * n] = x
     return cp, cs

@@ -12,7 +12,10 @@ short-memory principle). It is first-order accurate in h. alpha = 1 is the backw
 Online use, as in the controllers: the samples go into a preallocated history row (one per
 signal), the weights are computed once and stored **reversed** so that the sum at step k is a
 forward dot product of two contiguous slices (which LLVM vectorises); nothing is allocated per
-step. Units: the result has the units of f times s^-alpha.
+step. With full memory the controller blocks the sum: once every B steps :func:`gl_far3` computes
+the contribution of all older samples to the next B sums in one cache-tiled pass, and each step
+adds only the samples of the current block (:func:`gl_near3`); the result is the same sum.
+Units: the result has the units of f times s^-alpha.
 """
 
 from __future__ import annotations
@@ -70,6 +73,86 @@ def gl_sum3(hist: np.ndarray, o0: int, o1: int, o2: int, k: int, wr: np.ndarray,
     a = hist[o0 + lo:o0 + k + 1]
     b = hist[o1 + lo:o1 + k + 1]
     c = hist[o2 + lo:o2 + k + 1]
+    x = 0.0
+    y = 0.0
+    z = 0.0
+    for i in range(w.shape[0]):
+        wi = w[i]
+        x += a[i] * wi
+        y += b[i] * wi
+        z += c[i] * wi
+    return x, y, z
+
+
+@njit(cache=True, fastmath=True)
+def gl_far3(hist: np.ndarray, o0: int, o1: int, o2: int, q0: int, wr: np.ndarray, woff: int, nw: int, B: int,
+            far: np.ndarray, f0: int, f1: int, f2: int) -> None:
+    """Full-memory blocking: far[f + r] = sum_{i < q0} w_{q0 + r - i} hist[o + i] for r = 0..B-1, the part
+    of the next B sums that only the history before the block start q0 contributes to.
+
+    Tiled so that a chunk of the three histories and of the weights stays in L1, four outputs at a
+    time (each history sample loaded once for 4 x 3 products): compute-bound, where the per-step
+    sum is bound by memory traffic. Needs B a multiple of 4 and q0 + B <= nw."""
+    for r in range(B):
+        far[f0 + r] = 0.0
+        far[f1 + r] = 0.0
+        far[f2 + r] = 0.0
+    CH = 256
+    for c0 in range(0, q0, CH):
+        c1 = min(q0, c0 + CH)
+        m = c1 - c0
+        a = hist[o0 + c0:o0 + c1]
+        b = hist[o1 + c0:o1 + c1]
+        c = hist[o2 + c0:o2 + c1]
+        for r in range(0, B, 4):
+            base = woff + nw - 1 - q0 - r + c0 - 3
+            w = wr[base:base + m + 3]  # output r + j uses w[i + 3 - j]
+            x0 = x1 = x2 = x3 = 0.0
+            y0 = y1 = y2 = y3 = 0.0
+            z0 = z1 = z2 = z3 = 0.0
+            for i in range(m):
+                ai = a[i]
+                bi = b[i]
+                ci = c[i]
+                w0 = w[i + 3]
+                w1 = w[i + 2]
+                w2 = w[i + 1]
+                w3 = w[i]
+                x0 += ai * w0
+                x1 += ai * w1
+                x2 += ai * w2
+                x3 += ai * w3
+                y0 += bi * w0
+                y1 += bi * w1
+                y2 += bi * w2
+                y3 += bi * w3
+                z0 += ci * w0
+                z1 += ci * w1
+                z2 += ci * w2
+                z3 += ci * w3
+            far[f0 + r] += x0
+            far[f0 + r + 1] += x1
+            far[f0 + r + 2] += x2
+            far[f0 + r + 3] += x3
+            far[f1 + r] += y0
+            far[f1 + r + 1] += y1
+            far[f1 + r + 2] += y2
+            far[f1 + r + 3] += y3
+            far[f2 + r] += z0
+            far[f2 + r + 1] += z1
+            far[f2 + r + 2] += z2
+            far[f2 + r + 3] += z3
+
+
+@njit(cache=True, fastmath=True)
+def gl_near3(hist: np.ndarray, o0: int, o1: int, o2: int, q0: int, k: int, wr: np.ndarray, woff: int, nw: int
+             ) -> tuple[float, float, float]:
+    """sum_{i = q0}^{k} w_{k - i} hist[o + i] for three histories (the rest of a blocked sum)."""
+    base = woff + nw - 1 - k
+    w = wr[base + q0:base + k + 1]
+    a = hist[o0 + q0:o0 + k + 1]
+    b = hist[o1 + q0:o1 + k + 1]
+    c = hist[o2 + q0:o2 + k + 1]
     x = 0.0
     y = 0.0
     z = 0.0

@@ -46,10 +46,11 @@ Controller kinds
                tau_r = -m1 sgn(s) - m2 s - (n1 + n2 |e| + n3 |e_dot| + chi) sgn(s),
                n1' = eta1 |s|, n2' = eta2 |e||s|, n3' = eta3 |e_dot||s|; map = J^T (REACH_R),
                M J^-1 (REACH_MR) or identity (REACH_LITERAL). Parameters
-               ``[c1, c2, m1, m2, eta1, eta2, eta3](n) + [p/q, phi, chi, mode, L, N, n_chunks] + h^-alpha(2n)
+               ``[c1, c2, m1, m2, eta1, eta2, eta3](n) + [p/q, phi, chi, mode, L, N, n_chunks, B] + h^-alpha(2n)
                + chunks (n_chunks x 5, see fractional.gl_groups) + reversed G-L weights per distinct order
-               (L each)``; state ``[n1, n2, n3, T1_prev, T2_prev](n) + [k] + scratch (4n) + histories
-               (2n x N)``; internals s, n1, n2, n3 (n each).
+               (L each)``; state ``[n1, n2, n3, T1_prev, T2_prev](n) + [k] + scratch (4n) + far sums (2n x B) +
+               histories (2n x N)``; full memory (L = N) is summed in blocks of B steps; internals s, n1, n2,
+               n3 (n each).
 ``CTRL_NTSMC``: nonsingular terminal SMC (Feng-Yu-Man), e = eta - eta_d: s = e + sig^gamma(e_dot)/beta,
                tau = n + M J^-1 (eta_dd_d - (beta/gamma) sig^(2-gamma)(e_dot) - J_dot nu) - d_hat
                + map(-k_n sgn(s) - k2 s). Parameters ``[beta, gamma, k_n, k2](n) + [mode]``; internals s.
@@ -84,7 +85,7 @@ from ..vehicles.kernels import (
     mass_mul,
     restoring,
 )
-from .fractional import gl_sum3
+from .fractional import gl_far3, gl_near3, gl_sum3
 
 CTRL_NONE = 0
 CTRL_PID = 1
@@ -414,15 +415,19 @@ def fontsmc_step(
     n = eta.shape[0]
     b = 7 * n
     pq, phi, chi, mode = cp[b], cp[b + 1], cp[b + 2], int(cp[b + 3])
-    nw, N, n_chunks = int(cp[b + 4]), int(cp[b + 5]), int(cp[b + 6])
-    so = b + 7  # h^-alpha per fractional term m (m < n: first term of DOF m, else second of DOF m - n)
+    nw, N, n_chunks, B = int(cp[b + 4]), int(cp[b + 5]), int(cp[b + 6]), int(cp[b + 7])
+    so = b + 8  # h^-alpha per fractional term m (m < n: first term of DOF m, else second of DOF m - n)
     go = so + 2 * n  # chunks [count, m0, m1, m2, weight offset]
     wo = go + 5 * n_chunks  # reversed weights per distinct order
     k = int(cs[5 * n])
     kk = k if k < N else N - 1
     sums = 5 * n + 1
     eo = sums + 2 * n
-    ho = eo + 2 * n  # histories, term m at ho + m*N
+    fo = eo + 2 * n  # full memory: far-history part of the current block's sums, term m at fo + m*B
+    ho = fo + 2 * n * B  # histories, term m at ho + m*N
+    blocked = nw >= N
+    q0 = (kk // B) * B if blocked else 0
+    rb = kk - q0  # position in the block
     for i in range(n):
         e, ed = _tracking(i, eta, nu, r, rd, ang, J)
         cs[eo + i] = e
@@ -433,7 +438,17 @@ def fontsmc_step(
         row = go + 5 * g
         cnt = int(cp[row])
         m0, m1, m2 = int(cp[row + 1]), int(cp[row + 2]), int(cp[row + 3])
-        x, y, z = gl_sum3(cs, ho + m0 * N, ho + m1 * N, ho + m2 * N, kk, cp, wo + int(cp[row + 4]), nw)
+        woff = wo + int(cp[row + 4])
+        if blocked:
+            if rb == 0:
+                gl_far3(cs, ho + m0 * N, ho + m1 * N, ho + m2 * N, q0, cp, woff, nw, B, cs, fo + m0 * B,
+                        fo + m1 * B, fo + m2 * B)
+            x, y, z = gl_near3(cs, ho + m0 * N, ho + m1 * N, ho + m2 * N, q0, kk, cp, woff, nw)
+            x += cs[fo + m0 * B + rb]
+            y += cs[fo + m1 * B + rb]
+            z += cs[fo + m2 * B + rb]
+        else:
+            x, y, z = gl_sum3(cs, ho + m0 * N, ho + m1 * N, ho + m2 * N, kk, cp, woff, nw)
         cs[sums + m0] = x
         if cnt > 1:
             cs[sums + m1] = y
