@@ -38,6 +38,16 @@ def test_s1_chattering_claim_does_not_hold(s1):
         assert s1["afonftsmc"][("chattering", ch)] > s1["ntsmc"][("chattering", ch)]
 
 
+def test_s1_with_equal_boundary_layers_afonftsmc_chatters_less(s1):
+    """With sat(s/0.05) in both controllers (spec A-8 variant) the chattering claim holds in the sum
+    over inputs, and AFONFTSMC still tracks better; chattering drops by two orders of magnitude."""
+    a, b = s1["afonftsmc-bl"], s1["ntsmc-bl"]
+    tv = {k: sum(m[("chattering", ch)] for ch in ("X", "Y", "N")) for k, m in (("a", a), ("b", b))}
+    assert tv["a"] < 0.7 * tv["b"]
+    assert a[("ss_position_rmse", "xy")] < b[("ss_position_rmse", "xy")]
+    assert tv["a"] < 0.01 * sum(s1["afonftsmc"][("chattering", ch)] for ch in ("X", "Y", "N"))
+
+
 def test_s2_afonftsmc_beats_backstepping_and_observer_helps(s2):
     a = s2["afonftsmc"][("ss_position_rmse", "xy")]
     assert a < 0.2 * s2["backstepping"][("ss_position_rmse", "xy")]

@@ -199,6 +199,18 @@ def claims(records: list[dict[str, Any]]) -> list[Claim]:
             f"{k} {_f(a[k])} vs {_f(b.get(k))}" for k in a)
     out.append(_claim("tan2025", "AFONFTSMC chatters less than NTSMC", ix,
                       ["tan2025-s1.afonftsmc", "tan2025-s1.ntsmc"], tch))
+
+    def tch_bl():
+        a, b = ix.all("tan2025-s1.afonftsmc-bl", "chattering"), ix.all("tan2025-s1.ntsmc-bl", "chattering")
+        pa = ix.get("tan2025-s1.afonftsmc-bl", "ss_position_rmse", "xy")
+        pb = ix.get("tan2025-s1.ntsmc-bl", "ss_position_rmse", "xy")
+        return _sum(a) < _sum(b) and pa < pb, (
+            f"sum over inputs {_f(_sum(a))} vs {_f(_sum(b))} (" + ", ".join(f"{k} {_f(a[k])} vs {_f(b.get(k))}"
+                                                                        for k in a)
+            + f"); position error {_f(pa)} vs {_f(pb)} m")
+    out.append(_claim("tan2025", "… with the same boundary layer sat(s/0.05) in both: AFONFTSMC chatters less and "
+                                 "still tracks better (A-8 variant)", ix,
+                      ["tan2025-s1.afonftsmc-bl", "tan2025-s1.ntsmc-bl"], tch_bl))
     s3 = ["tan2025-s3.afonftsmc.USV1", "tan2025-s3.afonftsmc.USV2"]
 
     def tcl():

@@ -343,6 +343,8 @@ class FONTSMCSpec(_Strict):
     eta_adapt: list[float] = [0.01, 0.01, 0.01]
     reaching_mode: ReachingMode = "R"
     memory: PosFloat | None = None
+    #: half-width of a boundary layer: sat(s/phi) replaces sgn(s) (0: sgn, the paper)
+    boundary_layer: PerDofOrScalar = 0.0
 
 
 class NTSMCSpec(_Strict):
@@ -355,6 +357,8 @@ class NTSMCSpec(_Strict):
     k_n: PerDofOrScalar
     k2: PerDofOrScalar = 0.0
     reaching_mode: ReachingMode = "R"
+    #: half-width of a boundary layer: sat(s/phi) replaces sgn(s) (0: sgn)
+    boundary_layer: PerDofOrScalar = 0.0
 
 
 class BacksteppingSpec(_Strict):

@@ -417,7 +417,8 @@ def build(sc: Scenario) -> Built:
         if np.any(beta <= 0):
             raise ScenarioError("controller.beta", "must be > 0")
         cp = np.concatenate([beta, np.full(n, c.gamma), per_dof(c.k_n, names, "controller.k_n"),
-                             per_dof(c.k2, names, "controller.k2"), np.array([_REACH[c.reaching_mode]])])
+                             per_dof(c.k2, names, "controller.k2"), _boundary(c, names),
+                             np.array([_REACH[c.reaching_mode]])])
         cs = np.zeros(0)
         ck = CK.CTRL_NTSMC
         internal_names = [f"s.{nm}" for nm in names]
@@ -505,6 +506,13 @@ def build(sc: Scenario) -> Built:
     )
 
 
+def _boundary(c, names: tuple[str, ...]) -> np.ndarray:
+    phi = per_dof(c.boundary_layer, names, "controller.boundary_layer")
+    if np.any(phi < 0):
+        raise ScenarioError("controller.boundary_layer", "must be >= 0 (0: sgn)")
+    return phi
+
+
 _GL_BLOCK = 32  # steps per block of the full-memory G-L sums (see controllers.fractional.gl_far3)
 _REACH = {"R": CK.REACH_R, "MR": CK.REACH_MR, "literal": CK.REACH_LITERAL}
 
@@ -534,7 +542,7 @@ def _fontsmc_arrays(c, names: tuple[str, ...], h: float, n_steps: int) -> tuple[
     scale = h ** (-orders)
     chunks, weights = gl_groups(orders, L)
     eta_a = [np.full(n, x) for x in c.eta_adapt]
-    cp = np.concatenate([vals["c1"], vals["c2"], vals["m1"], vals["m2"], *eta_a,
+    cp = np.concatenate([vals["c1"], vals["c2"], vals["m1"], vals["m2"], *eta_a, _boundary(c, names),
                          np.array([c.p_over_q, c.phi, c.chi, _REACH[c.reaching_mode], L, N, len(chunks),
                                    _GL_BLOCK]), scale, chunks.ravel(), weights])
     cs = np.zeros(5 * n + 1 + 4 * n + 2 * n * _GL_BLOCK + 2 * n * N)

@@ -46,14 +46,15 @@ Controller kinds
                tau_r = -m1 sgn(s) - m2 s - (n1 + n2 |e| + n3 |e_dot| + chi) sgn(s),
                n1' = eta1 |s|, n2' = eta2 |e||s|, n3' = eta3 |e_dot||s|; map = J^T (REACH_R),
                M J^-1 (REACH_MR) or identity (REACH_LITERAL). Parameters
-               ``[c1, c2, m1, m2, eta1, eta2, eta3](n) + [p/q, phi, chi, mode, L, N, n_chunks, B] + h^-alpha(2n)
+               ``[c1, c2, m1, m2, eta1, eta2, eta3, phi_b](n) + [p/q, phi, chi, mode, L, N, n_chunks, B] + h^-alpha(2n)
                + chunks (n_chunks x 5, see fractional.gl_groups) + reversed G-L weights per distinct order
                (L each)``; state ``[n1, n2, n3, T1_prev, T2_prev](n) + [k] + scratch (4n) + far sums (2n x B) +
                histories (2n x N)``; full memory (L = N) is summed in blocks of B steps; internals s, n1, n2,
                n3 (n each).
 ``CTRL_NTSMC``: nonsingular terminal SMC (Feng-Yu-Man), e = eta - eta_d: s = e + sig^gamma(e_dot)/beta,
                tau = n + M J^-1 (eta_dd_d - (beta/gamma) sig^(2-gamma)(e_dot) - J_dot nu) - d_hat
-               + map(-k_n sgn(s) - k2 s). Parameters ``[beta, gamma, k_n, k2](n) + [mode]``; internals s.
+               + map(-k_n sgn(s) - k2 s). Parameters ``[beta, gamma, k_n, k2, phi_b](n) + [mode]``; internals s.
+               Both terminal SMCs replace sgn(s) by sat(s/phi_b) where a boundary layer phi_b > 0 is given.
 ``CTRL_BACKSTEPPING``: Fossen's vectorial backstepping, z1 = e = eta - eta_d, alpha1 = eta_d' - K1 z1,
                nu_r = J^-1 alpha1, z2 = nu - nu_r, nu_r' = J^-1 (alpha1' - J_dot nu_r),
                tau = M nu_r' + C(nu) nu_r + D(nu) nu_r + g(eta) - J^T z1 - K2 z2 - d_hat.
@@ -413,7 +414,7 @@ def fontsmc_step(
     J: np.ndarray, nn: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray,
 ) -> None:
     n = eta.shape[0]
-    b = 7 * n
+    b = 8 * n  # per-DOF gains, then the boundary layers phi_b (n)
     pq, phi, chi, mode = cp[b], cp[b + 1], cp[b + 2], int(cp[b + 3])
     nw, N, n_chunks, B = int(cp[b + 4]), int(cp[b + 5]), int(cp[b + 6]), int(cp[b + 7])
     so = b + 8  # h^-alpha per fractional term m (m < n: first term of DOF m, else second of DOF m - n)
@@ -465,7 +466,7 @@ def fontsmc_step(
         cs[4 * n + i] = T2
         s = ed + T1 + T2
         n1, n2, n3 = cs[i], cs[n + i], cs[2 * n + i]
-        u[i] = -m2 * s - (m1 + n1 + n2 * abs(e) + n3 * abs(ed) + chi) * sgn(s)  # tau_r (u: scratch)
+        u[i] = -m2 * s - (m1 + n1 + n2 * abs(e) + n3 * abs(ed) + chi) * switch(s, cp[7 * n + i])  # tau_r
         w1[i] = rdd[i] - F - w3[i]
         internals[i] = s
         internals[n + i] = n1
@@ -490,14 +491,14 @@ def ntsmc_step(
     J: np.ndarray, nn: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray,
 ) -> None:
     n = eta.shape[0]
-    mode = int(cp[4 * n])
+    mode = int(cp[5 * n])
     kin_Jdot_nu_J(kind, nu, J, w3)
     for i in range(n):
         e, ed = _tracking(i, eta, nu, r, rd, ang, J)
         beta, gam, kn, k2 = cp[i], cp[n + i], cp[2 * n + i], cp[3 * n + i]
         s = e + sig(ed, gam) / beta
         internals[i] = s
-        u[i] = -kn * sgn(s) - k2 * s
+        u[i] = -kn * switch(s, cp[4 * n + i]) - k2 * s
         w1[i] = rdd[i] - beta / gam * sig(ed, 2.0 - gam) - w3[i]
     _model_force(kind, pn, J, w1, w2, w3)
     _reach_map(mode, kind, pn, J, u, w2, w1)

@@ -50,6 +50,8 @@ class TanPreset(BaseModel):
     cs2_params: Literal["tan2025", "skjetne2004"] = "tan2025"
     # 3.1: NLDO gain (1/s)
     l_d: Annotated[float, Field(gt=0)] = 5.0
+    # sgn as printed (0) or sat(s/phi) in a boundary layer of this half-width, for both terminal SMCs
+    boundary_layer: Annotated[float, Field(ge=0)] = 0.0
     # S3: other vessel avoided as a moving obstacle
     others_as_obstacles: bool = True
 
@@ -75,10 +77,11 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
     if p.controller in ("afonftsmc", "afonftsmc-no-nldo"):
         ctrl = {"kind": "afonftsmc", **GAINS, "p_over_q": p.p_over_q, "phi": p.phi, "chi": CHI,
                 "n0": [0.01, 0.01, 0.01], "eta_adapt": [p.eta_adapt] * 3, "reaching_mode": mode,
-                "memory": p.memory}
+                "memory": p.memory, "boundary_layer": p.boundary_layer}
     elif p.controller == "ntsmc":
         ctrl = {"kind": "ntsmc", "beta": 1.0, "gamma": 5.0 / 3.0,
-                "k_n": [m + CHI for m in GAINS["m1"]], "k2": GAINS["m2"], "reaching_mode": mode}
+                "k_n": [m + CHI for m in GAINS["m1"]], "k2": GAINS["m2"], "reaching_mode": mode,
+                "boundary_layer": p.boundary_layer}
     else:
         ctrl = {"kind": "backstepping", "K1": [0.2, 0.2, 0.5], "K2": [2.0, 2.0, 0.5]}
     observer = {"kind": "ndob", "L": p.l_d} if p.controller == "afonftsmc" else {"kind": "none"}
@@ -104,7 +107,8 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
                         "A-6": {"operator": "Grünwald-Letnikov, RL type, F = backward difference of the s-terms",
                                 "memory_s": p.memory if p.memory is not None else "full"},
                         "A-7": {"cs2_params": p.cs2_params},
-                        "A-8": "sgn = -1/0/+1",
+                        "A-8": "sgn = -1/0/+1" if p.boundary_layer == 0 else
+                        f"sat(s/{p.boundary_layer:g}) in place of sgn(s) (both terminal SMCs)",
                         "A-9": "paths, APF, baselines and NLDO gain assumed (spec 3.4, 4)",
                         "A-10": {"nldo_frame": "body", "l_d": p.l_d}}},
     }
