@@ -188,3 +188,20 @@ def test_bad_inputs_name_the_field():
         marinesmc.simulate(marinesmc.load_scenario("tan2025-s3.afonftsmc"))
     with pytest.raises(ScenarioError, match="avoidance"):
         marinesmc.simulate(scenario("hydrofoil_liu2019", avoidance={"obstacles": []}))
+
+
+@pytest.mark.parametrize("model", ["zhou2024_rov", "bluerov2_heavy", "cybership2"])
+def test_cd_mul_equals_the_matrices(model, rng):
+    """(C(nu) + D(nu)) v of the allocation-free kernel equals the product with the matrices."""
+    from marinesmc.vehicles import build_vehicle
+    from marinesmc.vehicles import kernels as VK
+
+    v = build_vehicle(model)
+    p, n = v.pack(), v.n
+    C, D, out = np.zeros((n, n)), np.zeros((n, n)), np.zeros(n)
+    for _ in range(5):
+        nu, x = rng.standard_normal(n), rng.standard_normal(n)
+        VK.coriolis_matrix(v.kind, p, nu, C)
+        VK.damping_matrix(v.kind, p, nu, D)
+        VK.cd_mul(v.kind, p, nu, x, out)
+        np.testing.assert_allclose(out, (C + D) @ x, rtol=1e-12, atol=1e-12)

@@ -14,7 +14,7 @@ T = TH.allocation_matrix(TH.BLUEROV2_HEAVY_POSITIONS, TH.BLUEROV2_HEAVY_DIRECTIO
 def _apply(tau, tp=None):
     tp = TH.pack(T, 40.0, TH.MODEL_IDEAL) if tp is None else tp
     out, u = np.zeros(6), np.zeros(8)
-    sat = TH.thrusters_apply(tp, np.asarray(tau, float), out, u)
+    sat = TH.thrusters_apply(tp, np.asarray(tau, float), out, u, np.zeros(8))
     return out, u * 40.0, sat
 
 
@@ -85,3 +85,29 @@ def test_thruster_bad_input():
         marinesmc.simulate(scenario("bluerov2_heavy", actuators={"thrusters": flat}))
     with pytest.raises(marinesmc.ScenarioError, match="deadband_us"):
         marinesmc.simulate(scenario("bluerov2_heavy", actuators={"thrusters": {"deadband_us": [1525, 1475]}}))
+
+
+def test_t200_lag_step_response_matches_the_transfer_function():
+    """A 10 N surge step through the lagged chain: the delivered surge force follows the step response
+    of H(s) = (6136 s + 108700)/(s^3 + 89 s^2 + 9258 s + 108700) (to 1 % of the step) and settles on
+    the static value; without lag it is there at once."""
+    from scipy import signal
+
+    def run(lag):
+        sc = scenario("bluerov2_heavy", timing={"duration": 0.6, "plant_rate_hz": 1000, "control_rate_hz": 1000},
+                      controller={"kind": "open_loop", "channels": {"X": {"offset": 10.0}}},
+                      actuators={"thrusters": {"lag": lag}})
+        return marinesmc.simulate(sc)
+
+    r0, r1 = run("none"), run("t200")
+    np.testing.assert_allclose(r0.tau_applied[1:, 0], 10.0, rtol=1e-9)
+    t, y = signal.step(signal.lti(list(TH.T200_LAG_NUM), list(TH.T200_LAG_DEN)), T=r1.t)
+    np.testing.assert_allclose(r1.tau_applied[:, 0], 10.0 * y, atol=0.1)
+    assert r1.tau_applied[0, 0] == 0.0 and abs(r1.tau_applied[-1, 0] - 10.0) < 0.05
+    assert np.max(r1.tau_applied[:, 0]) < 10.5  # well damped: under 5 % overshoot
+
+
+def test_thruster_lag_cannot_be_combined_with_another_actuator_lag():
+    sc = scenario("bluerov2_heavy", actuators={"time_constant": 0.1, "thrusters": {"lag": "t200"}})
+    with pytest.raises(marinesmc.ScenarioError, match="actuators.thrusters.lag"):
+        marinesmc.simulate(sc)

@@ -115,7 +115,9 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
                 results[i] = _run_one(d, str(out), record_failures)
                 prog.advance(task)
         else:
-            _warm_up()  # compile (or load) the kernels once here, not in every worker at the same time
+            from ._warm import warm_up
+
+            warm_up(jobs)  # compile (or load) the kernels once here, not in every worker at the same time
             with ProcessPoolExecutor(max_workers=jobs) as pool:
                 futs = {pool.submit(_run_one, d, str(out), record_failures): i for i, d in enumerate(datas)}
                 from concurrent.futures import as_completed
@@ -126,14 +128,6 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
     records = [r for res in results for r in res[0]]
     runs = [info for res in results for info in res[1]]
     return records, runs
-
-
-def _warm_up() -> None:
-    """Run a tiny closed loop so that the compiled kernels are in the on-disk cache."""
-    from .simulate import simulate
-
-    simulate({"name": "warm-up", "vehicle": {"model": "cybership2"}, "timing": {"duration": 0.01},
-              "controller": {"kind": "none"}})
 
 
 def _figures_of(paper: str, names: list[str], out: str) -> list[str]:

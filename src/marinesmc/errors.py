@@ -11,6 +11,9 @@ class ScenarioError(ValueError):
         self.message = message
         super().__init__(f"{field}: {message}")
 
+    def __reduce__(self):  # picklable, so that a worker process can report it
+        return (type(self), (self.field, self.message))
+
 
 class NumericalError(RuntimeError):
     """The simulation failed numerically (NaN, divergence, singular attitude).
@@ -26,3 +29,6 @@ class NumericalError(RuntimeError):
         st = ", ".join(f"{k}={v:.6g}" for k, v in state.items())
         where = f" in {scenario}" if scenario else ""
         super().__init__(f"numerical failure{where} at t={t:.4f} s: {reason}; state: {st}")
+
+    def __reduce__(self):
+        return (type(self), (self.reason, self.t, self.state, self.scenario))

@@ -29,10 +29,10 @@ import numpy as np
 from numba import njit
 
 from .apf import apf_apply
-from .controllers.kernels import controller_step, observer_output, observer_update
+from .controllers.kernels import CTRL_FONTSMC, controller_step, controller_step_ext, observer_output, observer_update
 from .disturbance import FRAME_EARTH, dist_eval
 from .reference import ref_eval
-from .thrusters import thrusters_apply
+from .thrusters import TP_HEAD, thruster_lag_output, thrusters_apply
 from .vehicles.kernels import attitude_ok, env_wrench, kin_J, n_terms_J, plant_deriv
 
 OK = 0
@@ -111,7 +111,7 @@ def run_loop(
     buf_eta: np.ndarray, buf_nu: np.ndarray, noise_eta: np.ndarray, noise_nu: np.ndarray,
     u_lo: np.ndarray, u_hi: np.ndarray, buf_u: np.ndarray, lag_a: float, u_lag: np.ndarray,
     du_max: np.ndarray, u_rl: np.ndarray, tp: np.ndarray, ep: np.ndarray,
-    ap: np.ndarray, apf_obs: np.ndarray, apf_st: np.ndarray,
+    ap: np.ndarray, apf_obs: np.ndarray, apf_st: np.ndarray, thr_x: np.ndarray,
     ck: int, cp: np.ndarray, cs: np.ndarray,
     ok: int, op: np.ndarray, os: np.ndarray,
     log_every: int, log: np.ndarray, n_int: int, log_meas: bool, log_dhat: bool,
@@ -146,6 +146,8 @@ def run_loop(
     has_env = ep.shape[0] > 0 and ep[0] != 0.0
     denv = np.zeros(n)
     u_raw = np.zeros(max(n_thr, 1))
+    f_thr = np.zeros(max(n_thr, 1))
+    thr_lag = n_thr > 0 and tp.shape[0] > TP_HEAD + 12 * n_thr
     w6 = np.zeros(n_u)
     has_rate = False
     for i in range(n_u):
@@ -206,8 +208,12 @@ def run_loop(
         kin_J(kind, eta_m, Jm)
         n_terms_J(kind, p_nom, eta_m, nu_m, Jm, nm)
         observer_output(ok, op, os, kind, p_nom, eta_m, nu_m, dhat, w1)
-        controller_step(ck, kind, p_nom, cp, cs, t, Tc, eta_m, nu_m, r, rd, rdd, dhat, ang, u_lo, u_hi,
-                        u_cmd, internals, Jm, nm, w1, w2, w3)
+        if ck >= CTRL_FONTSMC:
+            controller_step_ext(ck, kind, p_nom, cp, cs, t, Tc, eta_m, nu_m, r, rd, rdd, dhat, ang, u_lo, u_hi,
+                                u_cmd, internals, Jm, nm, w1, w2, w3, J)  # J: free scratch here
+        else:
+            controller_step(ck, kind, p_nom, cp, cs, t, Tc, eta_m, nu_m, r, rd, rdd, dhat, ang, u_lo, u_hi,
+                            u_cmd, internals, Jm, nm, w1, w2, w3)
         bad_u = False
         for i in range(n_u):
             if not math.isfinite(u_cmd[i]):
@@ -234,7 +240,9 @@ def run_loop(
         for i in range(n_u):
             u_app[i] = buf_u[ru, i]
         if n_thr > 0:  # thruster chain: allocation, saturation, PWM, dead zones, thrust; T thrust
-            thrusters_apply(tp, u_app, w6, u_raw)
+            thrusters_apply(tp, u_app, w6, u_raw, f_thr)
+            if thr_lag:  # what the lagged thrusters deliver now (the states move per plant step)
+                thruster_lag_output(tp, f_thr, thr_x, w6, False)
             for i in range(n_u):
                 u_app[i] = w6[i]
         for i in range(n_u):
@@ -306,6 +314,8 @@ def run_loop(
                         u_rl[i] += dv
                         v = u_rl[i]
                     u_app[i] = v
+            if thr_lag:
+                thruster_lag_output(tp, f_thr, thr_x, u_app, True)
             _to_body(kind, x, n, d_frame, dstage, 2 * sub, J, d)
             plant_deriv(kind, p_plant, x, u_app, d, k1, J, w1, w2, se, sn, ts, ep, snr, svw, saw)
             for i in range(nx):

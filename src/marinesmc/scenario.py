@@ -437,6 +437,9 @@ class ThrusterSpec(_Strict):
     model: Literal["ideal", "t200"] = "ideal"
     deadband_us: list[float] = [1475.0, 1525.0]
     plant_deadband_us: list[float] = [1475.0, 1525.0]
+    #: thrust dynamics per thruster: none, or the T200 3rd-order lag (6136 s + 108700)/(s^3 + 89 s^2 +
+    #: 9258 s + 108700) (von Benzon eq. 19), discretised exactly at the plant step
+    lag: Literal["none", "t200"] = "none"
 
 
 class ActuatorSpec(_Strict):

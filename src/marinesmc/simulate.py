@@ -250,7 +250,7 @@ def _add_waves(dist: CompiledDisturbance, sc: Scenario, veh: Vehicle) -> None:
         dist.cos(ch, amp, om, ph)
 
 
-def _build_thrusters(spec, veh: Vehicle) -> tuple[np.ndarray, list[str]]:
+def _build_thrusters(spec, veh: Vehicle, dt: float) -> tuple[np.ndarray, list[str]]:
     from . import thrusters as TH
 
     if veh.kind != VK.RIGID6:
@@ -273,6 +273,8 @@ def _build_thrusters(spec, veh: Vehicle) -> tuple[np.ndarray, list[str]]:
             raise ScenarioError(f"actuators.thrusters.{fld}", "needs 1100 < low <= 1500 <= high < 1900 (us)")
     model = TH.MODEL_T200 if spec.model == "t200" else TH.MODEL_IDEAL
     tp = TH.pack(T, spec.f_max, model, tuple(spec.deadband_us), tuple(spec.plant_deadband_us))
+    if spec.lag == "t200":
+        tp = np.concatenate([tp, TH.lag_discretised(dt=dt)])
     return tp, [f"T{i + 1}" for i in range(T.shape[1])]
 
 
@@ -426,7 +428,7 @@ def build(sc: Scenario) -> Built:
         if nominal.kind == VK.HYDROFOIL2:
             raise ScenarioError("controller.kind", "backstepping needs a vehicle with M, C, D (not the hydrofoil)")
         cp = np.concatenate([per_dof(c.K1, names, "controller.K1"), per_dof(c.K2, names, "controller.K2")])
-        cs = np.zeros(3 * n * n + 3 * n)
+        cs = np.zeros(3 * n)
         ck = CK.CTRL_BACKSTEPPING
         internal_names = [f"z2.{nm}" for nm in info.vel]
     else:
@@ -470,7 +472,10 @@ def build(sc: Scenario) -> Built:
     tp = np.zeros(0)
     thruster_names: list[str] = []
     if a.thrusters is not None:
-        tp, thruster_names = _build_thrusters(a.thrusters, nominal)
+        tp, thruster_names = _build_thrusters(a.thrusters, nominal, dt)
+        if a.thrusters.lag != "none" and (a.time_constant > 0 or a.rate_limit):
+            raise ScenarioError("actuators.thrusters.lag", "cannot be combined with actuators.time_constant or "
+                                "actuators.rate_limit (the thrusters' own lag is the actuator dynamics)")
     rate = np.full(len(inputs), np.inf)
     for k, val in a.rate_limit.items():
         if k not in inputs:
@@ -625,6 +630,8 @@ class _Runner:
             self.obstacles[self.n_fixed_obstacles:, 4] = 1.0
             self.obstacles[self.n_fixed_obstacles:, 0] = 1e9  # far away until the first exchange
         self.apf_state = np.zeros(AS_LEN)
+        n_thr = len(b.thruster_names)
+        self.thr_x = np.zeros(3 * n_thr)  # thruster lag states (used only with a lag)
         self.wall = 0.0
         self.total = b.n_steps + 1
 
@@ -638,7 +645,7 @@ class _Runner:
             *self.ref_args, *self.dist_args,
             self.ang, self.buf_eta, self.buf_nu, b.noise_eta, b.noise_nu,
             b.u_lo, b.u_hi, self.buf_u, b.lag_a, self.u_lag, self.du_max, self.u_rl, b.thruster_params,
-            b.env_params, b.apf_params, self.obstacles, self.apf_state,
+            b.env_params, b.apf_params, self.obstacles, self.apf_state, self.thr_x,
             b.ctrl_kind, b.ctrl_params, self.cs,
             b.obs_kind, b.obs_params, self.os,
             self.log_every, self.log, self.n_int, self.log_meas, self.log_dhat, b.scenario.timing.max_abs_state,

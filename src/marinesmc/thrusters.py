@@ -37,7 +37,29 @@ BLUEROV2_HEAVY_DIRECTIONS = (
 )
 
 # packed layout: [m, f_max, model, b0, b_r, b_l, s_r, s_l, p_r, p_l, F_fwd, F_rev, T (6m), T+ (6m)]
+# + optional thruster lag [Ad (3x3), Bd (3), C (3), D] (LAG_LEN values; absent: no lag)
 TP_HEAD = 12
+LAG_LEN = 16
+
+#: T200 thrust lag H(s) = (6136 s + 108700)/(s^3 + 89 s^2 + 9258 s + 108700) (von Benzon eq. 19 via a
+#: secondary source, vehicles.md c); unit DC gain
+T200_LAG_NUM = (6136.0, 108700.0)
+T200_LAG_DEN = (1.0, 89.0, 9258.0, 108700.0)
+
+
+def lag_discretised(num=T200_LAG_NUM, den=T200_LAG_DEN, dt: float = 1e-3) -> np.ndarray:
+    """Exact zero-order-hold discretisation (step dt, s) of a strictly proper 3rd-order lag
+    (b1 s + b0)/(s^3 + a2 s^2 + a1 s + a0), controllable canonical form: [Ad (9), Bd (3), C (3), D]."""
+    from scipy.linalg import expm
+
+    b1, b0 = num
+    _, a2, a1, a0 = den
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-a0, -a1, -a2]])
+    M = np.zeros((4, 4))
+    M[:3, :3] = A * dt
+    M[:3, 3] = np.array([0.0, 0.0, 1.0]) * dt
+    E = expm(M)
+    return np.concatenate([E[:3, :3].ravel(), E[:3, 3], [b0, b1, 0.0], [0.0]])
 
 
 def allocation_matrix(positions, directions) -> np.ndarray:
@@ -88,9 +110,11 @@ def thrust_of_pwm(pwm: float, model: int, p_r: float, p_l: float, F_fwd: float, 
 
 
 @njit(cache=True)
-def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.ndarray) -> bool:
-    """Map a body wrench through the thruster chain; out = delivered wrench, u_raw = unclipped
-    normalised commands. Returns True if any thruster saturated."""
+def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.ndarray, f_cmd: np.ndarray
+                    ) -> bool:
+    """Map a body wrench through the thruster chain; out = delivered wrench (without lag), u_raw =
+    unclipped normalised commands, f_cmd = static thrust per thruster (N). Returns True if any
+    thruster saturated."""
     m = int(tp[0])
     f_max, model = tp[1], int(tp[2])
     b0, b_r, b_l, s_r, s_l = tp[3], tp[4], tp[5], tp[6], tp[7]
@@ -114,6 +138,28 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
             sat = True
         pwm = inverse_dead_zone(1500.0 + 400.0 * u, b0, b_r, b_l, s_r, s_l)
         thrust = thrust_of_pwm(pwm, model, p_r, p_l, F_fwd, F_rev)
+        f_cmd[j] = thrust
         for i in range(6):
             out[i] += tp[oT + i * m + j] * thrust
     return sat
+
+
+@njit(cache=True)
+def thruster_lag_output(tp: np.ndarray, f_cmd: np.ndarray, xs: np.ndarray, out: np.ndarray, advance: bool) -> None:
+    """Delivered wrench out = T y with the lagged thrusts y_j = C x_j + D f_j; with ``advance`` the
+    lag states move one plant step: x_j <- Ad x_j + Bd f_j (exact for a thrust demand held over it)."""
+    m = int(tp[0])
+    oT = TP_HEAD
+    oL = TP_HEAD + 12 * m
+    for i in range(6):
+        out[i] = 0.0
+    for j in range(m):
+        x0, x1, x2 = xs[3 * j], xs[3 * j + 1], xs[3 * j + 2]
+        f = f_cmd[j]
+        y = tp[oL + 12] * x0 + tp[oL + 13] * x1 + tp[oL + 14] * x2 + tp[oL + 15] * f
+        for i in range(6):
+            out[i] += tp[oT + i * m + j] * y
+        if advance:
+            for r in range(3):
+                xs[3 * j + r] = tp[oL + 3 * r] * x0 + tp[oL + 3 * r + 1] * x1 + tp[oL + 3 * r + 2] * x2 \
+                    + tp[oL + 9 + r] * f

@@ -58,7 +58,7 @@ Controller kinds
 ``CTRL_BACKSTEPPING``: Fossen's vectorial backstepping, z1 = e = eta - eta_d, alpha1 = eta_d' - K1 z1,
                nu_r = J^-1 alpha1, z2 = nu - nu_r, nu_r' = J^-1 (alpha1' - J_dot nu_r),
                tau = M nu_r' + C(nu) nu_r + D(nu) nu_r + g(eta) - J^T z1 - K2 z2 - d_hat.
-               Parameters ``[K1, K2](n)``; state: scratch (3 n^2 + 3 n); internals z2 (n).
+               Parameters ``[K1, K2](n)``; state: scratch (3 n); internals z2 (n).
 ``CTRL_PID``  : earth-frame PID with anti-windup, mapped to the body by J^T and to the plant
                input by B_u^-1. Parameter layout (n = number of DOF):
                ``[kp(n), ki(n), kd(n), i_max(n)]``; state: the error integral (n).
@@ -75,8 +75,7 @@ from numba import njit
 from ..disturbance import dist_eval
 from ..kinematics import wrap_pi
 from ..vehicles.kernels import (
-    coriolis_matrix,
-    damping_matrix,
+    cd_mul,
     input_map,
     input_map_inv,
     kin_Jdot,
@@ -512,22 +511,18 @@ def backstepping_step(
     kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray,
     eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray, dhat: np.ndarray,
     ang: np.ndarray, u: np.ndarray, internals: np.ndarray,
-    J: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray,
+    J: np.ndarray, Jd: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray,
 ) -> None:
+    """Jd: n x n scratch; cs: scratch of 3n (nu_r, z1, g). Allocation-free: an allocating kernel
+    reachable from the loop made every run about 30 % slower (measured)."""
     n = eta.shape[0]
-    nn2 = n * n
-    C = cs[0:nn2].reshape((n, n))
-    D = cs[nn2:2 * nn2].reshape((n, n))
-    Jd = cs[2 * nn2:3 * nn2].reshape((n, n))
-    nur = cs[3 * nn2:3 * nn2 + n]
-    z1 = cs[3 * nn2 + n:3 * nn2 + 2 * n]
-    v = cs[3 * nn2 + 2 * n:3 * nn2 + 3 * n]
     for i in range(n):
         e, ed = _tracking(i, eta, nu, r, rd, ang, J)
         K1 = cp[i]
-        z1[i] = e
+        cs[n + i] = e  # z1
         w1[i] = rd[i] - K1 * e  # alpha1
         w2[i] = rdd[i] - K1 * ed  # alpha1_dot
+    nur = cs[0:n]
     kin_Jinv_mul_J(kind, J, w1, nur)  # nu_r = J^-1 alpha1
     kin_Jdot(kind, eta, nu, Jd)
     for i in range(n):
@@ -537,13 +532,13 @@ def backstepping_step(
         w2[i] -= acc  # alpha1_dot - J_dot nu_r
     kin_Jinv_mul_J(kind, J, w2, w1)  # nu_r_dot
     mass_mul(kind, pn, w1, w3)  # M nu_r_dot
-    coriolis_matrix(kind, pn, nu, C)
-    damping_matrix(kind, pn, nu, D)
-    restoring(kind, pn, eta, v)
+    cd_mul(kind, pn, nu, nur, w1)  # (C(nu) + D(nu)) nu_r
+    g = cs[2 * n:3 * n]
+    restoring(kind, pn, eta, g)
     for i in range(n):
-        acc = w3[i] + v[i] - dhat[i]
+        acc = w3[i] + w1[i] + g[i] - dhat[i]
         for j in range(n):
-            acc += (C[i, j] + D[i, j]) * nur[j] - J[j, i] * z1[j]
+            acc -= J[j, i] * cs[n + j]
         z2 = nu[i] - nur[i]
         internals[i] = z2
         w2[i] = acc - cp[n + i] * z2
@@ -569,15 +564,30 @@ def controller_step(
         complementary_step(kind, pn, cp, cs, Tc, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, nn, w1, w2, w3)
     elif ck == CTRL_SMC_TDE:
         smc_tde_step(kind, pn, cp, cs, Tc, eta, nu, r, rd, rdd, ang, u, internals, J, w1, w2)
-    elif ck == CTRL_FONTSMC:
+    elif ck == CTRL_OPEN:
+        m = cp.shape[0] // 7
+        dist_eval(t, cp[: m * 7].reshape((m, 7)), np.zeros(0), np.zeros((0, u.shape[0])), u)
+    else:
+        for i in range(u.shape[0]):
+            u[i] = 0.0
+
+
+@njit(cache=True)
+def controller_step_ext(
+    ck: int, kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray, t: float, Tc: float,
+    eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray,
+    dhat: np.ndarray, ang: np.ndarray, u_lo: np.ndarray, u_hi: np.ndarray,
+    u: np.ndarray, internals: np.ndarray,
+    J: np.ndarray, nn: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray, Ws: np.ndarray,
+) -> None:
+    """The controllers of kind >= CTRL_FONTSMC (Tan et al. 2025), same interface as
+    :func:`controller_step` plus ``Ws``, an n x n scratch matrix."""
+    if ck == CTRL_FONTSMC:
         fontsmc_step(kind, pn, cp, cs, Tc, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, nn, w1, w2, w3)
     elif ck == CTRL_NTSMC:
         ntsmc_step(kind, pn, cp, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, nn, w1, w2, w3)
     elif ck == CTRL_BACKSTEPPING:
-        backstepping_step(kind, pn, cp, cs, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, w1, w2, w3)
-    elif ck == CTRL_OPEN:
-        m = cp.shape[0] // 7
-        dist_eval(t, cp[: m * 7].reshape((m, 7)), np.zeros(0), np.zeros((0, u.shape[0])), u)
+        backstepping_step(kind, pn, cp, cs, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, Ws, w1, w2, w3)
     else:
         for i in range(u.shape[0]):
             u[i] = 0.0

@@ -40,6 +40,7 @@ class TugalPreset(BaseModel):
     wave_ramp: Annotated[float, Field(ge=0)] = 20.0
     # thrusters
     thruster_model: Literal["ideal", "t200"] = "ideal"
+    thruster_lag: Literal["none", "t200"] = "none"
     f_max: Annotated[float, Field(gt=0)] = 40.0
     plant_deadband_us: list[float] = [1475.0, 1525.0]
     # model set and SMC-TDE's k_s
@@ -85,7 +86,8 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
         "controller": ctrl,
         "sensors": {"delay": {"eta": delay[0], "nu": delay[1]}},
         "actuators": {"delay": delay[2], "thrusters": {"f_max": p.f_max, "model": p.thruster_model,
-                                                       "plant_deadband_us": p.plant_deadband_us}},
+                                                       "plant_deadband_us": p.plant_deadband_us,
+                                                       "lag": p.thruster_lag}},
         "metrics": {"channels": ["x", "y", "z", "psi"]},
         "paper_values": {"error_norm.all": TABLE2[(p.experiment, p.controller)]},
         "options": {"preset": "tugal2022", "experiment": p.experiment, "controller": p.controller,
@@ -95,7 +97,7 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
                         "A-4": {"allocation": "unweighted pseudo-inverse, saturation after allocation",
                                 "f_max": p.f_max},
                         "A-5": {"deadband_us": [1475, 1525], "plant_deadband_us": p.plant_deadband_us,
-                                "thruster_model": p.thruster_model},
+                                "thruster_model": p.thruster_model, "thruster_lag": p.thruster_lag},
                         "A-6": {"waves": p.waves, "wave_height_m": H, "wave_period_s": p.wave_period,
                                 "wave_ramp_s": p.wave_ramp, "duration_s": duration, "z0_m": z0},
                         "A-7": {"vehicle_variant": p.vehicle_variant},

@@ -240,6 +240,44 @@ def damping_matrix(kind: int, p: np.ndarray, nu: np.ndarray, D: np.ndarray) -> N
         D[2, 2] = -c[12] - c[13] * abs(v) - c[14] * abs(r)
 
 
+@njit(cache=True)
+def cd_mul(kind: int, p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """out = (C(nu) + D(nu)) v without forming the matrices or allocating (the same C and D as
+    :func:`coriolis_matrix` and :func:`damping_matrix`)."""
+    if kind == RIGID6:
+        a0, a1, a2 = _dot6(p, R6_MC, nu), _dot6(p, R6_MC + 6, nu), _dot6(p, R6_MC + 12, nu)
+        b0, b1, b2 = _dot6(p, R6_MC + 18, nu), _dot6(p, R6_MC + 24, nu), _dot6(p, R6_MC + 30, nu)
+        v0, v1, v2, v3, v4, v5 = v[0], v[1], v[2], v[3], v[4], v[5]
+        # C = [[0, -S(a)], [-S(a), -S(b)]], -S(a) x = x cross a
+        out[0] = v4 * a2 - v5 * a1
+        out[1] = v5 * a0 - v3 * a2
+        out[2] = v3 * a1 - v4 * a0
+        out[3] = v1 * a2 - v2 * a1 + v4 * b2 - v5 * b1
+        out[4] = v2 * a0 - v0 * a2 + v5 * b0 - v3 * b2
+        out[5] = v0 * a1 - v1 * a0 + v3 * b1 - v4 * b0
+        for i in range(6):
+            out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * v[i]
+    elif kind == SURFACE3:
+        m11 = p[S3_M + 0]
+        m22 = p[S3_M + 4]
+        m23 = p[S3_M + 5]
+        c13 = -m22 * nu[1] - m23 * nu[2]
+        c23 = m11 * nu[0]
+        c = p[S3_D:S3_D + 15]
+        u, vv, r = abs(nu[0]), abs(nu[1]), abs(nu[2])
+        d11 = -c[0] - c[1] * u - c[2] * nu[0] * nu[0]
+        d22 = -c[3] - c[4] * vv - c[5] * r
+        d23 = -c[6] - c[7] * vv - c[8] * r
+        d32 = -c[9] - c[10] * vv - c[11] * r
+        d33 = -c[12] - c[13] * vv - c[14] * r
+        out[0] = c13 * v[2] + d11 * v[0]
+        out[1] = c23 * v[2] + d22 * v[1] + d23 * v[2]
+        out[2] = -c13 * v[0] - c23 * v[1] + d32 * v[1] + d33 * v[2]
+    else:
+        for i in range(v.shape[0]):
+            out[i] = 0.0
+
+
 @njit(cache=True, inline="always")
 def restoring(kind: int, p: np.ndarray, eta: np.ndarray, g: np.ndarray) -> None:
     """Fill the restoring vector g(eta) (Fossen 2011 eq. 4.6); zero for surface and hydrofoil."""
