@@ -68,7 +68,8 @@ def compile_part(part: str) -> str:
         apf_apply(0.0, 0.01, b.apf_params, r.obstacles, r.apf_state, int(r.ref_args[4]), int(r.ref_args[5]),
                   int(r.ref_args[6]), int(r.ref_args[7]), w[0], w[1], w[2])
         _, d_terms, d_tab_t, d_tab_y = r.dist_args
-        _dist_stages(0.0, 0.01, 1, d_terms, d_tab_t, d_tab_y, w[0], np.zeros((3, n)))
+        _dist_stages(0.0, 0.01, 1, d_terms, d_tab_t, d_tab_y, w[0], np.zeros((3, n)), np.zeros((len(d_terms), 2)),
+                     np.zeros((len(d_terms), 2)), True)
         tp = b.thruster_params
         m = len(b.thruster_names)
         thrusters_apply(tp, w[0], w[1], np.zeros(m), np.zeros(m))

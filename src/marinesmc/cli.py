@@ -92,9 +92,23 @@ def _run_one(scenario: dict, out: str, record_failure: bool = False) -> tuple[li
     return records, infos
 
 
-def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record_failures: bool = False
-                   ) -> tuple[list[dict], list[dict]]:
-    """Simulate scenarios (in ``jobs`` processes) with a progress bar; records in scenario order."""
+def _paper_names(scenarios: list) -> dict[str, list[str]]:
+    """Paper -> names of its runs (fleet vessels expanded), in scenario order."""
+    from .simulate import fleet_scenarios
+
+    papers: dict[str, list[str]] = {}
+    for sc in scenarios:
+        if sc.paper:
+            papers.setdefault(sc.paper, []).extend(vs.name for vs in fleet_scenarios(sc))
+    return papers
+
+
+def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record_failures: bool = False,
+                   figures: bool = False) -> tuple[list[dict], list[dict], list[Path]]:
+    """Simulate scenarios (in ``jobs`` processes) with a progress bar; records in scenario order.
+
+    With ``figures`` each paper's figures are drawn (in the same pool) as soon as the last of its
+    scenarios has finished, overlapping with the remaining simulations."""
     from concurrent.futures import ProcessPoolExecutor
 
     from .simulate import build, fleet_scenarios
@@ -104,6 +118,9 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
             build(vs)
     datas = [sc.to_dict() for sc in scenarios]
     results: list[tuple[list[dict], dict] | None] = [None] * len(datas)
+    papers = _paper_names(scenarios) if figures else {}
+    left = {p: sum(1 for sc in scenarios if sc.paper == p) for p in papers}
+    figs: list[Path] = []
     with Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
         TimeElapsedColumn(), console=err_console, transient=False, disable=not err_console.is_terminal,
@@ -114,24 +131,44 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
                 prog.update(task, description=f"{title}: {d['name']}")
                 results[i] = _run_one(d, str(out), record_failures)
                 prog.advance(task)
+            for p, names in papers.items():
+                figs.extend(Path(f) for f in _figures_of(p, names, str(out)))
         else:
             from ._warm import warm_up
 
             warm_up(jobs)  # compile (or load) the kernels once here, not in every worker at the same time
-            with ProcessPoolExecutor(max_workers=jobs) as pool:
-                futs = {pool.submit(_run_one, d, str(out), record_failures): i for i, d in enumerate(datas)}
-                from concurrent.futures import as_completed
+            from concurrent.futures import FIRST_COMPLETED, wait
 
-                for f in as_completed(futs):
-                    results[futs[f]] = f.result()
-                    prog.advance(task)
+            with ProcessPoolExecutor(max_workers=jobs) as pool:
+                # a few tasks in flight at a time, so that a paper's figures start as soon as its runs are done
+                nxt = 0
+                futs: dict = {}
+                fig_futs = []
+                while nxt < len(datas) or futs:
+                    while nxt < len(datas) and len(futs) < jobs + 1:
+                        futs[pool.submit(_run_one, datas[nxt], str(out), record_failures)] = nxt
+                        nxt += 1
+                    done, _ = wait(list(futs), return_when=FIRST_COMPLETED)
+                    for f in done:
+                        i = futs.pop(f)
+                        results[i] = f.result()
+                        prog.advance(task)
+                        p = scenarios[i].paper
+                        if p in left:
+                            left[p] -= 1
+                            if left[p] == 0:
+                                fig_futs.append(pool.submit(_figures_of, p, papers[p], str(out)))
+                for f in fig_futs:
+                    figs.extend(Path(x) for x in f.result())
     records = [r for res in results for r in res[0]]
     runs = [info for res in results for info in res[1]]
-    return records, runs
+    return records, runs, figs
 
 
 def _figures_of(paper: str, names: list[str], out: str) -> list[str]:
     """One paper's figures from the Parquet results just written (top level: runs in a worker)."""
+    from collections.abc import Mapping
+
     from .papers import paper_module
     from .result import read_result
 
@@ -139,28 +176,30 @@ def _figures_of(paper: str, names: list[str], out: str) -> list[str]:
     if mod is None or not hasattr(mod, "figures"):
         return []
     outp = Path(out)
-    results = {n: read_result(outp / f"{_safe_name(n)}.parquet") for n in names
-               if (outp / f"{_safe_name(n)}.parquet").exists()}
-    return [str(p) for p in mod.figures(results, outp / "figures")]
 
+    class _Lazy(Mapping):
+        """Results by scenario name, each read from its Parquet file when a figure asks for it."""
 
-def _paper_figures(scenarios: list, out: Path, jobs: int = 1) -> list[Path]:
-    """Each paper's figures (DIR/figures/*.png), one paper per worker process."""
-    from .simulate import fleet_scenarios
+        def __init__(self) -> None:
+            self.paths = {n: outp / f"{_safe_name(n)}.parquet" for n in names}
+            self.paths = {n: p for n, p in self.paths.items() if p.exists()}
+            self.cache: dict = {}
 
-    papers: dict[str, list[str]] = {}
-    for sc in scenarios:
-        if sc.paper:
-            papers.setdefault(sc.paper, []).extend(vs.name for vs in fleet_scenarios(sc))
-    if jobs <= 1 or len(papers) <= 1:
-        return [Path(f) for p, names in sorted(papers.items()) for f in _figures_of(p, names, str(out))]
-    from concurrent.futures import ProcessPoolExecutor
+        def __getitem__(self, name):
+            if name not in self.cache:
+                self.cache[name] = read_result(self.paths[name])
+            return self.cache[name]
 
-    # the slowest papers first, so that the two workers finish together
-    order = sorted(papers, key=lambda p: -len(papers[p]))
-    with ProcessPoolExecutor(max_workers=jobs) as pool:
-        futs = [pool.submit(_figures_of, p, papers[p], str(out)) for p in order]
-        return [Path(f) for fut in futs for f in fut.result()]
+        def __iter__(self):
+            return iter(self.paths)
+
+        def __len__(self) -> int:
+            return len(self.paths)
+
+        def __contains__(self, name) -> bool:
+            return name in self.paths
+
+    return [str(p) for p in mod.figures(_Lazy(), outp / "figures")]
 
 
 def _write_outputs(out: Path, records: list[dict], runs: list[dict], wall: float) -> None:
@@ -201,7 +240,7 @@ def run_cmd(
     t0 = time.perf_counter()
     sc = load_scenario(file, parse_set(set_ or []))
     out = _out_dir(out)
-    records, runs = _run_scenarios([sc], out, "run")
+    records, runs, _ = _run_scenarios([sc], out, "run")
     wall = time.perf_counter() - t0
     _write_outputs(out, records, runs, wall)
     console.print(f"wrote {out / 'metrics.json'} and {', '.join(r['file'] for r in runs)} ({wall:.2f} s)")
@@ -231,8 +270,7 @@ def reproduce_cmd(
             raise ScenarioError("ID", f"{sid!r} is not a built-in study or scenario (see 'marinesmc list')")
     out = _out_dir(out)
     jobs = jobs or min(os.cpu_count() or 1, 8)
-    records, runs = _run_scenarios(scenarios, out, "reproduce", jobs, record_failures=True)
-    figs = _paper_figures(scenarios, out, jobs)
+    records, runs, figs = _run_scenarios(scenarios, out, "reproduce", jobs, record_failures=True, figures=True)
     wall = time.perf_counter() - t0
     _write_outputs(out, records, runs, wall)
     from .report import render

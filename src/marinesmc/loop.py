@@ -30,7 +30,7 @@ from numba import njit
 
 from .apf import apf_apply
 from .controllers.kernels import CTRL_FONTSMC, controller_step, controller_step_ext, observer_output, observer_update
-from .disturbance import FRAME_EARTH, dist_eval
+from .disturbance import COS, FRAME_EARTH, dist_eval
 from .reference import ref_eval
 from .thrusters import TP_HEAD, thruster_lag_output, thrusters_apply
 from .vehicles.kernels import attitude_ok, env_wrench, kin_J, n_terms_J, plant_deriv
@@ -69,11 +69,40 @@ def log_layout(n: int, n_u: int, n_int: int, log_meas: bool = True, log_dhat: bo
 
 
 @njit(cache=True)
-def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage):
-    """Disturbance (in its own frame) at the RK4 stage times t + j dt/2, j = 0 .. 2 n_sub."""
+def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot, exact):
+    """Disturbance (in its own frame) at the RK4 stage times t + j dt/2, j = 0 .. 2 n_sub.
+
+    The stage times of all control steps lie on one grid of spacing h = dt/2, so each cosine term
+    is advanced by a rotation (cos, sin of omega h in ``rot``) instead of a new cos(); ``trig`` holds
+    (cos, sin) of its phase and is recomputed exactly where ``exact`` (at chunk starts and every
+    256 control steps: the rounding drift stays below 1e-12). On return ``trig`` is at t + n_sub dt,
+    the next control step's first stage."""
     n = tmp.shape[0]
+    m = d_terms.shape[0]
+    h = 0.5 * dt
+    if exact:
+        for q in range(m):
+            if int(d_terms[q, 1]) == COS:
+                ph = d_terms[q, 3] * t + d_terms[q, 4]
+                trig[q, 0] = math.cos(ph)
+                trig[q, 1] = math.sin(ph)
+    has_tab = d_tab_t.shape[0] > 1
     for j in range(2 * n_sub + 1):
-        dist_eval(t + 0.5 * j * dt, d_terms, d_tab_t, d_tab_y, tmp)
+        tj = t + j * h
+        if has_tab:
+            dist_eval(tj, d_terms[:0], d_tab_t, d_tab_y, tmp)
+        else:
+            for i in range(n):
+                tmp[i] = 0.0
+        for q in range(m):
+            cos_term = int(d_terms[q, 1]) == COS
+            if d_terms[q, 5] <= tj < d_terms[q, 6]:
+                i = int(d_terms[q, 0])
+                tmp[i] += d_terms[q, 2] * (trig[q, 0] if cos_term else 1.0)
+            if cos_term and j < 2 * n_sub:
+                c, s_ = trig[q, 0], trig[q, 1]
+                trig[q, 0] = c * rot[q, 0] - s_ * rot[q, 1]
+                trig[q, 1] = s_ * rot[q, 0] + c * rot[q, 1]
         for i in range(n):
             dstage[j, i] = tmp[i]
 
@@ -138,6 +167,12 @@ def run_loop(
     tmp = np.zeros(n)
     d = np.zeros(n)
     dstage = np.zeros((2 * n_sub + 1, n))
+    n_dt = d_terms.shape[0]
+    trig = np.zeros((n_dt, 2))
+    rot = np.zeros((n_dt, 2))
+    for q in range(n_dt):
+        rot[q, 0] = math.cos(0.5 * dt * d_terms[q, 3])
+        rot[q, 1] = math.sin(0.5 * dt * d_terms[q, 3])
     has_dist = d_terms.shape[0] > 0 or d_tab_t.shape[0] > 1
     n_thr = int(tp[0]) if tp.shape[0] > 0 else 0
     snr = np.zeros(n)
@@ -254,7 +289,8 @@ def run_loop(
                     u_app[i] = u_lag[i]
         observer_update(ok, op, os, kind, p_nom, Tc, eta_m, nu_m, u_sat, dhat, nm, w4, w5)
         if has_dist:
-            _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage)
+            _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot,
+                         k == k_start or (k - k_start) % 256 == 0)
         # ---- log
         if k % log_every == 0:
             row = k // log_every

@@ -193,7 +193,7 @@ def figures(results: dict[str, Any], outdir) -> list:
         axes[0].legend(loc="best")
         fig.suptitle("Tan et al. 2025 — Fig. 9: lumped disturbance and its NLDO estimate, case S2")
         out.append(save(fig, outdir / "tan2025_fig9_observer_s2.png"))
-    fleet = {k.rsplit(".", 1)[1]: v for k, v in results.items() if k.startswith("tan2025-s3.")}
+    fleet = {k.rsplit(".", 1)[1]: results[k] for k in results if k.startswith("tan2025-s3.")}
     if fleet:
         from ..apf import OBS_COLS
 
