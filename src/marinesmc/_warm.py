@@ -41,25 +41,25 @@ def compile_part(part: str) -> str:
     z = np.zeros(n)
     J = np.eye(n)
     kind = int(b.nominal.kind)
-    if part == "control":
-        from .controllers.kernels import controller_step, controller_step_ext, observer_output, observer_update
+    from .controllers.kernels import controller_step, controller_step_ext, observer_output, observer_update
 
-        w = [np.zeros(n) for _ in range(6)]
-        controller_step(int(b.ctrl_kind), kind, r.p_nom, b.ctrl_params, r.cs, 0.0, 0.01, z, z, z, z, z, z, r.ang,
-                        b.u_lo, b.u_hi, w[0], np.zeros(max(1, r.n_int)), J, z, w[1], w[2], w[3])
+    w = [np.zeros(n) for _ in range(8)]
+    internals = np.zeros(max(1, r.n_int))
+    if part == "control":  # the larger controllers (Tan et al.) and the observers
         controller_step_ext(0, kind, r.p_nom, b.ctrl_params, r.cs, 0.0, 0.01, z, z, z, z, z, z, r.ang,
-                            b.u_lo, b.u_hi, w[0], np.zeros(max(1, r.n_int)), J, z, w[1], w[2], w[3], J.copy())
+                            b.u_lo, b.u_hi, w[0], internals, J, z, w[1], w[2], w[3], J.copy())
         observer_output(int(b.obs_kind), b.obs_params, r.os, kind, r.p_nom, z, z, w[0], w[1])
         observer_update(int(b.obs_kind), b.obs_params, r.os, kind, r.p_nom, 0.01, z, z, z, w[0], z, w[1], w[2])
-    else:
+    else:  # the other controllers, plant, reference, disturbance, avoidance, thrusters
         from .apf import apf_apply
         from .loop import _dist_stages
         from .reference import ref_eval
         from .thrusters import thruster_lag_output, thrusters_apply
         from .vehicles.kernels import env_wrench, n_terms_J, plant_deriv
 
+        controller_step(int(b.ctrl_kind), kind, r.p_nom, b.ctrl_params, r.cs, 0.0, 0.01, z, z, z, z, z, z, r.ang,
+                        b.u_lo, b.u_hi, w[0], internals, J, z, w[1], w[2], w[3])
         x = np.zeros(2 * n)
-        w = [np.zeros(n) for _ in range(8)]
         plant_deriv(kind, r.p_plant, x, z, z, np.zeros(2 * n), J, w[1], w[2], w[3], w[4], 0.0, b.env_params, w[5],
                     np.zeros(3), np.zeros(3))
         n_terms_J(kind, r.p_nom, z, z, J, w[0])
