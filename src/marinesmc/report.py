@@ -362,14 +362,30 @@ def render(out: Path) -> Path:
         parts.append("</table>")
         pv = [r for r in records if r.get("paper_value") is not None and _paper_of(r["scenario"], runs) == paper]
         if pv:
-            parts.append("<h3>Our values beside the paper's</h3><table><tr><th>scenario</th><th>metric</th>"
-                         "<th>channel</th><th>unit</th><th>ours</th><th>paper</th><th>ours / paper</th></tr>")
-            for r in pv:
-                ratio = (r["value"] / r["paper_value"]) if r["value"] is not None and r["paper_value"] else None
-                parts.append(f"<tr><td>{_e(r['scenario'])}</td><td>{_e(r['metric'])}</td><td>{_e(r['channel'])}</td>"
-                             f"<td>{_e(r['unit'])}</td><td class=num>{_f(r['value'])}</td>"
-                             f"<td class=num>{_f(r['paper_value'])}</td><td class=num>{_f(ratio)}</td></tr>")
-            parts.append("</table>")
+            # the paper's own cases first; parameter sweeps (studies of more than 6 runs) folded below
+            size: dict[str, int] = {}
+            study_of = {r["scenario"]: r.get("study") for r in runs}
+            for r in runs:
+                size[r.get("study") or r["scenario"]] = size.get(r.get("study") or r["scenario"], 0) + 1
+            sweep = [r for r in pv if size.get(study_of.get(r["scenario"]) or r["scenario"], 0) > 6]
+            main = [r for r in pv if r not in sweep]
+            head = ("<table><tr><th>scenario</th><th>metric</th><th>channel</th><th>unit</th><th>ours</th>"
+                    "<th>paper</th><th>ours / paper</th></tr>")
+
+            def rows(rs):
+                out_ = []
+                for r in rs:
+                    ratio = (r["value"] / r["paper_value"]) if r["value"] is not None and r["paper_value"] else None
+                    out_.append(f"<tr><td>{_e(r['scenario'])}</td><td>{_e(r['metric'])}</td>"
+                                f"<td>{_e(r['channel'])}</td><td>{_e(r['unit'])}</td>"
+                                f"<td class=num>{_f(r['value'])}</td><td class=num>{_f(r['paper_value'])}</td>"
+                                f"<td class=num>{_f(ratio)}</td></tr>")
+                return "".join(out_)
+            parts.append("<h3>Our values beside the paper's</h3>" + head + rows(main) + "</table>")
+            if sweep:
+                parts.append(f"<details><summary>{len(sweep)} more rows from parameter studies "
+                             f"({', '.join(sorted({study_of.get(r['scenario']) or '' for r in sweep}))})</summary>"
+                             + head + rows(sweep) + "</table></details>")
         elif pr:
             parts.append("<h3>Our values beside the paper's</h3><p>The paper publishes no numbers for these runs "
                          "(figures only); the claims above are comparative.</p>")
