@@ -196,14 +196,22 @@ def figures(results: dict[str, Any], outdir) -> list:
     fleet = {k.rsplit(".", 1)[1]: results[k] for k in results if k.startswith("tan2025-s3.")}
     if fleet:
         from ..apf import OBS_COLS
+        from ..paths import RoundedPath
 
         sc = next(iter(fleet.values())).provenance["scenario"]
         obs = sc["avoidance"]["obstacles"]
-        fig, axes = plt.subplots(2, 2, figsize=(12, 8))
+        ref = sc["reference"]
+        outline = None
+        if ref.get("kind") == "path":
+            path = RoundedPath(ref["waypoints"], ref["corner_radius"], ref["closed"])
+            outline = path.point(np.linspace(0.0, path.length, 600))
+        fig, axes = plt.subplots(2, 2, figsize=(12, 8.5), constrained_layout=True)
         for ax, ts in zip(axes.ravel(), (40.0, 60.0, 90.0, 120.0), strict=True):
+            if outline is not None:
+                ax.plot(*outline, color="0.75", lw=0.8, label="nominal path" if ts == 40.0 else None)
             for v, rr in fleet.items():
                 k = int(np.searchsorted(rr.t, ts))
-                ax.plot(rr.eta_ref[:, 0], rr.eta_ref[:, 1], color=color("reference"), ls=":", lw=0.6)
+                ax.plot(rr.eta_ref[:k, 0], rr.eta_ref[:k, 1], color=color("reference"), ls=":", lw=0.6)
                 ax.plot(rr.eta[:k, 0], rr.eta[:k, 1], color=color(v), lw=1.0, label=v)
                 ax.plot(rr.eta[k - 1, 0], rr.eta[k - 1, 1], "o", color=color(v), ms=5)
             for ob in obs:
@@ -217,7 +225,8 @@ def figures(results: dict[str, Any], outdir) -> list:
             ax.set_xlabel("x (m)")
             ax.set_ylabel("y (m)")
         axes[0, 0].legend(loc="upper right", fontsize=8)
-        fig.suptitle("Tan et al. 2025 — Fig. 10: boundary patrol with potential-field avoidance (grey: obstacles)")
+        fig.suptitle("Tan et al. 2025 — Fig. 10: boundary patrol with potential-field avoidance (grey discs: obstacles "
+                     "at the snapshot time; dotted: the shifted reference)")
         out.append(save(fig, outdir / "tan2025_fig10_patrol_s3.png"))
         fig, axes = plt.subplots(3, 1, figsize=(10, 7.5), sharex=True)
         for v, rr in fleet.items():
