@@ -65,23 +65,7 @@ def gl_sum(hist: np.ndarray, off: int, k: int, wr: np.ndarray, woff: int, nw: in
 def gl_sum3(hist: np.ndarray, o0: int, o1: int, o2: int, k: int, wr: np.ndarray, woff: int, nw: int
             ) -> tuple[float, float, float]:
     """:func:`gl_sum` of three histories that share one order (one pass over the weights)."""
-    lo = k - nw + 1
-    if lo < 0:
-        lo = 0
-    base = woff + nw - 1 - k
-    w = wr[base + lo:base + k + 1]
-    a = hist[o0 + lo:o0 + k + 1]
-    b = hist[o1 + lo:o1 + k + 1]
-    c = hist[o2 + lo:o2 + k + 1]
-    x = 0.0
-    y = 0.0
-    z = 0.0
-    for i in range(w.shape[0]):
-        wi = w[i]
-        x += a[i] * wi
-        y += b[i] * wi
-        z += c[i] * wi
-    return x, y, z
+    return gl_near3(hist, o0, o1, o2, max(0, k - nw + 1), k, wr, woff, nw)
 
 
 @njit(cache=True, fastmath=True)
@@ -147,7 +131,8 @@ def gl_far3(hist: np.ndarray, o0: int, o1: int, o2: int, q0: int, wr: np.ndarray
 @njit(cache=True, fastmath=True)
 def gl_near3(hist: np.ndarray, o0: int, o1: int, o2: int, q0: int, k: int, wr: np.ndarray, woff: int, nw: int
              ) -> tuple[float, float, float]:
-    """sum_{i = q0}^{k} w_{k - i} hist[o + i] for three histories (the rest of a blocked sum)."""
+    """sum_{i = q0}^{k} w_{k - i} hist[o + i] for three histories (the rest of a blocked sum; with
+    q0 = max(0, k - nw + 1) the whole windowed sum)."""
     base = woff + nw - 1 - k
     w = wr[base + q0:base + k + 1]
     a = hist[o0 + q0:o0 + k + 1]
