@@ -34,7 +34,6 @@ import math
 import numpy as np
 from numba import njit
 
-AP_LEN = 7
 AS_LEN = 6
 OBS_COLS = 6
 
@@ -107,9 +106,24 @@ def apf_apply(t: float, Tc: float, ap: np.ndarray, obs: np.ndarray, st: np.ndarr
     st[1] += Tc * st[3]
 
 
+def obstacle_rows(obstacles) -> np.ndarray:
+    """Obstacle rows ``[x0, y0, vx, vy, radius, t0]`` from obstacle tables (the ``avoidance.obstacles``
+    entries of a scenario, as dicts or as validated models)."""
+    rows = []
+    for ob in obstacles:
+        d = ob if isinstance(ob, dict) else ob.model_dump()
+        rows.append([*d["position"], *d["velocity"], d["radius"], d["time"]])
+    return np.asarray(rows, dtype=float).reshape(-1, OBS_COLS)
+
+
+def obstacle_positions(t, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Centres (x, y) of each obstacle row at the times t: arrays of shape t.shape + (n_obstacles,)."""
+    t = np.asarray(t, dtype=float)[..., None]
+    return obs[:, 0] + obs[:, 2] * (t - obs[:, 5]), obs[:, 1] + obs[:, 3] * (t - obs[:, 5])
+
+
 def clearances(t: np.ndarray, x: np.ndarray, y: np.ndarray, obs: np.ndarray) -> np.ndarray:
     """Clearance (m) of the points (x, y)(t) from each obstacle row: shape (len(t), n_obstacles)."""
     obs = np.asarray(obs, float).reshape(-1, OBS_COLS)
-    ox = obs[None, :, 0] + obs[None, :, 2] * (t[:, None] - obs[None, :, 5])
-    oy = obs[None, :, 1] + obs[None, :, 3] * (t[:, None] - obs[None, :, 5])
+    ox, oy = obstacle_positions(t, obs)
     return np.hypot(x[:, None] - ox, y[:, None] - oy) - obs[None, :, 4]

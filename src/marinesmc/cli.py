@@ -92,17 +92,6 @@ def _run_one(scenario: dict, out: str, record_failure: bool = False) -> tuple[li
     return records, infos
 
 
-def _paper_names(scenarios: list) -> dict[str, list[str]]:
-    """Paper -> names of its runs (fleet vessels expanded), in scenario order."""
-    from .simulate import fleet_scenarios
-
-    papers: dict[str, list[str]] = {}
-    for sc in scenarios:
-        if sc.paper:
-            papers.setdefault(sc.paper, []).extend(vs.name for vs in fleet_scenarios(sc))
-    return papers
-
-
 def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record_failures: bool = False,
                    figures: bool = False) -> tuple[list[dict], list[dict], list[Path]]:
     """Simulate scenarios (in ``jobs`` processes) with a progress bar; records in scenario order.
@@ -113,12 +102,15 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
 
     from .simulate import build, fleet_scenarios
 
+    papers: dict[str, list[str]] = {}  # paper -> names of its runs (fleet vessels expanded)
     for sc in scenarios:  # validate and build everything before running anything
-        for vs in fleet_scenarios(sc):
+        vessels = fleet_scenarios(sc)
+        for vs in vessels:
             build(vs)
+        if figures and sc.paper:
+            papers.setdefault(sc.paper, []).extend(vs.name for vs in vessels)
     datas = [sc.to_dict() for sc in scenarios]
     results: list[tuple[list[dict], dict] | None] = [None] * len(datas)
-    papers = _paper_names(scenarios) if figures else {}
     left = {p: sum(1 for sc in scenarios if sc.paper == p) for p in papers}
     figs: list[Path] = []
     with Progress(

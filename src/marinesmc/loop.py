@@ -32,7 +32,7 @@ from .apf import apf_apply
 from .controllers.kernels import CTRL_FONTSMC, controller_step, controller_step_ext, observer_output, observer_update
 from .disturbance import COS, FRAME_EARTH, dist_eval
 from .reference import ref_eval
-from .thrusters import TP_HEAD, thruster_lag_output, thrusters_apply
+from .thrusters import LAG_LEN, TP_HEAD, thruster_lag_output, thrusters_apply
 from .vehicles.kernels import attitude_ok, env_wrench, kin_J, n_terms_J, plant_deriv
 
 OK = 0
@@ -182,7 +182,7 @@ def run_loop(
     denv = np.zeros(n)
     u_raw = np.zeros(max(n_thr, 1))
     f_thr = np.zeros(max(n_thr, 1))
-    thr_lag = n_thr > 0 and tp.shape[0] > TP_HEAD + 12 * n_thr
+    thr_lag = n_thr > 0 and tp.shape[0] == TP_HEAD + 12 * n_thr + LAG_LEN
     w6 = np.zeros(n_u)
     has_rate = False
     for i in range(n_u):
@@ -289,8 +289,7 @@ def run_loop(
                     u_app[i] = u_lag[i]
         observer_update(ok, op, os, kind, p_nom, Tc, eta_m, nu_m, u_sat, dhat, nm, w4, w5)
         if has_dist:
-            _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot,
-                         k == k_start or (k - k_start) % 256 == 0)
+            _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot, (k - k_start) % 256 == 0)
         # ---- log
         if k % log_every == 0:
             row = k // log_every

@@ -167,21 +167,23 @@ def _avoidance_metrics(res: Result, sc: dict[str, Any], add) -> None:
     """min_clearance per obstacle, recovery_time and max_deviation per avoidance event (see above)."""
     from .apf import apf_push, clearances
     from .scenario import load_scenario
-    from .simulate import build
+    from .simulate import build_avoidance, build_reference
+    from .vehicles import build_vehicle
 
-    av = sc["avoidance"]
-    obs = np.array([[*o["position"], *o["velocity"], o["radius"], o["time"]] for o in av["obstacles"]],
-                   dtype=float).reshape(-1, 6)
+    # the nominal reference and the field's parameters, rebuilt from the run's resolved scenario
+    scn = load_scenario({k: v for k, v in sc.items() if k != "fleet"})
+    veh = build_vehicle(scn.vehicle.model, scn.vehicle.variant, scn.vehicle.params, scn.vehicle.options)
+    ref = build_reference(scn, veh)
+    avo = build_avoidance(scn, veh, ref)
+    obs, ap = avo["apf_obstacles"], avo["apf_params"]
     ix, iy = res.dof.index("x"), res.dof.index("y")
     t = res.t
     if obs.shape[0]:
         c = clearances(t, res.eta[:, ix], res.eta[:, iy], obs)
-        for j, o in enumerate(av["obstacles"]):
-            add("min_clearance", o.get("name") or f"obstacle{j + 1}", float(np.min(c[:, j])), "m")
-    b = build(load_scenario({k: v for k, v in sc.items() if k != "fleet"}))
-    R, Rd, _ = b.reference.evaluate(t)
+        for j, name in enumerate(avo["obstacle_names"]):
+            add("min_clearance", name, float(np.min(c[:, j])), "m")
+    R, _, _ = ref.evaluate(t)
     dev = np.hypot(res.eta[:, ix] - R[:, ix], res.eta[:, iy] - R[:, iy])
-    ap = b.apf_params
     # the push the loop saw: evaluated at the logged (shifted) reference and its velocity
     vref = np.gradient(res.eta_ref[:, [ix, iy]], t, axis=0) if len(t) > 1 else np.zeros((len(t), 2))
     push = np.array([np.hypot(*apf_push(float(t[k]), float(res.eta_ref[k, ix]), float(res.eta_ref[k, iy]),
@@ -220,12 +222,12 @@ def fleet_metrics(results: list[Result]) -> list[dict[str, Any]]:
         fl = sc.get("options", {}).get("fleet", {})
         rad = float(fl.get("vessel_radius", 0.0))
         ix, iy = ri.dof.index("x"), ri.dof.index("y")
+        ctrl = sc.get("options", {}).get("controller_label") or sc.get("controller", {}).get("kind", "")
         for j, rj in enumerate(results):
             if i == j:
                 continue
             d = np.hypot(ri.eta[:, ix] - rj.eta[:, ix], ri.eta[:, iy] - rj.eta[:, iy]) - 2 * rad
             other = rj.provenance["scenario"]["options"].get("fleet", {}).get("vessel", str(j))
-            ctrl = sc.get("options", {}).get("controller_label") or sc.get("controller", {}).get("kind", "")
             recs.append({"scenario": sc["name"], "controller": ctrl, "metric": "min_clearance",
                          "channel": f"vessel:{other}", "value": float(np.min(d)), "unit": "m", "paper_value": None})
     return recs

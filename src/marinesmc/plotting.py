@@ -54,6 +54,19 @@ def decimate(t: np.ndarray, n_max: int = 4000) -> slice:
     return slice(None, None, step)
 
 
+def plot_paths(ax, runs: dict, i_h: int, i_v: int, xlabel: str, ylabel: str) -> None:
+    """Paths in a plane: the (first run's) reference dashed, then each run in its controller's colour;
+    DOF i_h on the horizontal axis, i_v on the vertical, equal scales."""
+    ref = next(iter(runs.values()))
+    ax.plot(ref.eta_ref[:, i_h], ref.eta_ref[:, i_v], color=color("reference"), ls="--", label="reference")
+    for lab, r in runs.items():
+        ax.plot(r.eta[:, i_h], r.eta[:, i_v], color=color(lab), lw=1.0, label=lab)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="best")
+
+
 def save(fig, path: Path) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fig.savefig(path, bbox_inches="tight")

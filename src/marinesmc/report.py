@@ -267,13 +267,6 @@ def _status(h: bool | None) -> str:
     return '<span class="holds">holds</span>' if h else '<span class="fails">does not hold</span>'
 
 
-def _paper_of(name: str, runs: list[dict[str, Any]]) -> str | None:
-    for r in runs:
-        if r["scenario"] == name:
-            return r.get("paper")
-    return None
-
-
 def _fmt_option(v: Any) -> str:
     if isinstance(v, dict):
         return "; ".join(f"{k} = {_fmt_option(x)}" for k, x in v.items())
@@ -351,6 +344,11 @@ def render(out: Path) -> Path:
         parts.append(f"<tr><td>{_e(PAPERS[c.paper][0])}</td><td>{_e(c.text)}</td><td>{_status(c.holds)}</td>"
                      f"<td>{_e(c.evidence)}</td></tr>")
     parts.append("</table>")
+    paper_of = {r["scenario"]: r.get("paper") for r in runs}
+    group_of = {r["scenario"]: r.get("study") or r["scenario"] for r in runs}  # a run's study (or itself)
+    group_size: dict[str, int] = {}
+    for g in group_of.values():
+        group_size[g] = group_size.get(g, 0) + 1
     for paper, (title, sub, spec) in PAPERS.items():
         parts.append(f'<section id="{paper}" class="paper"><h2>{_e(title)} — {_e(sub)}</h2>')
         pr = [r for r in runs if r.get("paper") == paper]
@@ -360,14 +358,10 @@ def render(out: Path) -> Path:
         for c in (c for c in cl if c.paper == paper):
             parts.append(f"<tr><td>{_e(c.text)}</td><td>{_status(c.holds)}</td><td>{_e(c.evidence)}</td></tr>")
         parts.append("</table>")
-        pv = [r for r in records if r.get("paper_value") is not None and _paper_of(r["scenario"], runs) == paper]
+        pv = [r for r in records if r.get("paper_value") is not None and paper_of.get(r["scenario"]) == paper]
         if pv:
             # the paper's own cases first; parameter sweeps (studies of more than 6 runs) folded below
-            size: dict[str, int] = {}
-            study_of = {r["scenario"]: r.get("study") for r in runs}
-            for r in runs:
-                size[r.get("study") or r["scenario"]] = size.get(r.get("study") or r["scenario"], 0) + 1
-            sweep = [r for r in pv if size.get(study_of.get(r["scenario"]) or r["scenario"], 0) > 6]
+            sweep = [r for r in pv if group_size.get(group_of.get(r["scenario"], r["scenario"]), 0) > 6]
             main = [r for r in pv if r not in sweep]
             head = ("<table><tr><th>scenario</th><th>metric</th><th>channel</th><th>unit</th><th>ours</th>"
                     "<th>paper</th><th>ours / paper</th></tr>")
@@ -384,7 +378,7 @@ def render(out: Path) -> Path:
             parts.append("<h3>Our values beside the paper's</h3>" + head + rows(main) + "</table>")
             if sweep:
                 parts.append(f"<details><summary>{len(sweep)} more rows from parameter studies "
-                             f"({', '.join(sorted({study_of.get(r['scenario']) or '' for r in sweep}))})</summary>"
+                             f"({', '.join(sorted({group_of.get(r['scenario'], '') for r in sweep}))})</summary>"
                              + head + rows(sweep) + "</table></details>")
         elif pr:
             parts.append("<h3>Our values beside the paper's</h3><p>The paper publishes no numbers for these runs "

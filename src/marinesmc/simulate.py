@@ -507,7 +507,7 @@ def build(sc: Scenario) -> Built:
         rate=rate, thruster_params=tp, thruster_names=thruster_names,
         env_params=_build_environment(sc.environment, plant),
         noise_eta=noise_eta, noise_nu=noise_nu,
-        **_build_avoidance(sc, nominal, ref),
+        **build_avoidance(sc, nominal, ref),
     )
 
 
@@ -556,8 +556,8 @@ def _fontsmc_arrays(c, names: tuple[str, ...], h: float, n_steps: int) -> tuple[
     return cp, cs
 
 
-def _build_avoidance(sc: Scenario, veh: Vehicle, ref: CompiledReference) -> dict[str, Any]:
-    from .apf import OBS_COLS
+def build_avoidance(sc: Scenario, veh: Vehicle, ref: CompiledReference) -> dict[str, Any]:
+    from .apf import OBS_COLS, obstacle_rows
 
     a = sc.avoidance
     if a is None:
@@ -566,22 +566,16 @@ def _build_avoidance(sc: Scenario, veh: Vehicle, ref: CompiledReference) -> dict
     if "x" not in names or "y" not in names:
         raise ScenarioError("avoidance", f"potential-field avoidance needs DOF x and y; {veh.model} has "
                             f"{', '.join(names)}")
-    if a.filter_zeta <= 0:
-        raise ScenarioError("avoidance.filter_zeta", "must be > 0")
-    rows = []
-    onames = []
     for j, ob in enumerate(a.obstacles):
         for fld in ("position", "velocity"):
             if len(getattr(ob, fld)) != 2:
                 raise ScenarioError(f"avoidance.obstacles.{j}.{fld}", "needs 2 values (x, y)")
-        rows.append([*ob.position, *ob.velocity, ob.radius, ob.time])
-        onames.append(ob.name or f"obstacle{j + 1}")
     ref.ix, ref.iy = names.index("x"), names.index("y")
     if "psi" in names:
         ref.ipsi = names.index("psi")
     ap = np.array([a.influence, a.gain, a.max_offset, a.filter_omega, a.filter_zeta, a.min_clearance, a.circulation])
-    return {"apf_params": ap, "apf_obstacles": np.asarray(rows, float).reshape(-1, OBS_COLS),
-            "obstacle_names": onames}
+    return {"apf_params": ap, "apf_obstacles": obstacle_rows(a.obstacles),
+            "obstacle_names": [ob.name or f"obstacle{j + 1}" for j, ob in enumerate(a.obstacles)]}
 
 
 ProgressFn = Callable[[int, int], None]
@@ -625,10 +619,8 @@ class _Runner:
         # obstacles: the scenario's, then rows that a fleet driver refreshes (other vessels)
         obs = b.apf_obstacles
         self.n_fixed_obstacles = obs.shape[0]
+        # (simulate_fleet fills the extra rows before the first step)
         self.obstacles = np.ascontiguousarray(np.vstack([obs, np.zeros((extra_obstacles, OBS_COLS))]))
-        if extra_obstacles:
-            self.obstacles[self.n_fixed_obstacles:, 4] = 1.0
-            self.obstacles[self.n_fixed_obstacles:, 0] = 1e9  # far away until the first exchange
         self.apf_state = np.zeros(AS_LEN)
         n_thr = len(b.thruster_names)
         self.thr_x = np.zeros(3 * n_thr)  # thruster lag states (used only with a lag)
@@ -767,18 +759,16 @@ def simulate_fleet(scenario: Scenario | str | Path | dict[str, Any], overrides: 
     Tc = builts[0].Tc
     every = 1 if fl.exchange_period is None else max(1, int(round(fl.exchange_period / Tc)))
     total = runs[0].total
-    J = np.zeros((6, 6))
+    # per vessel: kind, DOF count, indices of x and y, a J(eta) buffer
+    kin = [(r.b.nominal.kind, r.b.nominal.n, r.b.nominal.info.dof.index("x"), r.b.nominal.info.dof.index("y"),
+            np.zeros((r.b.nominal.n, r.b.nominal.n))) for r in runs] if share else []
     for k0 in range(0, total, every):
         k1 = min(total, k0 + every)
         if share:
             states = []
-            for r in runs:
-                info = r.b.nominal.info
-                ix, iy = info.dof.index("x"), info.dof.index("y")
-                n = r.b.nominal.n
-                Jn = J[:n, :n]
-                VK.kin_J(r.b.nominal.kind, r.x[:n].copy(), Jn)
-                vel = Jn @ r.x[n:]
+            for r, (kind, n, ix, iy, Jn) in zip(runs, kin, strict=True):
+                VK.kin_J(kind, r.x[:n], Jn)
+                vel = Jn @ r.x[n:]  # earth-frame velocity
                 states.append((r.x[ix], r.x[iy], vel[ix], vel[iy]))
             for i, r in enumerate(runs):
                 row = r.n_fixed_obstacles

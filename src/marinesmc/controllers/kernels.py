@@ -207,6 +207,13 @@ def earth_to_input(kind: int, pn: np.ndarray, J: np.ndarray, tau_eta: np.ndarray
     input_map_inv(kind, pn, w, u)
 
 
+@njit(cache=True, inline="always")
+def _model_force(kind: int, pn: np.ndarray, J: np.ndarray, a: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
+    """out = M J^-1 a (a: an earth-frame acceleration less J_dot nu); w: scratch."""
+    kin_Jinv_mul_J(kind, J, a, w)
+    mass_mul(kind, pn, w, out)
+
+
 @njit(cache=True)
 def pid_step(
     kind: int, pn: np.ndarray, cp: np.ndarray, cs: np.ndarray, Tc: float,
@@ -267,8 +274,7 @@ def smc_step(
         internals[n + i] = f
     if first:
         cs[n] = 1.0
-    kin_Jinv_mul_J(kind, J, w1, w2)
-    mass_mul(kind, pn, w2, w3)
+    _model_force(kind, pn, J, w1, w2, w3)
     for i in range(n):
         w1[i] = nn[i] + w3[i] - dhat[i]
     input_map_inv(kind, pn, w1, u)
@@ -335,8 +341,7 @@ def complementary_step(
         cs[n] = mu_hat + Tc * (beta * (normIlamL * norm_s + 2.0 * Mb * normP) - leak * mu_hat)
     internals[n] = cs[n]
     # tau = n + M J^-1 (v - J_dot nu), u = B_u^-1 tau
-    kin_Jinv_mul_J(kind, J, w1, w2)
-    mass_mul(kind, pn, w2, w3)
+    _model_force(kind, pn, J, w1, w2, w3)
     for i in range(n):
         w1[i] = nn[i] + w3[i]
     input_map_inv(kind, pn, w1, u)
@@ -396,13 +401,6 @@ def _reach_map(mode: int, kind: int, pn: np.ndarray, J: np.ndarray, tr: np.ndarr
     else:
         for i in range(n):
             out[i] = tr[i]
-
-
-@njit(cache=True, inline="always")
-def _model_force(kind: int, pn: np.ndarray, J: np.ndarray, a: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
-    """out = M J^-1 a (a: an earth-frame acceleration less J_dot nu); w: scratch."""
-    kin_Jinv_mul_J(kind, J, a, w)
-    mass_mul(kind, pn, w, out)
 
 
 @njit(cache=True)
@@ -530,8 +528,7 @@ def backstepping_step(
         for j in range(n):
             acc += Jd[i, j] * nur[j]
         w2[i] -= acc  # alpha1_dot - J_dot nu_r
-    kin_Jinv_mul_J(kind, J, w2, w1)  # nu_r_dot
-    mass_mul(kind, pn, w1, w3)  # M nu_r_dot
+    _model_force(kind, pn, J, w2, w1, w3)  # M nu_r_dot, nu_r_dot = J^-1 (alpha1_dot - J_dot nu_r)
     cd_mul(kind, pn, nu, nur, w1)  # (C(nu) + D(nu)) nu_r
     g = cs[2 * n:3 * n]
     restoring(kind, pn, eta, g)
@@ -581,7 +578,8 @@ def controller_step_ext(
     J: np.ndarray, nn: np.ndarray, w1: np.ndarray, w2: np.ndarray, w3: np.ndarray, Ws: np.ndarray,
 ) -> None:
     """The controllers of kind >= CTRL_FONTSMC (Tan et al. 2025), same interface as
-    :func:`controller_step` plus ``Ws``, an n x n scratch matrix."""
+    :func:`controller_step` plus ``Ws``, an n x n scratch matrix. A second entry point so that the
+    two dispatchers compile in parallel in a cold start (see :mod:`marinesmc._warm`)."""
     if ck == CTRL_FONTSMC:
         fontsmc_step(kind, pn, cp, cs, Tc, eta, nu, r, rd, rdd, dhat, ang, u, internals, J, nn, w1, w2, w3)
     elif ck == CTRL_NTSMC:

@@ -140,7 +140,7 @@ def figures(results: dict[str, Any], outdir) -> list:
 
     import numpy as np
 
-    from ..plotting import color, decimate, pyplot, save
+    from ..plotting import color, decimate, plot_paths, pyplot, save
 
     outdir = Path(outdir)
     plt = pyplot()
@@ -149,15 +149,9 @@ def figures(results: dict[str, Any], outdir) -> list:
         runs = {LABELS[c]: results[f"tan2025-{case}.{c}"] for c in LABELS if f"tan2025-{case}.{c}" in results}
         if not runs:
             continue
-        fig, ax = plt.subplots(figsize=(8, 5.5))
         ref = next(iter(runs.values()))
-        ax.plot(ref.eta_ref[:, 0], ref.eta_ref[:, 1], color=color("reference"), ls="--", label="reference")
-        for lab, r in runs.items():
-            ax.plot(r.eta[:, 0], r.eta[:, 1], color=color(lab), lw=1.0, label=lab)
-        ax.set_xlabel("x (m)")
-        ax.set_ylabel("y (m)")
-        ax.set_aspect("equal", adjustable="datalim")
-        ax.legend(loc="best")
+        fig, ax = plt.subplots(figsize=(8, 5.5))
+        plot_paths(ax, runs, 0, 1, "x (m)", "y (m)")
         ax.set_title(f"Tan et al. 2025 — Fig. {fig_path}: path, case {case.upper()}")
         out.append(save(fig, outdir / f"tan2025_fig{fig_path}_path_{case}.png"))
         for fig_no, kind in ((fig_pos, "position"), (fig_vel, "velocity")):
@@ -195,11 +189,11 @@ def figures(results: dict[str, Any], outdir) -> list:
         out.append(save(fig, outdir / "tan2025_fig9_observer_s2.png"))
     fleet = {k.rsplit(".", 1)[1]: results[k] for k in results if k.startswith("tan2025-s3.")}
     if fleet:
-        from ..apf import OBS_COLS
+        from ..apf import obstacle_positions, obstacle_rows
         from ..paths import RoundedPath
 
         sc = next(iter(fleet.values())).provenance["scenario"]
-        obs = sc["avoidance"]["obstacles"]
+        obs = obstacle_rows(sc["avoidance"]["obstacles"])
         ref = sc["reference"]
         outline = None
         if ref.get("kind") == "path":
@@ -214,12 +208,10 @@ def figures(results: dict[str, Any], outdir) -> list:
                 ax.plot(rr.eta_ref[:k, 0], rr.eta_ref[:k, 1], color=color("reference"), ls=":", lw=0.6)
                 ax.plot(rr.eta[:k, 0], rr.eta[:k, 1], color=color(v), lw=1.0, label=v)
                 ax.plot(rr.eta[k - 1, 0], rr.eta[k - 1, 1], "o", color=color(v), ms=5)
-            for ob in obs:
-                row = np.array([*ob["position"], *ob["velocity"], ob["radius"], ob["time"]]).reshape(1, OBS_COLS)
-                cx = row[0, 0] + row[0, 2] * (ts - row[0, 5])
-                cy = row[0, 1] + row[0, 3] * (ts - row[0, 5])
-                moving = abs(row[0, 2]) + abs(row[0, 3]) > 0
-                ax.add_patch(plt.Circle((cx, cy), row[0, 4], color="0.35" if moving else "0.6", alpha=0.7))
+            cx, cy = obstacle_positions(ts, obs)
+            for j, row in enumerate(obs):
+                moving = abs(row[2]) + abs(row[3]) > 0
+                ax.add_patch(plt.Circle((cx[j], cy[j]), row[4], color="0.35" if moving else "0.6", alpha=0.7))
             ax.set_title(f"t = {ts:g} s")
             ax.set_aspect("equal", adjustable="datalim")
             ax.set_xlabel("x (m)")

@@ -112,7 +112,7 @@ def figures(results: dict[str, Any], outdir) -> list:
     """Fig. 5 (path of the circle), Figs 6 and 8 (per-axis errors), Figs 7 and 9 (control efforts)."""
     from pathlib import Path
 
-    from ..plotting import color, decimate, pyplot, save
+    from ..plotting import color, decimate, plot_paths, pyplot, save
 
     outdir = Path(outdir)
     plt = pyplot()
@@ -124,14 +124,7 @@ def figures(results: dict[str, Any], outdir) -> list:
             continue
         if exp == "circle":
             fig, ax = plt.subplots(figsize=(6, 6))
-            ref = next(iter(runs.values()))
-            ax.plot(ref.eta_ref[:, 1], ref.eta_ref[:, 0], color=color("reference"), ls="--", label="reference")
-            for lab, r in runs.items():
-                ax.plot(r.eta[:, 1], r.eta[:, 0], color=color(lab), lw=1.0, label=lab)
-            ax.set_xlabel("y east (m)")
-            ax.set_ylabel("x north (m)")
-            ax.set_aspect("equal")
-            ax.legend(loc="best")
+            plot_paths(ax, runs, 1, 0, "y east (m)", "x north (m)")
             ax.set_title("Tugal et al. 2022 — Fig. 5: circle in a progressive wave, 200 ms pose delay")
             out.append(save(fig, outdir / "tugal2022_fig5_path.png"))
         fig, axes = plt.subplots(4, 1, figsize=(10, 8), sharex=True)

@@ -240,39 +240,34 @@ def damping_matrix(kind: int, p: np.ndarray, nu: np.ndarray, D: np.ndarray) -> N
         D[2, 2] = -c[12] - c[13] * abs(v) - c[14] * abs(r)
 
 
+@njit(cache=True, inline="always")
+def _surface3_cd_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """out = (C(nu) + D(nu)) v of the 3-DOF vessel (the matrices of :func:`coriolis_matrix` and
+    :func:`damping_matrix`)."""
+    u, vv, r = nu[0], nu[1], nu[2]
+    c13 = -p[S3_M + 4] * vv - p[S3_M + 5] * r
+    c23 = p[S3_M + 0] * u
+    c = p[S3_D:S3_D + 15]
+    d11 = -c[0] - c[1] * abs(u) - c[2] * u * u
+    d22 = -c[3] - c[4] * abs(vv) - c[5] * abs(r)
+    d23 = -c[6] - c[7] * abs(vv) - c[8] * abs(r)
+    d32 = -c[9] - c[10] * abs(vv) - c[11] * abs(r)
+    d33 = -c[12] - c[13] * abs(vv) - c[14] * abs(r)
+    out[0] = c13 * v[2] + d11 * v[0]
+    out[1] = c23 * v[2] + d22 * v[1] + d23 * v[2]
+    out[2] = -c13 * v[0] - c23 * v[1] + d32 * v[1] + d33 * v[2]
+
+
 @njit(cache=True)
 def cd_mul(kind: int, p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = (C(nu) + D(nu)) v without forming the matrices or allocating (the same C and D as
     :func:`coriolis_matrix` and :func:`damping_matrix`)."""
     if kind == RIGID6:
-        a0, a1, a2 = _dot6(p, R6_MC, nu), _dot6(p, R6_MC + 6, nu), _dot6(p, R6_MC + 12, nu)
-        b0, b1, b2 = _dot6(p, R6_MC + 18, nu), _dot6(p, R6_MC + 24, nu), _dot6(p, R6_MC + 30, nu)
-        v0, v1, v2, v3, v4, v5 = v[0], v[1], v[2], v[3], v[4], v[5]
-        # C = [[0, -S(a)], [-S(a), -S(b)]], -S(a) x = x cross a
-        out[0] = v4 * a2 - v5 * a1
-        out[1] = v5 * a0 - v3 * a2
-        out[2] = v3 * a1 - v4 * a0
-        out[3] = v1 * a2 - v2 * a1 + v4 * b2 - v5 * b1
-        out[4] = v2 * a0 - v0 * a2 + v5 * b0 - v3 * b2
-        out[5] = v0 * a1 - v1 * a0 + v3 * b1 - v4 * b0
+        _rigid6_c_mul(p, nu, v, out)
         for i in range(6):
             out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * v[i]
     elif kind == SURFACE3:
-        m11 = p[S3_M + 0]
-        m22 = p[S3_M + 4]
-        m23 = p[S3_M + 5]
-        c13 = -m22 * nu[1] - m23 * nu[2]
-        c23 = m11 * nu[0]
-        c = p[S3_D:S3_D + 15]
-        u, vv, r = abs(nu[0]), abs(nu[1]), abs(nu[2])
-        d11 = -c[0] - c[1] * u - c[2] * nu[0] * nu[0]
-        d22 = -c[3] - c[4] * vv - c[5] * r
-        d23 = -c[6] - c[7] * vv - c[8] * r
-        d32 = -c[9] - c[10] * vv - c[11] * r
-        d33 = -c[12] - c[13] * vv - c[14] * r
-        out[0] = c13 * v[2] + d11 * v[0]
-        out[1] = c23 * v[2] + d22 * v[1] + d23 * v[2]
-        out[2] = -c13 * v[0] - c23 * v[1] + d32 * v[1] + d33 * v[2]
+        _surface3_cd_mul(p, nu, v, out)
     else:
         for i in range(v.shape[0]):
             out[i] = 0.0
@@ -305,10 +300,9 @@ def _dot6(p: np.ndarray, off: int, x: np.ndarray) -> float:
 
 
 @njit(cache=True, inline="always")
-def _rigid6_n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray,
-              nur: np.ndarray) -> None:
-    """C(nu) nu + D(nu_r) nu_r + g(eta) of a RIGID6 vehicle, g from s(theta), c(theta)s(phi),
-    c(theta)c(phi); nu_r is the velocity relative to the water (= nu without current)."""
+def _rigid6_c_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """out = C(nu) v of a RIGID6 vehicle (Fossen 2011, Thm 3.2): with a = M_C nu split as (a1, a2)
+    and v = (v1, v2), C(nu) v = [v2 x a1 ; v1 x a1 + v2 x a2]."""
     if p[R6_DIAG] != 0.0:
         a0 = p[R6_MC] * nu[0]
         a1 = p[R6_MC + 7] * nu[1]
@@ -323,14 +317,21 @@ def _rigid6_n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, o
         a3 = _dot6(p, R6_MC + 18, nu)
         a4 = _dot6(p, R6_MC + 24, nu)
         a5 = _dot6(p, R6_MC + 30, nu)
-    # C nu = [w x a1 ; v x a1 + w x a2] with v = nu[0:3], w = nu[3:6]
-    v0, v1, v2, w0, w1, w2 = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+    v0, v1, v2, w0, w1, w2 = v[0], v[1], v[2], v[3], v[4], v[5]
     out[0] = w1 * a2 - w2 * a1
     out[1] = w2 * a0 - w0 * a2
     out[2] = w0 * a1 - w1 * a0
     out[3] = v1 * a2 - v2 * a1 + w1 * a5 - w2 * a4
     out[4] = v2 * a0 - v0 * a2 + w2 * a3 - w0 * a5
     out[5] = v0 * a1 - v1 * a0 + w0 * a4 - w1 * a3
+
+
+@njit(cache=True, inline="always")
+def _rigid6_n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray,
+              nur: np.ndarray) -> None:
+    """C(nu) nu + D(nu_r) nu_r + g(eta) of a RIGID6 vehicle, g from s(theta), c(theta)s(phi),
+    c(theta)c(phi); nu_r is the velocity relative to the water (= nu without current)."""
+    _rigid6_c_mul(p, nu, nu, out)
     for i in range(6):
         out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nur[i])) * nur[i]
     W, B = p[R6_W], p[R6_B]
@@ -352,21 +353,7 @@ def n_terms(kind: int, p: np.ndarray, eta: np.ndarray, nu: np.ndarray, out: np.n
         cth, sth = math.cos(eta[4]), math.sin(eta[4])
         _rigid6_n(p, nu, sth, cth * sphi, cth * cphi, out, nu)
     elif kind == SURFACE3:
-        u, v, r = nu[0], nu[1], nu[2]
-        m11 = p[S3_M + 0]
-        m22 = p[S3_M + 4]
-        m23 = p[S3_M + 5]
-        c13 = -m22 * v - m23 * r
-        c23 = m11 * u
-        c = p[S3_D:S3_D + 15]
-        d11 = -c[0] - c[1] * abs(u) - c[2] * u * u
-        d22 = -c[3] - c[4] * abs(v) - c[5] * abs(r)
-        d23 = -c[6] - c[7] * abs(v) - c[8] * abs(r)
-        d32 = -c[9] - c[10] * abs(v) - c[11] * abs(r)
-        d33 = -c[12] - c[13] * abs(v) - c[14] * abs(r)
-        out[0] = c13 * r + d11 * u
-        out[1] = c23 * r + d22 * v + d23 * r
-        out[2] = -c13 * u - c23 * v + d32 * v + d33 * r
+        _surface3_cd_mul(p, nu, nu, out)
     else:
         z, th, zd, thd = eta[0], eta[1], nu[0], nu[1]
         ct = math.cos(th)
