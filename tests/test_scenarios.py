@@ -81,3 +81,15 @@ def test_study_variant_ids_load_with_preset_overrides():
     assert sc.disturbance.channels["x"].phase == -120.0 and sc.timing.duration == 5.0
     with pytest.raises(ScenarioError, match="no variant"):
         marinesmc.load_scenario("zhou2024-case2.pid")
+
+
+def test_study_variant_overrides_apply_to_that_variant_only():
+    """STUDY.VARIANT with an override that only the selected variant's controller has (n0 exists for
+    AFONFTSMC, not for the study's NTSMC variant) loads; a bad value still names the field."""
+    import marinesmc
+    from marinesmc.errors import ScenarioError
+
+    sc = marinesmc.load_scenario("tan2025-s1.afonftsmc", {"controller.n0": [0.1, 0.2, 0.3]})
+    assert sc.variant == "afonftsmc" and sc.controller.n0 == [0.1, 0.2, 0.3]
+    with pytest.raises(ScenarioError, match="controller.n0"):
+        marinesmc.simulate(marinesmc.load_scenario("tan2025-s1.afonftsmc", {"controller.n0": [1.0, 2.0]}))

@@ -832,9 +832,8 @@ def load_scenario(name_or_path: str | Path | dict[str, Any] | Scenario,
                                 "STUDY.VARIANT")
         elif "." in str(name_or_path) and builtin_study_path(str(name_or_path).split(".", 1)[0]) is not None:
             study, variant = str(name_or_path).split(".", 1)
-            for sc in load_study(study, overrides):
-                if sc.variant == variant:
-                    return sc
+            for sc in load_study(study, overrides, variant=variant):
+                return sc
             names = ", ".join(v.name for v in study_info(study).variants)
             raise ScenarioError("scenario", f"study {study!r} has no variant {variant!r}; allowed: {names}")
         else:
@@ -844,8 +843,10 @@ def load_scenario(name_or_path: str | Path | dict[str, Any] | Scenario,
     return scenario_from_dict(resolve(data, overrides), base_dir)
 
 
-def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None) -> list[Scenario]:
-    """The scenarios of a study: its base with each variant's overrides (then ``overrides``)."""
+def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None,
+               variant: str | None = None) -> list[Scenario]:
+    """The scenarios of a study: its base with each variant's overrides (then ``overrides``); with
+    ``variant`` only that one (so that ``overrides`` need only fit it)."""
     p = Path(name_or_path)
     if p.suffix.lower() in (".toml", ".yaml", ".yml", ".json") or p.exists():
         if not p.exists():
@@ -871,6 +872,8 @@ def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None
         if v.name in names:
             raise ScenarioError("variants.name", f"duplicate variant name {v.name!r}")
         names.add(v.name)
+        if variant is not None and v.name != variant:
+            continue
         d = resolve(base, {**v.set, **(overrides or {})})
         d["name"] = f"{st.name}.{v.name}"
         d["study"] = st.name
