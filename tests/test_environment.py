@@ -31,14 +31,29 @@ def test_free_vehicle_drifts_with_the_current():
     np.testing.assert_allclose(v_earth, [0.3, -0.2, 0.0], atol=0.005)
 
 
-def _wave_wrench(p, H, T, t, eta, nu, g=9.81):
-    """Independent numpy form of the progressive-wave wrench (translational part)."""
+def _progressive(a, w, k, t, x, z, direction=1.0):
+    """Deep-water Airy wave of amplitude a travelling along direction * x: water velocity and its
+    local time derivative (earth frame, z down), written out independently of the kernels."""
+    ph = k * direction * x - w * t
+    e = a * w * math.exp(-k * z)
+    vw = np.array([direction * e * math.cos(ph), 0.0, -e * math.sin(ph)])
+    aw = np.array([direction * e * w * math.sin(ph), 0.0, e * w * math.cos(ph)])
+    return vw, aw
+
+
+def _wave_wrench(p, H, T, t, eta, nu, g=9.81, standing_at=None):
+    """Independent numpy form of the wave wrench (translational part): a progressive wave of
+    height H, or (standing_at = x_a) the standing wave made of two opposite progressive waves of
+    amplitude H/4 each, whose antinode lies at x_a."""
     a, w = H / 2, 2 * math.pi / T
     k = w * w / g
     x, z = eta[0], eta[2]
-    ph = k * x - w * t
-    vw = np.array([a * w * math.exp(-k * z) * math.cos(ph), 0.0, -a * w * math.exp(-k * z) * math.sin(ph)])
-    aw = np.array([a * w * w * math.exp(-k * z) * math.sin(ph), 0.0, a * w * w * math.exp(-k * z) * math.cos(ph)])
+    if standing_at is None:
+        vw, aw = _progressive(a, w, k, t, x, z)
+    else:  # the pair's elevation: (H/2) cos(k(x - x_a)) cos(w t)
+        v1, a1 = _progressive(a / 2, w, k, t, x - standing_at, z, 1.0)
+        v2, a2 = _progressive(a / 2, w, k, t, x - standing_at, z, -1.0)
+        vw, aw = v1 + v2, a1 + a2
     R = Rzyx(*eta[3:])
     vw, aw = R.T @ vw, R.T @ aw  # water velocity and acceleration in the body frame
     Dl = -np.array([p[k_] for k_ in ("X_u", "Y_v", "Z_w")])
@@ -79,6 +94,25 @@ def test_standing_wave_amplitude_ramps_in():
     assert early < mid < late
     assert mid == pytest.approx(0.5 * late, rel=0.15)  # amplitude ~ t/20 until 20 s
     assert np.max(np.abs(r.disturbance[:, 0])) < 1e-9  # no horizontal water motion at the antinode
+
+
+@pytest.mark.parametrize("x_a", [0.0, 0.7, 1.5613])  # antinode, in between, a node (quarter wavelength)
+def test_standing_wave_is_two_opposite_progressive_waves(x_a):
+    sc = scenario("bluerov2_heavy", vehicle=NEUTRAL, initial={"eta": [0, 0, 1.0, 0, 0, 0]},
+                  timing={"duration": 6.0, "plant_rate_hz": 1000, "control_rate_hz": 50},
+                  reference={"kind": "constant", "value": {"z": 1.0}},
+                  controller={"kind": "pid", "kp": [300, 300, 300, 0, 0, 20], "kd": [200, 200, 200, 0, 0, 5]},
+                  environment={"kind": "airy_standing", "height": 0.45, "period": 2.0, "antinode_x": x_a})
+    r = marinesmc.simulate(sc)
+    v = marinesmc.vehicles.build_vehicle("bluerov2_heavy", params=NEUTRAL["params"])
+    for k in (10, 77, 150, 299):
+        expect = _wave_wrench(v.params, 0.45, 2.0, r.t[k], r.eta[k], r.nu[k], standing_at=x_a)
+        np.testing.assert_allclose(r.disturbance[k, :3], expect, rtol=1e-9, atol=1e-9)
+    fx, fz = (np.max(np.abs(r.disturbance[r.t > 2, i])) for i in (0, 2))
+    if x_a == 0.0:
+        assert fx < 1e-9 < fz  # antinode: the water moves vertically only
+    elif x_a > 1.5:
+        assert fz < 0.05 * fx  # node: horizontally only (up to the vehicle's own small surge)
 
 
 def test_environment_bad_input():

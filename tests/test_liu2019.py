@@ -62,6 +62,37 @@ def test_published_ordering_does_not_hold_with_spec_baseline_gain(chi45):
     assert z["csmc-ndob"] < z["macsmc-ndob"] < z["csmc"]
     th = {c: m[f"{c}-nominal"][("ss_rmse", "theta")]["value"] for c in ("macsmc-ndob", "csmc-ndob", "csmc")}
     assert th["macsmc-ndob"] > max(th["csmc-ndob"], th["csmc"])
+    # started with the baselines' robust gain (mu_hat(0) = K = 3), MACSMC-NDOB still trails in pitch
+    # while its surfaces carry lambda d_hat (A-2); without it (lambda = 0) it leads in both channels
+    rg = {sc.variant: _m(marinesmc.simulate(sc)) for sc in marinesmc.load_study("liu2019-robust-gain")}
+    assert rg["macsmc-ndob-mu3"][("ss_rmse", "theta")]["value"] > th["csmc-ndob"]
+    assert rg["macsmc-ndob-mu3-lambda0"][("ss_rmse", "theta")]["value"] < th["csmc-ndob"]
+    assert rg["macsmc-ndob-mu3-lambda0"][("ss_rmse", "z")]["value"] < z["csmc-ndob"]
+
+
+def test_sampled_and_servo_limited_baselines_lose_their_heave_lead():
+    """Readings of issue 4 beyond the spec's ideal 1 kHz sgn: sampled at 20 Hz the sgn baselines
+    chatter at the sampling period and the heave ordering MACSMC-NDOB < CSMC-NDOB < CSMC holds
+    (RMSE and mean |e|, nominal and perturbed) while MACSMC-NDOB's pitch RMSE stays 3-10 % above
+    CSMC-NDOB's; with a 60 deg/s flap servo at 100 Hz MACSMC-NDOB has the lowest heave and pitch
+    errors, but the two rate-limited baselines coincide and at 30 deg/s the pitch ranking turns."""
+    rate = {sc.variant: _m(marinesmc.simulate(sc)) for sc in marinesmc.load_study("liu2019-control-rate")}
+    for q in ("nominal", "perturbed"):
+        for metric in ("ss_rmse", "ss_mae"):
+            z = [rate[f"{c}-{q}"][(metric, "z")]["value"] for c in ("macsmc-ndob", "csmc-ndob", "csmc")]
+            assert z[0] < z[1] < z[2], (q, metric, z)
+        th = [rate[f"{c}-{q}"][("ss_rmse", "theta")]["value"] for c in ("macsmc-ndob", "csmc-ndob", "csmc")]
+        assert th[1] < th[0] < 1.1 * th[1] and th[0] < th[2] / 3
+    servo = {sc.variant: _m(marinesmc.simulate(sc)) for sc in marinesmc.load_study("liu2019-flap-servo")}
+    for ch in ("z", "theta"):
+        best = servo["macsmc-ndob-60dps"][("ss_rmse", ch)]["value"]
+        assert best < servo["csmc-ndob-60dps"][("ss_rmse", ch)]["value"]
+        assert servo["csmc-ndob-60dps"][("ss_rmse", ch)]["value"] == pytest.approx(
+            servo["csmc-60dps"][("ss_rmse", ch)]["value"], rel=1e-6)
+    th30 = {c: servo[f"{c}-30dps"][("ss_rmse", "theta")]["value"] for c in ("macsmc-ndob", "csmc-ndob")}
+    assert th30["csmc-ndob"] < th30["macsmc-ndob"]
+    for c in ("csmc-ndob", "csmc"):  # the servo bounds the flap motion
+        assert servo[f"{c}-60dps"][("max_abs_input", "delta_e")]["value"] <= 25.0 + 1e-9
 
 
 @pytest.mark.parametrize("chi", [45, 135])

@@ -1,4 +1,5 @@
-"""Tugal et al. 2022: what the reproduction shows with the spec's defaults (issue 6 is open)."""
+"""Tugal et al. 2022: what the reproduction shows with the spec's defaults and under the stronger
+wave readings of issue 6."""
 
 import numpy as np
 import pytest
@@ -34,6 +35,26 @@ def test_vertical_standing_wave_does_not_separate_the_controllers():
         pa, sb = res[a][("error_norm", "all")]["value"], res[b][("error_norm", "all")]["value"]
         assert abs(sb - pa) / pa < 0.10
     assert res["smc-tde"][("control_effort", "all")]["value"] <= res["pid"][("control_effort", "all")]["value"]
+
+
+def test_extreme_waves_separate_the_controllers_only_once_thrusters_saturate():
+    """Issue 6 (tugal2022-extreme): below thruster saturation PID stays slightly ahead, also with the
+    vehicle at a node of the standing wave (horizontal water motion); in a standing wave at its
+    limiting steepness (H/lambda = 0.218) at a node, the T200 thrusters saturate, PID (stiffer, no
+    anti-windup) saturates them more often and the unscaled clipping turns its surge demand into
+    yaw: SMC-TDE then tracks better with less effort, with and without the T200 lag."""
+    res = {sc.variant: _m(sc) for sc in marinesmc.load_study("tugal2022-extreme")}
+
+    def v(name, metric):
+        return res[name][(metric, "all")]["value"]
+    for w in ("standing-H0.9", "node-H0.9"):
+        assert v(f"pid-{w}", "error_norm") < v(f"smc-tde-{w}", "error_norm")
+        assert v(f"pid-{w}", "saturation_fraction") == 0.0
+    for w in ("node-limit-t200", "node-limit-t200-lag"):
+        assert v(f"smc-tde-{w}", "error_norm") < 0.97 * v(f"pid-{w}", "error_norm")
+        assert v(f"smc-tde-{w}", "control_effort") < v(f"pid-{w}", "control_effort")
+        assert v(f"pid-{w}", "saturation_fraction") > v(f"smc-tde-{w}", "saturation_fraction") > 0.0
+        assert res[f"pid-{w}"][("rmse", "psi")]["value"] > 3 * res[f"smc-tde-{w}"][("rmse", "psi")]["value"]
 
 
 @pytest.mark.parametrize("controller", ["pid", "smc-tde"])

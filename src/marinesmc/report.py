@@ -134,8 +134,40 @@ def claims(records: list[dict[str, Any]]) -> list[Claim]:
         ok = z["macsmc-ndob"] < z["csmc-ndob"] < z["csmc"] and th["macsmc-ndob"] < th["csmc-ndob"] < th["csmc"]
         return ok, ("steady-state RMS heave (m) MACSMC-NDOB / CSMC-NDOB / CSMC: "
                     + " / ".join(_f(z[c]) for c in names) + "; pitch (deg): " + " / ".join(_f(th[c]) for c in names))
-    out.append(_claim("liu2019", "MACSMC-NDOB < CSMC-NDOB < CSMC in heave and pitch error (χ = 45°, Tables 2–3)",
+    out.append(_claim("liu2019", "MACSMC-NDOB < CSMC-NDOB < CSMC in heave and pitch error (χ = 45°, Tables 3–4)",
                       ix, list(names.values()), l1))
+
+    rate = {(c, q): f"liu2019-control-rate.{c}-{q}" for c in names for q in ("nominal", "perturbed")}
+
+    def l_rate():
+        ok, parts, miss = True, [], []
+        for q in ("nominal", "perturbed"):
+            for m in ("ss_rmse", "ss_mae"):
+                for ch, unit in (("z", "m"), ("theta", "deg")):
+                    v = [ix.get(rate[(c, q)], m, ch) for c in names]
+                    if not v[0] < v[1] < v[2]:
+                        ok = False
+                        miss.append(f"{q} {'RMSE' if m == 'ss_rmse' else 'mean |e|'} {ch}: "
+                                    + " / ".join(_f(x) for x in v) + f" {unit}")
+        parts.append(f"{8 - len(miss)} of 8 orderings hold (RMSE and mean |e|, heave and pitch, nominal and "
+                     "perturbed)")
+        return ok, "; ".join(parts) + (("; missed: " + "; ".join(miss)) if miss else "")
+    out.append(_claim("liu2019", "… the same ordering with the controllers sampled at 20 Hz instead of 1 kHz "
+                                 "(study liu2019-control-rate)", ix, list(rate.values()), l_rate))
+    servo = {c: f"liu2019-flap-servo.{c}-60dps" for c in names}
+    servo30 = {c: f"liu2019-flap-servo.{c}-30dps" for c in names}
+
+    def l_servo():
+        z = {c: ix.get(s, "ss_rmse", "z") for c, s in servo.items()}
+        th = {c: ix.get(s, "ss_rmse", "theta") for c, s in servo.items()}
+        th30 = {c: ix.get(s, "ss_rmse", "theta") for c, s in servo30.items()}
+        ok = all(z["macsmc-ndob"] < z[c] and th["macsmc-ndob"] < th[c] for c in ("csmc-ndob", "csmc"))
+        return ok, ("RMS heave (m) MACSMC-NDOB / CSMC-NDOB / CSMC: " + " / ".join(_f(z[c]) for c in names)
+                    + "; pitch (deg): " + " / ".join(_f(th[c]) for c in names)
+                    + "; at 30 °/s the pitch ranking turns: " + " / ".join(_f(th30[c]) for c in names))
+    out.append(_claim("liu2019", "… with a flap servo (±25°, 60 °/s, control at 100 Hz; study liu2019-flap-servo): "
+                                 "MACSMC-NDOB has the lowest heave and pitch error", ix,
+                      list(servo.values()) + list(servo30.values()), l_servo))
 
     def l2():
         a, b = ix.all(names["macsmc-ndob"], "chattering"), ix.all(names["csmc"], "chattering")
@@ -176,6 +208,31 @@ def claims(records: list[dict[str, Any]]) -> list[Claim]:
         return a <= b, f"control effort Σ‖τ‖² SMC-TDE {_f(a)} vs PID {_f(b)}"
     out.append(_claim("tugal2022", "SMC-TDE needs no more control effort than PID (Exp. 2)", ix,
                       ["tugal2022-vertical.smc-tde", "tugal2022-vertical.pid"], t3))
+
+    ext = {(c, v): f"tugal2022-extreme.{c}-node-limit-t200{v}" for c in ("pid", "smc-tde") for v in ("", "-lag")}
+
+    def t_ext():
+        ok, parts = True, []
+        for v, what in (("", "T200"), ("-lag", "T200 + lag")):
+            s, p = ext[("smc-tde", v)], ext[("pid", v)]
+            a, b = ix.get(s, "error_norm", "all"), ix.get(p, "error_norm", "all")
+            ea, eb = ix.get(s, "control_effort", "all"), ix.get(p, "control_effort", "all")
+            fa, fb = ix.get(s, "saturation_fraction", "all"), ix.get(p, "saturation_fraction", "all")
+            ok &= a < b and ea <= eb
+            parts.append(f"{what}: error norm {_f(a)} vs {_f(b)}, effort {_f(ea)} vs {_f(eb)}, saturated "
+                         f"{100 * fa:.2g} % vs {100 * fb:.2g} % of samples")
+        scan = [(v, ix.get(f"tugal2022-extreme-scan.smc-tde-x{v}", "error_norm", "all"),
+                 ix.get(f"tugal2022-extreme-scan.pid-x{v}", "error_norm", "all"))
+                for v in ("1.3", "1.45", "1.7", "1.85")]
+        scan = [x for x in scan if x[1] is not None and x[2] is not None]
+        if scan:
+            parts.append("antinode 1.30–1.85 m away instead of 1.56 m (tugal2022-extreme-scan): SMC-TDE ahead in "
+                         f"{sum(a < b for _, a, b in scan)} of {len(scan)} (" + ", ".join(
+                             f"{v} m: {_f(a)} vs {_f(b)}" for v, a, b in scan) + ")")
+        return ok, "SMC-TDE vs PID, " + "; ".join(parts) + " (below saturation PID leads under every wave tried)"
+    out.append(_claim("tugal2022", "… Exp. 2 in saturating waves (standing wave at its limiting steepness, "
+                                   "vehicle at a node, T200 thrusters; study tugal2022-extreme): SMC-TDE tracks "
+                                   "better with no more effort", ix, list(ext.values()), t_ext))
 
     # ---- Tan et al. 2025
     def tpos(a, b, case, what):

@@ -215,14 +215,17 @@ class WaveSpec(_Strict):
 class EnvironmentSpec(_Strict):
     """Water velocity field acting through relative-velocity damping and the inertial
     (Froude-Krylov + added-mass) force, for 6-DOF vehicles. ``airy_progressive``: deep-water wave
-    along +x; ``airy_standing``: antinode at x = 0; either amplitude ramps in over ``ramp`` s. ``height``
-    is the wave height H (amplitude H/2, m), ``period`` the wave period (s), ``current`` a
-    uniform earth-frame current (m/s, NED)."""
+    along +x; ``airy_standing``: standing wave along x with an antinode at earth x = ``antinode_x``
+    (m; nodes lie a quarter wavelength from it, where the water moves horizontally only); either
+    amplitude ramps in over ``ramp`` s. ``height`` is the wave height H (amplitude H/2, m; for a
+    standing wave the crest-to-trough height at the antinode), ``period`` the wave period (s),
+    ``current`` a uniform earth-frame current (m/s, NED)."""
 
     kind: Literal["none", "current", "airy_progressive", "airy_standing"] = "none"
     height: Annotated[float, Field(ge=0)] = 0.0
     period: PosFloat = 2.0
     ramp: Annotated[float, Field(ge=0)] = 0.0
+    antinode_x: float = 0.0
     current: list[float] = [0.0, 0.0, 0.0]
     g: PosFloat = 9.81
 

@@ -295,6 +295,7 @@ def _build_environment(spec, plant: Vehicle) -> np.ndarray:
     ep[:5] = [kind, spec.height / 2, w, w * w / spec.g, spec.ramp]
     ep[5:8] = spec.current
     ep[8:11] = [rho_vol + m for m in madd]
+    ep[11] = spec.antinode_x
     return ep
 
 

@@ -38,6 +38,9 @@ class TugalPreset(BaseModel):
     wave_height: Annotated[float, Field(ge=0)] | None = None  # H (m); default 0.4 circle, 0.45 vertical
     wave_period: Annotated[float, Field(gt=0)] = 2.0
     wave_ramp: Annotated[float, Field(ge=0)] = 20.0
+    # standing wave: earth x of an antinode (m) relative to the vehicle's station at x = 0; the spec
+    # puts the vehicle at the antinode (0), a quarter wavelength (g T^2 / (8 pi)) puts it at a node
+    antinode_x: float = 0.0
     # thrusters (A-4, A-5)
     thruster_model: Literal["ideal", "t200"] = "ideal"
     thruster_lag: Literal["none", "t200"] = "none"
@@ -63,7 +66,8 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
         duration, z0 = 60.0, 1.0
         ref = {"kind": "sinusoids", "channels": {"z": {"offset": z0, "terms": [{"amplitude": 0.5, "frequency": 0.2}]}}}
         H = 0.45 if p.wave_height is None else p.wave_height
-        env = {"kind": "airy_standing", "height": H, "period": p.wave_period, "ramp": p.wave_ramp}
+        env = {"kind": "airy_standing", "height": H, "period": p.wave_period, "ramp": p.wave_ramp,
+               "antinode_x": p.antinode_x}
     if p.waves == "none":
         env = {"kind": "none"}
     elif p.waves == "progressive_growing":
@@ -99,7 +103,8 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
                         "A-5": {"deadband_us": [1475, 1525], "plant_deadband_us": p.plant_deadband_us,
                                 "thruster_model": p.thruster_model, "thruster_lag": p.thruster_lag},
                         "A-6": {"waves": p.waves, "wave_height_m": H, "wave_period_s": p.wave_period,
-                                "wave_ramp_s": p.wave_ramp, "duration_s": duration, "z0_m": z0},
+                                "wave_ramp_s": p.wave_ramp, "duration_s": duration, "z0_m": z0,
+                                "standing_antinode_x_m": p.antinode_x},
                         "A-7": {"vehicle_variant": p.vehicle_variant},
                         "A-10": {"delay_mode": p.delay_mode, "delay_samples": k,
                                  "eta_nu_actuation_samples": list(delay)},
@@ -109,7 +114,8 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
 
 # ------------------------------------------------------------------------------------ figures
 def figures(results: dict[str, Any], outdir) -> list:
-    """Fig. 5 (path of the circle), Figs 6 and 8 (per-axis errors), Figs 7 and 9 (control efforts)."""
+    """Fig. 5 (path of the circle), Figs 6 and 8 (per-axis errors), Figs 7 and 9 (control efforts);
+    Figs 8 and 9 again for the saturating extreme-wave reading of study ``tugal2022-extreme``."""
     from pathlib import Path
 
     from ..plotting import color, decimate, plot_paths, pyplot, save
@@ -117,8 +123,12 @@ def figures(results: dict[str, Any], outdir) -> list:
     outdir = Path(outdir)
     plt = pyplot()
     out = []
-    for exp, figs in (("circle", (6, 7)), ("vertical", (8, 9))):
-        runs = {LABELS[c]: results.get(f"tugal2022-{exp}.{c}") for c in ("pid", "smc-tde")}
+    cases = (("circle", "tugal2022-circle.{}", (6, 7), "circle experiment"),
+             ("vertical", "tugal2022-vertical.{}", (8, 9), "vertical experiment"),
+             ("extreme", "tugal2022-extreme.{}-node-limit-t200", (8, 9),
+              "vertical experiment, saturating waves (standing, H/λ = 0.218, at a node; T200)"))
+    for exp, pattern, figs, what in cases:
+        runs = {LABELS[c]: results.get(pattern.format(c)) for c in ("pid", "smc-tde")}
         runs = {k: v for k, v in runs.items() if v is not None}
         if not runs:
             continue
@@ -137,7 +147,7 @@ def figures(results: dict[str, Any], outdir) -> list:
             ax.set_ylabel(lab_axis)
         axes[-1].set_xlabel("t (s)")
         axes[0].legend(loc="best")
-        fig.suptitle(f"Tugal et al. 2022 — Fig. {figs[0]}: tracking errors, {exp} experiment")
+        fig.suptitle(f"Tugal et al. 2022 — Fig. {figs[0]}: tracking errors, {what}")
         out.append(save(fig, outdir / f"tugal2022_fig{figs[0]}_errors_{exp}.png"))
         fig, axes = plt.subplots(4, 1, figsize=(10, 8), sharex=True)
         for ax, (i, lab_axis) in zip(axes, ((0, "X (N)"), (1, "Y (N)"), (2, "Z (N)"), (5, "N (N·m)")), strict=True):
@@ -147,6 +157,6 @@ def figures(results: dict[str, Any], outdir) -> list:
             ax.set_ylabel(lab_axis)
         axes[-1].set_xlabel("t (s)")
         axes[0].legend(loc="best")
-        fig.suptitle(f"Tugal et al. 2022 — Fig. {figs[1]}: commanded body wrench, {exp} experiment")
+        fig.suptitle(f"Tugal et al. 2022 — Fig. {figs[1]}: commanded body wrench, {what}")
         out.append(save(fig, outdir / f"tugal2022_fig{figs[1]}_effort_{exp}.png"))
     return out

@@ -464,10 +464,10 @@ def input_map_inv(kind: int, p: np.ndarray, f: np.ndarray, out: np.ndarray) -> N
 ENV_NONE = 0
 ENV_CURRENT = 1  # uniform current only
 ENV_AIRY_PROGRESSIVE = 2  # deep-water Airy wave travelling along +x (earth), plus the current
-ENV_AIRY_STANDING = 3  # standing wave with its antinode at x = 0, amplitude ramped over `ramp` s
+ENV_AIRY_STANDING = 3  # standing wave with an antinode at x = x_a, amplitude ramped over `ramp` s
 # layout: [kind, a (m), omega (rad/s), k (rad/m), ramp (s), vc_x, vc_y, vc_z (m/s, earth),
-#          m_fk_x, m_fk_y, m_fk_z (kg: rho*volume + added mass, per translational axis)]
-ENV_LEN = 11
+#          m_fk_x, m_fk_y, m_fk_z (kg: rho*volume + added mass, per translational axis), x_a (m)]
+ENV_LEN = 12
 
 
 @njit(cache=True, inline="always")
@@ -475,8 +475,11 @@ def water_velocity(ep: np.ndarray, t: float, x: float, z: float, vw: np.ndarray,
     """Water velocity vw and its local time derivative aw (earth frame, NED) at (x, z), time t.
 
     Progressive: u = a(t) w e^(-k z) cos(k x - w t), w_z = -a(t) w e^(-k z) sin(k x - w t).
-    Standing: u = 0, w_z = a(t) w e^(-k z) sin(w t). a(t) = a min(t / ramp, 1) (ramp = 0: a).
-    z is the depth (positive down); a uniform current is added to both."""
+    Standing (two opposite progressive waves of amplitude a/2, elevation a cos(k(x - x_a)) cos(w t)):
+    u = a(t) w e^(-k z) sin(k (x - x_a)) sin(w t), w_z = a(t) w e^(-k z) cos(k (x - x_a)) sin(w t);
+    at the antinode x = x_a the water moves vertically only, at a node (k (x - x_a) = pi/2)
+    horizontally only. a(t) = a min(t / ramp, 1) (ramp = 0: a). z is the depth (positive down);
+    a uniform current is added to both."""
     kind = int(ep[0])
     a, w, k, ramp = ep[1], ep[2], ep[3], ep[4]
     for i in range(3):
@@ -497,8 +500,12 @@ def water_velocity(ep: np.ndarray, t: float, x: float, z: float, vw: np.ndarray,
     elif kind == ENV_AIRY_STANDING:
         dec = w * math.exp(-k * z)
         s, c = math.sin(w * t), math.cos(w * t)
-        vw[2] += at * dec * s
-        aw[2] += at * dec * w * c + dat * dec * s
+        ph = k * (x - ep[11])
+        sx, cx = math.sin(ph), math.cos(ph)
+        vw[0] += at * dec * sx * s
+        aw[0] += (at * w * c + dat * s) * dec * sx
+        vw[2] += at * dec * cx * s
+        aw[2] += (at * w * c + dat * s) * dec * cx
 
 
 @njit(cache=True, inline="always")
