@@ -1,5 +1,9 @@
 """Scenario loading: built-ins, overrides, YAML, studies."""
 
+import re
+import tomllib
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -93,3 +97,29 @@ def test_study_variant_overrides_apply_to_that_variant_only():
     assert sc.variant == "afonftsmc" and sc.controller.n0 == [0.1, 0.2, 0.3]
     with pytest.raises(ScenarioError, match="controller.n0"):
         marinesmc.simulate(marinesmc.load_scenario("tan2025-s1.afonftsmc", {"controller.n0": [1.0, 2.0]}))
+
+
+def test_readme_scenario_example_loads_and_runs():
+    """The scenario file shown in the README is valid and runs (shortened to 2 s)."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = re.search(r"## Scenarios\s+```toml\n(.*?)```", readme, re.S)
+    assert block, "README has no scenario example"
+    data = tomllib.loads(block.group(1))
+    sc = marinesmc.load_scenario(data)
+    assert sc.environment.kind == "airy_standing" and sc.controller.kind == "pid"
+    r = marinesmc.simulate(data, {"timing.duration": 2.0})
+    assert np.all(np.isfinite(r.eta)) and r.t[-1] == pytest.approx(2.0)
+
+
+def test_readme_python_example_runs(tmp_path, monkeypatch):
+    """The README's Python example runs as written (in a scratch directory)."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    blocks = re.findall(r"```python\n(.*?)```", readme, re.S)
+    assert blocks
+    monkeypatch.chdir(tmp_path)
+    ns: dict = {}
+    for code in blocks:
+        exec(compile(code, "README.md", "exec"), ns)  # noqa: S102 - the README's own example
+    assert (tmp_path / "run.parquet").exists()
+    np.testing.assert_array_equal(ns["same"].eta, ns["res"].eta)
+    assert ns["usv1"].name.endswith("USV1") and ns["usv2"].name.endswith("USV2")

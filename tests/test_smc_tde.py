@@ -39,6 +39,30 @@ def test_time_delay_estimate_compensates_unmodelled_inertia_on_the_rov():
     assert err[2] < 0.5 * err[0]
 
 
+def test_acceleration_estimate_filter_is_a_first_order_low_pass():
+    """Spec 3.3: the eta_dd(t - L) estimate low-passed at f_c: with k_s = 0 the estimate does not act,
+    so filtered and raw runs share one trajectory and the filtered estimate is the exact first-order
+    recursion y_k = a y_(k-1) + (1 - a) x_k, a = exp(-2 pi f_c L), of the raw one."""
+    base = {"controller": {"kind": "smc_tde", **TABLE1, "k_s": 0.0}, "timing.duration": 10.0, "output.every": 1,
+            "sensors.noise.nu": {"u": 0.01, "w": 0.01}}
+    raw = marinesmc.simulate("bluerov2-pid-circle", base)
+    filt = marinesmc.simulate("bluerov2-pid-circle", {**base, "controller.accel_filter_hz": 5.0})
+    np.testing.assert_array_equal(raw.eta, filt.eta)
+    rate = raw.provenance["scenario"]["timing"]["control_rate_hz"]
+    assert len(raw.t) == int(round(10.0 * rate)) + 1  # one logged row per control step
+    a = np.exp(-2 * np.pi * 5.0 / rate)
+    for d in ("x", "z"):
+        x, y = raw.internals[f"eta_dd_est.{d}"][:-1], filt.internals[f"eta_dd_est.{d}"][:-1]
+        y_ref, acc = np.zeros_like(x), 0.0
+        for k, xk in enumerate(x):
+            acc = a * acc + (1 - a) * xk
+            y_ref[k] = acc
+        np.testing.assert_allclose(y, y_ref, rtol=1e-12, atol=1e-12)
+        # differenced white noise through the filter: std ratio (1 - a) / sqrt(1 + a) (0.56 at 5 Hz, 30 Hz)
+        ratio = np.std(y[len(y) // 2:]) / np.std(x[len(x) // 2:])
+        assert ratio == pytest.approx((1 - a) / np.sqrt(1 + a), rel=0.1)
+
+
 def test_smc_tde_bad_input():
     bad = dict(TABLE1, mbar={"x": 0.0005, "y": 1.5, "z": 3, "psi": 0.1})
     with pytest.raises(marinesmc.ScenarioError, match="controller.mbar"):

@@ -73,3 +73,22 @@ def test_tugal_options_are_recorded():
     assert sc.options["ambiguities"]["A-10"]["delay_mode"] == "split_sense_act"
     assert sc.timing.control_rate_hz == 30.0 and sc.actuators.thrusters.f_max == 40.0
     assert np.isclose(sc.timing.duration, 2 * np.pi / 0.1)
+
+
+def test_noise_option_and_acceleration_filter():
+    """Spec 4 / A-8: the noise option sets sigma_pos = 1 cm and sigma_psi = 0.5 deg, SMC-TDE's eta_dd
+    filter defaults to 5 Hz with noise and to off without; all recorded. Under noise SMC-TDE still
+    beats PID on the circle and its commands are smoother (PID's Kd amplifies the velocity noise)."""
+    sc = marinesmc.load_scenario("tugal2022-noise.circle-smc-tde")
+    assert sc.sensors.noise.eta == {"x": 0.01, "y": 0.01, "z": 0.01, "psi": pytest.approx(np.radians(0.5))}
+    assert sc.sensors.noise.nu == {"u": 0.01, "v": 0.01, "w": 0.01}
+    assert sc.controller.accel_filter_hz == 5.0
+    assert sc.options["ambiguities"]["A-8"]["accel_filter_hz"] == 5.0
+    assert marinesmc.load_scenario("tugal2022-noise.circle-smc-tde-unfiltered").controller.accel_filter_hz == 0.0
+    assert marinesmc.load_scenario("tugal2022-circle.smc-tde").controller.accel_filter_hz == 0.0
+    res = {v: _m(marinesmc.load_scenario(f"tugal2022-noise.circle-{v}")) for v in ("pid", "smc-tde")}
+    assert res["smc-tde"][("error_norm", "all")]["value"] < res["pid"][("error_norm", "all")]["value"]
+    for ch in ("X", "Z"):
+        assert res["smc-tde"][("chattering", ch)]["value"] < res["pid"][("chattering", ch)]["value"]
+    with pytest.raises(marinesmc.ScenarioError, match="accel_filter_hz"):
+        marinesmc.load_scenario("tugal2022-circle.smc-tde", {"preset.accel_filter_hz": -1.0})

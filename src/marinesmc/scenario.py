@@ -304,7 +304,9 @@ class SMCTDESpec(_Strict):
     """Sliding-mode control with time-delay estimation (Tugal et al. 2022 eq. 2), earth frame; DOFs
     with kd = 0 get no force. ``mbar`` is the diagonal nominal inertia (kg, kg m^2), ``mu`` and
     ``beta`` the linear and tanh boundary constants, ``k_s`` the weight of the TDE term, ``delta``,
-    ``delta_d``, ``delta_c`` the constants of the Upsilon update (implemented literally)."""
+    ``delta_d``, ``delta_c`` the constants of the Upsilon update (implemented literally);
+    ``accel_filter_hz`` the cut-off (Hz) of a first-order low-pass on the eta_dd(t - L) estimate
+    (spec 3.3 / A-8: 5 Hz with measurement noise; 0 = unfiltered backward difference)."""
 
     kind: Literal["smc_tde"]
     kp: PerDof
@@ -317,6 +319,7 @@ class SMCTDESpec(_Strict):
     delta: Annotated[float, Field(gt=0)] = 0.001
     delta_d: float = 200.0
     delta_c: float = 100.0
+    accel_filter_hz: Annotated[float, Field(ge=0)] = 0.0
 
 
 PerDofOrScalar = PerDof | float

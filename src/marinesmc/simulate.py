@@ -407,10 +407,13 @@ def build(sc: Scenario) -> Built:
         active = kd != 0
         if np.any(mbar[active] <= c.delta):
             raise ScenarioError("controller.mbar", f"must exceed delta = {c.delta:g} for every DOF with kd != 0")
-        cp = np.concatenate([kp, ki, kd, mbar, np.array([c.mu, c.beta, c.k_s, c.delta, c.delta_d, c.delta_c])])
-        cs = np.zeros(5 * n + 1)
+        a_f = math.exp(-2.0 * math.pi * c.accel_filter_hz / tm.control_rate_hz) if c.accel_filter_hz > 0 else 0.0
+        cp = np.concatenate([kp, ki, kd, mbar, np.array([c.mu, c.beta, c.k_s, c.delta, c.delta_d, c.delta_c,
+                                                         a_f])])
+        cs = np.zeros(6 * n + 1)
         ck = CK.CTRL_SMC_TDE
-        internal_names = [f"s.{nm}" for nm in names] + [f"upsilon.{nm}" for nm in names]
+        internal_names = ([f"s.{nm}" for nm in names] + [f"upsilon.{nm}" for nm in names]
+                          + [f"eta_dd_est.{nm}" for nm in names])
     elif c.kind == "afonftsmc":
         cp, cs = _fontsmc_arrays(c, names, 1.0 / tm.control_rate_hz, n_steps)
         ck = CK.CTRL_FONTSMC

@@ -34,10 +34,12 @@ Controller kinds
                tau_eta = Mb (eta_dd_r + Kd^-1 (Kp e_dot + Ki e + s/mu + Ups tanh(s/beta)))
                          + k_s (tau_eta(t-L) - Mb eta_dd(t-L)),
                Ups(t) = delta (Ups(t-L) + Kd delta_d + Kd delta_c) / (Mb - delta), L = one control
-               period; eta_dd(t-L) is the backward difference of the measured J nu. tau = J^T tau_eta,
-               u = B_u^-1 tau. DOFs with Kd = 0 get no force (roll and pitch left passive).
-               Parameters ``[Kp, Ki, Kd, Mb](n) + [mu, beta, k_s, delta, delta_d, delta_c]``; state
-               ``[int_e, Ups, tau_prev, etadot_1, etadot_2](n) + [steps]``; internals s (n), Ups (n).
+               period; eta_dd(t-L) is the backward difference of the measured J nu, optionally
+               low-passed (first order, exact discretisation a = exp(-2 pi f_c L); a = 0: raw).
+               tau = J^T tau_eta, u = B_u^-1 tau. DOFs with Kd = 0 get no force (roll and pitch
+               left passive). Parameters ``[Kp, Ki, Kd, Mb](n) + [mu, beta, k_s, delta, delta_d,
+               delta_c, a]``; state ``[int_e, Ups, tau_prev, etadot_1, etadot_2](n) + [steps] +
+               [eta_dd_f](n)``; internals s (n), Ups (n), the eta_dd(t-L) estimate used (n).
 ``CTRL_FONTSMC``: adaptive fractional-order nonsingular fast terminal SMC (Tan et al. 2025, spec 3.2-3.3),
                e = eta - eta_d (actual minus desired), per DOF:
                s = e_dot + c1 D^(lam1-1)[sig^(p/q)(e)] + c2 I^(lam2)[sig^phi(e)]  (G-L, RL type),
@@ -355,7 +357,7 @@ def smc_tde_step(
 ) -> None:
     n = eta.shape[0]
     mu, beta, ks = cp[4 * n], cp[4 * n + 1], cp[4 * n + 2]
-    delta, dd, dc = cp[4 * n + 3], cp[4 * n + 4], cp[4 * n + 5]
+    delta, dd, dc, a_f = cp[4 * n + 3], cp[4 * n + 4], cp[4 * n + 5], cp[4 * n + 6]
     steps = cs[5 * n]
     for i in range(n):
         e, ed = _tracking(i, eta, nu, r, rd, ang, J)
@@ -364,6 +366,10 @@ def smc_tde_step(
         etadot = ed + rd[i]  # measured (J nu)_i
         # eta_dd(t - L): backward difference of the last two measured earth-frame velocities
         acc_prev = (cs[3 * n + i] - cs[4 * n + i]) / Tc if steps >= 2 else 0.0
+        if a_f > 0.0:  # first-order low-pass of the estimate, state starts at eta_dd(-L) = 0
+            acc_prev = a_f * cs[5 * n + 1 + i] + (1.0 - a_f) * acc_prev
+            cs[5 * n + 1 + i] = acc_prev
+        internals[2 * n + i] = acc_prev
         if Kd == 0.0:
             w1[i] = 0.0
             internals[i] = 0.0

@@ -49,6 +49,12 @@ class TugalPreset(BaseModel):
     # model set and SMC-TDE's k_s
     vehicle_variant: Literal["vonbenzon2022", "wu2018"] = "vonbenzon2022"
     k_s: Annotated[float, Field(ge=0, le=1)] = 0.2
+    # spec 4 / A-8: measurement noise sigma_pos = 1 cm, sigma_psi = 0.5 deg on the pose; an optional
+    # noise on the DVL's linear velocities (sigma, m/s; an assumption); the cut-off of SMC-TDE's
+    # eta_dd filter (Hz; None: 5 Hz with any noise, off without)
+    noise: bool = False
+    noise_velocity: Annotated[float, Field(ge=0)] = 0.0
+    accel_filter_hz: Annotated[float, Field(ge=0)] | None = None
 
 
 def expand(preset: dict[str, Any]) -> dict[str, Any]:
@@ -77,8 +83,16 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
     k = p.delay_samples
     delay = {"none": (0, 0, 0), "position_only": (k, 0, 0), "full_state": (k, k, 0),
              "split_sense_act": (k // 2, k // 2, k - k // 2)}[p.delay_mode]
+    noisy = p.noise or p.noise_velocity > 0
+    f_acc = (5.0 if noisy else 0.0) if p.accel_filter_hz is None else p.accel_filter_hz
     ctrl = ({"kind": "smc_tde", **SMC, "mu": 0.01, "beta": 1e-5, "k_s": p.k_s, "delta": 0.001,
-             "delta_d": 200.0, "delta_c": 100.0} if p.controller == "smc-tde" else {"kind": "pid", **PID})
+             "delta_d": 200.0, "delta_c": 100.0, "accel_filter_hz": f_acc} if p.controller == "smc-tde"
+            else {"kind": "pid", **PID})
+    noise: dict[str, Any] = {}
+    if p.noise:
+        noise["eta"] = {"x": 0.01, "y": 0.01, "z": 0.01, "psi": math.radians(0.5)}
+    if p.noise_velocity > 0:  # the DVL's linear velocities; the gyro rates are taken as clean
+        noise["nu"] = {"u": p.noise_velocity, "v": p.noise_velocity, "w": p.noise_velocity}
     return {
         "description": f"Tugal et al. 2022 {p.experiment} experiment, {label}, delay {p.delay_mode}, waves {p.waves}",
         "paper": "tugal2022",
@@ -88,7 +102,7 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
         "reference": ref,
         "environment": env,
         "controller": ctrl,
-        "sensors": {"delay": {"eta": delay[0], "nu": delay[1]}},
+        "sensors": {"delay": {"eta": delay[0], "nu": delay[1]}, "noise": noise},
         "actuators": {"delay": delay[2], "thrusters": {"f_max": p.f_max, "model": p.thruster_model,
                                                        "plant_deadband_us": p.plant_deadband_us,
                                                        "lag": p.thruster_lag}},
@@ -106,6 +120,9 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
                                 "wave_ramp_s": p.wave_ramp, "duration_s": duration, "z0_m": z0,
                                 "standing_antinode_x_m": p.antinode_x},
                         "A-7": {"vehicle_variant": p.vehicle_variant},
+                        "A-8": {"noise": p.noise, "sigma_pos_m": 0.01 if p.noise else 0.0,
+                                "sigma_psi_deg": 0.5 if p.noise else 0.0, "sigma_velocity": p.noise_velocity,
+                                "accel_filter_hz": f_acc if p.controller == "smc-tde" else None},
                         "A-10": {"delay_mode": p.delay_mode, "delay_samples": k,
                                  "eta_nu_actuation_samples": list(delay)},
                         "plant_step": "1/990 s (1 ms does not divide 1/30 s)"}},
