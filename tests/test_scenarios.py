@@ -123,3 +123,16 @@ def test_readme_python_example_runs(tmp_path, monkeypatch):
     assert (tmp_path / "run.parquet").exists()
     np.testing.assert_array_equal(ns["same"].eta, ns["res"].eta)
     assert ns["usv1"].name.endswith("USV1") and ns["usv2"].name.endswith("USV2")
+
+
+def test_readme_monte_carlo_example_loads(tmp_path):
+    """The Monte Carlo study shown in the README is valid: 2 variants x 20 draws."""
+    readme = (Path(__file__).resolve().parents[1] / "README.md").read_text()
+    block = re.search(r"## Monte Carlo studies.*?```toml\n(.*?)```", readme, re.S)
+    assert block, "README has no Monte Carlo example"
+    f = tmp_path / "my-robustness.toml"
+    f.write_text(block.group(1))
+    scs = marinesmc.load_study(f)
+    assert len(scs) == 40 and scs[0].name == "my-robustness.pid-mc00"
+    assert {sc.options["monte_carlo"]["draw"]["preset.wave_height"] for sc in scs[:20]} == {
+        sc.options["monte_carlo"]["draw"]["preset.wave_height"] for sc in scs[20:]}

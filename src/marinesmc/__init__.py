@@ -12,12 +12,12 @@ __version__ = "0.1.0"
 
 from ._cache import CACHE_DIR  # noqa: E402,F401  (must run before any kernel is decorated)
 from .errors import NumericalError, ScenarioError  # noqa: E402
-from .metrics import compute_metrics  # noqa: E402
+from .metrics import compute_metrics, summarize  # noqa: E402
 from .result import Result, read_result  # noqa: E402
 from .scenario import Scenario, load_scenario, load_study  # noqa: E402
 from .simulate import build, simulate  # noqa: E402
 
 __all__ = [
     "NumericalError", "Result", "Scenario", "ScenarioError", "__version__", "build", "compute_metrics",
-    "load_scenario", "load_study", "read_result", "simulate",
+    "load_scenario", "load_study", "read_result", "simulate", "summarize",
 ]

@@ -199,8 +199,12 @@ def _write_outputs(out: Path, records: list[dict], runs: list[dict], wall: float
 
     import numba
 
-    from .metrics import write_metrics
+    from .metrics import summarize, write_metrics
 
+    summary = summarize(records)
+    if summary:  # Monte Carlo studies: statistics per study.variant, metric and channel
+        (out / "summary.json").write_text(json.dumps({"groups": summary}, indent=1, allow_nan=False),
+                                          encoding="utf-8")
     write_metrics(out / "metrics.json", records, {
         "runs": runs, "numba_version": numba.__version__, "wall_time_s": wall,
         "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
@@ -214,8 +218,9 @@ def list_cmd() -> None:
     """List the built-in studies and scenarios, one id per line with a short description."""
     from .registry import builtin_scenarios, builtin_studies, describe
 
+    default = set(builtin_studies(default_only=True))
     for sid in builtin_studies():
-        typer.echo(f"{sid}\tstudy\t{describe(sid)[1]}")
+        typer.echo(f"{sid}\t{'study' if sid in default else 'study (run when named)'}\t{describe(sid)[1]}")
     for sid in builtin_scenarios():
         typer.echo(f"{sid}\tscenario\t{describe(sid)[1]}")
 
@@ -240,26 +245,36 @@ def run_cmd(
 
 @app.command("reproduce")
 def reproduce_cmd(
-    ids: Annotated[list[str] | None, typer.Argument(help="study or scenario ids (default: all built-in)")] = None,
+    ids: Annotated[list[str] | None, typer.Argument(
+        help="built-in study or scenario ids, or study/scenario files (default: every built-in one "
+             "except the studies marked default = false, such as the Monte Carlo studies)")] = None,
     out: Annotated[Path, typer.Option("--out", help="output directory")] = Path("marinesmc-report"),
     jobs: Annotated[int, typer.Option("--jobs", min=0, help="worker processes (0: one per CPU)")] = 0,
 ) -> None:
-    """Run built-in studies and scenarios (all by default); write metrics.json and Parquet files."""
+    """Run built-in studies and scenarios (all by default) or study/scenario files; write metrics.json,
+    Parquet files, the papers' figures, summary.json for Monte Carlo studies, and index.html."""
     from .registry import builtin_path, builtin_scenarios, builtin_studies, builtin_study_path
-    from .scenario import load_scenario, load_study
+    from .scenario import _read_file, load_scenario, load_study
 
     t0 = time.perf_counter()
     ids = list(ids or [])
     if not ids:
-        ids = builtin_studies() + builtin_scenarios()
+        ids = builtin_studies(default_only=True) + builtin_scenarios()
     scenarios = []
     for sid in ids:
         if builtin_study_path(sid) is not None:
             scenarios.extend(load_study(sid))
         elif builtin_path(sid) is not None:
             scenarios.append(load_scenario(sid))
+        elif Path(sid).is_file():  # a study or scenario file of the user's
+            data = _read_file(Path(sid))
+            if isinstance(data, dict) and "variants" in data:
+                scenarios.extend(load_study(sid))
+            else:
+                scenarios.append(load_scenario(sid))
         else:
-            raise ScenarioError("ID", f"{sid!r} is not a built-in study or scenario (see 'marinesmc list')")
+            raise ScenarioError("ID", f"{sid!r} is not a built-in study or scenario (see 'marinesmc list') "
+                                      "nor a study or scenario file")
     out = _out_dir(out)
     jobs = jobs or min(os.cpu_count() or 1, 8)
     records, runs, figs = _run_scenarios(scenarios, out, "reproduce", jobs, record_failures=True, figures=True)

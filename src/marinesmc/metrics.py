@@ -48,6 +48,7 @@ from __future__ import annotations
 
 import json
 import math
+import re
 from pathlib import Path
 from typing import Any
 
@@ -231,6 +232,54 @@ def fleet_metrics(results: list[Result]) -> list[dict[str, Any]]:
             recs.append({"scenario": sc["name"], "controller": ctrl, "metric": "min_clearance",
                          "channel": f"vessel:{other}", "value": float(np.min(d)), "unit": "m", "paper_value": None})
     return recs
+
+
+_MC_SUFFIX = re.compile(r"-mc\d+$")
+
+
+def monte_carlo_group(scenario: str) -> str | None:
+    """``study.variant`` of a Monte Carlo run's name ``study.variant-mcNNN`` (None for other runs)."""
+    return _MC_SUFFIX.sub("", scenario) if _MC_SUFFIX.search(scenario) else None
+
+
+def monte_carlo_run(scenario: str) -> int | None:
+    """Run index of a Monte Carlo run's name ``study.variant-mcNNN`` (None for other runs)."""
+    m = _MC_SUFFIX.search(scenario)
+    return int(m.group(0)[3:]) if m else None
+
+
+def summarize(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Statistics over the runs of each Monte Carlo group (``study.variant``), per metric and channel:
+    number of runs ``n``, runs without a value ``n_missing`` (failed, or undefined such as a
+    settling time never reached), mean, sample standard deviation (ddof = 1), min, 5th / 50th / 95th
+    percentile (linear interpolation), max, and ``values``: [run, value] pairs in run order (run
+    indices match across the variants of a study: the same draw)."""
+    groups: dict[tuple[str, str, str], list[tuple[int, float | None, str, str]]] = {}
+    runs: dict[str, set[int]] = {}
+    for r in records:
+        sc = str(r.get("scenario", ""))
+        g, k = monte_carlo_group(sc), monte_carlo_run(sc)
+        if g is None or k is None:
+            continue
+        runs.setdefault(g, set()).add(k)
+        if r["metric"] != "failed_at":
+            groups.setdefault((g, r["metric"], r["channel"]), []).append(
+                (k, r["value"], r.get("unit", ""), r.get("controller", "")))
+    out = []
+    for (g, metric, channel), rows in sorted(groups.items()):
+        rows.sort(key=lambda x: x[0])
+        vals = np.array([v for _, v, _, _ in rows if v is not None], dtype=float)
+        n = len(runs[g])
+        rec: dict[str, Any] = {"group": g, "controller": rows[0][3], "metric": metric, "channel": channel,
+                               "unit": rows[0][2], "n": n, "n_missing": n - len(vals),
+                               "values": [[k, v] for k, v, _, _ in rows]}
+        if len(vals):
+            p5, p50, p95 = np.percentile(vals, [5, 50, 95])
+            rec.update(mean=float(np.mean(vals)), std=float(np.std(vals, ddof=1)) if len(vals) > 1 else 0.0,
+                       min=float(np.min(vals)), p05=float(p5), p50=float(p50), p95=float(p95),
+                       max=float(np.max(vals)))
+        out.append(rec)
+    return out
 
 
 def write_metrics(path: str | Path, records: list[dict[str, Any]], extra: dict[str, Any] | None = None) -> Path:

@@ -27,8 +27,13 @@ def builtin_scenarios() -> list[str]:
     return list(_ids("scenarios"))
 
 
-def builtin_studies() -> list[str]:
-    return list(_ids("studies"))
+def builtin_studies(default_only: bool = False) -> list[str]:
+    """Ids of the built-in studies; with ``default_only`` those that ``marinesmc reproduce`` runs
+    without arguments (a study file with ``default = false`` runs only when named)."""
+    ids = _ids("studies")
+    if not default_only:
+        return list(ids)
+    return [k for k, p in ids.items() if tomllib.loads(p.read_text(encoding="utf-8")).get("default", True)]
 
 
 def describe(name: str) -> tuple[str, str]:

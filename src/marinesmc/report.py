@@ -22,6 +22,7 @@ from pathlib import Path
 from typing import Any
 
 from .errors import ScenarioError
+from .metrics import monte_carlo_group, summarize
 
 PAPERS = {
     "zhou2024": ("Zhou & Mu 2024", "6-DOF ROV: fast sliding-mode control with a fixed-time disturbance observer",
@@ -369,6 +370,56 @@ def _akey(k: str) -> tuple:
     return (1, 0, k)
 
 
+#: metrics shown for Monte Carlo studies (those a run has), in this order
+_MC_HEADLINE = ("error_norm", "ss_position_rmse", "ss_rmse", "ss_mae", "control_effort", "saturation_fraction",
+                "min_clearance")
+
+
+def _monte_carlo_section(records: list[dict[str, Any]]) -> list[str]:
+    """Statistics of each Monte Carlo study and, per pair of its variants, in how many runs (the same
+    draw) the first is below the second."""
+    summ = [g for g in summarize(records) if g["metric"] in _MC_HEADLINE]
+    if not summ:
+        return []
+    studies: dict[str, list[dict[str, Any]]] = {}
+    for g in summ:
+        studies.setdefault(g["group"].rsplit(".", 1)[0] if "." in g["group"] else g["group"], []).append(g)
+    parts = ['<h2 id="montecarlo">Monte Carlo studies</h2><p class=small>Each variant runs the same draws (run '
+             "i of every variant uses draw i); statistics over runs with a value (missing: failed or undefined). "
+             "The draws and seeds are in each run's <code>options.monte_carlo</code>.</p>"]
+    order = {m: i for i, m in enumerate(_MC_HEADLINE)}
+    for st, gs in studies.items():
+        gs.sort(key=lambda g: (order[g["metric"]], g["channel"], g["group"]))
+        n = max(g["n"] for g in gs)
+        parts.append(f"<h3>{_e(st)} ({n} runs per variant)</h3><table><tr><th>variant</th><th>metric</th>"
+                     "<th>channel</th><th>unit</th><th>missing</th><th>mean</th><th>std</th><th>p05</th>"
+                     "<th>median</th><th>p95</th></tr>")
+        for g in gs:
+            parts.append(f"<tr><td>{_e(g['group'].rsplit('.', 1)[-1])}</td><td>{_e(g['metric'])}</td>"
+                         f"<td>{_e(g['channel'])}</td><td>{_e(g['unit'])}</td><td class=num>{g['n_missing']}</td>"
+                         + "".join(f"<td class=num>{_f(g.get(k))}</td>" for k in ("mean", "std", "p05", "p50", "p95"))
+                         + "</tr>")
+        parts.append("</table>")
+        variants = sorted({g["group"] for g in gs})
+        pairs = [(a, b) for i, a in enumerate(variants) for b in variants[i + 1:]]
+        if pairs:
+            by = {(g["group"], g["metric"], g["channel"]): dict((k, v) for k, v in g["values"]) for g in gs}
+            keys = sorted({(g["metric"], g["channel"]) for g in gs}, key=lambda mc: (order[mc[0]], mc[1]))
+            parts.append("<table><tr><th>metric</th><th>channel</th>" + "".join(
+                f"<th>{_e(a.rsplit('.', 1)[-1])} &lt; {_e(b.rsplit('.', 1)[-1])}</th>" for a, b in pairs) + "</tr>")
+            for m, c in keys:
+                cells = []
+                for a, b in pairs:
+                    va, vb = by.get((a, m, c), {}), by.get((b, m, c), {})
+                    both = [k for k in va if k in vb and va[k] is not None and vb[k] is not None]
+                    ties = sum(va[k] == vb[k] for k in both)
+                    cells.append(f"<td class=num>{sum(va[k] < vb[k] for k in both)} of {len(both)}"
+                                 + (f" ({ties} ties)" if ties else "") + "</td>")
+                parts.append(f"<tr><td>{_e(m)}</td><td>{_e(c)}</td>" + "".join(cells) + "</tr>")
+            parts.append("</table>")
+    return parts
+
+
 def render(out: Path) -> Path:
     """Write ``out/index.html`` from the saved results in ``out``; return its path."""
     out = Path(out)
@@ -390,8 +441,10 @@ def render(out: Path) -> Path:
                  f"created {_e(doc.get('created', ''))} · {len(runs)} runs · wall time "
                  f"{_f(doc.get('wall_time_s'))} s · machine {_e(doc.get('machine', 'unknown'))} · python "
                  f"{_e(doc.get('python_version', ''))} · numba {_e(doc.get('numba_version', ''))}</p></header><main>")
-    parts.append("<nav>" + "".join(f'<a href="#{p}">{_e(PAPERS[p][0])}</a>' for p in PAPERS) + '<a href="#runs">'
-                 "Runs</a></nav>")
+    mc_link = '<a href="#montecarlo">Monte Carlo</a>' if any(monte_carlo_group(r["scenario"]) for r in runs) \
+        else ""
+    parts.append("<nav>" + "".join(f'<a href="#{p}">{_e(PAPERS[p][0])}</a>' for p in PAPERS) + mc_link
+                 + '<a href="#runs">Runs</a></nav>')
     parts.append(f'<h2 id="summary">Summary: every claim</h2><p>{n_hold} hold, {n_fail} do not hold, {n_nr} not run. '
                  "Each claim is decided from our metrics with the spec's defaults; the numbers are in the last column. "
                  "The papers' own tables and figures were made with details the papers do not give (see each "
@@ -460,6 +513,7 @@ def render(out: Path) -> Path:
                     parts.append(f"<tr><td>{_e(k)}</td><td>{_e(choice)}</td><td>{_e(who)}</td></tr>")
             parts.append("</table>")
         parts.append("</section>")
+    parts.extend(_monte_carlo_section(records))
     parts.append('<h2 id="runs">Runs</h2><details><summary>wall time per scenario</summary><table><tr><th>scenario'
                  "</th><th>paper</th><th>wall time (s)</th><th>file</th><th>status</th></tr>")
     for r in runs:

@@ -574,12 +574,91 @@ class Variant(_Strict):
     set: dict[str, Any] = {}
 
 
+class Distribution(_Strict):
+    """One sampled field of a Monte Carlo study: exactly one of ``uniform = [lo, hi]``,
+    ``normal = [mean, std]``, ``loguniform = [lo, hi]`` (0 < lo < hi), ``integers = [lo, hi]``
+    (lo <= k < hi) or ``choice = [a, b, ...]`` (equally likely)."""
+
+    uniform: list[float] | None = None
+    normal: list[float] | None = None
+    loguniform: list[float] | None = None
+    integers: list[int] | None = None
+    choice: list[Any] | None = None
+
+    def kind(self) -> str:
+        given = [k for k in ("uniform", "normal", "loguniform", "integers", "choice") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError("give exactly one of uniform, normal, loguniform, integers, choice")
+        k = given[0]
+        v = getattr(self, k)
+        if k == "choice":
+            if not v:
+                raise ValueError("choice needs at least one value")
+        elif len(v) != 2:
+            raise ValueError(f"{k} needs two numbers")
+        elif k == "normal" and not v[1] >= 0:
+            raise ValueError("normal needs [mean, std] with std >= 0")
+        elif k in ("uniform", "integers") and not v[0] < v[1]:
+            raise ValueError(f"{k} needs [lo, hi] with lo < hi")
+        elif k == "loguniform" and not 0 < v[0] < v[1]:
+            raise ValueError("loguniform needs [lo, hi] with 0 < lo < hi")
+        return k
+
+    def sample(self, rng: Any) -> Any:
+        k = self.kind()
+        v = getattr(self, k)
+        if k == "uniform":
+            return float(rng.uniform(v[0], v[1]))
+        if k == "normal":
+            return float(rng.normal(v[0], v[1]))
+        if k == "loguniform":
+            return float(math.exp(rng.uniform(math.log(v[0]), math.log(v[1]))))
+        if k == "integers":
+            return int(rng.integers(v[0], v[1]))
+        return v[int(rng.integers(0, len(v)))]
+
+
+class MonteCarloSpec(_Strict):
+    """Monte Carlo expansion of a study: every variant is run ``runs`` times; run i draws each field
+    of ``vary`` (dotted paths, as in ``set``) from its own child of ``SeedSequence(seed)``, the same
+    draw for every variant (common random numbers, so variants compare pairwise), and with
+    ``reseed`` also takes its scenario ``seed`` (measurement noise) from that child. A run's draws do
+    not depend on ``runs``: a longer study repeats the shorter one's first runs."""
+
+    runs: Annotated[int, Field(ge=1, le=100000)]
+    seed: NonNegInt = 0
+    reseed: bool = True
+    vary: dict[str, Distribution] = {}
+
+
 class Study(_Strict):
     name: str
     description: str = ""
     paper: str | None = None
     base: str | dict[str, Any]
     variants: list[Variant]
+    monte_carlo: MonteCarloSpec | None = None
+    #: run by ``marinesmc reproduce`` without arguments (false: only when named)
+    default: bool = True
+
+
+def monte_carlo_draws(mc: MonteCarloSpec) -> list[dict[str, Any]]:
+    """The overrides of each Monte Carlo run: the sampled fields (and ``seed`` with ``reseed``)."""
+    import numpy as np
+
+    for path, dist in mc.vary.items():
+        try:
+            dist.kind()
+        except ValueError as exc:
+            raise ScenarioError(f"monte_carlo.vary.{path}", str(exc)) from None
+    out = []
+    for child in np.random.SeedSequence(mc.seed).spawn(mc.runs):
+        rng = np.random.default_rng(child)
+        draw: dict[str, Any] = {path: dist.sample(rng) for path, dist in mc.vary.items()}
+        if mc.reseed:
+            draw["seed"] = int(child.generate_state(1)[0])
+        out.append(draw)
+    return out
 
 
 # ------------------------------------------------------------------------------ loading
@@ -872,23 +951,32 @@ def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None
         base = _read_file(bpath) if bpath.exists() else load_scenario(st.base).to_dict()
     else:
         base = st.base
+    mc = st.monte_carlo
+    draws = monte_carlo_draws(mc) if mc is not None else [None]
+    width = len(str(len(draws) - 1))
     out = []
     names = set()
     for v in st.variants:
         if v.name in names:
             raise ScenarioError("variants.name", f"duplicate variant name {v.name!r}")
         names.add(v.name)
-        if variant is not None and v.name != variant:
-            continue
-        d = resolve(base, {**v.set, **(overrides or {})})
-        d["name"] = f"{st.name}.{v.name}"
-        d["study"] = st.name
-        d["variant"] = v.name
-        if v.description:
-            d["description"] = v.description
-        if st.paper and not d.get("paper"):
-            d["paper"] = st.paper
-        out.append(scenario_from_dict(d, base_dir))
+        for i, draw in enumerate(draws):
+            vname = v.name if draw is None else f"{v.name}-mc{i:0{width}d}"
+            if variant is not None and vname != variant:
+                continue
+            d = resolve(base, {**v.set, **(draw or {}), **(overrides or {})})
+            d["name"] = f"{st.name}.{vname}"
+            d["study"] = st.name
+            d["variant"] = vname
+            if v.description:
+                d["description"] = v.description
+            if st.paper and not d.get("paper"):
+                d["paper"] = st.paper
+            if draw is not None:
+                d["options"] = {**(d.get("options") or {}), "monte_carlo": {
+                    "variant": v.name, "run": i, "runs": len(draws), "seed": mc.seed, "reseed": mc.reseed,
+                    "draw": draw, "vary": {k: dist.model_dump(exclude_none=True) for k, dist in mc.vary.items()}}}
+            out.append(scenario_from_dict(d, base_dir))
     return out
 
 
