@@ -19,7 +19,23 @@ _FLAGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--allow-file-acces
 @pytest.fixture(scope="module")
 def report_dir(tmp_path_factory):
     out = tmp_path_factory.mktemp("report")
-    assert main(["reproduce", "zhou2024-case1", "tugal2022-circle", "tan2025-s1", "--jobs", "1", "--out",
+    mc = out.parent / "mc-report-test.toml"  # a small Monte Carlo study file, for its report section
+    mc.write_text('''name = "mc-report-test"
+[base]
+vehicle = { model = "cybership2" }
+timing = { duration = 2.0, plant_rate_hz = 100, control_rate_hz = 100 }
+reference = { kind = "constant", value = { x = 1.0 } }
+controller = { kind = "pid", kp = { x = 40 }, kd = { x = 60 } }
+[[variants]]
+name = "soft"
+[[variants]]
+name = "stiff"
+set = { "controller.kp.x" = 80.0 }
+[monte_carlo]
+runs = 3
+vary = { "vehicle.mismatch.scale" = { uniform = [0.8, 1.2] } }
+''')
+    assert main(["reproduce", "zhou2024-case1", "tugal2022-circle", "tan2025-s1", str(mc), "--jobs", "1", "--out",
                  str(out)]) == 0
     return out
 
@@ -73,6 +89,7 @@ def test_headless_browser_renders_everything(report_dir):
     for paper in PAPERS:
         assert f'id="{paper}"' in dom.stdout
     assert 'id="claims"' in dom.stdout
+    assert 'id="montecarlo"' in dom.stdout and "soft &lt; stiff" in dom.stdout
     assert "Uncaught" not in dom.stderr
     shot = report_dir / "screenshot.png"
     subprocess.run([CHROMIUM, *_FLAGS, "--window-size=1280,6000", f"--screenshot={shot}", url],

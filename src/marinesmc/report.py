@@ -446,7 +446,8 @@ def render(out: Path) -> Path:
     parts.append("<nav>" + "".join(f'<a href="#{p}">{_e(PAPERS[p][0])}</a>' for p in PAPERS) + mc_link
                  + '<a href="#runs">Runs</a></nav>')
     parts.append(f'<h2 id="summary">Summary: every claim</h2><p>{n_hold} hold, {n_fail} do not hold, {n_nr} not run. '
-                 "Each claim is decided from our metrics with the spec's defaults; the numbers are in the last column. "
+                 "Each claim is decided from our metrics with the spec's defaults (a row that starts with … repeats "
+                 "the claim above it under the alternative reading it names); the numbers are in the last column. "
                  "The papers' own tables and figures were made with details the papers do not give (see each "
                  "section's assumptions).</p>")
     parts.append('<table id="claims"><tr><th>paper</th><th>claim</th><th>ours</th><th>numbers that decide it</th></tr>')
