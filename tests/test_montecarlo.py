@@ -175,3 +175,20 @@ def test_tugal_circle_smc_tde_beats_pid_over_draws():
             recs = marinesmc.compute_metrics(marinesmc.simulate(scs[f"{c}-mc{i:02d}"]))
             e[c] = next(r["value"] for r in recs if r["metric"] == "error_norm")
         assert e["smc-tde"] < e["pid"], (i, e)
+
+
+def test_run_many_in_processes_is_bit_identical_to_serial_and_keeps_failures(tmp_path):
+    """A study run in a process pool gives the same records, bit for bit, as in this process; a
+    numerical failure becomes a failed_at record without stopping the other runs."""
+    scs = marinesmc.load_study(_study(tmp_path, 3))
+    bad = marinesmc.load_scenario(scs[0].to_dict(), {"name": "diverges", "timing.max_abs_state": 1e-3})
+    serial = marinesmc.run_many([*scs, bad], jobs=1, keep_results=True)
+    pooled = marinesmc.run_many([*scs, bad], jobs=2)
+    assert serial.records == pooled.records and pooled.results is None
+    assert list(serial.failures) == list(pooled.failures) == ["diverges"]
+    assert [r for r in serial.records if r["scenario"] == "diverges"][0]["metric"] == "failed_at"
+    direct = marinesmc.simulate(scs[4])
+    np.testing.assert_array_equal(serial.results[4][0].eta, direct.eta)
+    assert [r for r in serial.records if r["scenario"] == scs[4].name] == marinesmc.compute_metrics(direct)
+    stats = {(g["group"], g["metric"], g["channel"]): g for g in summarize(pooled.records)}
+    assert stats[("mc-test.stiff", "rmse", "x")]["n"] == 3

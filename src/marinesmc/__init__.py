@@ -11,6 +11,7 @@ for ROVs, AUVs, surface vessels and hydrofoil craft. SI units, radians, Fossen/S
 __version__ = "0.1.0"
 
 from ._cache import CACHE_DIR  # noqa: E402,F401  (must run before any kernel is decorated)
+from .batch import Batch, run_many  # noqa: E402
 from .errors import NumericalError, ScenarioError  # noqa: E402
 from .metrics import compute_metrics, summarize  # noqa: E402
 from .result import Result, read_result  # noqa: E402
@@ -18,6 +19,6 @@ from .scenario import Scenario, load_scenario, load_study  # noqa: E402
 from .simulate import build, simulate  # noqa: E402
 
 __all__ = [
-    "NumericalError", "Result", "Scenario", "ScenarioError", "__version__", "build", "compute_metrics",
-    "load_scenario", "load_study", "read_result", "simulate", "summarize",
+    "Batch", "NumericalError", "Result", "Scenario", "ScenarioError", "__version__", "build", "compute_metrics",
+    "load_scenario", "load_study", "read_result", "run_many", "simulate", "summarize",
 ]

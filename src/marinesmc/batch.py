@@ -1,0 +1,76 @@
+"""Many runs at once: a list of scenarios (a study, a Monte Carlo study, a sweep built in Python)
+simulated in a process pool, returning metric records in input order.
+
+Each scenario is plain, picklable data and :func:`~marinesmc.simulate.simulate` is a pure function
+of it (seeded randomness only), so a run gives bit-identical results in a worker and in the
+calling process. A numerical failure of one run does not stop the others: it becomes a
+``failed_at`` record (metric ``failed_at``, channel ``t``, value = the time of failure in s) and an
+entry of ``failures``.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from .errors import NumericalError
+from .result import Result
+from .scenario import Scenario, load_scenario
+
+
+@dataclass
+class Batch:
+    """Outcome of :func:`run_many`: metric ``records`` of every run (input order), ``results`` (one
+    list of Results per scenario, a fleet giving one per vessel; only with ``keep_results``) and
+    ``failures`` (scenario name -> message of its numerical failure)."""
+
+    records: list[dict[str, Any]]
+    results: list[list[Result]] | None = None
+    failures: dict[str, str] = field(default_factory=dict)
+
+
+def _one(data: dict[str, Any], keep: bool) -> tuple[list[dict[str, Any]], list[Result] | None, str | None]:
+    from .metrics import compute_metrics, fleet_metrics
+    from .simulate import simulate, simulate_fleet
+
+    sc = load_scenario(data)
+    try:
+        results = simulate_fleet(sc) if sc.fleet is not None else [simulate(sc)]
+    except NumericalError as exc:
+        ctrl = sc.options.get("controller_label") or sc.controller.kind
+        rec = {"scenario": sc.name, "controller": ctrl, "metric": "failed_at", "channel": "t", "value": exc.t,
+               "unit": "s", "paper_value": None}
+        return [rec], None, str(exc)
+    records = [r for res in results for r in compute_metrics(res)]
+    if sc.fleet is not None:
+        records.extend(fleet_metrics(results))
+    return records, (results if keep else None), None
+
+
+def run_many(scenarios: Iterable[Scenario | str | Path | dict[str, Any]], jobs: int = 0,
+             keep_results: bool = False) -> Batch:
+    """Simulate every scenario (built-in id, file, plain data or Scenario) in ``jobs`` processes
+    (0: one per CPU, at most 8; 1: in this process) and compute their metrics.
+
+    All scenarios are validated before any runs, so bad input fails fast with a
+    :class:`~marinesmc.errors.ScenarioError`. Pass the records to :func:`~marinesmc.metrics.summarize`
+    for Monte Carlo statistics."""
+    scs = [s if isinstance(s, Scenario) else load_scenario(s) for s in scenarios]
+    datas = [sc.to_dict() for sc in scs]
+    jobs = jobs or min(os.cpu_count() or 1, 8)
+    if jobs <= 1 or len(datas) <= 1:
+        outs = [_one(d, keep_results) for d in datas]
+    else:
+        from concurrent.futures import ProcessPoolExecutor
+
+        from ._warm import warm_up
+
+        warm_up(jobs)  # compile (or load) the kernels once, not in every worker at the same time
+        with ProcessPoolExecutor(max_workers=min(jobs, len(datas))) as pool:
+            outs = list(pool.map(_one, datas, [keep_results] * len(datas)))
+    failures = {sc.name: msg for sc, (_, _, msg) in zip(scs, outs, strict=True) if msg is not None}
+    return Batch(records=[r for recs, _, _ in outs for r in recs],
+                 results=[res or [] for _, res, _ in outs] if keep_results else None, failures=failures)
