@@ -156,6 +156,15 @@ def test_reproduce_a_monte_carlo_study_file(tmp_path, capsys):
     assert sc["options"]["monte_carlo"]["run"] == 1 and sc["options"]["monte_carlo"]["variant"] == "stiff"
 
 
+def test_reproduce_without_series_writes_no_parquet(tmp_path, capsys):
+    rc = main(["reproduce", str(_study(tmp_path, 2)), "--no-series", "--jobs", "1", "--out", str(tmp_path / "o")])
+    assert rc == 0, capsys.readouterr().err
+    assert not list((tmp_path / "o").glob("*.parquet"))
+    doc = json.loads((tmp_path / "o" / "metrics.json").read_text())
+    assert len(doc["runs"]) == 4 and all(r["file"] is None for r in doc["runs"])
+    assert (tmp_path / "o" / "summary.json").exists() and (tmp_path / "o" / "index.html").exists()
+
+
 def test_monte_carlo_studies_run_only_when_named(capsys):
     default = builtin_studies(default_only=True)
     assert {"liu2019-waves-mc", "tugal2022-circle-mc"} <= set(builtin_studies()) - set(default)

@@ -46,10 +46,12 @@ def _out_dir(out: Path) -> Path:
     return out
 
 
-def _run_one(scenario: dict, out: str, record_failure: bool = False) -> tuple[list[dict], list[dict]]:
-    """Simulate one scenario (every vessel of a fleet), write its Parquet file(s) and resolved
-    scenario, return (records, run infos). With ``record_failure`` a numerical failure becomes a
-    ``failed_at`` record (the time, s) and a run info with the message instead of an exception.
+def _run_one(scenario: dict, out: str, record_failure: bool = False, series: bool = True
+             ) -> tuple[list[dict], list[dict]]:
+    """Simulate one scenario (every vessel of a fleet), write its Parquet file(s) (unless not
+    ``series``) and resolved scenario, return (records, run infos). With ``record_failure`` a
+    numerical failure becomes a ``failed_at`` record (the time, s) and a run info with the message
+    instead of an exception.
 
     Top level so that a process pool can run it; the scenario travels as plain data."""
     from .metrics import compute_metrics, fleet_metrics
@@ -82,8 +84,9 @@ def _run_one(scenario: dict, out: str, record_failure: bool = False) -> tuple[li
         rsc = res.provenance["scenario"]
         res.provenance["wall_time_s"] = wall / len(results)
         records.extend(compute_metrics(res))  # from the full log, before any storage decimation
-        path = res.decimated(sc.output.every).to_parquet(outp / f"{_safe_name(rsc['name'])}.parquet")
-        infos.append({"scenario": rsc["name"], "study": sc.study, "file": path.name,
+        path = res.decimated(sc.output.every).to_parquet(outp / f"{_safe_name(rsc['name'])}.parquet") \
+            if series else None
+        infos.append({"scenario": rsc["name"], "study": sc.study, "file": path.name if path else None,
                       "wall_time_s": wall / len(results), "description": sc.description, "paper": sc.paper,
                       "stored_every": sc.output.every, "fleet": sc.name if sc.fleet is not None else None})
     if sc.fleet is not None:
@@ -93,7 +96,7 @@ def _run_one(scenario: dict, out: str, record_failure: bool = False) -> tuple[li
 
 
 def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record_failures: bool = False,
-                   figures: bool = False) -> tuple[list[dict], list[dict], list[Path]]:
+                   figures: bool = False, series: bool = True) -> tuple[list[dict], list[dict], list[Path]]:
     """Simulate scenarios (in ``jobs`` processes) with a progress bar; records in scenario order.
 
     With ``figures`` each paper's figures are drawn (in the same pool) as soon as the last of its
@@ -121,7 +124,7 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
         if jobs <= 1 or len(datas) <= 1:
             for i, d in enumerate(datas):
                 prog.update(task, description=f"{title}: {d['name']}")
-                results[i] = _run_one(d, str(out), record_failures)
+                results[i] = _run_one(d, str(out), record_failures, series)
                 prog.advance(task)
             for p, names in papers.items():
                 figs.extend(Path(f) for f in _figures_of(p, names, str(out)))
@@ -138,7 +141,7 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
                 fig_futs = []
                 while nxt < len(datas) or futs:
                     while nxt < len(datas) and len(futs) < jobs + 1:
-                        futs[pool.submit(_run_one, datas[nxt], str(out), record_failures)] = nxt
+                        futs[pool.submit(_run_one, datas[nxt], str(out), record_failures, series)] = nxt
                         nxt += 1
                     done, _ = wait(list(futs), return_when=FIRST_COMPLETED)
                     for f in done:
@@ -250,6 +253,9 @@ def reproduce_cmd(
              "except the studies marked default = false, such as the Monte Carlo studies)")] = None,
     out: Annotated[Path, typer.Option("--out", help="output directory")] = Path("marinesmc-report"),
     jobs: Annotated[int, typer.Option("--jobs", min=0, help="worker processes (0: one per CPU)")] = 0,
+    series: Annotated[bool, typer.Option("--series/--no-series", help="write each run's Parquet time series "
+                                         "(--no-series: metrics, summary and report only, no figures; for "
+                                         "large Monte Carlo studies)")] = True,
 ) -> None:
     """Run built-in studies and scenarios (all by default) or study/scenario files; write metrics.json,
     Parquet files, the papers' figures, summary.json for Monte Carlo studies, and index.html."""
@@ -277,7 +283,8 @@ def reproduce_cmd(
                                       "nor a study or scenario file")
     out = _out_dir(out)
     jobs = jobs or min(os.cpu_count() or 1, 8)
-    records, runs, figs = _run_scenarios(scenarios, out, "reproduce", jobs, record_failures=True, figures=True)
+    records, runs, figs = _run_scenarios(scenarios, out, "reproduce", jobs, record_failures=True, figures=series,
+                                         series=series)
     wall = time.perf_counter() - t0
     _write_outputs(out, records, runs, wall)
     from .report import render

@@ -501,7 +501,8 @@ def render(out: Path) -> Path:
                 parts.append(f'<figure><img src="figures/{_e(f.name)}" alt="{_e(f.stem)}" loading="eager">'
                              f"<figcaption>{_e(f.stem)}</figcaption></figure>")
         else:
-            parts.append("<p class=notrun>no figures (the paper's scenarios were not run)</p>")
+            parts.append("<p class=notrun>no figures (the paper's scenarios were not run, or ran without "
+                         "time series: --no-series)</p>")
         amb = _ambiguities(out, runs, paper)
         parts.append(f"<h3>Assumptions and options</h3><p class=small>A-n: the ambiguity of that number in "
                      f"<code>shared/spec/{_e(spec)}</code> (section 'Ambiguities and our choice'); where runs differ, "
