@@ -149,3 +149,27 @@ def test_rate_limit_is_exact_and_per_channel():
     # an unlimited channel steps at once
     assert r.tau_applied[np.argmax(t >= 0.2), 2] == -4.0
     assert np.max(np.abs(np.diff(r.tau_applied[:, 0]))) <= 20.0 * 0.02 + 1e-9
+
+
+def test_differenced_velocity_is_j_inverse_times_the_pose_difference():
+    """sensors.velocity = differenced: nu_meas = J(eta_m)^-1 (eta_m,k - eta_m,k-1) / Tc from the
+    delayed pose (angles wrapped), the first step takes the measured nu; bad combinations rejected."""
+    from marinesmc.kinematics import J6
+
+    base = {"sensors": {"velocity": "differenced", "delay": {"eta": 3}}, "timing.duration": 5.0, "output.every": 1}
+    r = marinesmc.simulate("bluerov2-pid-circle", base)
+    rate = r.provenance["scenario"]["timing"]["control_rate_hz"]
+    assert len(r.t) == int(round(5.0 * rate)) + 1
+    em, nm = r.eta_meas, r.nu_meas
+    np.testing.assert_allclose(em[3:], r.eta[:-3], atol=1e-12)  # the pose is delayed by 3 samples
+    for k in (5, 40, 120):
+        de = em[k] - em[k - 1]
+        de[3:] = (de[3:] + np.pi) % (2 * np.pi) - np.pi
+        np.testing.assert_allclose(nm[k], np.linalg.solve(J6(em[k]), de * rate), rtol=1e-9, atol=1e-12)
+    # it tracks the true (delayed) velocity to the order of one control step
+    err = np.abs(nm[10:-1] - r.nu[6:-5])
+    assert err[:, :3].max() < 0.02
+    with pytest.raises(marinesmc.ScenarioError, match="sensors.velocity"):
+        marinesmc.simulate("bluerov2-pid-circle", {**base, "sensors.noise.nu": {"u": 0.01}})
+    with pytest.raises(marinesmc.ScenarioError, match="sensors.velocity"):
+        marinesmc.load_scenario("bluerov2-pid-circle", {"sensors.velocity": "estimated"})

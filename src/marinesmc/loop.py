@@ -3,7 +3,8 @@
 A digital controller meets a continuous plant: at every control instant t_k = k*Tc the loop
 
 1. logs the true state (every ``log_every``-th instant),
-2. measures eta, nu (plus seeded noise), passes them through per-signal delay lines,
+2. measures eta, nu (plus seeded noise), passes them through per-signal delay lines (or, with
+   ``vel_st`` non-empty, replaces nu by J^-1 times the difference of the delayed poses),
 3. evaluates the reference (shifted by the potential field, if any), asks the observer for its
    estimate, runs the controller,
 4. saturates the input per channel, passes it through the actuation delay line, the optional
@@ -33,7 +34,7 @@ from .controllers.kernels import CTRL_FONTSMC, controller_step, controller_step_
 from .disturbance import COS, FRAME_EARTH, dist_eval
 from .reference import ref_eval
 from .thrusters import LAG_LEN, TP_HEAD, thruster_lag_output, thrusters_apply
-from .vehicles.kernels import attitude_ok, env_wrench, kin_J, n_terms_J, plant_deriv
+from .vehicles.kernels import attitude_ok, env_wrench, kin_J, kin_Jinv_mul_J, n_terms_J, plant_deriv
 
 OK = 0
 FAIL_NONFINITE = 1
@@ -140,7 +141,7 @@ def run_loop(
     buf_eta: np.ndarray, buf_nu: np.ndarray, noise_eta: np.ndarray, noise_nu: np.ndarray,
     u_lo: np.ndarray, u_hi: np.ndarray, buf_u: np.ndarray, lag_a: float, u_lag: np.ndarray,
     du_max: np.ndarray, u_rl: np.ndarray, tp: np.ndarray, ep: np.ndarray,
-    ap: np.ndarray, apf_obs: np.ndarray, apf_st: np.ndarray, thr_x: np.ndarray,
+    ap: np.ndarray, apf_obs: np.ndarray, apf_st: np.ndarray, thr_x: np.ndarray, vel_st: np.ndarray,
     ck: int, cp: np.ndarray, cs: np.ndarray,
     ok: int, op: np.ndarray, os: np.ndarray,
     log_every: int, log: np.ndarray, n_int: int, log_meas: bool, log_dhat: bool,
@@ -241,6 +242,18 @@ def run_loop(
             apf_apply(t, Tc, ap, apf_obs, apf_st, heading, ix, iy, ipsi, r, rd, rdd)
         # kinematics and model terms of the measured state, shared by observer and controller
         kin_J(kind, eta_m, Jm)
+        if vel_st.shape[0] > 0:  # velocity from differencing the (delayed, noisy) pose: nu = J^-1 d(eta)/dt
+            if k == 0:  # no earlier pose: start from the measured velocity
+                for i in range(n):
+                    vel_st[i] = eta_m[i]
+            else:
+                for i in range(n):
+                    de = eta_m[i] - vel_st[i]
+                    if ang[i] != 0:
+                        de = (de + math.pi) % (2.0 * math.pi) - math.pi
+                    tmp[i] = de / Tc
+                    vel_st[i] = eta_m[i]
+                kin_Jinv_mul_J(kind, Jm, tmp, nu_m)
         n_terms_J(kind, p_nom, eta_m, nu_m, Jm, nm)
         observer_output(ok, op, os, kind, p_nom, eta_m, nu_m, dhat, w1)
         if ck >= CTRL_FONTSMC:

@@ -426,8 +426,14 @@ class SensorNoise(_Strict):
 
 
 class SensorSpec(_Strict):
+    """Measurements fed to the observer and controller. ``velocity``: ``measured`` (nu from its own
+    sensor, e.g. a DVL, with its own delay and noise) or ``differenced`` (no velocity sensor: nu =
+    J(eta_m)^-1 (eta_m,k - eta_m,k-1) / Tc from the delayed, noisy pose, angles wrapped; the first
+    control step uses the measured nu)."""
+
     delay: SensorDelay = SensorDelay()
     noise: SensorNoise = SensorNoise()
+    velocity: Literal["measured", "differenced"] = "measured"
 
 
 class ThrusterSpec(_Strict):

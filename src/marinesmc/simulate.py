@@ -492,6 +492,9 @@ def build(sc: Scenario) -> Built:
     s_nu = per_dof(ns.nu, info.vel, "sensors.noise.nu")
     if np.any(s_eta < 0) or np.any(s_nu < 0):
         raise ScenarioError("sensors.noise", "standard deviations must be >= 0")
+    if sc.sensors.velocity == "differenced" and (sc.sensors.delay.nu or np.any(s_nu > 0)):
+        raise ScenarioError("sensors.velocity", "a differenced velocity comes from the delayed, noisy pose: "
+                                                "leave sensors.delay.nu and sensors.noise.nu unset")
     streams = np.random.SeedSequence(sc.seed).spawn(2)
     noise_eta = np.zeros((0, n))
     noise_nu = np.zeros((0, n))
@@ -599,7 +602,8 @@ class _Runner:
         self.n_int = len(b.internal_names)
         self.log_every = sc.timing.log_every
         n_rows = b.n_steps // self.log_every + 1
-        self.log_meas = bool(b.delay_eta or b.delay_nu or b.noise_eta.shape[0] or b.noise_nu.shape[0])
+        self.log_meas = bool(b.delay_eta or b.delay_nu or b.noise_eta.shape[0] or b.noise_nu.shape[0]
+                             or sc.sensors.velocity == "differenced")
         self.log_dhat = b.obs_kind != CK.OBS_NONE
         self.layout = log_layout(n, n_u, self.n_int, self.log_meas, self.log_dhat, len(b.thruster_names))
         width = max(stop for _, stop in self.layout.values())
@@ -628,6 +632,8 @@ class _Runner:
         self.apf_state = np.zeros(AS_LEN)
         n_thr = len(b.thruster_names)
         self.thr_x = np.zeros(3 * n_thr)  # thruster lag states (used only with a lag)
+        # previous measured pose, for a velocity differenced from it (empty: velocity measured)
+        self.vel_st = np.zeros(n if sc.sensors.velocity == "differenced" else 0)
         self.wall = 0.0
         self.total = b.n_steps + 1
 
@@ -641,7 +647,7 @@ class _Runner:
             *self.ref_args, *self.dist_args,
             self.ang, self.buf_eta, self.buf_nu, b.noise_eta, b.noise_nu,
             b.u_lo, b.u_hi, self.buf_u, b.lag_a, self.u_lag, self.du_max, self.u_rl, b.thruster_params,
-            b.env_params, b.apf_params, self.obstacles, self.apf_state, self.thr_x,
+            b.env_params, b.apf_params, self.obstacles, self.apf_state, self.thr_x, self.vel_st,
             b.ctrl_kind, b.ctrl_params, self.cs,
             b.obs_kind, b.obs_params, self.os,
             self.log_every, self.log, self.n_int, self.log_meas, self.log_dhat, b.scenario.timing.max_abs_state,

@@ -81,8 +81,11 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
         # it moves the water horizontally and vertically (the standing antinode moves it vertically only)
         env = {"kind": "airy_progressive", "height": H, "period": p.wave_period, "ramp": p.wave_ramp}
     k = p.delay_samples
-    delay = {"none": (0, 0, 0), "position_only": (k, 0, 0), "full_state": (k, k, 0),
+    # full_state: the whole feedback delayed, velocity from differencing the delayed pose (spec 3.3, A-10),
+    # so SMC-TDE's eta_dd(t - L) is the second difference of the delayed eta
+    delay = {"none": (0, 0, 0), "position_only": (k, 0, 0), "full_state": (k, 0, 0),
              "split_sense_act": (k // 2, k // 2, k - k // 2)}[p.delay_mode]
+    velocity = "differenced" if p.delay_mode == "full_state" else "measured"
     noisy = p.noise or p.noise_velocity > 0
     f_acc = (5.0 if noisy else 0.0) if p.accel_filter_hz is None else p.accel_filter_hz
     ctrl = ({"kind": "smc_tde", **SMC, "mu": 0.01, "beta": 1e-5, "k_s": p.k_s, "delta": 0.001,
@@ -91,6 +94,11 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
     noise: dict[str, Any] = {}
     if p.noise:
         noise["eta"] = {"x": 0.01, "y": 0.01, "z": 0.01, "psi": math.radians(0.5)}
+    if p.noise_velocity > 0 and velocity == "differenced":
+        from ..errors import ScenarioError
+
+        raise ScenarioError("preset.noise_velocity", "delay_mode full_state differences the pose for velocity: "
+                                                     "there is no velocity sensor to add noise to")
     if p.noise_velocity > 0:  # the DVL's linear velocities; the gyro rates are taken as clean
         noise["nu"] = {"u": p.noise_velocity, "v": p.noise_velocity, "w": p.noise_velocity}
     return {
@@ -102,7 +110,7 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
         "reference": ref,
         "environment": env,
         "controller": ctrl,
-        "sensors": {"delay": {"eta": delay[0], "nu": delay[1]}, "noise": noise},
+        "sensors": {"delay": {"eta": delay[0], "nu": delay[1]}, "noise": noise, "velocity": velocity},
         "actuators": {"delay": delay[2], "thrusters": {"f_max": p.f_max, "model": p.thruster_model,
                                                        "plant_deadband_us": p.plant_deadband_us,
                                                        "lag": p.thruster_lag}},
@@ -124,7 +132,7 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
                                 "sigma_psi_deg": 0.5 if p.noise else 0.0, "sigma_velocity": p.noise_velocity,
                                 "accel_filter_hz": f_acc if p.controller == "smc-tde" else None},
                         "A-10": {"delay_mode": p.delay_mode, "delay_samples": k,
-                                 "eta_nu_actuation_samples": list(delay)},
+                                 "eta_nu_actuation_samples": list(delay), "velocity": velocity},
                         "plant_step": "1/990 s (1 ms does not divide 1/30 s)"}},
     }
 
