@@ -173,3 +173,23 @@ def test_differenced_velocity_is_j_inverse_times_the_pose_difference():
         marinesmc.simulate("bluerov2-pid-circle", {**base, "sensors.noise.nu": {"u": 0.01}})
     with pytest.raises(marinesmc.ScenarioError, match="sensors.velocity"):
         marinesmc.load_scenario("bluerov2-pid-circle", {"sensors.velocity": "estimated"})
+
+
+def test_sensor_dropout_holds_the_previous_sample():
+    """sensors.dropout: a lost sample repeats the previous measurement (then goes through the delay
+    line); the loss rate is the probability, seeded; probability 0 is the same run bit for bit."""
+    base = {"timing.duration": 30.0, "output.every": 1, "sensors.delay.eta": 2,
+            "sensors.noise.eta": {"x": 0.01, "y": 0.01}}
+    plain = marinesmc.simulate("bluerov2-pid-circle", base)
+    zero = marinesmc.simulate("bluerov2-pid-circle", {**base, "sensors.dropout": {"eta": 0.0, "nu": 0.0}})
+    np.testing.assert_array_equal(plain.eta, zero.eta)
+    r = marinesmc.simulate("bluerov2-pid-circle", {**base, "sensors.dropout": {"eta": 0.3}})
+    em = r.eta_meas[:-1]
+    held = np.all(em[1:] == em[:-1], axis=1)  # noisy samples repeat only when a sample was lost
+    assert held.mean() == pytest.approx(0.3, abs=0.04)
+    assert not np.any(np.all(r.nu_meas[1:-1] == r.nu_meas[:-2], axis=1))  # nu keeps arriving
+    again = marinesmc.simulate("bluerov2-pid-circle", {**base, "sensors.dropout": {"eta": 0.3}})
+    np.testing.assert_array_equal(r.eta, again.eta)  # seeded
+    assert np.all(np.isfinite(r.eta)) and np.max(np.abs(r.error()[r.t > 10, :2])) < 0.2
+    with pytest.raises(marinesmc.ScenarioError, match="sensors.dropout.eta"):
+        marinesmc.load_scenario("bluerov2-pid-circle", {"sensors.dropout.eta": 1.0})

@@ -3,7 +3,8 @@
 A digital controller meets a continuous plant: at every control instant t_k = k*Tc the loop
 
 1. logs the true state (every ``log_every``-th instant),
-2. measures eta, nu (plus seeded noise), passes them through per-signal delay lines (or, with
+2. measures eta, nu (plus seeded noise; a lost sample repeats the previous one), passes them
+   through per-signal delay lines (or, with
    ``vel_st`` non-empty, replaces nu by J^-1 times the difference of the delayed poses),
 3. evaluates the reference (shifted by the potential field, if any), asks the observer for its
    estimate, runs the controller,
@@ -138,7 +139,7 @@ def run_loop(
     heading: int, ix: int, iy: int, ipsi: int,
     d_frame: int, d_terms: np.ndarray, d_tab_t: np.ndarray, d_tab_y: np.ndarray,
     ang: np.ndarray,
-    buf_eta: np.ndarray, buf_nu: np.ndarray, noise_eta: np.ndarray, noise_nu: np.ndarray,
+    buf_eta: np.ndarray, buf_nu: np.ndarray, noise_eta: np.ndarray, noise_nu: np.ndarray, drop: np.ndarray,
     u_lo: np.ndarray, u_hi: np.ndarray, buf_u: np.ndarray, lag_a: float, u_lag: np.ndarray,
     du_max: np.ndarray, u_rl: np.ndarray, tp: np.ndarray, ep: np.ndarray,
     ap: np.ndarray, apf_obs: np.ndarray, apf_st: np.ndarray, thr_x: np.ndarray, vel_st: np.ndarray,
@@ -210,6 +211,7 @@ def run_loop(
     D_u = buf_u.shape[0]
     has_noise_eta = noise_eta.shape[0] > 0
     has_noise_nu = noise_nu.shape[0] > 0
+    has_drop = drop.shape[0] > 0
 
     for k in range(k_start, k_stop):
         t = k * Tc
@@ -230,9 +232,12 @@ def run_loop(
                     buf_nu[j, i] = nu_m[i]
         we, rd_e = k % D_eta, (k + 1) % D_eta
         wn, rd_n = k % D_nu, (k + 1) % D_nu
-        for i in range(n):
-            buf_eta[we, i] = eta_m[i]
-            buf_nu[wn, i] = nu_m[i]
+        lost_eta = has_drop and drop[k, 0] != 0
+        lost_nu = has_drop and drop[k, 1] != 0
+        pe, pn = (k - 1) % D_eta, (k - 1) % D_nu  # slots of the previous samples (k > 0 when lost)
+        for i in range(n):  # a lost sample repeats the previous one (sample and hold)
+            buf_eta[we, i] = buf_eta[pe, i] if lost_eta else eta_m[i]
+            buf_nu[wn, i] = buf_nu[pn, i] if lost_nu else nu_m[i]
         for i in range(n):
             eta_m[i] = buf_eta[rd_e, i]
             nu_m[i] = buf_nu[rd_n, i]

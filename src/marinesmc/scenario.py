@@ -425,6 +425,15 @@ class SensorNoise(_Strict):
     nu: PerDof = {}
 
 
+class SensorDropout(_Strict):
+    """Probability (per control sample, independent, seeded) that a measurement does not arrive and
+    the controller keeps the previous one (sample and hold), for the pose ``eta`` and the velocity
+    ``nu``; a dropped sample still passes through the delay line."""
+
+    eta: Annotated[float, Field(ge=0, lt=1)] = 0.0
+    nu: Annotated[float, Field(ge=0, lt=1)] = 0.0
+
+
 class SensorSpec(_Strict):
     """Measurements fed to the observer and controller. ``velocity``: ``measured`` (nu from its own
     sensor, e.g. a DVL, with its own delay and noise) or ``differenced`` (no velocity sensor: nu =
@@ -434,6 +443,7 @@ class SensorSpec(_Strict):
     delay: SensorDelay = SensorDelay()
     noise: SensorNoise = SensorNoise()
     velocity: Literal["measured", "differenced"] = "measured"
+    dropout: SensorDropout = SensorDropout()
 
 
 class ThrusterSpec(_Strict):

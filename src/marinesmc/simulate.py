@@ -80,6 +80,8 @@ class Built:
     thruster_params: np.ndarray
     thruster_names: list[str]
     env_params: np.ndarray
+    #: (n_steps + 1, 2) uint8, 1 where the eta / nu sample is lost (empty: no dropout)
+    dropout: np.ndarray
     noise_eta: np.ndarray
     noise_nu: np.ndarray
     apf_params: np.ndarray
@@ -495,13 +497,18 @@ def build(sc: Scenario) -> Built:
     if sc.sensors.velocity == "differenced" and (sc.sensors.delay.nu or np.any(s_nu > 0)):
         raise ScenarioError("sensors.velocity", "a differenced velocity comes from the delayed, noisy pose: "
                                                 "leave sensors.delay.nu and sensors.noise.nu unset")
-    streams = np.random.SeedSequence(sc.seed).spawn(2)
+    streams = np.random.SeedSequence(sc.seed).spawn(3)  # noise eta, noise nu, dropouts (children by index)
     noise_eta = np.zeros((0, n))
     noise_nu = np.zeros((0, n))
     if np.any(s_eta > 0):
         noise_eta = np.random.default_rng(streams[0]).standard_normal((n_steps + 1, n)) * s_eta
     if np.any(s_nu > 0):
         noise_nu = np.random.default_rng(streams[1]).standard_normal((n_steps + 1, n)) * s_nu
+    dp = sc.sensors.dropout
+    drop = np.zeros((0, 2), dtype=np.uint8)
+    if dp.eta > 0 or dp.nu > 0:  # 1: the sample of that signal (eta, nu) is lost; never the first one
+        drop = (np.random.default_rng(streams[2]).uniform(size=(n_steps + 1, 2)) < [dp.eta, dp.nu]).astype(np.uint8)
+        drop[0] = 0
 
     return Built(
         scenario=sc, plant=plant, nominal=nominal, dt=dt, n_sub=n_sub, n_steps=n_steps,
@@ -513,7 +520,7 @@ def build(sc: Scenario) -> Built:
         lag_a=math.exp(-dt / a.time_constant) if a.time_constant > 0 else 0.0,
         rate=rate, thruster_params=tp, thruster_names=thruster_names,
         env_params=_build_environment(sc.environment, plant),
-        noise_eta=noise_eta, noise_nu=noise_nu,
+        noise_eta=noise_eta, noise_nu=noise_nu, dropout=drop,
         **build_avoidance(sc, nominal, ref),
     )
 
@@ -603,7 +610,7 @@ class _Runner:
         self.log_every = sc.timing.log_every
         n_rows = b.n_steps // self.log_every + 1
         self.log_meas = bool(b.delay_eta or b.delay_nu or b.noise_eta.shape[0] or b.noise_nu.shape[0]
-                             or sc.sensors.velocity == "differenced")
+                             or sc.sensors.velocity == "differenced" or b.dropout.shape[0])
         self.log_dhat = b.obs_kind != CK.OBS_NONE
         self.layout = log_layout(n, n_u, self.n_int, self.log_meas, self.log_dhat, len(b.thruster_names))
         width = max(stop for _, stop in self.layout.values())
@@ -645,7 +652,7 @@ class _Runner:
             int(k0), int(k1), b.n_steps, b.dt, b.n_sub,
             b.nominal.kind, self.p_plant, self.p_nom, self.x,
             *self.ref_args, *self.dist_args,
-            self.ang, self.buf_eta, self.buf_nu, b.noise_eta, b.noise_nu,
+            self.ang, self.buf_eta, self.buf_nu, b.noise_eta, b.noise_nu, b.dropout,
             b.u_lo, b.u_hi, self.buf_u, b.lag_a, self.u_lag, self.du_max, self.u_rl, b.thruster_params,
             b.env_params, b.apf_params, self.obstacles, self.apf_state, self.thr_x, self.vel_st,
             b.ctrl_kind, b.ctrl_params, self.cs,
