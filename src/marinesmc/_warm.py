@@ -63,7 +63,7 @@ def compile_part(part: str) -> str:
         plant_deriv(kind, r.p_plant, x, z, z, np.zeros(2 * n), J, w[1], w[2], w[3], w[4], 0.0, b.env_params, w[5],
                     np.zeros(3), np.zeros(3))
         n_terms_J(kind, r.p_nom, z, z, J, w[0])
-        env_wrench(r.p_plant, b.env_params, 0.0, x, w[0])
+        env_wrench(r.p_plant, b.env_params, 0.0, x, w[0], J, w[1], w[2], np.zeros(3), np.zeros(3))
         ref_eval(0.0, *r.ref_args, w[0], w[1], w[2])
         apf_apply(0.0, 0.01, b.apf_params, r.obstacles, r.apf_state, int(r.ref_args[4]), int(r.ref_args[5]),
                   int(r.ref_args[6]), int(r.ref_args[7]), w[0], w[1], w[2])

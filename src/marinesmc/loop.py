@@ -313,7 +313,7 @@ def run_loop(
             row = k // log_every
             _to_body(kind, x, n, d_frame, dstage, 0, J, d)
             if has_env:  # ground truth includes the water's effective wrench
-                env_wrench(p_plant, ep, t, x, denv)
+                env_wrench(p_plant, ep, t, x, denv, Jm, snr, w4, svw, saw)  # Jm, w4: free scratch here
                 for i in range(n):
                     d[i] += denv[i]
             c = 0

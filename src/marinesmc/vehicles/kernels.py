@@ -525,14 +525,14 @@ def env_forces(p: np.ndarray, ep: np.ndarray, t: float, eta: np.ndarray, nu: np.
 
 
 @njit(cache=True)
-def env_wrench(p: np.ndarray, ep: np.ndarray, t: float, x: np.ndarray, out: np.ndarray) -> None:
+def env_wrench(p: np.ndarray, ep: np.ndarray, t: float, x: np.ndarray, out: np.ndarray, J: np.ndarray,
+               nur: np.ndarray, f: np.ndarray, vw: np.ndarray, aw: np.ndarray) -> None:
     """The environment's effective wrench on a RIGID6 vehicle (logged as ground truth):
-    D(nu) nu - D(nu_r) nu_r + inertial force."""
-    eta = x[:6].copy()
-    nu = x[6:].copy()
-    J = np.zeros((6, 6))
+    D(nu) nu - D(nu_r) nu_r + inertial force. J (6x6), nur, f (6) and vw, aw (3) are scratch
+    (nothing is allocated: the loop calls this at every logged step)."""
+    eta = x[:6]
+    nu = x[6:]
     kin_J(RIGID6, eta, J)
-    nur, f, vw, aw = np.zeros(6), np.zeros(6), np.zeros(3), np.zeros(3)
     env_forces(p, ep, t, eta, nu, J, nur, f, vw, aw)
     for i in range(6):
         dn = (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * nu[i]
