@@ -234,18 +234,19 @@ def fleet_metrics(results: list[Result]) -> list[dict[str, Any]]:
     return recs
 
 
-_MC_SUFFIX = re.compile(r"-mc\d+$")
+_MC_NAME = re.compile(r"(.*)-mc(\d+)$")
 
 
 def monte_carlo_group(scenario: str) -> str | None:
     """``study.variant`` of a Monte Carlo run's name ``study.variant-mcNNN`` (None for other runs)."""
-    return _MC_SUFFIX.sub("", scenario) if _MC_SUFFIX.search(scenario) else None
+    m = _MC_NAME.match(scenario)
+    return m.group(1) if m else None
 
 
 def monte_carlo_run(scenario: str) -> int | None:
     """Run index of a Monte Carlo run's name ``study.variant-mcNNN`` (None for other runs)."""
-    m = _MC_SUFFIX.search(scenario)
-    return int(m.group(0)[3:]) if m else None
+    m = _MC_NAME.match(scenario)
+    return int(m.group(2)) if m else None
 
 
 def summarize(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
@@ -257,10 +258,10 @@ def summarize(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
     groups: dict[tuple[str, str, str], list[tuple[int, float | None, str, str]]] = {}
     runs: dict[str, set[int]] = {}
     for r in records:
-        sc = str(r.get("scenario", ""))
-        g, k = monte_carlo_group(sc), monte_carlo_run(sc)
-        if g is None or k is None:
+        m = _MC_NAME.match(str(r.get("scenario", "")))
+        if m is None:
             continue
+        g, k = m.group(1), int(m.group(2))
         runs.setdefault(g, set()).add(k)
         if r["metric"] != "failed_at":
             groups.setdefault((g, r["metric"], r["channel"]), []).append(

@@ -141,18 +141,16 @@ def claims(records: list[dict[str, Any]]) -> list[Claim]:
     rate = {(c, q): f"liu2019-control-rate.{c}-{q}" for c in names for q in ("nominal", "perturbed")}
 
     def l_rate():
-        ok, parts, miss = True, [], []
+        miss = []
         for q in ("nominal", "perturbed"):
             for m in ("ss_rmse", "ss_mae"):
                 for ch, unit in (("z", "m"), ("theta", "deg")):
                     v = [ix.get(rate[(c, q)], m, ch) for c in names]
                     if not v[0] < v[1] < v[2]:
-                        ok = False
                         miss.append(f"{q} {'RMSE' if m == 'ss_rmse' else 'mean |e|'} {ch}: "
                                     + " / ".join(_f(x) for x in v) + f" {unit}")
-        parts.append(f"{8 - len(miss)} of 8 orderings hold (RMSE and mean |e|, heave and pitch, nominal and "
-                     "perturbed)")
-        return ok, "; ".join(parts) + (("; missed: " + "; ".join(miss)) if miss else "")
+        return not miss, (f"{8 - len(miss)} of 8 orderings hold (RMSE and mean |e|, heave and pitch, nominal "
+                          "and perturbed)" + (("; missed: " + "; ".join(miss)) if miss else ""))
     out.append(_claim("liu2019", "… the same ordering with the controllers sampled at 20 Hz instead of 1 kHz "
                                  "(study liu2019-control-rate)", ix, list(rate.values()), l_rate))
     servo = {c: f"liu2019-flap-servo.{c}-60dps" for c in names}
@@ -383,7 +381,7 @@ def _monte_carlo_section(records: list[dict[str, Any]]) -> list[str]:
         return []
     studies: dict[str, list[dict[str, Any]]] = {}
     for g in summ:
-        studies.setdefault(g["group"].rsplit(".", 1)[0] if "." in g["group"] else g["group"], []).append(g)
+        studies.setdefault(g["group"].rsplit(".", 1)[0], []).append(g)
     parts = ['<h2 id="montecarlo">Monte Carlo studies</h2><p class=small>Each variant runs the same draws (run '
              "i of every variant uses draw i); statistics over runs with a value (missing: failed or undefined). "
              "The draws and seeds are in each run's <code>options.monte_carlo</code>.</p>"]

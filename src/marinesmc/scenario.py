@@ -21,7 +21,7 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from .errors import ScenarioError
 from .registry import builtin_path, builtin_study_path
@@ -601,8 +601,9 @@ class Distribution(_Strict):
     integers: list[int] | None = None
     choice: list[Any] | None = None
 
-    def kind(self) -> str:
-        given = [k for k in ("uniform", "normal", "loguniform", "integers", "choice") if getattr(self, k) is not None]
+    @model_validator(mode="after")
+    def _one_valid_kind(self) -> Distribution:
+        given = [k for k in _DIST_KINDS if getattr(self, k) is not None]
         if len(given) != 1:
             raise ValueError("give exactly one of uniform, normal, loguniform, integers, choice")
         k = given[0]
@@ -618,20 +619,22 @@ class Distribution(_Strict):
             raise ValueError(f"{k} needs [lo, hi] with lo < hi")
         elif k == "loguniform" and not 0 < v[0] < v[1]:
             raise ValueError("loguniform needs [lo, hi] with 0 < lo < hi")
-        return k
+        return self
 
     def sample(self, rng: Any) -> Any:
-        k = self.kind()
-        v = getattr(self, k)
-        if k == "uniform":
-            return float(rng.uniform(v[0], v[1]))
-        if k == "normal":
-            return float(rng.normal(v[0], v[1]))
-        if k == "loguniform":
-            return float(math.exp(rng.uniform(math.log(v[0]), math.log(v[1]))))
-        if k == "integers":
-            return int(rng.integers(v[0], v[1]))
-        return v[int(rng.integers(0, len(v)))]
+        """One draw from the (validated) distribution."""
+        if self.uniform is not None:
+            return float(rng.uniform(*self.uniform))
+        if self.normal is not None:
+            return float(rng.normal(*self.normal))
+        if self.loguniform is not None:
+            return float(math.exp(rng.uniform(math.log(self.loguniform[0]), math.log(self.loguniform[1]))))
+        if self.integers is not None:
+            return int(rng.integers(*self.integers))
+        return self.choice[int(rng.integers(0, len(self.choice)))]
+
+
+_DIST_KINDS = ("uniform", "normal", "loguniform", "integers", "choice")
 
 
 class MonteCarloSpec(_Strict):
@@ -662,11 +665,6 @@ def monte_carlo_draws(mc: MonteCarloSpec) -> list[dict[str, Any]]:
     """The overrides of each Monte Carlo run: the sampled fields (and ``seed`` with ``reseed``)."""
     import numpy as np
 
-    for path, dist in mc.vary.items():
-        try:
-            dist.kind()
-        except ValueError as exc:
-            raise ScenarioError(f"monte_carlo.vary.{path}", str(exc)) from None
     out = []
     for child in np.random.SeedSequence(mc.seed).spawn(mc.runs):
         rng = np.random.default_rng(child)
@@ -801,6 +799,8 @@ def _validation_error(exc: ValidationError, model: type[BaseModel] | None = None
             msg += f" (did you mean {close[0]!r}?)" if close else f"; allowed: {', '.join(allowed)}"
     elif err["type"] == "missing":
         msg = "required field is missing"
+    elif err["type"] == "value_error":  # a model's own check: its message without pydantic's prefix
+        msg = msg.removeprefix("Value error, ")
     elif err["type"] in ("union_tag_invalid", "union_tag_not_found"):
         ctx = err.get("ctx", {})
         msg = f"kind must be one of {ctx.get('expected_tags', '')}"
