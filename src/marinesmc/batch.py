@@ -33,17 +33,14 @@ class Batch:
 
 
 def _one(data: dict[str, Any], keep: bool) -> tuple[list[dict[str, Any]], list[Result] | None, str | None]:
-    from .metrics import compute_metrics, fleet_metrics
+    from .metrics import compute_metrics, failure_record, fleet_metrics
     from .simulate import simulate, simulate_fleet
 
     sc = load_scenario(data)
     try:
         results = simulate_fleet(sc) if sc.fleet is not None else [simulate(sc)]
     except NumericalError as exc:
-        ctrl = sc.options.get("controller_label") or sc.controller.kind
-        rec = {"scenario": sc.name, "controller": ctrl, "metric": "failed_at", "channel": "t", "value": exc.t,
-               "unit": "s", "paper_value": None}
-        return [rec], None, str(exc)
+        return [failure_record(sc, exc.t)], None, str(exc)
     records = [r for res in results for r in compute_metrics(res)]
     if sc.fleet is not None:
         records.extend(fleet_metrics(results))

@@ -54,7 +54,7 @@ def _run_one(scenario: dict, out: str, record_failure: bool = False, series: boo
     instead of an exception.
 
     Top level so that a process pool can run it; the scenario travels as plain data."""
-    from .metrics import compute_metrics, fleet_metrics
+    from .metrics import compute_metrics, failure_record, fleet_metrics
     from .scenario import load_scenario
     from .simulate import build, run_built, simulate_fleet
 
@@ -69,9 +69,7 @@ def _run_one(scenario: dict, out: str, record_failure: bool = False, series: boo
     except NumericalError as exc:
         if not record_failure:
             raise
-        ctrl = sc.options.get("controller_label") or sc.controller.kind
-        rec = {"scenario": sc.name, "controller": ctrl, "metric": "failed_at", "channel": "t", "value": exc.t,
-               "unit": "s", "paper_value": None}
+        rec = failure_record(sc, exc.t)
         info = {"scenario": sc.name, "study": sc.study, "file": None, "wall_time_s": time.perf_counter() - t0,
                 "description": sc.description, "paper": sc.paper, "failed": str(exc),
                 "expected_failure": bool(sc.options.get("expected_failure", False))}

@@ -234,6 +234,13 @@ def fleet_metrics(results: list[Result]) -> list[dict[str, Any]]:
     return recs
 
 
+def failure_record(sc: Any, t: float) -> dict[str, Any]:
+    """The metric record of a scenario whose run failed numerically at time ``t`` (s)."""
+    ctrl = sc.options.get("controller_label") or sc.controller.kind
+    return {"scenario": sc.name, "controller": ctrl, "metric": "failed_at", "channel": "t", "value": t,
+            "unit": "s", "paper_value": None}
+
+
 _MC_NAME = re.compile(r"(.*)-mc(\d+)$")
 
 
