@@ -232,12 +232,16 @@ def run_loop(
                     buf_nu[j, i] = nu_m[i]
         we, rd_e = k % D_eta, (k + 1) % D_eta
         wn, rd_n = k % D_nu, (k + 1) % D_nu
-        lost_eta = has_drop and drop[k, 0] != 0
-        lost_nu = has_drop and drop[k, 1] != 0
-        pe, pn = (k - 1) % D_eta, (k - 1) % D_nu  # slots of the previous samples (k > 0 when lost)
-        for i in range(n):  # a lost sample repeats the previous one (sample and hold)
-            buf_eta[we, i] = buf_eta[pe, i] if lost_eta else eta_m[i]
-            buf_nu[wn, i] = buf_nu[pn, i] if lost_nu else nu_m[i]
+        if has_drop:  # a lost sample repeats the previous one (sample and hold; never lost at k = 0)
+            if drop[k, 0] != 0:
+                for i in range(n):
+                    eta_m[i] = buf_eta[(k - 1) % D_eta, i]
+            if drop[k, 1] != 0:
+                for i in range(n):
+                    nu_m[i] = buf_nu[(k - 1) % D_nu, i]
+        for i in range(n):
+            buf_eta[we, i] = eta_m[i]
+            buf_nu[wn, i] = nu_m[i]
         for i in range(n):
             eta_m[i] = buf_eta[rd_e, i]
             nu_m[i] = buf_nu[rd_n, i]
