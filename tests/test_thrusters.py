@@ -14,7 +14,7 @@ T = TH.allocation_matrix(TH.BLUEROV2_HEAVY_POSITIONS, TH.BLUEROV2_HEAVY_DIRECTIO
 def _apply(tau, tp=None):
     tp = TH.pack(T, 40.0, TH.MODEL_IDEAL) if tp is None else tp
     out, u = np.zeros(6), np.zeros(8)
-    sat = TH.thrusters_apply(tp, np.asarray(tau, float), out, u, np.zeros(8))
+    sat = TH.thrusters_apply(tp, np.asarray(tau, float), out, u, np.zeros(8), np.zeros(8))
     return out, u * 40.0, sat
 
 

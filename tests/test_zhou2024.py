@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 import marinesmc
-from marinesmc.controllers.kernels import LAW_EXPONENTIAL, LAW_FAST, reaching
+from marinesmc.controllers.smc import LAW_EXPONENTIAL, LAW_FAST, reaching
 from marinesmc.metrics import compute_metrics
 
 from .conftest import scenario

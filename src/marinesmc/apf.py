@@ -35,7 +35,7 @@ import numpy as np
 from numba import njit
 
 AS_LEN = 6
-OBS_COLS = 6
+OBSTACLE_COLS = 6
 
 
 @njit(cache=True)
@@ -113,7 +113,7 @@ def obstacle_rows(obstacles) -> np.ndarray:
     for ob in obstacles:
         d = ob if isinstance(ob, dict) else ob.model_dump()
         rows.append([*d["position"], *d["velocity"], d["radius"], d["time"]])
-    return np.asarray(rows, dtype=float).reshape(-1, OBS_COLS)
+    return np.asarray(rows, dtype=float).reshape(-1, OBSTACLE_COLS)
 
 
 def obstacle_positions(t, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
@@ -124,6 +124,6 @@ def obstacle_positions(t, obs: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 def clearances(t: np.ndarray, x: np.ndarray, y: np.ndarray, obs: np.ndarray) -> np.ndarray:
     """Clearance (m) of the points (x, y)(t) from each obstacle row: shape (len(t), n_obstacles)."""
-    obs = np.asarray(obs, float).reshape(-1, OBS_COLS)
+    obs = np.asarray(obs, float).reshape(-1, OBSTACLE_COLS)
     ox, oy = obstacle_positions(t, obs)
     return np.hypot(x[:, None] - ox, y[:, None] - oy) - obs[None, :, 4]

@@ -65,7 +65,7 @@ def run_many(scenarios: Iterable[Scenario | str | Path | dict[str, Any]], jobs: 
 
         from ._warm import warm_up
 
-        warm_up(jobs)  # compile (or load) the kernels once, not in every worker at the same time
+        warm_up(jobs, scs)  # compile (or load) once here, not in every worker at the same time
         with ProcessPoolExecutor(max_workers=min(jobs, len(datas))) as pool:
             outs = list(pool.map(_one, datas, [keep_results] * len(datas)))
     failures = {sc.name: msg for sc, (_, _, msg) in zip(scs, outs, strict=True) if msg is not None}

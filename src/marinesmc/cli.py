@@ -129,7 +129,7 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
         else:
             from ._warm import warm_up
 
-            warm_up(jobs)  # compile (or load) the kernels once here, not in every worker at the same time
+            warm_up(jobs, scenarios)  # compile (or load) once here, not in every worker at the same time
             from concurrent.futures import FIRST_COMPLETED, wait
 
             with ProcessPoolExecutor(max_workers=jobs) as pool:

@@ -26,16 +26,43 @@ On failure ``status[1]`` is the control step, ``fail[0]`` the time of the last g
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 from .apf import apf_apply
-from .controllers.kernels import CTRL_FONTSMC, controller_step, controller_step_ext, observer_output, observer_update
 from .disturbance import COS, FRAME_EARTH, dist_eval
 from .reference import ref_eval
 from .thrusters import LAG_LEN, TP_HEAD, thruster_lag_output, thrusters_apply
-from .vehicles.kernels import attitude_ok, env_wrench, kin_J, kin_Jinv_mul_J, n_terms_J, plant_deriv
+from .vehicles.kernels import attitude_ok, env_wrench, kin_J, kin_Jinv_mul_J, plant_deriv
+
+_f8 = types.float64[::1]
+_f8_2 = types.float64[:, ::1]
+#: signature of the control update (see :mod:`marinesmc.control`) that the loop calls at every control
+#: instant: (t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat, dhat,
+#: internals, J, nn, W, Ws) -> finite; one signature for every controller and observer
+CONTROL_SIG = types.boolean(types.float64, types.float64, types.int64, _f8, types.int64[::1], _f8, _f8, _f8, _f8,
+                            _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8_2, _f8, _f8_2, _f8_2)
+CONTROL_TYPE = types.FunctionType(CONTROL_SIG)
+
+# The loop's inputs, grouped by what they describe (plain named tuples of arrays and scalars).
+#: n_steps control steps of n_sub RK4 plant steps of dt (s); every log_every-th instant logged
+Timing = namedtuple("Timing", "n_steps dt n_sub log_every max_abs_state")
+#: vehicle structure kind, true and nominal packed parameters, state x = [eta, nu], angle flags, environment
+Plant = namedtuple("Plant", "kind p p_nom x ang env")
+#: reference terms and table (see marinesmc.reference), heading mode, x/y/psi indices, potential field
+Reference = namedtuple("Reference", "terms tab_t tab_c tab_mask heading ix iy ipsi apf apf_obstacles apf_state")
+#: disturbance frame, terms and table (see marinesmc.disturbance)
+Disturbance = namedtuple("Disturbance", "frame terms tab_t tab_y")
+#: delay lines, seeded noise and dropouts; previous pose for a differenced velocity (empty: measured)
+Sensors = namedtuple("Sensors", "buf_eta buf_nu noise_eta noise_nu drop vel_st")
+#: limits, actuation delay line, first-order lag, rate limit, thruster chain and its lag states
+Actuators = namedtuple("Actuators", "u_lo u_hi buf_u lag_a u_lag du_max u_rl thrusters thr_x")
+#: the controller's and the observer's parameters and state; number of controller internals
+Blocks = namedtuple("Blocks", "cp cs op os n_int")
+#: log array and what it holds; status and failure state (see the module docstring)
+Log = namedtuple("Log", "log log_meas log_dhat status fail")
 
 OK = 0
 FAIL_NONFINITE = 1
@@ -120,7 +147,7 @@ def _earth_to_body(kind, x, n, dstage, j, J, d):
         d[i] = s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def _to_body(kind, x, n, d_frame, dstage, j, J, d):
     """d = disturbance of stage j in the frame of nu (a copy for a body-frame one)."""
     if d_frame == FRAME_EARTH:
@@ -131,25 +158,18 @@ def _to_body(kind, x, n, d_frame, dstage, j, J, d):
 
 
 @njit(cache=True)
-def run_loop(
-    k_start: int, k_stop: int, n_steps: int,
-    dt: float, n_sub: int,
-    kind: int, p_plant: np.ndarray, p_nom: np.ndarray, x: np.ndarray,
-    ref_terms: np.ndarray, ref_tab_t: np.ndarray, ref_tab_c: np.ndarray, ref_tab_mask: np.ndarray,
-    heading: int, ix: int, iy: int, ipsi: int,
-    d_frame: int, d_terms: np.ndarray, d_tab_t: np.ndarray, d_tab_y: np.ndarray,
-    ang: np.ndarray,
-    buf_eta: np.ndarray, buf_nu: np.ndarray, noise_eta: np.ndarray, noise_nu: np.ndarray, drop: np.ndarray,
-    u_lo: np.ndarray, u_hi: np.ndarray, buf_u: np.ndarray, lag_a: float, u_lag: np.ndarray,
-    du_max: np.ndarray, u_rl: np.ndarray, tp: np.ndarray, ep: np.ndarray,
-    ap: np.ndarray, apf_obs: np.ndarray, apf_st: np.ndarray, thr_x: np.ndarray, vel_st: np.ndarray,
-    ck: int, cp: np.ndarray, cs: np.ndarray,
-    ok: int, op: np.ndarray, os: np.ndarray,
-    log_every: int, log: np.ndarray, n_int: int, log_meas: bool, log_dhat: bool,
-    max_abs_state: float,
-    status: np.ndarray, fail: np.ndarray,
-) -> None:
-    """Run control steps k_start .. k_stop-1 (k = n_steps logs the final state only)."""
+def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, blocks, lg):
+    """Run control steps k_start .. k_stop-1 (k = n_steps logs the final state only). ``control`` is
+    the control update of the scenario's controller and observer (a compiled function of signature
+    :data:`CONTROL_SIG`); the other arguments are the named groups above."""
+    n_steps, dt, n_sub, log_every, max_abs_state = timing
+    kind, p_plant, p_nom, x, ang, ep = plant
+    ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, ap, apf_obs, apf_st = ref
+    d_frame, d_terms, d_tab_t, d_tab_y = dist
+    buf_eta, buf_nu, noise_eta, noise_nu, drop, vel_st = sens
+    u_lo, u_hi, buf_u, lag_a, u_lag, du_max, u_rl, tp, thr_x = act
+    cp, cs, op, os, n_int = blocks
+    log, log_meas, log_dhat, status, fail = lg
     n = x.shape[0] // 2
     nx = 2 * n
     n_u = u_lo.shape[0]
@@ -157,15 +177,15 @@ def run_loop(
     # scratch
     J = np.zeros((n, n))
     Jm = np.zeros((n, n))
+    Jv = np.zeros((n, n))
+    W = np.zeros((5, n))
     nm = np.zeros(n)
     w4 = np.zeros(n)
-    w5 = np.zeros(n)
     se = np.zeros(n)
     sn = np.zeros(n)
     se2 = np.zeros(n)
     w1 = np.zeros(n)
     w2 = np.zeros(n)
-    w3 = np.zeros(n)
     tmp = np.zeros(n)
     d = np.zeros(n)
     dstage = np.zeros((2 * n_sub + 1, n))
@@ -184,6 +204,7 @@ def run_loop(
     denv = np.zeros(n)
     u_raw = np.zeros(max(n_thr, 1))
     f_thr = np.zeros(max(n_thr, 1))
+    pwm = np.zeros(max(n_thr, 1))
     thr_lag = n_thr > 0 and tp.shape[0] == TP_HEAD + 12 * n_thr + LAG_LEN
     w6 = np.zeros(n_u)
     has_rate = False
@@ -249,39 +270,22 @@ def run_loop(
         ref_eval(t, ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, r, rd, rdd)
         if ap.shape[0] > 0:  # potential-field avoidance shifts the reference (see marinesmc.apf)
             apf_apply(t, Tc, ap, apf_obs, apf_st, heading, ix, iy, ipsi, r, rd, rdd)
-        # kinematics and model terms of the measured state, shared by observer and controller
-        kin_J(kind, eta_m, Jm)
         if vel_st.shape[0] > 0:  # velocity from differencing the (delayed, noisy) pose: nu = J^-1 d(eta)/dt
             if k == 0:  # no earlier pose: start from the measured velocity
                 for i in range(n):
                     vel_st[i] = eta_m[i]
             else:
+                kin_J(kind, eta_m, Jv)
                 for i in range(n):
                     de = eta_m[i] - vel_st[i]
                     if ang[i] != 0:
                         de = (de + math.pi) % (2.0 * math.pi) - math.pi
                     tmp[i] = de / Tc
                     vel_st[i] = eta_m[i]
-                kin_Jinv_mul_J(kind, Jm, tmp, nu_m)
-        n_terms_J(kind, p_nom, eta_m, nu_m, Jm, nm)
-        observer_output(ok, op, os, kind, p_nom, eta_m, nu_m, dhat, w1)
-        if ck >= CTRL_FONTSMC:
-            controller_step_ext(ck, kind, p_nom, cp, cs, t, Tc, eta_m, nu_m, r, rd, rdd, dhat, ang, u_lo, u_hi,
-                                u_cmd, internals, Jm, nm, w1, w2, w3, J)  # J: free scratch here
-        else:
-            controller_step(ck, kind, p_nom, cp, cs, t, Tc, eta_m, nu_m, r, rd, rdd, dhat, ang, u_lo, u_hi,
-                            u_cmd, internals, Jm, nm, w1, w2, w3)
-        bad_u = False
-        for i in range(n_u):
-            if not math.isfinite(u_cmd[i]):
-                bad_u = True
-            v = u_cmd[i]
-            if v > u_hi[i]:
-                v = u_hi[i]
-            elif v < u_lo[i]:
-                v = u_lo[i]
-            u_sat[i] = v
-        if bad_u:
+                kin_Jinv_mul_J(kind, Jv, tmp, nu_m)
+        # observer estimate, controller, saturation, observer update (marinesmc.control)
+        if not control(t, Tc, kind, p_nom, ang, eta_m, nu_m, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat,
+                       dhat, internals, Jm, nm, W, J):  # J: free scratch here
             status[0] = 4
             status[1] = k
             fail[0] = t
@@ -297,7 +301,7 @@ def run_loop(
         for i in range(n_u):
             u_app[i] = buf_u[ru, i]
         if n_thr > 0:  # thruster chain: allocation, saturation, PWM, dead zones, thrust; T thrust
-            thrusters_apply(tp, u_app, w6, u_raw, f_thr)
+            thrusters_apply(tp, u_app, w6, u_raw, f_thr, pwm)
             if thr_lag:  # what the lagged thrusters deliver now (the states move per plant step)
                 thruster_lag_output(tp, f_thr, thr_x, w6, False)
             for i in range(n_u):
@@ -309,7 +313,6 @@ def run_loop(
                     u_app[i] = u_rl[i]
                 elif lag_a > 0.0:
                     u_app[i] = u_lag[i]
-        observer_update(ok, op, os, kind, p_nom, Tc, eta_m, nu_m, u_sat, dhat, nm, w4, w5)
         if has_dist:
             _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot, (k - k_start) % 256 == 0)
         # ---- log

@@ -21,12 +21,13 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, SerializeAsAny, ValidationError, field_validator, model_validator
 
+from . import blocks as _blocks
+from .blocks import BlockSpec, ControllerSpec, ObserverSpec, PerDof
 from .errors import ScenarioError
 from .registry import builtin_path, builtin_study_path
 
-PerDof = dict[str, float] | list[float]
 PosFloat = Annotated[float, Field(gt=0)]
 NonNegInt = Annotated[int, Field(ge=0)]
 
@@ -237,180 +238,6 @@ class DisturbanceSpec(_Strict):
     waves: WaveSpec | None = None
 
 
-# ------------------------------------------------------------------------------ control
-class PIDSpec(_Strict):
-    kind: Literal["pid"]
-    kp: PerDof = {}
-    ki: PerDof = {}
-    kd: PerDof = {}
-    i_max: PerDof | None = None
-
-
-class NoController(_Strict):
-    kind: Literal["none"]
-
-
-class OpenLoopSpec(_Strict):
-    """Scheduled plant input per input channel (X, Y, ... or delta_e, ...), same form as a
-    disturbance channel; sampled at the control instants and held (zero-order hold)."""
-
-    kind: Literal["open_loop"]
-    channels: dict[str, DistChannel] = {}
-
-
-class SMCSpec(_Strict):
-    """Sliding-mode control on s = gamma*e + e_dot (e = eta_d - eta) with a reaching law:
-    fast (Zhou & Mu 2024 eq. 29/37: f(s) k sgn(s) + k tanh(s)), exponential (eps s + k sgn(s))
-    or constant (k sgn(s)). ``boundary_layer`` > 0 replaces sgn by sat(s/phi)."""
-
-    kind: Literal["smc"]
-    law: Literal["fast", "exponential", "constant"] = "fast"
-    gamma: PerDof
-    k: PerDof
-    alpha: PerDof = {}
-    beta: PerDof = {}
-    mu: PerDof = {}
-    eps: PerDof = {}
-    boundary_layer: PerDof = {}
-    tanh_term: bool = True
-    #: the fast law's scale is max(|s(0)|, s0_floor); 0 is the literal law (see Zhou spec A-11)
-    s0_floor: Annotated[float, Field(ge=0)] = 0.0
-
-
-class ComplementarySMCSpec(_Strict):
-    """Complementary sliding-mode control (Liu et al. 2019): ``variant`` csmc (K sgn(sigma)),
-    csmc_ndob (plus the observer's estimate) or macsmc_ndob (lambda d_hat in the surfaces,
-    adaptive mu_hat tanh(sigma/eps) term; needs an ndob observer, whose L gives ||P|| and ||lambda L||).
-    Errors are actual minus desired. ``leakage`` > 0 adds -leakage*mu_hat to the adaptive law (a
-    flagged deviation: the literal law makes mu_hat grow without bound, Liu spec A-3)."""
-
-    kind: Literal["complementary_smc"]
-    variant: Literal["csmc", "csmc_ndob", "macsmc_ndob"]
-    eta: PerDof
-    K: PerDof = {}
-    lam: Annotated[float, Field(ge=0)] = 0.01
-    eps: Annotated[float, Field(gt=0)] = 0.2
-    beta: Annotated[float, Field(ge=0)] = 0.01
-    M_bound: Annotated[float, Field(ge=0)] = 1.0
-    mu0: float = 0.0
-    eps_sigma: Annotated[float, Field(gt=0)] = 1e-3
-    leakage: Annotated[float, Field(ge=0)] = 0.0
-    k1: Annotated[float, Field(gt=0)] = 0.2785
-    #: Liu spec A-4: "sigma_plus" (the paper) or "eta_sm" (eta*S_m replaces sigma+ S_m' eta sigma; flagged)
-    x_term: Literal["sigma_plus", "eta_sm"] = "sigma_plus"
-
-
-class SMCTDESpec(_Strict):
-    """Sliding-mode control with time-delay estimation (Tugal et al. 2022 eq. 2), earth frame; DOFs
-    with kd = 0 get no force. ``mbar`` is the diagonal nominal inertia (kg, kg m^2), ``mu`` and
-    ``beta`` the linear and tanh boundary constants, ``k_s`` the weight of the TDE term, ``delta``,
-    ``delta_d``, ``delta_c`` the constants of the Upsilon update (implemented literally);
-    ``accel_filter_hz`` the cut-off (Hz) of a first-order low-pass on the eta_dd(t - L) estimate
-    (spec 3.3 / A-8: 5 Hz with measurement noise; 0 = unfiltered backward difference)."""
-
-    kind: Literal["smc_tde"]
-    kp: PerDof
-    ki: PerDof = {}
-    kd: PerDof
-    mbar: PerDof
-    mu: PosFloat = 0.01
-    beta: PosFloat = 1e-5
-    k_s: Annotated[float, Field(ge=0, le=1)] = 0.2
-    delta: Annotated[float, Field(gt=0)] = 0.001
-    delta_d: float = 200.0
-    delta_c: float = 100.0
-    accel_filter_hz: Annotated[float, Field(ge=0)] = 0.0
-
-
-PerDofOrScalar = PerDof | float
-
-ReachingMode = Literal["R", "MR", "literal"]
-
-
-class FONTSMCSpec(_Strict):
-    """Adaptive fractional-order nonsingular fast terminal SMC (Tan et al. 2025 eq. 17-23, spec 3.2-3.3),
-    e = eta - eta_d. Surface s = e' + c1 D^(lambda1-1)[sig^(p/q)(e)] + c2 I^(lambda2)[sig^phi(e)] with
-    Grünwald-Letnikov operators on the control grid; ``memory`` is the short-memory window (s;
-    none: the full history). Reaching term -m1 sgn(s) - m2 s - (n1 + n2|e| + n3|e'| + chi) sgn(s)
-    with n1' = eta1|s|, n2' = eta2|e||s|, n3' = eta3|e'||s| from n_i(0) = ``n0`` (spec A-4); it enters
-    by J^T (``reaching_mode`` R), M J^-1 (MR) or as printed (literal) (spec A-3)."""
-
-    kind: Literal["afonftsmc"]
-    c1: PerDofOrScalar
-    c2: PerDofOrScalar
-    m1: PerDofOrScalar
-    m2: PerDofOrScalar
-    lambda1: PerDofOrScalar
-    lambda2: PerDofOrScalar
-    p_over_q: Annotated[float, Field(gt=1, lt=2)] = 5.0 / 3.0
-    phi: Annotated[float, Field(ge=1)] = 1.5
-    chi: Annotated[float, Field(ge=0)] = 3.0
-    n0: list[float] = [0.01, 0.01, 0.01]
-    eta_adapt: list[float] = [0.01, 0.01, 0.01]
-    reaching_mode: ReachingMode = "R"
-    memory: PosFloat | None = None
-    #: half-width of a boundary layer: sat(s/phi) replaces sgn(s) (0: sgn, the paper)
-    boundary_layer: PerDofOrScalar = 0.0
-
-
-class NTSMCSpec(_Strict):
-    """Nonsingular terminal SMC (Feng, Yu & Man 2002): s = e + sig^gamma(e')/beta, e = eta - eta_d,
-    1 < gamma < 2; switching force -k_n sgn(s) - k2 s entering like AFONFTSMC's (``reaching_mode``)."""
-
-    kind: Literal["ntsmc"]
-    beta: PerDofOrScalar = 1.0
-    gamma: Annotated[float, Field(gt=1, lt=2)] = 5.0 / 3.0
-    k_n: PerDofOrScalar
-    k2: PerDofOrScalar = 0.0
-    reaching_mode: ReachingMode = "R"
-    #: half-width of a boundary layer: sat(s/phi) replaces sgn(s) (0: sgn)
-    boundary_layer: PerDofOrScalar = 0.0
-
-
-class BacksteppingSpec(_Strict):
-    """Vectorial backstepping (Fossen 2011 ch. 12): z1 = eta - eta_d, z2 = nu - J^-1(eta_d' - K1 z1),
-    tau = M nu_r' + (C + D) nu_r + g - J^T z1 - K2 z2 - d_hat. Gains K1 (1/s), K2 (kg/s, kg m^2/s)."""
-
-    kind: Literal["backstepping"]
-    K1: PerDofOrScalar
-    K2: PerDofOrScalar
-
-
-Controller = Annotated[PIDSpec | NoController | OpenLoopSpec | SMCSpec | ComplementarySMCSpec | SMCTDESpec
-                       | FONTSMCSpec | NTSMCSpec | BacksteppingSpec, Field(discriminator="kind")]
-
-
-class NoObserver(_Strict):
-    kind: Literal["none"] = "none"
-
-
-class FDOSpec(_Strict):
-    """Fixed-time disturbance observer (Zhou & Mu 2024 eq. 41-44): w_hat = z1 E + z2 sgn(E) +
-    z3 sig^delta(E) + z4 sig^zeta(E), E = M nu - Upsilon. ``include_g = false`` is the literal
-    printed form without the restoring term (spec A-6)."""
-
-    kind: Literal["fdo"]
-    z1: PerDof
-    z2: PerDof = {}
-    z3: PerDof = {}
-    z4: PerDof = {}
-    delta: Annotated[float, Field(gt=0, lt=1)] = 0.1
-    zeta: Annotated[float, Field(gt=1)] = 2.0
-    include_g: bool = True
-
-
-class NDOBSpec(_Strict):
-    """Nonlinear disturbance observer (Liu et al. 2019 eq. 19-21): d_hat_dot = L (d - d_hat),
-    d_hat = p + L M nu; gains L (1/s) per DOF. Tan et al. 2025's lumped observer NLDO (spec 3.1, with
-    X = M^-1/l_d) is the same observer with L = l_d."""
-
-    kind: Literal["ndob"]
-    L: PerDofOrScalar
-
-
-Observer = Annotated[NoObserver | FDOSpec | NDOBSpec, Field(discriminator="kind")]
-
-
 class SensorDelay(_Strict):
     """Measurement delays in control samples."""
 
@@ -553,6 +380,24 @@ class FleetSpec(_Strict):
     exchange_period: PosFloat | None = None
 
 
+def _block_spec(section: str, v: Any) -> Any:
+    """A controller's or observer's spec from plain data: the registered block of its ``kind`` validates
+    it (errors name the field as ``section.field``). A spec instance passes through unchanged."""
+    if isinstance(v, BlockSpec):
+        return v
+    if not isinstance(v, dict):
+        raise ScenarioError(section, f"must be a table with a kind (got {type(v).__name__})")
+    if "kind" not in v:
+        raise ScenarioError(f"{section}.kind", "required field is missing")
+    blk = _blocks.controller(v["kind"]) if section == "controller" else _blocks.observer(v["kind"])
+    try:
+        return blk.spec.model_validate(v)
+    except ValidationError as exc:
+        err = _validation_error(exc, blk.spec)
+        field = section if err.field == "scenario" else f"{section}.{err.field}"
+        raise ScenarioError(field, err.message) from None
+
+
 class Scenario(_Strict):
     name: str
     description: str = ""
@@ -564,8 +409,12 @@ class Scenario(_Strict):
     reference: Reference = RefConstant(kind="constant", value={})
     disturbance: DisturbanceSpec = DisturbanceSpec()
     environment: EnvironmentSpec = EnvironmentSpec()
-    controller: Controller
-    observer: Observer = NoObserver()
+    #: the controller: any registered block (see marinesmc.blocks), chosen by its ``kind``
+    controller: SerializeAsAny[ControllerSpec]
+    #: the disturbance observer (default: none)
+    observer: SerializeAsAny[ObserverSpec] = Field(default_factory=lambda: _block_spec("observer", {"kind": "none"}))
+    #: plugin files (.py) that register blocks, relative to the scenario file; stored absolute once loaded
+    plugins: list[str] = []
     avoidance: AvoidanceSpec | None = None
     fleet: FleetSpec | None = None
     sensors: SensorSpec = SensorSpec()
@@ -578,6 +427,16 @@ class Scenario(_Strict):
     paper_values: dict[str, float] = {}
     study: str | None = None
     variant: str | None = None
+
+    @field_validator("controller", mode="before")
+    @classmethod
+    def _controller_block(cls, v: Any) -> Any:
+        return _block_spec("controller", v)
+
+    @field_validator("observer", mode="before")
+    @classmethod
+    def _observer_block(cls, v: Any) -> Any:
+        return _block_spec("observer", v)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data that :func:`load_scenario` accepts back unchanged."""
@@ -740,7 +599,7 @@ def apply_overrides(data: dict[str, Any], overrides: dict[str, Any] | None) -> d
 
 
 def _union_tags() -> dict[str, set[str]]:
-    """The ``kind`` tags of the discriminated unions (reference, controller, observer)."""
+    """The ``kind`` tags of the discriminated union of references (blocks validate their own specs)."""
     import typing
 
     def members(t):
@@ -749,7 +608,7 @@ def _union_tags() -> dict[str, set[str]]:
         return [m for a in typing.get_args(t) for m in members(a)]
 
     out = {}
-    for name in ("reference", "controller", "observer"):
+    for name in ("reference",):
         out[name] = {typing.get_args(m.model_fields["kind"].annotation)[0]
                      for m in members(Scenario.model_fields[name].annotation)}
     return out
@@ -812,7 +671,7 @@ def _validation_error(exc: ValidationError, model: type[BaseModel] | None = None
 
 def _fix_loc(data: dict[str, Any]) -> None:
     """Normalise fields that pydantic's discriminated unions report awkwardly."""
-    for sect in ("reference", "controller"):
+    for sect in ("reference",):
         val = data.get(sect)
         if isinstance(val, dict) and "kind" not in val:
             raise ScenarioError(f"{sect}.kind", "required field is missing")
@@ -845,6 +704,12 @@ def scenario_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Sc
     if not _UNION_TAGS:
         _UNION_TAGS.update(_union_tags())
     _fix_loc(data)
+    load_plugins(data, base_dir)
+    for sect in ("controller", "observer"):  # validated by their blocks, with the blocks' own field names
+        if sect in data:
+            data[sect] = _block_spec(sect, data[sect])
+    if "controller" not in data:
+        raise ScenarioError("controller", "required field is missing")
     try:
         sc = Scenario.model_validate(data)
     except ValidationError as exc:
@@ -852,6 +717,24 @@ def scenario_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Sc
     # strip the union tag from error paths: pydantic reports reference.circle.radius
     _inline_tables(sc, base_dir)
     return sc
+
+
+def load_plugins(data: dict[str, Any], base_dir: Path | None) -> None:
+    """Import the plugin files a scenario names (relative to ``base_dir``, the scenario file's folder) and
+    store their absolute paths in ``data["plugins"]``, so that any process can load them again."""
+    plugins = data.get("plugins")
+    if plugins is None:
+        return
+    if not isinstance(plugins, list) or not all(isinstance(p, str) and p for p in plugins):
+        raise ScenarioError("plugins", "must be a list of file paths (strings)")
+    out = []
+    for i, p in enumerate(plugins):
+        path = Path(p)
+        if not path.is_absolute() and base_dir is not None:
+            path = base_dir / path
+        _blocks.load_plugin(path, f"plugins.{i}")
+        out.append(str(path.resolve()))
+    data["plugins"] = out
 
 
 def _read_csv_table(path: Path, field: str) -> tuple[list[float], dict[str, list[float]]]:

@@ -17,11 +17,11 @@ from typing import Any
 
 import numpy as np
 
-from . import __version__
-from .controllers import kernels as CK
+from . import __version__, blocks
+from .blocks import BlockContext, ControllerBlock, ObserverBlock, Packed, per_dof
 from .disturbance import FRAME_BODY, FRAME_EARTH, CompiledDisturbance
 from .errors import NumericalError, ScenarioError
-from .loop import FAIL_REASONS, log_layout, run_loop
+from .loop import FAIL_REASONS, log_layout
 from .reference import HEADING_TANGENT, CompiledReference
 from .result import Result
 from .scenario import Scenario, load_scenario
@@ -31,22 +31,11 @@ from .vehicles import kernels as VK
 _BIG = 1e300
 
 
-def per_dof(value: Any, names: tuple[str, ...], field: str, default: float = 0.0) -> np.ndarray:
-    """A per-DOF value (dict keyed by name, full list, or scalar) as an array in DOF order."""
-    n = len(names)
-    if value is None:
-        return np.full(n, default, dtype=float)
-    if isinstance(value, int | float):
-        return np.full(n, float(value))
-    if isinstance(value, list | tuple):
-        if len(value) != n:
-            raise ScenarioError(field, f"needs {n} values ({', '.join(names)}), got {len(value)}")
-        return np.asarray(value, dtype=float)
-    out = np.full(n, default, dtype=float)
-    for k, v in value.items():
-        if k not in names:
-            raise ScenarioError(f"{field}.{k}", f"unknown channel; allowed: {', '.join(names)}")
-        out[names.index(k)] = float(v)
+def _f8(a: np.ndarray) -> np.ndarray:
+    """A block's packed array as the loop takes it: float64, C-contiguous, one-dimensional."""
+    out = np.ascontiguousarray(np.asarray(a, dtype=np.float64))
+    if out.ndim != 1:
+        raise ValueError(f"a packed block array must be one-dimensional, got shape {out.shape}")
     return out
 
 
@@ -63,11 +52,12 @@ class Built:
     reference: CompiledReference
     disturbance: CompiledDisturbance
     x0: np.ndarray
-    ctrl_kind: int
+    controller: ControllerBlock
     ctrl_params: np.ndarray
     ctrl_state: np.ndarray
     internal_names: list[str]
-    obs_kind: int
+    ctrl_packed: Packed
+    observer: ObserverBlock
     obs_params: np.ndarray
     obs_state: np.ndarray
     u_lo: np.ndarray
@@ -190,7 +180,7 @@ def build_reference(sc: Scenario, veh: Vehicle) -> CompiledReference:
     return ref
 
 
-def _add_channels(dist: CompiledDisturbance, channels: dict, names: tuple[str, ...], field: str) -> None:
+def add_channels(dist: CompiledDisturbance, channels: dict, names: tuple[str, ...], field: str) -> None:
     for ch, c in channels.items():
         if ch not in names:
             raise ScenarioError(f"{field}.{ch}", f"unknown channel; allowed: {', '.join(names)}")
@@ -212,7 +202,7 @@ def build_disturbance(sc: Scenario, veh: Vehicle) -> CompiledDisturbance:
     names = veh.info.dof
     spec = sc.disturbance
     dist = CompiledDisturbance(len(names), FRAME_EARTH if spec.frame == "earth" else FRAME_BODY)
-    _add_channels(dist, spec.channels, names, "disturbance.channels")
+    add_channels(dist, spec.channels, names, "disturbance.channels")
     if spec.waves is not None:
         _add_waves(dist, sc, veh)
     if spec.table is not None:
@@ -343,122 +333,13 @@ def build(sc: Scenario) -> Built:
     if nominal.kind == VK.RIGID6 and abs(math.cos(eta0[4])) < 1e-6:
         raise ScenarioError("initial.eta.theta", "pitch at the Euler singularity (|cos(theta)| < 1e-6)")
 
-    # controller
-    c = sc.controller
-    internal_names: list[str] = []
-    if c.kind == "pid":
-        kp = per_dof(c.kp, names, "controller.kp")
-        ki = per_dof(c.ki, names, "controller.ki")
-        kd = per_dof(c.kd, names, "controller.kd")
-        imax = per_dof(c.i_max, names, "controller.i_max", default=_BIG)
-        if np.any(imax <= 0):
-            raise ScenarioError("controller.i_max", "must be > 0")
-        cp = np.concatenate([kp, ki, kd, imax])
-        cs = np.zeros(n)
-        ck = CK.CTRL_PID
-        internal_names = [f"integral.{nm}" for nm in names]
-    elif c.kind == "open_loop":
-        sched = CompiledDisturbance(len(info.inputs))
-        _add_channels(sched, c.channels, info.inputs, "controller.channels")
-        cp = sched.arrays()[1].ravel().copy()
-        cs = np.zeros(0)
-        ck = CK.CTRL_OPEN
-    elif c.kind == "smc":
-        law = {"fast": CK.LAW_FAST, "exponential": CK.LAW_EXPONENTIAL, "constant": CK.LAW_CONSTANT}[c.law]
-        vals = {f: per_dof(getattr(c, f), names, f"controller.{f}")
-                for f in ("gamma", "k", "alpha", "beta", "mu", "eps", "boundary_layer")}
-        if c.law == "fast":
-            active = vals["k"] != 0
-            for f in ("alpha", "beta", "mu"):
-                if np.any(vals[f][active] <= 0):
-                    raise ScenarioError(f"controller.{f}", "must be > 0 for every DOF with k != 0 (fast law)")
-        if np.any(vals["boundary_layer"] < 0):
-            raise ScenarioError("controller.boundary_layer", "must be >= 0")
-        cp = np.concatenate([vals[f] for f in ("gamma", "k", "alpha", "beta", "mu", "eps", "boundary_layer")]
-                            + [np.array([law, 1.0 if c.tanh_term else 0.0, c.s0_floor])])
-        cs = np.zeros(n + 1)
-        ck = CK.CTRL_SMC
-        internal_names = [f"s.{nm}" for nm in names] + [f"f.{nm}" for nm in names]
-    elif c.kind == "complementary_smc":
-        variant = {"csmc": CK.COMP_CSMC, "csmc_ndob": CK.COMP_CSMC_NDOB, "macsmc_ndob": CK.COMP_MACSMC_NDOB}[
-            c.variant]
-        eg = per_dof(c.eta, names, "controller.eta")
-        Kg = per_dof(c.K, names, "controller.K")
-        if np.any(eg < 0):
-            raise ScenarioError("controller.eta", "must be >= 0")
-        normP = normLamL = normIlamL = 0.0
-        if c.variant != "csmc":
-            if sc.observer.kind != "ndob":
-                raise ScenarioError("observer.kind", f"controller variant {c.variant} needs the ndob observer")
-            L = per_dof(sc.observer.L, names, "observer.L")
-            if np.any(L <= 0):
-                raise ScenarioError("observer.L", "must be > 0 for every DOF")
-            normP = float(np.max(1.0 / (2.0 * L)))  # P = Q/(2L) with Q = I (Liu spec 3.1)
-            normLamL = c.lam * float(np.max(L))
-            normIlamL = 1.0 + c.lam * float(np.max(L))
-        cp = np.concatenate([eg, Kg, np.array([variant, c.lam, c.eps, c.beta, c.M_bound, normP, normLamL,
-                                               normIlamL, c.k1, c.eps_sigma, c.leakage,
-                                               1.0 if c.x_term == "eta_sm" else 0.0])])
-        cs = np.zeros(n + 2)
-        cs[n] = c.mu0
-        ck = CK.CTRL_COMPLEMENTARY
-        internal_names = [f"sigma.{nm}" for nm in names] + ["mu_hat"]
-    elif c.kind == "smc_tde":
-        kp, ki, kd = (per_dof(getattr(c, f), names, f"controller.{f}") for f in ("kp", "ki", "kd"))
-        mbar = per_dof(c.mbar, names, "controller.mbar")
-        active = kd != 0
-        if np.any(mbar[active] <= c.delta):
-            raise ScenarioError("controller.mbar", f"must exceed delta = {c.delta:g} for every DOF with kd != 0")
-        a_f = math.exp(-2.0 * math.pi * c.accel_filter_hz / tm.control_rate_hz) if c.accel_filter_hz > 0 else 0.0
-        cp = np.concatenate([kp, ki, kd, mbar, np.array([c.mu, c.beta, c.k_s, c.delta, c.delta_d, c.delta_c,
-                                                         a_f])])
-        cs = np.zeros(6 * n + 1)
-        ck = CK.CTRL_SMC_TDE
-        internal_names = ([f"s.{nm}" for nm in names] + [f"upsilon.{nm}" for nm in names]
-                          + [f"eta_dd_est.{nm}" for nm in names])
-    elif c.kind == "afonftsmc":
-        cp, cs = _fontsmc_arrays(c, names, 1.0 / tm.control_rate_hz, n_steps)
-        ck = CK.CTRL_FONTSMC
-        internal_names = [f"{q}.{nm}" for q in ("s", "n1", "n2", "n3") for nm in names]
-    elif c.kind == "ntsmc":
-        beta = per_dof(c.beta, names, "controller.beta")
-        if np.any(beta <= 0):
-            raise ScenarioError("controller.beta", "must be > 0")
-        cp = np.concatenate([beta, np.full(n, c.gamma), per_dof(c.k_n, names, "controller.k_n"),
-                             per_dof(c.k2, names, "controller.k2"), _boundary(c, names),
-                             np.array([_REACH[c.reaching_mode]])])
-        cs = np.zeros(0)
-        ck = CK.CTRL_NTSMC
-        internal_names = [f"s.{nm}" for nm in names]
-    elif c.kind == "backstepping":
-        if nominal.kind == VK.HYDROFOIL2:
-            raise ScenarioError("controller.kind", "backstepping needs a vehicle with M, C, D (not the hydrofoil)")
-        cp = np.concatenate([per_dof(c.K1, names, "controller.K1"), per_dof(c.K2, names, "controller.K2")])
-        cs = np.zeros(3 * n)
-        ck = CK.CTRL_BACKSTEPPING
-        internal_names = [f"z2.{nm}" for nm in info.vel]
-    else:
-        cp = np.zeros(0)
-        cs = np.zeros(0)
-        ck = CK.CTRL_NONE
-
-    # observer
-    o = sc.observer
-    if o.kind == "fdo":
-        zs = [per_dof(getattr(o, f), names, f"observer.{f}") for f in ("z1", "z2", "z3", "z4")]
-        op = np.concatenate(zs + [np.array([o.delta, o.zeta, 1.0 if o.include_g else 0.0])])
-        os_ = np.zeros(n + 1)
-        ok = CK.OBS_FDO
-    elif o.kind == "ndob":
-        op = per_dof(o.L, names, "observer.L")
-        if np.any(op <= 0):
-            raise ScenarioError("observer.L", "must be > 0 for every DOF")
-        os_ = np.zeros(n + 1)
-        ok = CK.OBS_NDOB
-    else:
-        op = np.zeros(0)
-        os_ = np.zeros(0)
-        ok = CK.OBS_NONE
+    # controller and observer: the registered blocks pack their specs (see marinesmc.blocks)
+    ctx = BlockContext(vehicle=nominal, dof=names, vel=info.vel, inputs=info.inputs, Tc=dt * n_sub,
+                       control_rate_hz=tm.control_rate_hz, n_steps=n_steps, observer=sc.observer)
+    cblock = blocks.controller(sc.controller.kind)
+    oblock = blocks.observer(sc.observer.kind)
+    cpk = cblock.pack(sc.controller, ctx)
+    opk = oblock.pack(sc.observer, ctx)
 
     # actuators
     inputs = info.inputs
@@ -513,8 +394,8 @@ def build(sc: Scenario) -> Built:
     return Built(
         scenario=sc, plant=plant, nominal=nominal, dt=dt, n_sub=n_sub, n_steps=n_steps,
         reference=ref, disturbance=dist, x0=x0,
-        ctrl_kind=ck, ctrl_params=cp, ctrl_state=cs, internal_names=internal_names,
-        obs_kind=ok, obs_params=op, obs_state=os_,
+        controller=cblock, ctrl_params=_f8(cpk.params), ctrl_state=_f8(cpk.state), internal_names=list(cpk.internals),
+        ctrl_packed=cpk, observer=oblock, obs_params=_f8(opk.params), obs_state=_f8(opk.state),
         u_lo=u_lo, u_hi=u_hi,
         delay_eta=sc.sensors.delay.eta, delay_nu=sc.sensors.delay.nu, delay_u=a.delay,
         lag_a=math.exp(-dt / a.time_constant) if a.time_constant > 0 else 0.0,
@@ -525,57 +406,12 @@ def build(sc: Scenario) -> Built:
     )
 
 
-def _boundary(c, names: tuple[str, ...]) -> np.ndarray:
-    phi = per_dof(c.boundary_layer, names, "controller.boundary_layer")
-    if np.any(phi < 0):
-        raise ScenarioError("controller.boundary_layer", "must be >= 0 (0: sgn)")
-    return phi
-
-
-_GL_BLOCK = 32  # steps per block of the full-memory G-L sums (see controllers.fractional.gl_far3)
-_REACH = {"R": CK.REACH_R, "MR": CK.REACH_MR, "literal": CK.REACH_LITERAL}
-
-
-def _fontsmc_arrays(c, names: tuple[str, ...], h: float, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
-    """Parameters and state of CTRL_FONTSMC (layout in controllers.kernels): the G-L weights of the
-    orders lambda1 - 1 and -lambda2 per DOF, reversed, for a window of L samples (full: L = N)."""
-    from .controllers.fractional import gl_groups, memory_samples
-
-    n = len(names)
-    vals = {f: per_dof(getattr(c, f), names, f"controller.{f}") for f in ("c1", "c2", "m1", "m2", "lambda1",
-                                                                         "lambda2")}
-    for f in ("lambda1", "lambda2"):
-        if np.any(vals[f] <= 0) or np.any(vals[f] > 1):
-            raise ScenarioError(f"controller.{f}", "must lie in (0, 1] for every DOF")
-    for f in ("m1", "m2"):
-        if np.any(vals[f] < 0):
-            raise ScenarioError(f"controller.{f}", "must be >= 0")
-    for f in ("n0", "eta_adapt"):
-        v = getattr(c, f)
-        if len(v) != 3 or any(x < 0 for x in v):
-            raise ScenarioError(f"controller.{f}", "needs 3 values >= 0 (for n1, n2, n3)")
-    # the loop asks the controller n_steps + 1 times; whole blocks of _GL_BLOCK (see gl_far3)
-    N = -(-(n_steps + 2) // _GL_BLOCK) * _GL_BLOCK
-    L = memory_samples(c.memory, h, N)
-    orders = np.concatenate([vals["lambda1"] - 1.0, -vals["lambda2"]])
-    scale = h ** (-orders)
-    chunks, weights = gl_groups(orders, L)
-    eta_a = [np.full(n, x) for x in c.eta_adapt]
-    cp = np.concatenate([vals["c1"], vals["c2"], vals["m1"], vals["m2"], *eta_a, _boundary(c, names),
-                         np.array([c.p_over_q, c.phi, c.chi, _REACH[c.reaching_mode], L, N, len(chunks),
-                                   _GL_BLOCK]), scale, chunks.ravel(), weights])
-    cs = np.zeros(5 * n + 1 + 4 * n + 2 * n * _GL_BLOCK + 2 * n * N)
-    for j, x in enumerate(c.n0):
-        cs[j * n:(j + 1) * n] = x
-    return cp, cs
-
-
 def build_avoidance(sc: Scenario, veh: Vehicle, ref: CompiledReference) -> dict[str, Any]:
-    from .apf import OBS_COLS, obstacle_rows
+    from .apf import OBSTACLE_COLS, obstacle_rows
 
     a = sc.avoidance
     if a is None:
-        return {"apf_params": np.zeros(0), "apf_obstacles": np.zeros((0, OBS_COLS)), "obstacle_names": []}
+        return {"apf_params": np.zeros(0), "apf_obstacles": np.zeros((0, OBSTACLE_COLS)), "obstacle_names": []}
     names = veh.info.dof
     if "x" not in names or "y" not in names:
         raise ScenarioError("avoidance", f"potential-field avoidance needs DOF x and y; {veh.model} has "
@@ -594,12 +430,29 @@ def build_avoidance(sc: Scenario, veh: Vehicle, ref: CompiledReference) -> dict[
 
 ProgressFn = Callable[[int, int], None]
 
+_ENTRIES: dict[tuple, Any] = {}
+
+
+def loop_entry(groups: tuple) -> Any:
+    """The compiled loop for the types of its input groups (compiled or loaded from the numba cache once
+    per process; the control update is a function pointer, so one loop serves every block)."""
+    import numba
+
+    from .loop import CONTROL_TYPE, run_loop
+
+    sig = (numba.types.int64, numba.types.int64, CONTROL_TYPE) + tuple(numba.typeof(g) for g in groups)
+    entry = _ENTRIES.get(sig)
+    if entry is None:
+        entry = run_loop.compile(sig)
+        _ENTRIES[sig] = entry
+    return entry
+
 
 class _Runner:
     """The loop's arrays for one built scenario, stepped in chunks of control steps."""
 
     def __init__(self, b: Built, extra_obstacles: int = 0):
-        from .apf import AS_LEN, OBS_COLS
+        from .apf import AS_LEN, OBSTACLE_COLS
 
         self.b = b
         sc = b.scenario
@@ -611,7 +464,7 @@ class _Runner:
         n_rows = b.n_steps // self.log_every + 1
         self.log_meas = bool(b.delay_eta or b.delay_nu or b.noise_eta.shape[0] or b.noise_nu.shape[0]
                              or sc.sensors.velocity == "differenced" or b.dropout.shape[0])
-        self.log_dhat = b.obs_kind != CK.OBS_NONE
+        self.log_dhat = b.observer.estimates
         self.layout = log_layout(n, n_u, self.n_int, self.log_meas, self.log_dhat, len(b.thruster_names))
         width = max(stop for _, stop in self.layout.values())
         self.log = np.zeros((n_rows, width))
@@ -635,7 +488,7 @@ class _Runner:
         obs = b.apf_obstacles
         self.n_fixed_obstacles = obs.shape[0]
         # (simulate_fleet fills the extra rows before the first step)
-        self.obstacles = np.ascontiguousarray(np.vstack([obs, np.zeros((extra_obstacles, OBS_COLS))]))
+        self.obstacles = np.ascontiguousarray(np.vstack([obs, np.zeros((extra_obstacles, OBSTACLE_COLS))]))
         self.apf_state = np.zeros(AS_LEN)
         n_thr = len(b.thruster_names)
         self.thr_x = np.zeros(3 * n_thr)  # thruster lag states (used only with a lag)
@@ -643,23 +496,39 @@ class _Runner:
         self.vel_st = np.zeros(n if sc.sensors.velocity == "differenced" else 0)
         self.wall = 0.0
         self.total = b.n_steps + 1
+        self._compiled: tuple | None = None
+
+    def _loop(self) -> tuple:
+        """(compiled loop, control update, the loop's named input groups), built on first use."""
+        if self._compiled is None:
+            from . import loop as L
+            from .control import control_update
+
+            b = self.b
+            sc = b.scenario
+            terms, tab_t, tab_c, tab_mask, heading, ix, iy, ipsi = self.ref_args
+            groups = (
+                L.Timing(int(b.n_steps), float(b.dt), int(b.n_sub), int(self.log_every),
+                         float(sc.timing.max_abs_state)),
+                L.Plant(int(b.nominal.kind), self.p_plant, self.p_nom, self.x, self.ang, b.env_params),
+                L.Reference(terms, tab_t, tab_c, tab_mask, int(heading), int(ix), int(iy), int(ipsi), b.apf_params,
+                            self.obstacles, self.apf_state),
+                L.Disturbance(*self.dist_args),
+                L.Sensors(self.buf_eta, self.buf_nu, b.noise_eta, b.noise_nu, b.dropout, self.vel_st),
+                L.Actuators(b.u_lo, b.u_hi, self.buf_u, float(b.lag_a), self.u_lag, self.du_max, self.u_rl,
+                            b.thruster_params, self.thr_x),
+                L.Blocks(b.ctrl_params, self.cs, b.obs_params, self.os, int(self.n_int)),
+                L.Log(self.log, bool(self.log_meas), bool(self.log_dhat), self.status, self.fail),
+            )
+            self._compiled = (loop_entry(groups), control_update(b.controller, b.observer), groups)
+        return self._compiled
 
     def step(self, k0: int, k1: int) -> None:
         """Run control steps k0 .. k1-1; raise NumericalError on failure."""
         b = self.b
         t0 = time.perf_counter()
-        run_loop(
-            int(k0), int(k1), b.n_steps, b.dt, b.n_sub,
-            b.nominal.kind, self.p_plant, self.p_nom, self.x,
-            *self.ref_args, *self.dist_args,
-            self.ang, self.buf_eta, self.buf_nu, b.noise_eta, b.noise_nu, b.dropout,
-            b.u_lo, b.u_hi, self.buf_u, b.lag_a, self.u_lag, self.du_max, self.u_rl, b.thruster_params,
-            b.env_params, b.apf_params, self.obstacles, self.apf_state, self.thr_x, self.vel_st,
-            b.ctrl_kind, b.ctrl_params, self.cs,
-            b.obs_kind, b.obs_params, self.os,
-            self.log_every, self.log, self.n_int, self.log_meas, self.log_dhat, b.scenario.timing.max_abs_state,
-            self.status, self.fail,
-        )
+        entry, control, groups = self._loop()
+        entry(int(k0), int(k1), control, *groups)
         self.wall += time.perf_counter() - t0
         if self.status[0] != 0:
             nom = b.nominal

@@ -110,11 +110,11 @@ def thrust_of_pwm(pwm: float, model: int, p_r: float, p_l: float, F_fwd: float, 
 
 
 @njit(cache=True)
-def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.ndarray, f_cmd: np.ndarray
-                    ) -> bool:
+def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.ndarray, f_cmd: np.ndarray,
+                    pwm_out: np.ndarray) -> bool:
     """Map a body wrench through the thruster chain; out = delivered wrench (without lag), u_raw =
-    unclipped normalised commands, f_cmd = static thrust per thruster (N). Returns True if any
-    thruster saturated."""
+    unclipped normalised commands, f_cmd = static thrust per thruster (N), pwm_out = the PWM command
+    sent to each thruster (us, after the inverse dead zone). Returns True if any thruster saturated."""
     m = int(tp[0])
     f_max, model = tp[1], int(tp[2])
     b0, b_r, b_l, s_r, s_l = tp[3], tp[4], tp[5], tp[6], tp[7]
@@ -137,6 +137,7 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
             u = -1.0
             sat = True
         pwm = inverse_dead_zone(1500.0 + 400.0 * u, b0, b_r, b_l, s_r, s_l)
+        pwm_out[j] = pwm
         thrust = thrust_of_pwm(pwm, model, p_r, p_l, F_fwd, F_rev)
         f_cmd[j] = thrust
         for i in range(6):

@@ -582,3 +582,11 @@ def plant_deriv(
     mass_inv_mul(kind, p, w2, w1)
     for i in range(n):
         dx[n + i] = w1[i]
+
+
+@njit(cache=True)
+def model_terms(kind: int, p: np.ndarray, eta: np.ndarray, nu: np.ndarray, J: np.ndarray, nn: np.ndarray) -> None:
+    """J = J(eta) and nn = n(eta, nu) of a vehicle at one state (what every controller and observer is
+    handed at a control instant; compiled once, outside the per-block control updates)."""
+    kin_J(kind, eta, J)
+    n_terms_J(kind, p, eta, nu, J, nn)

@@ -1,0 +1,330 @@
+"""Blocks by name: the registry of controllers and observers, and the plugins that add to it.
+
+A **block** is one module holding three things (see ``controllers/pid.py`` for the shortest one, and
+``docs/writing-a-controller.md`` for a walk through a plugin):
+
+1. its **spec**: a pydantic model with ``kind: Literal["<name>"]``, the fields a scenario gives
+   under ``[controller]`` (or ``[observer]``), in SI units and radians;
+2. its **packing** ``pack(spec, ctx) -> Packed``: the spec and the vehicle (``ctx``, a
+   :class:`BlockContext`) become a flat float64 parameter array, the initial state array and the
+   names of the internals it logs;
+3. its **compiled step** (numba ``@njit(cache=True)``), with the one signature its block type shares.
+
+and a call that registers it by name: :func:`register_controller` or :func:`register_observer`.
+
+Controller step (all arrays float64 and C-contiguous unless noted)::
+
+    step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
+         w1, w2, w3, W) -> None
+
+``cp`` the packed parameters (read only), ``cs`` the state (read/write, persists between steps),
+``t`` the time (s), ``Tc`` the control period (s), ``kind`` the vehicle's structure
+(:mod:`marinesmc.vehicles.kernels`), ``pn`` the nominal vehicle's packed parameters, ``ang``
+(int64) 1 where a DOF is an angle, ``eta``/``nu`` the measured pose (earth frame, NED, zyx Euler
+angles) and body velocity, ``r, rd, rdd`` the reference and its first two time derivatives (earth
+frame), ``dhat`` the observer's disturbance estimate (frame of ``nu``; zero without an observer),
+``u_lo, u_hi`` the input limits, ``J = J(eta)`` and ``nn = n(eta, nu) = C nu + D nu + g`` of the
+nominal model at the measurement (read only). Write the plant input (body wrench, or the vehicle's
+input channels) into ``u`` and what is worth plotting into ``internals``. ``w1..w3`` (n) and ``W``
+(n x n) are scratch. Nothing may be allocated.
+
+Observer output and update::
+
+    output(op, os, kind, pn, eta, nu, dhat, w1) -> None          # write dhat (frame of nu)
+    update(op, os, kind, pn, Tc, eta, nu, u, dhat, nn, w1, w2) -> None   # advance os by Tc
+
+``update`` is called after the controller with the input ``u`` that was sent (saturated).
+
+Plugins: a scenario's ``plugins = ["my_block.py"]`` (paths relative to the scenario file) are imported
+before it is validated, and so are the modules of the ``marinesmc.blocks`` entry-point group of any
+installed package. Importing a plugin runs its ``register_*`` calls. Each plugin file is recorded in
+the result's provenance with its SHA-256.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.util
+import sys
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from pydantic import BaseModel, ConfigDict
+
+from .errors import ScenarioError
+
+#: a per-DOF value: a table keyed by DOF name (missing DOFs take the default) or a full list in DOF order
+PerDof = dict[str, float] | list[float]
+#: ... or one number for every DOF
+PerDofOrScalar = PerDof | float
+
+
+class BlockSpec(BaseModel):
+    """Base of every block spec: unknown fields are refused, NaN and inf too."""
+
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True)
+    kind: str
+
+
+class ControllerSpec(BlockSpec):
+    """Base of a controller's spec."""
+
+
+class ObserverSpec(BlockSpec):
+    """Base of an observer's spec."""
+
+
+@dataclass(frozen=True)
+class BlockContext:
+    """What a block's packing may use: the nominal vehicle the controller knows and the timing.
+
+    ``dof`` names the pose DOFs (eta), ``vel`` the velocity components (nu), ``inputs`` the plant
+    input channels; ``Tc`` is the control period (s), ``control_rate_hz`` its inverse as the scenario
+    gives it, and ``n_steps`` the number of control steps of the run (the step is called n_steps + 1
+    times). ``observer`` is the scenario's observer spec (a
+    controller that needs a particular observer checks it here)."""
+
+    vehicle: Any
+    dof: tuple[str, ...]
+    vel: tuple[str, ...]
+    inputs: tuple[str, ...]
+    Tc: float
+    control_rate_hz: float
+    n_steps: int
+    observer: Any = None
+
+    @property
+    def n(self) -> int:
+        return len(self.dof)
+
+    @property
+    def kind(self) -> int:
+        return int(self.vehicle.kind)
+
+
+@dataclass
+class Packed:
+    """A packed block: parameters (read by the kernel only), initial state, internals' names.
+
+    ``capacity``: how many steps the state can take (None: unbounded); ``rebase(cp, cs)`` makes room
+    for more (a fractional controller's window moves to the front of its history). A runtime
+    :class:`~marinesmc.runtime.Controller` calls it when the capacity is reached, and refuses to go on
+    where there is none."""
+
+    params: np.ndarray
+    state: np.ndarray
+    internals: list[str] = field(default_factory=list)
+    capacity: int | None = None
+    rebase: Callable[[np.ndarray, np.ndarray], int] | None = None
+    #: the reason a state cannot be rebased (shown when the capacity is exhausted)
+    unbounded: str = ""
+
+
+@dataclass(frozen=True)
+class ControllerBlock:
+    kind: str
+    spec: type[ControllerSpec]
+    pack: Callable[[Any, BlockContext], Packed]
+    step: Any
+    module: str
+    doc: str = ""
+
+
+@dataclass(frozen=True)
+class ObserverBlock:
+    kind: str
+    spec: type[ObserverSpec]
+    pack: Callable[[Any, BlockContext], Packed]
+    output: Any
+    update: Any
+    module: str
+    #: False for the "none" observer: no estimate is logged
+    estimates: bool = True
+    doc: str = ""
+
+
+_CONTROLLERS: dict[str, ControllerBlock] = {}
+_OBSERVERS: dict[str, ObserverBlock] = {}
+#: absolute plugin path -> sha256 of its source, in load order
+_PLUGINS: dict[str, str] = {}
+_ENTRY_POINTS_LOADED = False
+
+
+def _spec_kind(spec: type[BaseModel], kind: str, what: str) -> None:
+    import typing
+
+    f = spec.model_fields.get("kind")
+    tags = typing.get_args(f.annotation) if f is not None else ()
+    if tags != (kind,):
+        raise TypeError(f"{what} {kind!r}: its spec {spec.__name__} needs the field kind: Literal[{kind!r}]")
+
+
+def _check_name(kind: str, table: dict, what: str, module: str) -> None:
+    if not isinstance(kind, str) or not kind.replace("_", "").isalnum():
+        raise TypeError(f"{what} name {kind!r}: use letters, digits and underscores")
+    old = table.get(kind)
+    if old is not None and old.module != module:
+        raise ValueError(f"{what} {kind!r} is already registered by {old.module}")
+
+
+def register_controller(kind: str, spec: type[ControllerSpec], pack: Callable[[Any, BlockContext], Packed],
+                        step: Any) -> ControllerBlock:
+    """Register a controller under ``kind`` (the name a scenario's ``controller.kind`` gives)."""
+    module = getattr(step, "py_func", step).__module__
+    _check_name(kind, _CONTROLLERS, "controller", module)
+    _spec_kind(spec, kind, "controller")
+    if not hasattr(step, "py_func"):
+        raise TypeError(f"controller {kind!r}: step must be a numba @njit function")
+    blk = ControllerBlock(kind, spec, pack, step, module, (spec.__doc__ or "").strip())
+    _CONTROLLERS[kind] = blk
+    return blk
+
+
+def register_observer(kind: str, spec: type[ObserverSpec], pack: Callable[[Any, BlockContext], Packed],
+                      output: Any, update: Any, estimates: bool = True) -> ObserverBlock:
+    """Register an observer under ``kind`` (the name a scenario's ``observer.kind`` gives)."""
+    module = getattr(output, "py_func", output).__module__
+    _check_name(kind, _OBSERVERS, "observer", module)
+    _spec_kind(spec, kind, "observer")
+    for nm, f in (("output", output), ("update", update)):
+        if not hasattr(f, "py_func"):
+            raise TypeError(f"observer {kind!r}: {nm} must be a numba @njit function")
+    blk = ObserverBlock(kind, spec, pack, output, update, module, estimates, (spec.__doc__ or "").strip())
+    _OBSERVERS[kind] = blk
+    return blk
+
+
+def _builtins() -> None:
+    from . import controllers, observers  # noqa: F401  (importing registers the built-in blocks)
+
+    load_entry_points()
+
+
+def controllers() -> dict[str, ControllerBlock]:
+    """The registered controllers by name (built-ins, entry points, plugins loaded so far)."""
+    _builtins()
+    return dict(_CONTROLLERS)
+
+
+def observers() -> dict[str, ObserverBlock]:
+    _builtins()
+    return dict(_OBSERVERS)
+
+
+def controller(kind: str, field_name: str = "controller.kind") -> ControllerBlock:
+    """The controller registered as ``kind``; an unknown name is a ScenarioError naming the allowed ones."""
+    _builtins()
+    blk = _CONTROLLERS.get(kind) if isinstance(kind, str) else None
+    if blk is None:
+        raise ScenarioError(field_name, f"unknown controller {kind!r}; registered: {', '.join(sorted(_CONTROLLERS))}"
+                            " (a plugin's controller needs plugins = [\"file.py\"] in the scenario)")
+    return blk
+
+
+def observer(kind: str, field_name: str = "observer.kind") -> ObserverBlock:
+    _builtins()
+    blk = _OBSERVERS.get(kind) if isinstance(kind, str) else None
+    if blk is None:
+        raise ScenarioError(field_name, f"unknown observer {kind!r}; registered: {', '.join(sorted(_OBSERVERS))}"
+                            " (a plugin's observer needs plugins = [\"file.py\"] in the scenario)")
+    return blk
+
+
+def per_dof(value: Any, names: tuple[str, ...], field: str, default: float = 0.0) -> np.ndarray:
+    """A per-DOF value (dict keyed by name, full list, or scalar) as an array in DOF order."""
+    n = len(names)
+    if value is None:
+        return np.full(n, default, dtype=float)
+    if isinstance(value, int | float):
+        return np.full(n, float(value))
+    if isinstance(value, list | tuple):
+        if len(value) != n:
+            raise ScenarioError(field, f"needs {n} values ({', '.join(names)}), got {len(value)}")
+        return np.asarray(value, dtype=float)
+    out = np.full(n, default, dtype=float)
+    for k, v in value.items():
+        if k not in names:
+            raise ScenarioError(f"{field}.{k}", f"unknown channel; allowed: {', '.join(names)}")
+        out[names.index(k)] = float(v)
+    return out
+
+
+# ------------------------------------------------------------------------------ plugins
+def file_sha256(path: str | Path) -> str:
+    return hashlib.sha256(Path(path).read_bytes()).hexdigest()
+
+
+def plugin_module_name(path: str | Path) -> str:
+    """The module name a plugin file is imported under: its stem plus the hash of its absolute path, so
+    two plugins of the same file name do not collide."""
+    p = Path(path).resolve()
+    h = hashlib.sha256(str(p).encode()).hexdigest()[:12]
+    stem = "".join(c if c.isalnum() else "_" for c in p.stem)
+    return f"marinesmc_plugin_{stem}_{h}"
+
+
+def load_plugin(path: str | Path, field_name: str = "plugins") -> str:
+    """Import a plugin file once (its register_* calls run); return its SHA-256. A file that changed
+    since it was imported in this process is an error (restart the process to load the new version)."""
+    p = Path(path).resolve()
+    key = str(p)
+    if not p.is_file():
+        raise ScenarioError(field_name, f"plugin file {path} not found")
+    if p.suffix != ".py":
+        raise ScenarioError(field_name, f"plugin {path} must be a Python file (.py)")
+    digest = file_sha256(p)
+    if key in _PLUGINS:
+        if _PLUGINS[key] != digest:
+            raise ScenarioError(field_name, f"plugin {path} changed since it was loaded in this process; restart")
+        return digest
+    _builtins()
+    name = plugin_module_name(p)
+    spec = importlib.util.spec_from_file_location(name, p)
+    if spec is None or spec.loader is None:  # pragma: no cover - a .py file always has a loader
+        raise ScenarioError(field_name, f"cannot import plugin {path}")
+    mod = importlib.util.module_from_spec(spec)
+    sys.modules[name] = mod
+    try:
+        spec.loader.exec_module(mod)
+    except ScenarioError:
+        sys.modules.pop(name, None)
+        raise
+    except Exception as exc:
+        sys.modules.pop(name, None)
+        msg = str(exc).splitlines()[0] if str(exc) else ""
+        raise ScenarioError(field_name, f"plugin {path} failed to import: {type(exc).__name__}: {msg}") from None
+    _PLUGINS[key] = digest
+    return digest
+
+
+def load_entry_points() -> None:
+    """Import the modules of the ``marinesmc.blocks`` entry-point group (once per process)."""
+    global _ENTRY_POINTS_LOADED
+    if _ENTRY_POINTS_LOADED:
+        return
+    _ENTRY_POINTS_LOADED = True
+    from importlib.metadata import entry_points
+
+    for ep in entry_points(group="marinesmc.blocks"):
+        try:
+            ep.load()
+        except Exception as exc:
+            raise ScenarioError("plugins", f"entry point {ep.name} ({ep.value}) failed to load: "
+                                f"{type(exc).__name__}: {exc}") from None
+
+
+def loaded_plugins() -> dict[str, str]:
+    """Plugin files imported in this process: absolute path -> SHA-256."""
+    return dict(_PLUGINS)
+
+
+def module_source(module: str) -> tuple[str | None, str | None]:
+    """(file, sha256) of the module that defines a block; (None, None) where it has no file."""
+    mod = sys.modules.get(module)
+    f = getattr(mod, "__file__", None)
+    if not f:
+        return None, None
+    return f, file_sha256(f)

@@ -1,0 +1,74 @@
+"""Fossen's vectorial backstepping (Fossen 2011 ch. 12): z1 = e = eta - eta_d, alpha1 = eta_d' - K1 z1,
+nu_r = J^-1 alpha1, z2 = nu - nu_r, nu_r' = J^-1 (alpha1' - J_dot nu_r),
+
+    tau = M nu_r' + C(nu) nu_r + D(nu) nu_r + g(eta) - J^T z1 - K2 z2 - d_hat.
+
+Parameters ``[K1, K2](n)``; state: scratch (3 n: nu_r, z1, g); internals z2 (n). Allocation-free: an
+allocating kernel reachable from the loop made every run about 30 % slower (measured).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numba import njit
+
+from ..blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
+from ..errors import ScenarioError
+from ..vehicles import kernels as VK
+from ..vehicles.kernels import cd_mul, input_map_inv, kin_Jdot, kin_Jinv_mul_J, restoring
+from .common import model_force, tracking
+
+
+class BacksteppingSpec(ControllerSpec):
+    """Vectorial backstepping (Fossen 2011 ch. 12): z1 = eta - eta_d, z2 = nu - J^-1(eta_d' - K1 z1),
+    tau = M nu_r' + (C + D) nu_r + g - J^T z1 - K2 z2 - d_hat. Gains K1 (1/s), K2 (kg/s, kg m^2/s)."""
+
+    kind: Literal["backstepping"]
+    K1: PerDofOrScalar
+    K2: PerDofOrScalar
+
+
+def pack(c: BacksteppingSpec, ctx: BlockContext) -> Packed:
+    if ctx.kind == VK.HYDROFOIL2:
+        raise ScenarioError("controller.kind", "backstepping needs a vehicle with M, C, D (not the hydrofoil)")
+    names = ctx.dof
+    cp = np.concatenate([per_dof(c.K1, names, "controller.K1"), per_dof(c.K2, names, "controller.K2")])
+    return Packed(cp, np.zeros(3 * ctx.n), [f"z2.{nm}" for nm in ctx.vel])
+
+
+@njit(cache=True)
+def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
+         w1, w2, w3, W):
+    Jd = W  # n x n scratch
+    n = eta.shape[0]
+    for i in range(n):
+        e, ed = tracking(i, eta, nu, r, rd, ang, J)
+        K1 = cp[i]
+        cs[n + i] = e  # z1
+        w1[i] = rd[i] - K1 * e  # alpha1
+        w2[i] = rdd[i] - K1 * ed  # alpha1_dot
+    nur = cs[0:n]
+    kin_Jinv_mul_J(kind, J, w1, nur)  # nu_r = J^-1 alpha1
+    kin_Jdot(kind, eta, nu, Jd)
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += Jd[i, j] * nur[j]
+        w2[i] -= acc  # alpha1_dot - J_dot nu_r
+    model_force(kind, pn, J, w2, w1, w3)  # M nu_r_dot, nu_r_dot = J^-1 (alpha1_dot - J_dot nu_r)
+    cd_mul(kind, pn, nu, nur, w1)  # (C(nu) + D(nu)) nu_r
+    g = cs[2 * n:3 * n]
+    restoring(kind, pn, eta, g)
+    for i in range(n):
+        acc = w3[i] + w1[i] + g[i] - dhat[i]
+        for j in range(n):
+            acc -= J[j, i] * cs[n + j]
+        z2 = nu[i] - nur[i]
+        internals[i] = z2
+        w2[i] = acc - cp[n + i] * z2
+    input_map_inv(kind, pn, w2, u)
+
+
+register_controller("backstepping", BacksteppingSpec, pack, step)

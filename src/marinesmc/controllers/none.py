@@ -1,0 +1,30 @@
+"""No controller: u = 0 (open loop, no input)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numba import njit
+
+from ..blocks import BlockContext, ControllerSpec, Packed, register_controller
+
+
+class NoController(ControllerSpec):
+    """No input: the vehicle drifts under the disturbance."""
+
+    kind: Literal["none"]
+
+
+def pack(c: NoController, ctx: BlockContext) -> Packed:
+    return Packed(np.zeros(0), np.zeros(0))
+
+
+@njit(cache=True)
+def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
+         w1, w2, w3, W):
+    for i in range(u.shape[0]):
+        u[i] = 0.0
+
+
+register_controller("none", NoController, pack, step)

@@ -1,0 +1,70 @@
+"""Nonsingular terminal SMC (Feng, Yu & Man 2002), e = eta - eta_d: s = e + sig^gamma(e_dot)/beta,
+
+    tau = n + M J^-1 (eta_dd_d - (beta/gamma) sig^(2-gamma)(e_dot) - J_dot nu) - d_hat + map(-k_n sgn(s) - k2 s),
+
+map as in :mod:`marinesmc.controllers.afonftsmc` (reaching_mode). sgn(s) becomes sat(s/phi_b) where a
+boundary layer phi_b > 0 is given. Parameters ``[beta, gamma, k_n, k2, phi_b](n) + [mode]``; internals s.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import numpy as np
+from numba import njit
+from pydantic import Field
+
+from ..blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
+from ..errors import ScenarioError
+from ..vehicles.kernels import input_map_inv, kin_Jdot_nu_J
+from .afonftsmc import ReachingMode, boundary
+from .common import REACH_MODES, model_force, reach_map, sig, switch, tracking
+
+
+class NTSMCSpec(ControllerSpec):
+    """Nonsingular terminal SMC (Feng, Yu & Man 2002): s = e + sig^gamma(e')/beta, e = eta - eta_d,
+    1 < gamma < 2; switching force -k_n sgn(s) - k2 s entering like AFONFTSMC's (``reaching_mode``)."""
+
+    kind: Literal["ntsmc"]
+    beta: PerDofOrScalar = 1.0
+    gamma: Annotated[float, Field(gt=1, lt=2)] = 5.0 / 3.0
+    k_n: PerDofOrScalar
+    k2: PerDofOrScalar = 0.0
+    reaching_mode: ReachingMode = "R"
+    #: half-width of a boundary layer: sat(s/phi) replaces sgn(s) (0: sgn)
+    boundary_layer: PerDofOrScalar = 0.0
+
+
+def pack(c: NTSMCSpec, ctx: BlockContext) -> Packed:
+    names = ctx.dof
+    n = ctx.n
+    beta = per_dof(c.beta, names, "controller.beta")
+    if np.any(beta <= 0):
+        raise ScenarioError("controller.beta", "must be > 0")
+    cp = np.concatenate([beta, np.full(n, c.gamma), per_dof(c.k_n, names, "controller.k_n"),
+                         per_dof(c.k2, names, "controller.k2"), boundary(c, names),
+                         np.array([REACH_MODES[c.reaching_mode]])])
+    return Packed(cp, np.zeros(0), [f"s.{nm}" for nm in names])
+
+
+@njit(cache=True)
+def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
+         w1, w2, w3, W):
+    n = eta.shape[0]
+    mode = int(cp[5 * n])
+    kin_Jdot_nu_J(kind, nu, J, w3)
+    for i in range(n):
+        e, ed = tracking(i, eta, nu, r, rd, ang, J)
+        beta, gam, kn, k2 = cp[i], cp[n + i], cp[2 * n + i], cp[3 * n + i]
+        s = e + sig(ed, gam) / beta
+        internals[i] = s
+        u[i] = -kn * switch(s, cp[4 * n + i]) - k2 * s
+        w1[i] = rdd[i] - beta / gam * sig(ed, 2.0 - gam) - w3[i]
+    model_force(kind, pn, J, w1, w2, w3)
+    reach_map(mode, kind, pn, J, u, w2, w1)
+    for i in range(n):
+        w2[i] = nn[i] + w3[i] - dhat[i] + w1[i]
+    input_map_inv(kind, pn, w2, u)
+
+
+register_controller("ntsmc", NTSMCSpec, pack, step)

@@ -1,0 +1,43 @@
+"""Open-loop input schedule: u(t) = the sum of constant and cosine terms per input channel (the form of a
+disturbance channel, :mod:`marinesmc.disturbance`), evaluated at the control instants, so the plant sees
+it zero-order held.
+
+Parameters: the term rows of :class:`~marinesmc.disturbance.CompiledDisturbance` flattened (m x 7).
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numba import njit
+
+from ..blocks import BlockContext, ControllerSpec, Packed, register_controller
+from ..disturbance import CompiledDisturbance, dist_eval
+from ..scenario import DistChannel
+
+
+class OpenLoopSpec(ControllerSpec):
+    """Scheduled plant input per input channel (X, Y, ... or delta_e, ...), same form as a
+    disturbance channel; sampled at the control instants and held (zero-order hold)."""
+
+    kind: Literal["open_loop"]
+    channels: dict[str, DistChannel] = {}
+
+
+def pack(c: OpenLoopSpec, ctx: BlockContext) -> Packed:
+    from ..simulate import add_channels
+
+    sched = CompiledDisturbance(len(ctx.inputs))
+    add_channels(sched, c.channels, ctx.inputs, "controller.channels")
+    return Packed(sched.arrays()[1].ravel().copy(), np.zeros(0))
+
+
+@njit(cache=True)
+def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
+         w1, w2, w3, W):
+    m = cp.shape[0] // 7
+    dist_eval(t, cp[: m * 7].reshape((m, 7)), cp[:0], W[:0], u)  # no table: empty views, nothing allocated
+
+
+register_controller("open_loop", OpenLoopSpec, pack, step)

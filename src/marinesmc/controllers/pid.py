@@ -1,0 +1,75 @@
+"""PID controller: earth-frame PID with anti-windup, mapped to the body by J^T and to the plant input
+by B_u^-1. The shortest block of the package, and the one to copy for your own (see
+``docs/writing-a-controller.md``).
+
+    e = eta_d - eta (angles wrapped),  tau_eta = kp e + ki int(e) + kd e_dot,  u = B_u^-1 J^T tau_eta
+
+Anti-windup: conditional integration (the integral of a DOF is frozen while any input channel
+saturates and the error would grow the integral further) plus a clamp |integral| <= i_max.
+
+Parameters ``cp = [kp(n), ki(n), kd(n), i_max(n)]``; state ``cs = integral(n)``; internals
+``integral.<dof>``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numba import njit
+
+from ..blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
+from ..errors import ScenarioError
+from .common import earth_to_input, tracking
+
+
+class PIDSpec(ControllerSpec):
+    """PID on the earth-frame error: gains kp (N/m, N m/rad), ki (per s), kd (N s/m, N m s/rad) per DOF,
+    integral clamp i_max (m s, rad s; default: none)."""
+
+    kind: Literal["pid"]
+    kp: PerDof = {}
+    ki: PerDof = {}
+    kd: PerDof = {}
+    i_max: PerDof | None = None
+
+
+def pack(c: PIDSpec, ctx: BlockContext) -> Packed:
+    names = ctx.dof
+    kp, ki, kd = (per_dof(getattr(c, f), names, f"controller.{f}") for f in ("kp", "ki", "kd"))
+    imax = per_dof(c.i_max, names, "controller.i_max", default=1e300)
+    if np.any(imax <= 0):
+        raise ScenarioError("controller.i_max", "must be > 0")
+    return Packed(np.concatenate([kp, ki, kd, imax]), np.zeros(ctx.n), [f"integral.{nm}" for nm in names])
+
+
+@njit(cache=True)
+def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
+         w1, w2, w3, W):
+    n = eta.shape[0]
+    e, ed = w1, w2
+    for i in range(n):
+        ei, edi = tracking(i, eta, nu, r, rd, ang, J)
+        e[i] = -ei  # desired minus actual
+        ed[i] = -edi
+    # earth-frame generalised force, then the plant input
+    for i in range(n):
+        ed[i] = cp[i] * e[i] + cp[n + i] * cs[i] + cp[2 * n + i] * ed[i]
+    earth_to_input(kind, pn, J, ed, w3, u)
+    saturated = False
+    for i in range(u.shape[0]):
+        if u[i] > u_hi[i] or u[i] < u_lo[i]:
+            saturated = True
+    for i in range(n):
+        grow = e[i] * cs[i] > 0.0 or cs[i] == 0.0
+        if not (saturated and grow):
+            cs[i] += Tc * e[i]
+        lim = cp[3 * n + i]
+        if cs[i] > lim:
+            cs[i] = lim
+        elif cs[i] < -lim:
+            cs[i] = -lim
+        internals[i] = cs[i]
+
+
+register_controller("pid", PIDSpec, pack, step)

@@ -1,0 +1,97 @@
+"""Sliding-mode control on the linear surface s = Gamma e + e_dot (e = eta_d - eta), equivalent control
+from the nominal model plus a reaching law (Zhou & Mu 2024):
+
+    tau = n(eta, nu) + M J^-1 (Gamma e_dot + eta_dd_d - J_dot nu + rho(s)) - d_hat,  u = B_u^-1 tau,
+
+so that the nominal closed loop is s_dot = -rho(s). Laws: fast (Zhou eq. 29/37, f(s) k sgn(s) +
+k tanh(s)), exponential (eps s + k sgn(s)) or constant (k sgn(s)); the fast law uses
+max(|s0|, s0_floor) as its scale (s0_floor = 0: the literal law).
+
+Parameters ``[Gamma, k, alpha, beta, mu, eps, phi](n) + [law, use_tanh, s0_floor]``; state
+``[s0(n), initialised]``; internals s (n), f(s) (n).
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import numpy as np
+from numba import njit
+from pydantic import Field
+
+from ..blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
+from ..errors import ScenarioError
+from ..vehicles.kernels import input_map_inv, kin_Jdot_nu_J
+from .common import LAW_CONSTANT, LAW_EXPONENTIAL, LAW_FAST, fast_gain, model_force, reaching, reaching_f, tracking
+
+__all__ = ["LAW_CONSTANT", "LAW_EXPONENTIAL", "LAW_FAST", "SMCSpec", "reaching", "step"]
+
+
+class SMCSpec(ControllerSpec):
+    """Sliding-mode control on s = gamma*e + e_dot (e = eta_d - eta) with a reaching law:
+    fast (Zhou & Mu 2024 eq. 29/37: f(s) k sgn(s) + k tanh(s)), exponential (eps s + k sgn(s))
+    or constant (k sgn(s)). ``boundary_layer`` > 0 replaces sgn by sat(s/phi)."""
+
+    kind: Literal["smc"]
+    law: Literal["fast", "exponential", "constant"] = "fast"
+    gamma: PerDof
+    k: PerDof
+    alpha: PerDof = {}
+    beta: PerDof = {}
+    mu: PerDof = {}
+    eps: PerDof = {}
+    boundary_layer: PerDof = {}
+    tanh_term: bool = True
+    #: the fast law's scale is max(|s(0)|, s0_floor); 0 is the literal law (see Zhou spec A-11)
+    s0_floor: Annotated[float, Field(ge=0)] = 0.0
+
+
+_LAWS = {"fast": LAW_FAST, "exponential": LAW_EXPONENTIAL, "constant": LAW_CONSTANT}
+
+
+def pack(c: SMCSpec, ctx: BlockContext) -> Packed:
+    names = ctx.dof
+    vals = {f: per_dof(getattr(c, f), names, f"controller.{f}")
+            for f in ("gamma", "k", "alpha", "beta", "mu", "eps", "boundary_layer")}
+    if c.law == "fast":
+        active = vals["k"] != 0
+        for f in ("alpha", "beta", "mu"):
+            if np.any(vals[f][active] <= 0):
+                raise ScenarioError(f"controller.{f}", "must be > 0 for every DOF with k != 0 (fast law)")
+    if np.any(vals["boundary_layer"] < 0):
+        raise ScenarioError("controller.boundary_layer", "must be >= 0")
+    cp = np.concatenate([vals[f] for f in ("gamma", "k", "alpha", "beta", "mu", "eps", "boundary_layer")]
+                        + [np.array([_LAWS[c.law], 1.0 if c.tanh_term else 0.0, c.s0_floor])])
+    return Packed(cp, np.zeros(ctx.n + 1), [f"s.{nm}" for nm in names] + [f"f.{nm}" for nm in names])
+
+
+@njit(cache=True)
+def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
+         w1, w2, w3, W):
+    n = eta.shape[0]
+    law = int(cp[7 * n])
+    use_tanh = cp[7 * n + 1] != 0.0
+    s0_floor = cp[7 * n + 2]
+    kin_Jdot_nu_J(kind, nu, J, w3)  # w3 = J_dot nu
+    first = cs[n] == 0.0
+    for i in range(n):
+        e, ed = tracking(i, eta, nu, r, rd, ang, J)
+        e, ed = -e, -ed  # Zhou's convention: desired minus actual
+        gam, k = cp[i], cp[n + i]
+        s = gam * e + ed
+        if first:
+            cs[i] = max(abs(s), s0_floor)
+        f = fast_gain(s, cs[i], cp[2 * n + i], cp[3 * n + i], cp[4 * n + i]) if law == LAW_FAST else 0.0
+        rho = reaching_f(law, use_tanh, s, f, k, cp[5 * n + i], cp[6 * n + i])
+        w1[i] = gam * ed + rdd[i] - w3[i] + rho
+        internals[i] = s
+        internals[n + i] = f
+    if first:
+        cs[n] = 1.0
+    model_force(kind, pn, J, w1, w2, w3)
+    for i in range(n):
+        w1[i] = nn[i] + w3[i] - dhat[i]
+    input_map_inv(kind, pn, w1, u)
+
+
+register_controller("smc", SMCSpec, pack, step)

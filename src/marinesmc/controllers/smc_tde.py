@@ -1,0 +1,106 @@
+"""SMC with time-delay estimation (Tugal et al. 2022 eq. 2), earth frame, e = eta_r - eta:
+
+    s = Kp e + Ki int(e) + Kd e_dot,
+    tau_eta = Mb (eta_dd_r + Kd^-1 (Kp e_dot + Ki e + s/mu + Ups tanh(s/beta))) + k_s (tau_eta(t-L) - Mb eta_dd(t-L)),
+    Ups(t) = delta (Ups(t-L) + Kd delta_d + Kd delta_c) / (Mb - delta),
+
+L = one control period; eta_dd(t-L) is the backward difference of the measured J nu, optionally
+low-passed (first order, exact discretisation a = exp(-2 pi f_c L); a = 0: raw). tau = J^T tau_eta,
+u = B_u^-1 tau. DOFs with Kd = 0 get no force (roll and pitch left passive).
+
+Parameters ``[Kp, Ki, Kd, Mb](n) + [mu, beta, k_s, delta, delta_d, delta_c, a]``; state
+``[int_e, Ups, tau_prev, etadot_1, etadot_2](n) + [steps] + [eta_dd_f](n)``; internals s (n), Ups (n),
+the eta_dd(t-L) estimate used (n).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Literal
+
+import numpy as np
+from numba import njit
+from pydantic import Field
+
+from ..blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
+from ..errors import ScenarioError
+from .common import earth_to_input, tracking
+
+PosFloat = Annotated[float, Field(gt=0)]
+
+
+class SMCTDESpec(ControllerSpec):
+    """Sliding-mode control with time-delay estimation (Tugal et al. 2022 eq. 2), earth frame; DOFs
+    with kd = 0 get no force. ``mbar`` is the diagonal nominal inertia (kg, kg m^2), ``mu`` and
+    ``beta`` the linear and tanh boundary constants, ``k_s`` the weight of the TDE term, ``delta``,
+    ``delta_d``, ``delta_c`` the constants of the Upsilon update (implemented literally);
+    ``accel_filter_hz`` the cut-off (Hz) of a first-order low-pass on the eta_dd(t - L) estimate
+    (spec 3.3 / A-8: 5 Hz with measurement noise; 0 = unfiltered backward difference)."""
+
+    kind: Literal["smc_tde"]
+    kp: PerDof
+    ki: PerDof = {}
+    kd: PerDof
+    mbar: PerDof
+    mu: PosFloat = 0.01
+    beta: PosFloat = 1e-5
+    k_s: Annotated[float, Field(ge=0, le=1)] = 0.2
+    delta: Annotated[float, Field(gt=0)] = 0.001
+    delta_d: float = 200.0
+    delta_c: float = 100.0
+    accel_filter_hz: Annotated[float, Field(ge=0)] = 0.0
+
+
+def pack(c: SMCTDESpec, ctx: BlockContext) -> Packed:
+    names = ctx.dof
+    n = ctx.n
+    kp, ki, kd = (per_dof(getattr(c, f), names, f"controller.{f}") for f in ("kp", "ki", "kd"))
+    mbar = per_dof(c.mbar, names, "controller.mbar")
+    active = kd != 0
+    if np.any(mbar[active] <= c.delta):
+        raise ScenarioError("controller.mbar", f"must exceed delta = {c.delta:g} for every DOF with kd != 0")
+    a_f = math.exp(-2.0 * math.pi * c.accel_filter_hz / ctx.control_rate_hz) if c.accel_filter_hz > 0 else 0.0
+    cp = np.concatenate([kp, ki, kd, mbar, np.array([c.mu, c.beta, c.k_s, c.delta, c.delta_d, c.delta_c, a_f])])
+    return Packed(cp, np.zeros(6 * n + 1), [f"s.{nm}" for nm in names] + [f"upsilon.{nm}" for nm in names]
+                  + [f"eta_dd_est.{nm}" for nm in names])
+
+
+@njit(cache=True)
+def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
+         w1, w2, w3, W):
+    n = eta.shape[0]
+    mu, beta, ks = cp[4 * n], cp[4 * n + 1], cp[4 * n + 2]
+    delta, dd, dc, a_f = cp[4 * n + 3], cp[4 * n + 4], cp[4 * n + 5], cp[4 * n + 6]
+    steps = cs[5 * n]
+    for i in range(n):
+        e, ed = tracking(i, eta, nu, r, rd, ang, J)
+        e, ed = -e, -ed  # e = eta_r - eta
+        Kp, Ki, Kd, Mb = cp[i], cp[n + i], cp[2 * n + i], cp[3 * n + i]
+        etadot = ed + rd[i]  # measured (J nu)_i
+        # eta_dd(t - L): backward difference of the last two measured earth-frame velocities
+        acc_prev = (cs[3 * n + i] - cs[4 * n + i]) / Tc if steps >= 2 else 0.0
+        if a_f > 0.0:  # first-order low-pass of the estimate, state starts at eta_dd(-L) = 0
+            acc_prev = a_f * cs[5 * n + 1 + i] + (1.0 - a_f) * acc_prev
+            cs[5 * n + 1 + i] = acc_prev
+        internals[2 * n + i] = acc_prev
+        if Kd == 0.0:
+            w1[i] = 0.0
+            internals[i] = 0.0
+        else:
+            s = Kp * e + Ki * cs[i] + Kd * ed
+            ups = cs[n + i]
+            tau_i = Mb * (rdd[i] + (Kp * ed + Ki * e + s / mu + ups * np.tanh(s / beta)) / Kd) \
+                + ks * (cs[2 * n + i] - Mb * acc_prev)
+            w1[i] = tau_i
+            internals[i] = s
+            cs[n + i] = delta * (ups + Kd * dd + Kd * dc) / (Mb - delta)
+            cs[i] += Tc * e
+        internals[n + i] = cs[n + i]
+        cs[2 * n + i] = w1[i]
+        cs[4 * n + i] = cs[3 * n + i]
+        cs[3 * n + i] = etadot
+    cs[5 * n] = steps + 1.0
+    earth_to_input(kind, pn, J, w1, w2, u)
+
+
+register_controller("smc_tde", SMCTDESpec, pack, step)

@@ -1,0 +1,72 @@
+"""Fixed-time disturbance observer (Zhou & Mu 2024 eq. 41-44, spec 3.3):
+
+    E = M nu - Upsilon,  w_hat = Z1 E + Z2 sgn(E) + Z3 sig^delta(E) + Z4 sig^zeta(E),
+    Upsilon_dot = B_u u - n(eta, nu) + w_hat  (explicit Euler at the control period),
+
+with n = C nu + D nu + g; ``include_g = false`` drops g (the literal printed form, spec A-6).
+Parameters ``[Z1, Z2, Z3, Z4](n) + [delta, zeta, include_g]``; state ``[Upsilon(n), init]``.
+"""
+
+from __future__ import annotations
+
+from typing import Annotated, Literal
+
+import numpy as np
+from numba import njit
+from pydantic import Field
+
+from ..blocks import BlockContext, ObserverSpec, Packed, PerDof, per_dof, register_observer
+from ..controllers.common import sgn, sig
+from ..vehicles.kernels import input_map, mass_mul, restoring
+
+
+class FDOSpec(ObserverSpec):
+    """Fixed-time disturbance observer (Zhou & Mu 2024 eq. 41-44): w_hat = z1 E + z2 sgn(E) +
+    z3 sig^delta(E) + z4 sig^zeta(E), E = M nu - Upsilon. ``include_g = false`` is the literal
+    printed form without the restoring term (spec A-6)."""
+
+    kind: Literal["fdo"]
+    z1: PerDof
+    z2: PerDof = {}
+    z3: PerDof = {}
+    z4: PerDof = {}
+    delta: Annotated[float, Field(gt=0, lt=1)] = 0.1
+    zeta: Annotated[float, Field(gt=1)] = 2.0
+    include_g: bool = True
+
+
+def pack(o: FDOSpec, ctx: BlockContext) -> Packed:
+    zs = [per_dof(getattr(o, f), ctx.dof, f"observer.{f}") for f in ("z1", "z2", "z3", "z4")]
+    return Packed(np.concatenate(zs + [np.array([o.delta, o.zeta, 1.0 if o.include_g else 0.0])]),
+                  np.zeros(ctx.n + 1))
+
+
+@njit(cache=True)
+def output(op, os, kind, pn, eta, nu, dhat, w1):
+    n = nu.shape[0]
+    Mnu = w1
+    if os[n] == 0.0:  # first call: Upsilon(0) = M nu(0), so E(0) = 0 and w_hat(0) = 0
+        mass_mul(kind, pn, nu, os[:n])
+        os[n] = 1.0
+    delta, zeta = op[4 * n], op[4 * n + 1]
+    mass_mul(kind, pn, nu, Mnu)
+    for i in range(n):
+        E = Mnu[i] - os[i]
+        dhat[i] = op[i] * E + op[n + i] * sgn(E) + op[2 * n + i] * sig(E, delta) + op[3 * n + i] * sig(E, zeta)
+
+
+@njit(cache=True)
+def update(op, os, kind, pn, Tc, eta, nu, u, dhat, nn, w1, w2):
+    n = nu.shape[0]
+    tau, g = w1, w2
+    input_map(kind, pn, u, tau)
+    if op[4 * n + 2] == 0.0:
+        restoring(kind, pn, eta, g)
+    else:
+        for i in range(n):
+            g[i] = 0.0
+    for i in range(n):
+        os[i] += Tc * (tau[i] - (nn[i] - g[i]) + dhat[i])
+
+
+register_observer("fdo", FDOSpec, pack, output, update)

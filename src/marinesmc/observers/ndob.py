@@ -1,0 +1,62 @@
+"""Nonlinear disturbance observer (Liu et al. 2019 eq. 19-21; Chen-type, the same as Tan et al. 2025's
+lumped observer NLDO with X = M^-1/l_d):
+
+    d_hat = p + L M nu,  p_dot = -L p - L (B_u u - n + L M nu)  =>  d_hat_dot = L (d - d_hat),
+
+explicit Euler at the control period, p(0) = -L M nu(0) so that d_hat(0) = 0.
+Parameters ``L(n)``; state ``[p(n), init]``.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numba import njit
+
+from ..blocks import BlockContext, ObserverSpec, Packed, PerDofOrScalar, per_dof, register_observer
+from ..errors import ScenarioError
+from ..vehicles.kernels import input_map, mass_mul
+
+
+class NDOBSpec(ObserverSpec):
+    """Nonlinear disturbance observer (Liu et al. 2019 eq. 19-21): d_hat_dot = L (d - d_hat),
+    d_hat = p + L M nu; gains L (1/s) per DOF. Tan et al. 2025's lumped observer NLDO (spec 3.1, with
+    X = M^-1/l_d) is the same observer with L = l_d."""
+
+    kind: Literal["ndob"]
+    L: PerDofOrScalar
+
+
+def pack(o: NDOBSpec, ctx: BlockContext) -> Packed:
+    op = per_dof(o.L, ctx.dof, "observer.L")
+    if np.any(op <= 0):
+        raise ScenarioError("observer.L", "must be > 0 for every DOF")
+    return Packed(op, np.zeros(ctx.n + 1))
+
+
+@njit(cache=True)
+def output(op, os, kind, pn, eta, nu, dhat, w1):
+    n = nu.shape[0]
+    mass_mul(kind, pn, nu, w1)
+    if os[n] == 0.0:  # p(0) = -L M nu(0): d_hat(0) = 0
+        for i in range(n):
+            os[i] = -op[i] * w1[i]
+        os[n] = 1.0
+    for i in range(n):
+        dhat[i] = os[i] + op[i] * w1[i]
+
+
+@njit(cache=True)
+def update(op, os, kind, pn, Tc, eta, nu, u, dhat, nn, w1, w2):
+    # p_dot = -L p - L (B_u u - n + L M nu)  =>  d_hat_dot = L (d - d_hat)
+    n = nu.shape[0]
+    tau, g = w1, w2
+    input_map(kind, pn, u, tau)
+    mass_mul(kind, pn, nu, g)
+    for i in range(n):
+        L = op[i]
+        os[i] += Tc * (-L * os[i] - L * (tau[i] - nn[i] + L * g[i]))
+
+
+register_observer("ndob", NDOBSpec, pack, output, update)

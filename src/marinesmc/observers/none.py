@@ -1,0 +1,34 @@
+"""No observer: d_hat = 0 (nothing is estimated or logged)."""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numba import njit
+
+from ..blocks import BlockContext, ObserverSpec, Packed, register_observer
+
+
+class NoObserver(ObserverSpec):
+    """No disturbance estimate."""
+
+    kind: Literal["none"] = "none"
+
+
+def pack(o: NoObserver, ctx: BlockContext) -> Packed:
+    return Packed(np.zeros(0), np.zeros(0))
+
+
+@njit(cache=True)
+def output(op, os, kind, pn, eta, nu, dhat, w1):
+    for i in range(dhat.shape[0]):
+        dhat[i] = 0.0
+
+
+@njit(cache=True)
+def update(op, os, kind, pn, Tc, eta, nu, u, dhat, nn, w1, w2):
+    pass
+
+
+register_observer("none", NoObserver, pack, output, update, estimates=False)
