@@ -15,10 +15,12 @@ from .batch import Batch, run_many  # noqa: E402
 from .errors import NumericalError, ScenarioError  # noqa: E402
 from .metrics import compute_metrics, summarize  # noqa: E402
 from .result import Result, read_result  # noqa: E402
+from .runtime import Command, Controller  # noqa: E402
 from .scenario import Scenario, load_scenario, load_study  # noqa: E402
 from .simulate import build, simulate  # noqa: E402
 
 __all__ = [
-    "Batch", "NumericalError", "Result", "Scenario", "ScenarioError", "__version__", "build", "compute_metrics",
+    "Batch", "Command", "Controller",
+    "NumericalError", "Result", "Scenario", "ScenarioError", "__version__", "build", "compute_metrics",
     "load_scenario", "load_study", "read_result", "run_many", "simulate", "summarize",
 ]

@@ -695,7 +695,16 @@ def provenance(b: Built, wall: float) -> dict[str, Any]:
         "timing": {"plant_dt_s": b.dt, "control_dt_s": b.Tc, "plant_steps_per_control": b.n_sub,
                    "control_steps": b.n_steps},
         "disturbance_frame_logged": "body" if b.nominal.kind != VK.HYDROFOIL2 else "generalised",
+        "blocks": {role: _block_provenance(blk) for role, blk in (("controller", b.controller),
+                                                                 ("observer", b.observer))},
+        "plugins": [{"path": p, "sha256": blocks.file_sha256(p)} for p in sc.plugins],
     }
+
+
+def _block_provenance(blk: ControllerBlock | ObserverBlock) -> dict[str, Any]:
+    """Which block ran: its kind, module, source file and the file's SHA-256."""
+    f, h = blocks.module_source(blk.module)
+    return {"kind": blk.kind, "module": blk.module, "file": f, "sha256": h}
 
 
 def simulate(scenario: Scenario | str | Path | dict[str, Any], overrides: dict[str, Any] | None = None,
