@@ -11,4 +11,5 @@ from . import (  # noqa: F401  (each module registers its block)
     pid,
     smc,
     smc_tde,
+    super_twisting,
 )

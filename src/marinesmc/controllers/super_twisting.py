@@ -1,0 +1,90 @@
+"""Super-twisting sliding-mode control (Levant 1993), per DOF on the linear surface s = Gamma e + e_dot
+(e = eta_d - eta, earth frame, angles wrapped), with the equivalent control of the nominal model:
+
+    tau = n(eta, nu) + M J^-1 (Gamma e_dot + eta_dd_d - J_dot nu + k1 |s|^(1/2) sgn(s) + z) - d_hat,
+    z_dot = k2 sgn(s)   (explicit Euler at the control period),  u = B_u^-1 tau,
+
+so that the nominal sliding dynamics are the super-twisting algorithm
+s_dot = -k1 |s|^(1/2) sgn(s) - z + delta(t), with delta = J M^-1 (d_hat - d) the unmodelled
+acceleration. Its input is continuous (the discontinuity acts on z_dot only), which is why users of
+other SMC toolboxes ask for it. If |delta_dot| <= L, the pair (s, s_dot) reaches zero in finite time
+when k2 > L and k1^2 >= 4 L (k2 + L) / (k2 - L) (Levant 1993, sufficient); Moreno & Osorio 2012 give
+strict Lyapunov functions for this structure with a convergence-time estimate. Give
+``perturbation_bound`` (L per DOF, m/s^3 or rad/s^3) to have the gains checked against that condition.
+
+Parameters ``[Gamma, k1, k2](n)``; state ``z(n)``; internals s (n), z (n).
+
+This file is also the model of a user's own controller: a spec, a packing, a compiled ``step`` with
+the shared signature (see :mod:`marinesmc.blocks`) and one ``register_controller`` call.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Literal
+
+import numpy as np
+from numba import njit
+
+from ..blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
+from ..errors import ScenarioError
+from ..vehicles.kernels import input_map_inv, kin_Jdot_nu_J
+from .common import model_force, sgn, tracking
+
+
+class SuperTwistingSpec(ControllerSpec):
+    """Super-twisting SMC (Levant 1993) on s = gamma e + e_dot: gains gamma (1/s), k1 (units of s^(1/2)/s),
+    k2 (units of s/s^2) per DOF; optional perturbation_bound L (per DOF) checks k2 > L and
+    k1^2 >= 4 L (k2 + L)/(k2 - L)."""
+
+    kind: Literal["super_twisting"]
+    gamma: PerDofOrScalar
+    k1: PerDofOrScalar
+    k2: PerDofOrScalar
+    perturbation_bound: PerDofOrScalar | None = None
+
+
+def pack(c: SuperTwistingSpec, ctx: BlockContext) -> Packed:
+    names = ctx.dof
+    vals = {f: per_dof(getattr(c, f), names, f"controller.{f}") for f in ("gamma", "k1", "k2")}
+    for f, v in vals.items():
+        if np.any(v < 0):
+            raise ScenarioError(f"controller.{f}", "must be >= 0 for every DOF")
+    if c.perturbation_bound is not None:
+        L = per_dof(c.perturbation_bound, names, "controller.perturbation_bound")
+        for i, nm in enumerate(names):
+            k1, k2, li = vals["k1"][i], vals["k2"][i], L[i]
+            if li <= 0:
+                continue
+            if not k2 > li:
+                raise ScenarioError(f"controller.k2.{nm}", f"must exceed perturbation_bound = {li:g} (got {k2:g})")
+            need = math.sqrt(4.0 * li * (k2 + li) / (k2 - li))
+            if k1 < need:
+                raise ScenarioError(f"controller.k1.{nm}", f"must be >= {need:.6g} for perturbation_bound = {li:g} "
+                                    f"and k2 = {k2:g} (Levant's condition; got {k1:g})")
+    cp = np.concatenate([vals["gamma"], vals["k1"], vals["k2"]])
+    return Packed(cp, np.zeros(ctx.n), [f"s.{nm}" for nm in names] + [f"z.{nm}" for nm in names])
+
+
+@njit(cache=True)
+def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
+         w1, w2, w3, W):
+    n = eta.shape[0]
+    kin_Jdot_nu_J(kind, nu, J, w3)  # w3 = J_dot nu
+    for i in range(n):
+        e, ed = tracking(i, eta, nu, r, rd, ang, J)
+        e, ed = -e, -ed  # desired minus actual
+        gam, k1, k2 = cp[i], cp[n + i], cp[2 * n + i]
+        s = gam * e + ed
+        z = cs[i]
+        w1[i] = gam * ed + rdd[i] - w3[i] + k1 * math.sqrt(abs(s)) * sgn(s) + z
+        cs[i] = z + Tc * k2 * sgn(s)
+        internals[i] = s
+        internals[n + i] = z
+    model_force(kind, pn, J, w1, w2, w3)  # w3 = M J^-1 (...)
+    for i in range(n):
+        w1[i] = nn[i] + w3[i] - dhat[i]
+    input_map_inv(kind, pn, w1, u)
+
+
+register_controller("super_twisting", SuperTwistingSpec, pack, step)
