@@ -95,7 +95,8 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
         warm = _subprocess_seconds(env)
     figures["compile_cold_s"] = cold
     figures["compile_warm_cache_s"] = warm
-    say(f"first use, empty numba cache (import + compile + 10 ms run): {cold:8.2f} s")
+    say(f"first use of one scenario (rov6-pid-station), empty numba cache (import + compile + 10 ms run): "
+        f"{cold:8.2f} s")
     say(f"first use, numba cache warm  (import + load   + 10 ms run): {warm:8.2f} s")
 
     # 2. the loops, timed interleaved with the C reference (best of `repeats`, so that machine
@@ -160,7 +161,30 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
         say(f"ratio zhou2024-case2 FSMC-FDO loop / C reference = {ratio:.2f} (target <= 2; the C program logs "
             f"nothing, so this is the run logging every 100th sample; fully logged: {full:.2f})")
 
-    # 3. fractional memory: Tan S2 (AFONFTSMC + NLDO) over 200 s at 10 ms, full history vs windows
+    # 3. the runtime controller: median cost of Controller.step from Python (FSMC-FDO; on the BlueROV2,
+    # SMC-TDE with its 8 thrusters, which adds the allocation and PWM)
+    import statistics
+
+    import numpy as np
+
+    for label, sid in (("zhou2024-case2 FSMC-FDO", "zhou2024-case2.fsmc-fdo"),
+                       ("tugal2022-circle SMC-TDE (8 thrusters, PWM)", "tugal2022-circle.smc-tde")):
+        ctrl = marinesmc.Controller.from_scenario(sid)
+        eta, nu = np.full(ctrl.n, 0.05), np.full(ctrl.n, 0.01)
+        for k in range(200):
+            ctrl.step(k * ctrl.Tc, eta, nu)
+        samples = []
+        for _ in range(repeats):
+            ctrl.reset()
+            t0 = time.perf_counter()
+            for k in range(2000):
+                ctrl.step(k * ctrl.Tc, eta, nu)
+            samples.append((time.perf_counter() - t0) / 2000)
+        us = 1e6 * statistics.median(samples)
+        figures[f"controller_step_us {label}"] = us
+        say(f"Controller.step from Python, {label}: {us:6.1f} us per call (median of {repeats} x 2000)")
+
+    # 4. fractional memory: Tan S2 (AFONFTSMC + NLDO) over 200 s at 10 ms, full history vs windows
     frac = {"full memory": None, "30 s window": 30.0, "10 s window": 10.0, "1 s window": 1.0}
     fb = {k: build(marinesmc.load_scenario("tan2025-s2.afonftsmc", {"timing.duration": 200.0,
                                                                       "preset.memory": m}))
