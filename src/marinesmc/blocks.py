@@ -123,27 +123,27 @@ class Packed:
     unbounded: str = ""
 
 
-@dataclass(frozen=True)
-class ControllerBlock:
+@dataclass(frozen=True, kw_only=True)
+class Block:
+    """A registered block: its name, spec, packing and the module that defines its kernels."""
+
     kind: str
-    spec: type[ControllerSpec]
+    spec: type[BlockSpec]
     pack: Callable[[Any, BlockContext], Packed]
-    step: Any
     module: str
-    doc: str = ""
 
 
-@dataclass(frozen=True)
-class ObserverBlock:
-    kind: str
-    spec: type[ObserverSpec]
-    pack: Callable[[Any, BlockContext], Packed]
+@dataclass(frozen=True, kw_only=True)
+class ControllerBlock(Block):
+    step: Any
+
+
+@dataclass(frozen=True, kw_only=True)
+class ObserverBlock(Block):
     output: Any
     update: Any
-    module: str
     #: False for the "none" observer: no estimate is logged
     estimates: bool = True
-    doc: str = ""
 
 
 _CONTROLLERS: dict[str, ControllerBlock] = {}
@@ -178,7 +178,7 @@ def register_controller(kind: str, spec: type[ControllerSpec], pack: Callable[[A
     _spec_kind(spec, kind, "controller")
     if not hasattr(step, "py_func"):
         raise TypeError(f"controller {kind!r}: step must be a numba @njit function")
-    blk = ControllerBlock(kind, spec, pack, step, module, (spec.__doc__ or "").strip())
+    blk = ControllerBlock(kind=kind, spec=spec, pack=pack, module=module, step=step)
     _CONTROLLERS[kind] = blk
     return blk
 
@@ -192,7 +192,8 @@ def register_observer(kind: str, spec: type[ObserverSpec], pack: Callable[[Any, 
     for nm, f in (("output", output), ("update", update)):
         if not hasattr(f, "py_func"):
             raise TypeError(f"observer {kind!r}: {nm} must be a numba @njit function")
-    blk = ObserverBlock(kind, spec, pack, output, update, module, estimates, (spec.__doc__ or "").strip())
+    blk = ObserverBlock(kind=kind, spec=spec, pack=pack, module=module, output=output, update=update,
+                        estimates=estimates)
     _OBSERVERS[kind] = blk
     return blk
 

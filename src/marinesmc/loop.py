@@ -177,7 +177,6 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
     # scratch
     J = np.zeros((n, n))
     Jm = np.zeros((n, n))
-    Jv = np.zeros((n, n))
     W = np.zeros((5, n))
     nm = np.zeros(n)
     w4 = np.zeros(n)
@@ -275,14 +274,14 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
                 for i in range(n):
                     vel_st[i] = eta_m[i]
             else:
-                kin_J(kind, eta_m, Jv)
+                kin_J(kind, eta_m, Jm)  # Jm: the control update fills it again with J(eta_m)
                 for i in range(n):
                     de = eta_m[i] - vel_st[i]
                     if ang[i] != 0:
                         de = (de + math.pi) % (2.0 * math.pi) - math.pi
                     tmp[i] = de / Tc
                     vel_st[i] = eta_m[i]
-                kin_Jinv_mul_J(kind, Jv, tmp, nu_m)
+                kin_Jinv_mul_J(kind, Jm, tmp, nu_m)
         # observer estimate, controller, saturation, observer update (marinesmc.control)
         if not control(t, Tc, kind, p_nom, ang, eta_m, nu_m, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat,
                        dhat, internals, Jm, nm, W, J):  # J: free scratch here

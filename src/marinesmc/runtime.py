@@ -17,7 +17,6 @@ controller keeps its window; full fractional memory is refused without a ``durat
 from __future__ import annotations
 
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -101,7 +100,7 @@ class Controller:
             over = dict(overrides or {})
             if duration is not None:
                 over["timing.duration"] = float(duration)
-            scenario = load_scenario(scenario if not isinstance(scenario, Path) else str(scenario), over or None)
+            scenario = load_scenario(scenario, over or None)
         return cls(build(scenario), duration=duration)
 
     def reset(self, t0: float = 0.0) -> None:

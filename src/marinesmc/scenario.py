@@ -607,11 +607,8 @@ def _union_tags() -> dict[str, set[str]]:
             return [t]
         return [m for a in typing.get_args(t) for m in members(a)]
 
-    out = {}
-    for name in ("reference",):
-        out[name] = {typing.get_args(m.model_fields["kind"].annotation)[0]
-                     for m in members(Scenario.model_fields[name].annotation)}
-    return out
+    return {"reference": {typing.get_args(m.model_fields["kind"].annotation)[0]
+                          for m in members(Scenario.model_fields["reference"].annotation)}}
 
 
 def _allowed_fields(model: type[BaseModel], loc: tuple) -> list[str] | None:
@@ -670,11 +667,10 @@ def _validation_error(exc: ValidationError, model: type[BaseModel] | None = None
 
 
 def _fix_loc(data: dict[str, Any]) -> None:
-    """Normalise fields that pydantic's discriminated unions report awkwardly."""
-    for sect in ("reference",):
-        val = data.get(sect)
-        if isinstance(val, dict) and "kind" not in val:
-            raise ScenarioError(f"{sect}.kind", "required field is missing")
+    """Normalise fields that pydantic's discriminated union of references reports awkwardly."""
+    val = data.get("reference")
+    if isinstance(val, dict) and "kind" not in val:
+        raise ScenarioError("reference.kind", "required field is missing")
 
 
 def resolve(data: dict[str, Any], overrides: dict[str, Any] | None = None) -> dict[str, Any]:
@@ -708,8 +704,6 @@ def scenario_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Sc
     for sect in ("controller", "observer"):  # validated by their blocks, with the blocks' own field names
         if sect in data:
             data[sect] = _block_spec(sect, data[sect])
-    if "controller" not in data:
-        raise ScenarioError("controller", "required field is missing")
     try:
         sc = Scenario.model_validate(data)
     except ValidationError as exc:

@@ -701,7 +701,7 @@ def provenance(b: Built, wall: float) -> dict[str, Any]:
     }
 
 
-def _block_provenance(blk: ControllerBlock | ObserverBlock) -> dict[str, Any]:
+def _block_provenance(blk: blocks.Block) -> dict[str, Any]:
     """Which block ran: its kind, module, source file and the file's SHA-256."""
     f, h = blocks.module_source(blk.module)
     return {"kind": blk.kind, "module": blk.module, "file": f, "sha256": h}
