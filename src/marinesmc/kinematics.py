@@ -114,7 +114,7 @@ def J6(eta: np.ndarray) -> np.ndarray:
     return J
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def J6dot_into(eta: np.ndarray, nu: np.ndarray, Jd: np.ndarray) -> None:
     """Fill dJ/dt for the 6-DOF J(eta), analytic.
 
@@ -184,7 +184,7 @@ def R3_into(psi: float, R: np.ndarray) -> None:
     R[2, 2] = 1.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def R3dot_into(psi: float, r: float, Rd: np.ndarray) -> None:
     """Fill dR(psi)/dt = R(psi) S(r) for the 3-DOF rotation, r the yaw rate (rad/s)."""
     c, s = math.cos(psi), math.sin(psi)

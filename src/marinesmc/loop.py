@@ -148,16 +148,6 @@ def _earth_to_body(kind, x, n, dstage, j, J, d):
 
 
 @njit(cache=True)
-def _to_body(kind, x, n, d_frame, dstage, j, J, d):
-    """d = disturbance of stage j in the frame of nu (a copy for a body-frame one)."""
-    if d_frame == FRAME_EARTH:
-        _earth_to_body(kind, x, n, dstage, j, J, d)
-    else:
-        for i in range(n):
-            d[i] = dstage[j, i]
-
-
-@njit(cache=True)
 def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, blocks, lg):
     """Run control steps k_start .. k_stop-1 (k = n_steps logs the final state only). ``control`` is
     the control update of the scenario's controller and observer (a compiled function of signature
@@ -317,7 +307,11 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
         # ---- log
         if k % log_every == 0:
             row = k // log_every
-            _to_body(kind, x, n, d_frame, dstage, 0, J, d)
+            if d_frame == FRAME_EARTH:  # d: the disturbance of stage 0 in the frame of nu
+                _earth_to_body(kind, x, n, dstage, 0, J, d)
+            else:
+                for i in range(n):
+                    d[i] = dstage[0, i]
             if has_env:  # ground truth includes the water's effective wrench
                 env_wrench(p_plant, ep, t, x, denv, Jm, snr, w4, svw, saw)  # Jm, w4: free scratch here
                 for i in range(n):
@@ -375,20 +369,32 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
                     u_app[i] = v
             if thr_lag:
                 thruster_lag_output(tp, f_thr, thr_x, u_app, True)
-            _to_body(kind, x, n, d_frame, dstage, 2 * sub, J, d)
+            if d_frame == FRAME_EARTH:  # d: the disturbance of stage 2 * sub in the frame of nu
+                _earth_to_body(kind, x, n, dstage, 2 * sub, J, d)
+            else:
+                for i in range(n):
+                    d[i] = dstage[2 * sub, i]
             plant_deriv(kind, p_plant, x, u_app, d, k1, J, w1, w2, se, sn, ts, ep, snr, svw, saw)
             for i in range(nx):
                 xt[i] = x[i] + 0.5 * dt * k1[i]
-            _to_body(kind, xt, n, d_frame, dstage, 2 * sub + 1, J, d)
+            if d_frame == FRAME_EARTH:  # d: the disturbance of stage 2 * sub + 1 in the frame of nu
+                _earth_to_body(kind, xt, n, dstage, 2 * sub + 1, J, d)
+            else:
+                for i in range(n):
+                    d[i] = dstage[2 * sub + 1, i]
             plant_deriv(kind, p_plant, xt, u_app, d, k2, J, w1, w2, se, sn, ts + 0.5 * dt, ep, snr, svw, saw)
             for i in range(nx):
                 xt[i] = x[i] + 0.5 * dt * k2[i]
             if d_frame == FRAME_EARTH:  # a body-frame disturbance is the same at stages 2 and 3
-                _to_body(kind, xt, n, d_frame, dstage, 2 * sub + 1, J, d)
+                _earth_to_body(kind, xt, n, dstage, 2 * sub + 1, J, d)
             plant_deriv(kind, p_plant, xt, u_app, d, k3, J, w1, w2, se, sn, ts + 0.5 * dt, ep, snr, svw, saw)
             for i in range(nx):
                 xt[i] = x[i] + dt * k3[i]
-            _to_body(kind, xt, n, d_frame, dstage, 2 * sub + 2, J, d)
+            if d_frame == FRAME_EARTH:  # d: the disturbance of stage 2 * sub + 2 in the frame of nu
+                _earth_to_body(kind, xt, n, dstage, 2 * sub + 2, J, d)
+            else:
+                for i in range(n):
+                    d[i] = dstage[2 * sub + 2, i]
             plant_deriv(kind, p_plant, xt, u_app, d, k4, J, w1, w2, se, sn, ts + dt, ep, snr, svw, saw)
             code = 0
             for i in range(nx):

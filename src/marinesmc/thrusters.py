@@ -85,7 +85,7 @@ def pack(T: np.ndarray, f_max: float, model: int, deadband=(1475.0, 1525.0), pla
     return np.concatenate([np.array(head, float), T.ravel(), Tp.ravel()])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def inverse_dead_zone(v: float, b0: float, b_r: float, b_l: float, s_r: float, s_l: float) -> float:
     """Tao & Kokotovic inverse dead zone on a PWM command v (us)."""
     if v > b0:
@@ -95,7 +95,7 @@ def inverse_dead_zone(v: float, b0: float, b_r: float, b_l: float, s_r: float, s
     return b0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def thrust_of_pwm(pwm: float, model: int, p_r: float, p_l: float, F_fwd: float, F_rev: float) -> float:
     """Thrust (N) of one thruster at a PWM input (us)."""
     if model == MODEL_T200:

@@ -67,7 +67,7 @@ def fast_gain(s: float, s0: float, alpha: float, beta: float, mu: float) -> floa
     return num / ((alpha + beta) * mu * abs(s0) + alpha * abs(s))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def reaching(law: int, use_tanh: bool, s: float, s0: float, k: float, alpha: float, beta: float, mu: float,
              eps: float, phi: float) -> float:
     """rho(s) such that the nominal closed loop is s_dot = -rho(s)."""
@@ -75,7 +75,7 @@ def reaching(law: int, use_tanh: bool, s: float, s0: float, k: float, alpha: flo
                       k, eps, phi)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def reaching_f(law: int, use_tanh: bool, s: float, f: float, k: float, eps: float, phi: float) -> float:
     """rho(s) given the fast law's gain f = f(s) (ignored by the other laws)."""
     if law == LAW_FAST:
@@ -88,7 +88,7 @@ def reaching_f(law: int, use_tanh: bool, s: float, f: float, k: float, eps: floa
     return k * switch(s, phi)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def tracking(i: int, eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, ang: np.ndarray,
               J: np.ndarray) -> tuple[float, float]:
     """(eta_i - r_i, (J nu)_i - rd_i): actual minus desired pose (angles wrapped) and its rate."""
@@ -101,7 +101,7 @@ def tracking(i: int, eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndar
     return e, etadot - rd[i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def earth_to_input(kind: int, pn: np.ndarray, J: np.ndarray, tau_eta: np.ndarray, w: np.ndarray,
                    u: np.ndarray) -> None:
     """u = B_u^-1 J^T tau_eta: an earth-frame generalised force as the plant input (w: scratch)."""
@@ -114,14 +114,14 @@ def earth_to_input(kind: int, pn: np.ndarray, J: np.ndarray, tau_eta: np.ndarray
     input_map_inv(kind, pn, w, u)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def model_force(kind: int, pn: np.ndarray, J: np.ndarray, a: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
     """out = M J^-1 a (a: an earth-frame acceleration less J_dot nu); w: scratch."""
     kin_Jinv_mul_J(kind, J, a, w)
     mass_mul(kind, pn, w, out)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def reach_map(mode: int, kind: int, pn: np.ndarray, J: np.ndarray, tr: np.ndarray, w: np.ndarray,
                out: np.ndarray) -> None:
     """out = the body-frame force of the reaching term tau_r (see REACH_*); w: scratch."""

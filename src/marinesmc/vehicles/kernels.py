@@ -86,7 +86,7 @@ def kin_J(kind: int, eta: np.ndarray, J: np.ndarray) -> None:
         J[1, 1] = 1.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def kin_Jdot(kind: int, eta: np.ndarray, nu: np.ndarray, Jd: np.ndarray) -> None:
     """Fill dJ/dt along the motion."""
     if kind == RIGID6:
@@ -99,7 +99,7 @@ def kin_Jdot(kind: int, eta: np.ndarray, nu: np.ndarray, Jd: np.ndarray) -> None
                 Jd[i, j] = 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def attitude_ok(kind: int, eta_old: np.ndarray, eta_new: np.ndarray) -> bool:
     """False where a step reached or crossed the zyx Euler singularity theta = +-pi/2.
 
@@ -153,7 +153,7 @@ def mass_inv_mul(kind: int, p: np.ndarray, x: np.ndarray, out: np.ndarray) -> No
         out[i] = s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def mass_mul(kind: int, p: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """out = M x."""
     n = n_dof(kind)
@@ -380,7 +380,7 @@ def n_terms_J(kind: int, p: np.ndarray, eta: np.ndarray, nu: np.ndarray, J: np.n
     _rigid6_n(p, nu, -J[2, 0], J[2, 1], J[2, 2], out, nu)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def kin_Jinv_mul_J(kind: int, J: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """out = J^-1 x given J filled: blkdiag(R^T, T^-1), T^-1 = [[1, 0, J20], [0, J44, J21], [0, J45, J22]]."""
     if kind == RIGID6:
@@ -401,7 +401,7 @@ def kin_Jinv_mul_J(kind: int, J: np.ndarray, x: np.ndarray, out: np.ndarray) -> 
         out[1] = x[1]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def kin_Jdot_nu_J(kind: int, nu: np.ndarray, J: np.ndarray, out: np.ndarray) -> None:
     """out = J_dot(eta, nu) nu given J filled (no trig): translational R (w x v); rotational
     d/dt(T) w with c(phi) = J44, s(phi) = -J45, tan(theta), sec(theta) from rows 3 and 5."""
@@ -449,7 +449,7 @@ def input_map(kind: int, p: np.ndarray, u: np.ndarray, out: np.ndarray) -> None:
             out[i] = u[i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def input_map_inv(kind: int, p: np.ndarray, f: np.ndarray, out: np.ndarray) -> None:
     """out = B_u^-1 f: plant input that produces the generalised force f."""
     if kind == HYDROFOIL2:
@@ -470,7 +470,7 @@ ENV_AIRY_STANDING = 3  # standing wave with an antinode at x = x_a, amplitude ra
 ENV_LEN = 12
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def water_velocity(ep: np.ndarray, t: float, x: float, z: float, vw: np.ndarray, aw: np.ndarray) -> None:
     """Water velocity vw and its local time derivative aw (earth frame, NED) at (x, z), time t.
 
@@ -508,7 +508,7 @@ def water_velocity(ep: np.ndarray, t: float, x: float, z: float, vw: np.ndarray,
         aw[2] += (at * w * c + dat * s) * dec * cx
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True)
 def env_forces(p: np.ndarray, ep: np.ndarray, t: float, eta: np.ndarray, nu: np.ndarray, J: np.ndarray,
                nur: np.ndarray, f: np.ndarray, vw: np.ndarray, aw: np.ndarray) -> None:
     """Relative velocity nu_r = nu - [R^T v_w; 0] and the inertial (Froude-Krylov + added-mass)
