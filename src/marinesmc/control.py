@@ -32,6 +32,9 @@ import math
 
 from numba import njit
 
+from marinesmc.apf import apf_apply
+from marinesmc.reference import ref_eval
+from marinesmc.thrusters import thrusters_apply
 from marinesmc.vehicles.kernels import model_terms
 from {cmod} import {cstep} as controller_step
 from {omod} import {oout} as observer_output
@@ -60,6 +63,46 @@ def control_update(t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_
     if finite:
         observer_update(op, os, kind, pn, Tc, eta, nu, u_sat, dhat, nn, W[3], W[4])
     return finite
+
+
+@njit(cache=True)
+def runtime_step(t, eta_in, nu_in, own_ref, Tc, kind, pn, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi,
+                 u_cmd, u_sat, dhat, internals, J, nn, W, Ws, ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask,
+                 heading, ix, iy, ipsi, ap, apf_obs, apf_st, tp, w6, u_raw, f_thr, pwm, out):
+    """One step of marinesmc.Controller in one call: the measurement copied in, the scenario's reference
+    at t (with its potential field) unless ``own_ref``, the control update, the thruster chain, and
+    out = [tau, tau_limited, thrust, u (clipped), u_raw, pwm, internals]; False where the input is not
+    finite (then out holds tau only)."""
+    n = eta.shape[0]
+    for i in range(n):
+        eta[i] = eta_in[i]
+        nu[i] = nu_in[i]
+    if not own_ref:
+        ref_eval(t, ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, r, rd, rdd)
+        if ap.shape[0] > 0:
+            apf_apply(t, Tc, ap, apf_obs, apf_st, heading, ix, iy, ipsi, r, rd, rdd)
+    finite = control_update(t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat,
+                            dhat, internals, J, nn, W, Ws)
+    n_u = u_cmd.shape[0]
+    for i in range(n_u):
+        out[i] = u_cmd[i]
+        out[n_u + i] = u_sat[i]
+    if not finite:
+        return False
+    c = 2 * n_u
+    m = f_thr.shape[0] if tp.shape[0] > 0 else 0
+    if m > 0:
+        thrusters_apply(tp, u_sat, w6, u_raw, f_thr, pwm)
+        for j in range(m):
+            v = u_raw[j]
+            out[c + j] = f_thr[j]
+            out[c + m + j] = min(max(v, -1.0), 1.0)
+            out[c + 2 * m + j] = v
+            out[c + 3 * m + j] = pwm[j]
+        c += 4 * m
+    for i in range(out.shape[0] - c):
+        out[c + i] = internals[i]
+    return True
 '''
 
 _LOADED: dict[tuple[str, str], Any] = {}
@@ -113,3 +156,9 @@ def control_update(cb: ControllerBlock, ob: ObserverBlock) -> Any:
     fn.compile(CONTROL_SIG)
     _LOADED[key] = fn
     return fn
+
+
+def runtime_step(cb: ControllerBlock, ob: ObserverBlock) -> Any:
+    """The compiled one-call step of :class:`marinesmc.Controller` for ``cb`` with ``ob`` (the control
+    update plus the reference before it and the thruster chain after it; compiled on first use)."""
+    return sys.modules[control_update(cb, ob).py_func.__module__].runtime_step

@@ -49,7 +49,7 @@ class Controller:
     """The controller and observer of a scenario as an object with ``reset`` and ``step``."""
 
     def __init__(self, built: Any, duration: float | None = None):
-        from .control import control_update
+        from .control import runtime_step
 
         b = built
         self._b = b
@@ -65,7 +65,7 @@ class Controller:
                                 "or give Controller.from_scenario(..., duration=T) for a run of at most T s")
         self._capacity = pk.capacity
         self._rebase = pk.rebase
-        self._fn = control_update(b.controller, b.observer)
+        self._fn = runtime_step(b.controller, b.observer)
         self._kind = int(nom.kind)
         self._pn = nom.pack()
         self._ang = np.asarray(nom.info.angles, dtype=np.int64)
@@ -85,7 +85,11 @@ class Controller:
         m = len(b.thruster_names)
         self.thrusters = tuple(b.thruster_names)
         self._w6 = np.zeros(n_u)
-        self._thr = (np.zeros(m), np.zeros(m), np.zeros(m)) if m else None
+        self._thr = (np.zeros(max(m, 1)), np.zeros(max(m, 1)), np.zeros(max(m, 1)))
+        self._m = m
+        self._names = tuple(b.internal_names)
+        # out = [tau, tau_limited, thrust, u, u_raw, pwm, internals] (see marinesmc.control.runtime_step)
+        self._out = np.zeros(2 * n_u + 4 * m + len(self._names))
         self.reset()
 
     @classmethod
@@ -115,6 +119,13 @@ class Controller:
         self._obstacles = np.ascontiguousarray(b.apf_obstacles.copy())
         self._t0 = float(t0)
         self._steps = 0
+        terms, tab_t, tab_c, tab_mask, heading, ix, iy, ipsi = self._ref
+        f_thr, u_raw, pwm = self._thr
+        self._head = (self.Tc, self._kind, self._pn, self._ang, self._eta, self._nu, self._r, self._rd, self._rdd,
+                      b.ctrl_params, self._cs, b.obs_params, self._os, self._u_lo, self._u_hi, self._u_cmd,
+                      self._u_sat, self._dhat, self._internals, self._J, self._nn, self._W, self._Ws, terms, tab_t,
+                      tab_c, tab_mask, heading, ix, iy, ipsi, self._apf, self._obstacles, self._apf_state, self._tp,
+                      self._w6, u_raw, f_thr, pwm, self._out)
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The scenario's reference (eta_d, eta_d', eta_d'') at time t (s, scenario time), shifted by
@@ -134,43 +145,37 @@ class Controller:
         rad) and body velocity ``nu`` (m/s, rad/s). ``ref``: None (the scenario's reference at t), a
         pose eta_d, or a tuple (eta_d, eta_d', eta_d'') in the earth frame."""
         n = self.n
-        e = np.asarray(eta, dtype=np.float64)
-        v = np.asarray(nu, dtype=np.float64)
+        e = np.ascontiguousarray(eta, dtype=np.float64)
+        v = np.ascontiguousarray(nu, dtype=np.float64)
         if e.shape != (n,) or v.shape != (n,):
             raise ValueError(f"eta and nu need {n} values each ({', '.join(self.dof)}); got {e.shape}, {v.shape}")
-        self._eta[:] = e
-        self._nu[:] = v
-        if ref is None:
-            self.reference(t)
-        elif isinstance(ref, tuple):
-            self._r[:], self._rd[:], self._rdd[:] = (np.asarray(x, dtype=np.float64) for x in ref)
-        else:
-            self._r[:] = np.asarray(ref, dtype=np.float64)
-            self._rd[:] = 0.0
-            self._rdd[:] = 0.0
+        if ref is not None:
+            if isinstance(ref, tuple):
+                self._r[:], self._rd[:], self._rdd[:] = (np.asarray(x, dtype=np.float64) for x in ref)
+            else:
+                self._r[:] = np.asarray(ref, dtype=np.float64)
+                self._rd[:] = 0.0
+                self._rdd[:] = 0.0
         if self._capacity is not None and self._steps >= self._capacity:
             if self._rebase is None:
                 raise RuntimeError(f"the controller's state is sized for {self._capacity} steps "
                                    f"({self._capacity * self.Tc:g} s); build it with a longer duration")
             self._steps = int(self._rebase(self._b.ctrl_params, self._cs))  # the block's step count after it
-        finite = self._fn(float(t), self.Tc, self._kind, self._pn, self._ang, self._eta, self._nu, self._r, self._rd,
-                          self._rdd, self._b.ctrl_params, self._cs, self._b.obs_params, self._os, self._u_lo,
-                          self._u_hi, self._u_cmd, self._u_sat, self._dhat, self._internals, self._J, self._nn,
-                          self._W, self._Ws)
+        t = float(t)
+        finite = self._fn(t, e, v, ref is not None, *self._head)
         self._steps += 1
+        out = self._out.copy()
+        n_u = self._u_cmd.shape[0]
         if not finite:
-            raise FloatingPointError(f"the controller's input is not finite at t = {t:g} s: {self._u_cmd.tolist()}")
+            raise FloatingPointError(f"the controller's input is not finite at t = {t:g} s: {out[:n_u].tolist()}")
+        m = self._m
+        c = 2 * n_u
         thrust = u = u_raw = pwm = None
-        if self._thr is not None:
-            from .thrusters import thrusters_apply
-
-            f_thr, u_raw_a, pwm_a = self._thr
-            thrusters_apply(self._tp, self._u_sat, self._w6, u_raw_a, f_thr, pwm_a)
-            thrust, u_raw, pwm = f_thr.copy(), u_raw_a.copy(), pwm_a.copy()
-            u = np.clip(u_raw, -1.0, 1.0)
-        names = self._b.internal_names
-        return Command(float(t), self._u_cmd.copy(), self._u_sat.copy(), thrust, u, u_raw, pwm,
-                       dict(zip(names, self._internals[:len(names)].tolist(), strict=True)))
+        if m:
+            thrust, u, u_raw, pwm = (out[c + i * m:c + (i + 1) * m] for i in range(4))
+            c += 4 * m
+        return Command(t, out[:n_u], out[n_u:2 * n_u], thrust, u, u_raw, pwm,
+                       dict(zip(self._names, out[c:].tolist(), strict=True)))
 
     @property
     def disturbance_estimate(self) -> np.ndarray:
