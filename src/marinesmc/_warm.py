@@ -9,7 +9,10 @@ With a warm cache this costs only the loads.
 
 from __future__ import annotations
 
+import multiprocessing
+import os
 from collections.abc import Iterable
+from typing import Any
 
 #: a tiny scenario that exercises every optional block, so that every array the loop takes is real
 WARM_SCENARIO = {
@@ -67,3 +70,44 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None) -> None:
                 f.result()
     compile_loop()
     compile_controls(combos)
+
+
+def _cached(dispatcher: Any) -> bool:
+    """Whether a numba dispatcher has an index in the on-disk cache (True where that cannot be told)."""
+    try:
+        return os.path.exists(dispatcher._cache._cache_file._index_path)
+    except AttributeError:  # another numba layout: behave as with a warm cache
+        return True
+
+
+def _compile_beside(plant_sig: tuple, cb: Any, ob: Any) -> None:
+    """In the forked helper: the plant derivative (the loop's largest callee), then the control update."""
+    from .control import control_update
+    from .vehicles.kernels import plant_deriv
+
+    try:
+        plant_deriv.compile(plant_sig)
+        control_update(cb, ob)
+    except Exception:  # noqa: BLE001 - the parent compiles whatever is missing itself
+        os._exit(1)
+
+
+def start_beside_loop(built: Any, env_params: Any) -> Any:
+    """From an empty cache, the first run of a process compiles its loop (about 20 s) here while a forked
+    helper compiles the plant derivative and the control update into the cache, where the loop's compile
+    then finds them. Returns the helper process (join it before loading the control update), or None
+    where the loop is cached already or processes cannot be forked."""
+    from .loop import run_loop
+
+    if _cached(run_loop) or "fork" not in multiprocessing.get_all_start_methods():
+        return None
+    import numba
+
+    f8, f8_2 = numba.types.float64[::1], numba.types.float64[:, ::1]
+    ep = numba.typeof(env_params)
+    plant_sig = (numba.types.int64, f8, f8, f8, f8, f8, f8_2, f8, f8, f8, f8, numba.types.float64, ep, f8, f8, f8)
+    proc = multiprocessing.get_context("fork").Process(target=_compile_beside,
+                                                       args=(plant_sig, built.controller, built.observer),
+                                                       daemon=True)
+    proc.start()
+    return proc

@@ -501,6 +501,7 @@ class _Runner:
     def _loop(self) -> tuple:
         """(compiled loop, control update, the loop's named input groups), built on first use."""
         if self._compiled is None:
+            from . import _warm
             from . import loop as L
             from .control import control_update
 
@@ -520,7 +521,11 @@ class _Runner:
                 L.Blocks(b.ctrl_params, self.cs, b.obs_params, self.os, int(self.n_int)),
                 L.Log(self.log, bool(self.log_meas), bool(self.log_dhat), self.status, self.fail),
             )
-            self._compiled = (loop_entry(groups), control_update(b.controller, b.observer), groups)
+            helper = _warm.start_beside_loop(b, b.env_params) if not _ENTRIES else None
+            entry = loop_entry(groups)
+            if helper is not None:
+                helper.join()
+            self._compiled = (entry, control_update(b.controller, b.observer), groups)
         return self._compiled
 
     def step(self, k0: int, k1: int) -> None:
