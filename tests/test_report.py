@@ -95,3 +95,31 @@ def test_headless_browser_renders_everything(report_dir):
     subprocess.run([CHROMIUM, *_FLAGS, "--window-size=1280,6000", f"--screenshot={shot}", url],
                    capture_output=True, text=True, timeout=120, check=True)
     assert shot.stat().st_size > 50_000
+
+
+def _rec(sc, ctrl, metric, channel, value):
+    return {"scenario": sc, "controller": ctrl, "metric": metric, "channel": channel, "value": value, "unit": "",
+            "paper_value": None}
+
+
+def test_comparison_beyond_the_papers_is_computed_from_the_records():
+    from marinesmc.report import _comparison_parts, _comparison_rows
+
+    st = "super-twisting-zhou2024-case2"
+    recs = []
+    for var, lab, en, ss, ch, eff in (("a", "A", 2.0, 0.1, (1.0, 2.0), 5.0), ("b", "B", 1.0, 0.3, (4.0, 0.5), 7.0)):
+        sc = f"{st}.{var}"
+        recs += [_rec(sc, lab, "error_norm", "all", en), _rec(sc, lab, "ss_position_rmse", "xy", ss),
+                 _rec(sc, lab, "chattering", "x", ch[0]), _rec(sc, lab, "chattering", "y", ch[1]),
+                 _rec(sc, lab, "control_effort", "all", eff)]
+    recs.append(_rec("other.c", "C", "error_norm", "all", 0.01))  # not in the study: never a row
+    rows = _comparison_rows(recs, st)
+    assert rows == [("A", [2.0, 0.1, 3.0, 5.0]), ("B", [1.0, 0.3, 4.5, 7.0])]
+    summary, section = _comparison_parts(recs)
+    assert len(summary) == 1
+    assert "error norm: lowest B" in summary[0] and "steady-state xy RMSE (m): lowest A" in summary[0]
+    assert "chattering, sum over DOFs: lowest A" in summary[0] and "effort: lowest A" in summary[0]
+    # a missing channel value makes the sum missing, never a partial sum
+    recs[2]["value"] = None
+    assert _comparison_rows(recs, st)[0][1][2] is None
+    assert _comparison_parts([r for r in recs if not r["scenario"].startswith(st)]) == ([], [])

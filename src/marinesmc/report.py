@@ -368,6 +368,67 @@ def _akey(k: str) -> tuple:
     return (1, 0, k)
 
 
+#: comparisons that no paper makes, each a shipped study: (study, what it compares). Their table is
+#: measurement only (no verdict); the controllers keep the gains their study gives them.
+COMPARISONS = (
+    ("super-twisting-zhou2024-case2", "Super-twisting SMC (Levant 1993, k1 = 3, k2 = 4.4, no observer) against "
+     "FSMC-FDO and CSMC on Zhou & Mu's case 2 (6-DOF ROV, sinusoidal disturbance)"),
+)
+#: (metric, channel, header) of a comparison's table; channel "sum" adds the metric over every DOF
+_CMP_HEADLINE = (("error_norm", "all", "error norm"), ("ss_position_rmse", "xy", "steady-state xy RMSE (m)"),
+                 ("chattering", "sum", "chattering, sum over DOFs"), ("control_effort", "all", "effort"))
+
+
+def _comparison_rows(records: list[dict[str, Any]], study: str) -> list[tuple[str, list[float | None]]]:
+    """(variant label, headline values) of a comparison study's runs, in run order."""
+    ix = _Index(records)
+    rows = []
+    labels: dict[str, str] = {}
+    for r in records:
+        if r["scenario"].startswith(study + "."):
+            labels.setdefault(r["scenario"], r.get("controller") or r["scenario"].rsplit(".", 1)[-1])
+    for sc, label in labels.items():
+        vals: list[float | None] = []
+        for m, c, _ in _CMP_HEADLINE:
+            if c == "sum":
+                d = ix.all(sc, m)
+                vals.append(_sum(d) if d and all(v is not None for v in d.values()) else None)
+            else:
+                vals.append(ix.get(sc, m, c))
+        rows.append((label, vals))
+    return rows
+
+
+def _comparison_parts(records: list[dict[str, Any]]) -> tuple[list[str], list[str]]:
+    """(summary rows, section) of the comparisons beyond the papers whose runs are in ``records``."""
+    summary: list[str] = []
+    section: list[str] = []
+    for study, what in COMPARISONS:
+        rows = _comparison_rows(records, study)
+        if not rows:
+            continue
+        best = []
+        for j in range(len(_CMP_HEADLINE)):
+            have = [(v[j], lab) for lab, v in rows if v[j] is not None]
+            best.append(min(have)[1] if have else None)
+        summary.append(f"<tr><td>{_e(study)}</td><td>{_e(what)}</td><td>" + "; ".join(
+            f"{_e(head)}: lowest {_e(b)} (" + ", ".join(f"{_e(lab)} {_f(v[j])}" for lab, v in rows) + ")"
+            for j, ((_, _, head), b) in enumerate(zip(_CMP_HEADLINE, best, strict=True)) if b is not None)
+            + "</td></tr>")
+        section.append(f'<h3 id="cmp-{_e(study)}">{_e(study)}</h3><p>{_e(what)}. Lowest value of each column in '
+                       "bold.</p><table><tr><th>controller</th>"
+                       + "".join(f"<th>{_e(h)}</th>" for _, _, h in _CMP_HEADLINE) + "</tr>")
+        for lab, v in rows:
+            section.append(f"<tr><td>{_e(lab)}</td>" + "".join(
+                f"<td class=num>{'<b>' if best[j] == lab else ''}{_f(x)}{'</b>' if best[j] == lab else ''}</td>"
+                for j, x in enumerate(v)) + "</tr>")
+        section.append("</table>")
+    if section:
+        section.insert(0, '<h2 id="beyond">Comparisons beyond the papers</h2><p class=small>Studies that no paper '
+                          "publishes; measured values only, no verdict.</p>")
+    return summary, section
+
+
 #: metrics shown for Monte Carlo studies (those a run has), in this order
 _MC_HEADLINE = ("error_norm", "ss_position_rmse", "ss_rmse", "ss_mae", "control_effort", "saturation_fraction",
                 "min_clearance")
@@ -453,6 +514,10 @@ def render(out: Path) -> Path:
         parts.append(f"<tr><td>{_e(PAPERS[c.paper][0])}</td><td>{_e(c.text)}</td><td>{_status(c.holds)}</td>"
                      f"<td>{_e(c.evidence)}</td></tr>")
     parts.append("</table>")
+    cmp_summary, cmp_section = _comparison_parts(records)
+    if cmp_summary:
+        parts.append('<table id="beyond-summary"><tr><th>study</th><th>what it compares</th><th>measured</th></tr>'
+                     + "".join(cmp_summary) + "</table>")
     paper_of = {r["scenario"]: r.get("paper") for r in runs}
     group_of = {r["scenario"]: r.get("study") or r["scenario"] for r in runs}  # a run's study (or itself)
     group_size: dict[str, int] = {}
@@ -513,6 +578,7 @@ def render(out: Path) -> Path:
                     parts.append(f"<tr><td>{_e(k)}</td><td>{_e(choice)}</td><td>{_e(who)}</td></tr>")
             parts.append("</table>")
         parts.append("</section>")
+    parts.extend(cmp_section)
     parts.extend(_monte_carlo_section(records))
     parts.append('<h2 id="runs">Runs</h2><details><summary>wall time per scenario</summary><table><tr><th>scenario'
                  "</th><th>paper</th><th>wall time (s)</th><th>file</th><th>status</th></tr>")
