@@ -137,13 +137,13 @@ def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot
 
 
 @njit(cache=True)
-def _earth_to_body(kind, x, n, dstage, j, J, d):
-    """d = J(eta)^T tau_eta for an earth-frame disturbance of stage j (J reads eta = x[:n])."""
+def _earth_to_body(kind, x, n, tau_eta, J, d):
+    """d = J(eta)^T tau_eta for an earth-frame disturbance tau_eta (one stage's row; J reads eta = x[:n])."""
     kin_J(kind, x, J)
     for i in range(n):
         s = 0.0
         for l in range(n):
-            s += J[l, i] * dstage[j, l]
+            s += J[l, i] * tau_eta[l]
         d[i] = s
 
 
@@ -308,7 +308,7 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
         if k % log_every == 0:
             row = k // log_every
             if d_frame == FRAME_EARTH:  # d: the disturbance of stage 0 in the frame of nu
-                _earth_to_body(kind, x, n, dstage, 0, J, d)
+                _earth_to_body(kind, x, n, dstage[0], J, d)
             else:
                 for i in range(n):
                     d[i] = dstage[0, i]
@@ -370,7 +370,7 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
             if thr_lag:
                 thruster_lag_output(tp, f_thr, thr_x, u_app, True)
             if d_frame == FRAME_EARTH:  # d: the disturbance of stage 2 * sub in the frame of nu
-                _earth_to_body(kind, x, n, dstage, 2 * sub, J, d)
+                _earth_to_body(kind, x, n, dstage[2 * sub], J, d)
             else:
                 for i in range(n):
                     d[i] = dstage[2 * sub, i]
@@ -378,7 +378,7 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
             for i in range(nx):
                 xt[i] = x[i] + 0.5 * dt * k1[i]
             if d_frame == FRAME_EARTH:  # d: the disturbance of stage 2 * sub + 1 in the frame of nu
-                _earth_to_body(kind, xt, n, dstage, 2 * sub + 1, J, d)
+                _earth_to_body(kind, xt, n, dstage[2 * sub + 1], J, d)
             else:
                 for i in range(n):
                     d[i] = dstage[2 * sub + 1, i]
@@ -386,12 +386,12 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
             for i in range(nx):
                 xt[i] = x[i] + 0.5 * dt * k2[i]
             if d_frame == FRAME_EARTH:  # a body-frame disturbance is the same at stages 2 and 3
-                _earth_to_body(kind, xt, n, dstage, 2 * sub + 1, J, d)
+                _earth_to_body(kind, xt, n, dstage[2 * sub + 1], J, d)
             plant_deriv(kind, p_plant, xt, u_app, d, k3, J, w1, w2, se, sn, ts + 0.5 * dt, ep, snr, svw, saw)
             for i in range(nx):
                 xt[i] = x[i] + dt * k3[i]
             if d_frame == FRAME_EARTH:  # d: the disturbance of stage 2 * sub + 2 in the frame of nu
-                _earth_to_body(kind, xt, n, dstage, 2 * sub + 2, J, d)
+                _earth_to_body(kind, xt, n, dstage[2 * sub + 2], J, d)
             else:
                 for i in range(n):
                     d[i] = dstage[2 * sub + 2, i]
