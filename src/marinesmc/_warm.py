@@ -62,9 +62,9 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None) -> None:
     docstring); with ``jobs >= 2`` the two compile side by side in two worker processes."""
     combos = combos_of(scenarios or [])
     if jobs >= 2:
-        from concurrent.futures import ProcessPoolExecutor
+        from ._pool import process_pool
 
-        with ProcessPoolExecutor(max_workers=2) as pool:
+        with process_pool(2) as pool:
             futs = [pool.submit(compile_loop), pool.submit(compile_controls, combos)]
             for f in futs:
                 f.result()
@@ -82,9 +82,11 @@ def _cached(dispatcher: Any) -> bool:
 
 def _compile_beside(plant_sig: tuple, cb: Any, ob: Any) -> None:
     """In the forked helper: the plant derivative (the loop's largest callee), then the control update."""
+    from ._pool import _worker_init
     from .control import control_update
     from .vehicles.kernels import plant_deriv
 
+    _worker_init()  # Ctrl-C is the parent's; end with the parent
     try:
         plant_deriv.compile(plant_sig)
         control_update(cb, ob)
@@ -111,3 +113,15 @@ def start_beside_loop(built: Any, env_params: Any) -> Any:
                                                        daemon=True)
     proc.start()
     return proc
+
+
+def join_helper(proc: Any) -> None:
+    """Wait for the helper of :func:`start_beside_loop`; if this process is interrupted meanwhile, the
+    helper is ended first."""
+    try:
+        proc.join()
+    except BaseException:
+        from ._pool import end_processes
+
+        end_processes([proc])
+        raise

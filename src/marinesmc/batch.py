@@ -61,12 +61,11 @@ def run_many(scenarios: Iterable[Scenario | str | Path | dict[str, Any]], jobs: 
     if jobs <= 1 or len(datas) <= 1:
         outs = [_one(d, keep_results) for d in datas]
     else:
-        from concurrent.futures import ProcessPoolExecutor
-
+        from ._pool import process_pool
         from ._warm import warm_up
 
         warm_up(jobs, scs)  # compile (or load) once here, not in every worker at the same time
-        with ProcessPoolExecutor(max_workers=min(jobs, len(datas))) as pool:
+        with process_pool(min(jobs, len(datas))) as pool:
             outs = list(pool.map(_one, datas, [keep_results] * len(datas)))
     failures = {sc.name: msg for sc, (_, _, msg) in zip(scs, outs, strict=True) if msg is not None}
     return Batch(records=[r for recs, _, _ in outs for r in recs],

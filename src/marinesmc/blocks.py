@@ -65,7 +65,7 @@ PerDofOrScalar = PerDof | float
 class BlockSpec(BaseModel):
     """Base of every block spec: unknown fields are refused, NaN and inf too."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True, strict=True, frozen=True)
     kind: str
 
 

@@ -18,6 +18,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from . import __version__
+from ._io import write_text_atomic
 from .errors import NumericalError, ScenarioError
 
 # typer >= 0.2x vendors click; find its usage-error class without importing click itself
@@ -36,6 +37,20 @@ def _safe_name(name: str) -> str:
     return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
 
 
+#: what describes a whole output directory: removed before a run writes into it, rewritten at the end
+_REPORT_FILES = ("metrics.json", "index.html", "claims.json", "summary.json")
+
+
+def _clear_reports(out: Path) -> None:
+    """Remove the reports of an earlier run in ``out``, so that an interrupted run leaves none that
+    describes runs it did not rewrite."""
+    for name in _REPORT_FILES:
+        try:
+            (out / name).unlink(missing_ok=True)
+        except OSError as exc:
+            raise ScenarioError("--out", f"cannot replace {out / name}: {exc.strerror or exc}") from None
+
+
 def _out_dir(out: Path) -> Path:
     try:
         out.mkdir(parents=True, exist_ok=True)
@@ -43,6 +58,7 @@ def _out_dir(out: Path) -> Path:
         raise ScenarioError("--out", f"cannot create {out}: {exc.strerror or exc}") from None
     if not out.is_dir():
         raise ScenarioError("--out", f"{out} is not a directory")
+    _clear_reports(out)
     return out
 
 
@@ -89,7 +105,7 @@ def _run_one(scenario: dict, out: str, record_failure: bool = False, series: boo
                       "stored_every": sc.output.every, "fleet": sc.name if sc.fleet is not None else None})
     if sc.fleet is not None:
         records.extend(fleet_metrics(results))
-    (outp / f"{_safe_name(sc.name)}.scenario.json").write_text(json.dumps(sc.to_dict(), indent=1), encoding="utf-8")
+    write_text_atomic(outp / f"{_safe_name(sc.name)}.scenario.json", json.dumps(sc.to_dict(), indent=1))
     return records, infos
 
 
@@ -99,8 +115,7 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
 
     With ``figures`` each paper's figures are drawn (in the same pool) as soon as the last of its
     scenarios has finished, overlapping with the remaining simulations."""
-    from concurrent.futures import ProcessPoolExecutor
-
+    from ._pool import process_pool
     from .simulate import build, fleet_scenarios
 
     papers: dict[str, list[str]] = {}  # paper -> names of its runs (fleet vessels expanded)
@@ -132,7 +147,7 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
             warm_up(jobs, scenarios)  # compile (or load) once here, not in every worker at the same time
             from concurrent.futures import FIRST_COMPLETED, wait
 
-            with ProcessPoolExecutor(max_workers=jobs) as pool:
+            with process_pool(jobs) as pool:
                 # a few tasks in flight at a time, so that a paper's figures start as soon as its runs are done
                 nxt = 0
                 futs: dict = {}
@@ -204,14 +219,19 @@ def _write_outputs(out: Path, records: list[dict], runs: list[dict], wall: float
 
     summary = summarize(records)
     if summary:  # Monte Carlo studies: statistics per study.variant, metric and channel
-        (out / "summary.json").write_text(json.dumps({"groups": summary}, indent=1, allow_nan=False),
-                                          encoding="utf-8")
+        write_text_atomic(out / "summary.json", json.dumps({"groups": summary}, indent=1, allow_nan=False))
     write_metrics(out / "metrics.json", records, {
         "runs": runs, "numba_version": numba.__version__, "wall_time_s": wall,
         "created": time.strftime("%Y-%m-%dT%H:%M:%SZ", time.gmtime()),
         "machine": f"{platform.system()} {platform.machine()}, {os.cpu_count()} CPUs ({platform.node()})",
         "python_version": platform.python_version(),
     })
+
+
+def _set_memory(gib: float | None) -> None:
+    """--max-memory: the budget of every run of this command, worker processes included (environment)."""
+    if gib is not None:
+        os.environ["MARINESMC_MAX_MEMORY_GIB"] = repr(float(gib))
 
 
 @app.command("list")
@@ -231,10 +251,14 @@ def run_cmd(
     file: Annotated[str, typer.Argument(help="scenario file (TOML, YAML or JSON) or built-in id")],
     set_: Annotated[list[str] | None, typer.Option("--set", help="override a field: key=value (TOML literal)")] = None,
     out: Annotated[Path, typer.Option("--out", help="output directory")] = Path("marinesmc-run"),
+    max_memory: Annotated[float | None, typer.Option(
+        "--max-memory", min=0.001, help="memory budget of one run in GiB (log, noise, delay lines; default "
+                                        "4, or $MARINESMC_MAX_MEMORY_GIB)")] = None,
 ) -> None:
     """Run one scenario; write DIR/metrics.json and DIR/<scenario>.parquet."""
     from .scenario import load_scenario, parse_set
 
+    _set_memory(max_memory)
     t0 = time.perf_counter()
     sc = load_scenario(file, parse_set(set_ or []))
     out = _out_dir(out)
@@ -254,12 +278,16 @@ def reproduce_cmd(
     series: Annotated[bool, typer.Option("--series/--no-series", help="write each run's Parquet time series "
                                          "(--no-series: metrics, summary and report only, no figures; for "
                                          "large Monte Carlo studies)")] = True,
+    max_memory: Annotated[float | None, typer.Option(
+        "--max-memory", min=0.001, help="memory budget of one run in GiB (log, noise, delay lines; default "
+                                        "4, or $MARINESMC_MAX_MEMORY_GIB)")] = None,
 ) -> None:
     """Run built-in studies and scenarios (all by default) or study/scenario files; write metrics.json,
     Parquet files, the papers' figures, summary.json for Monte Carlo studies, and index.html."""
     from .registry import builtin_path, builtin_scenarios, builtin_studies, builtin_study_path
     from .scenario import _read_file, load_scenario, load_study
 
+    _set_memory(max_memory)
     t0 = time.perf_counter()
     ids = list(ids or [])
     if not ids:
@@ -329,10 +357,32 @@ def version_cmd() -> None:
     console.print(__version__)
 
 
+class Terminated(BaseException):
+    """SIGTERM arrived (exit code 143)."""
+
+
+def _on_sigterm(signum: int, frame: object) -> None:
+    raise Terminated()
+
+
 def main(argv: list[str] | None = None) -> int:
-    """Console-script entry point; maps errors to exit codes without tracebacks."""
+    """Console-script entry point; maps errors to exit codes without tracebacks: 0 success, 1 numerical
+    failure, 2 bad input, 130 interrupted (Ctrl-C), 143 terminated (SIGTERM). Worker processes end
+    with it; files are written whole or not at all."""
+    import signal
+    import threading
+
+    old = None
+    if threading.current_thread() is threading.main_thread():
+        old = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
-        app(args=argv, standalone_mode=False)
+        rc = app(args=argv, standalone_mode=False)
+    except KeyboardInterrupt:
+        err_console.print("error: interrupted", markup=False)
+        return 130
+    except Terminated:
+        err_console.print("error: terminated", markup=False)
+        return 143
     except ScenarioError as exc:
         err_console.print(f"error: {exc}", markup=False)
         return 2
@@ -346,9 +396,14 @@ def main(argv: list[str] | None = None) -> int:
     except typer.Exit as exc:
         return int(exc.exit_code or 0)
     except typer.Abort:
-        err_console.print("error: aborted", markup=False)
+        err_console.print("error: interrupted", markup=False)
         return 130
-    return 0
+    finally:
+        if old is not None:
+            signal.signal(signal.SIGTERM, old)
+    if rc == 130:  # typer turns Ctrl-C inside a command into exit code 130
+        err_console.print("error: interrupted", markup=False)
+    return rc if isinstance(rc, int) else 0
 
 
 if __name__ == "__main__":

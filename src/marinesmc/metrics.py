@@ -296,8 +296,9 @@ def write_metrics(path: str | Path, records: list[dict[str, Any]], extra: dict[s
     path.parent.mkdir(parents=True, exist_ok=True)
     doc = {"records": records, "package_version": __version__}
     doc.update(extra or {})
-    path.write_text(json.dumps(doc, indent=1, allow_nan=False), encoding="utf-8")
-    return path
+    from ._io import write_text_atomic
+
+    return write_text_atomic(path, json.dumps(doc, indent=1, allow_nan=False))
 
 
 def read_metrics(path: str | Path) -> list[dict[str, Any]]:

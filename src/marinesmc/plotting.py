@@ -68,8 +68,10 @@ def plot_paths(ax, runs: dict, i_h: int, i_v: int, xlabel: str, ylabel: str) -> 
 
 
 def save(fig, path: Path) -> Path:
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, bbox_inches="tight")
+    from ._io import atomic_path
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, bbox_inches="tight")
     import matplotlib.pyplot as plt
 
     plt.close(fig)

@@ -591,9 +591,9 @@ def render(out: Path) -> Path:
     parts.append("</table></details></main>")
     page = ("<!DOCTYPE html><html lang=en><head><meta charset=utf-8><title>marinesmc reproduction report</title>"
             f"<style>{_CSS}</style><script>{_CHECK_JS}</script></head><body>" + "".join(parts) + "</body></html>")
-    path = out / "index.html"
-    path.write_text(page, encoding="utf-8")
-    return path
+    from ._io import write_text_atomic
+
+    return write_text_atomic(out / "index.html", page)
 
 
 def claims_json(records: list[dict[str, Any]]) -> list[dict[str, Any]]:

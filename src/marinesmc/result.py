@@ -105,12 +105,42 @@ class Result:
             "internals": list(self.internals), "has_estimate": self.disturbance_estimate is not None,
             "provenance": self.provenance,
         }
-        table = pa.table({k: pa.array(np.ascontiguousarray(v), type=pa.float64()) for k, v in cols.items()})
-        table = table.replace_schema_metadata({b"marinesmc": json.dumps(meta).encode()})
+        units = self.column_units()
+        fields = [pa.field(k, pa.float64(), metadata={b"unit": units.get(k, "").encode()}) for k in cols]
+        table = pa.table({k: pa.array(np.ascontiguousarray(v), type=pa.float64()) for k, v in cols.items()},
+                         schema=pa.schema(fields, metadata={b"marinesmc": json.dumps(meta).encode()}))
+        from ._io import atomic_path
+
         path = Path(path)
-        path.parent.mkdir(parents=True, exist_ok=True)
-        pq.write_table(table, path, compression="zstd")
+        with atomic_path(path) as tmp:
+            pq.write_table(table, tmp, compression="zstd")
         return path
+
+    def column_units(self) -> dict[str, str]:
+        """The unit of every stored column (SI; ``1``: dimensionless; ``""``: a controller's internal
+        of its own units). Velocities are the pose units per second; the disturbance is a generalised
+        force (N, N*m) where the inputs are forces, else a generalised acceleration (the hydrofoil's)."""
+        per_s = {"m": "m/s", "rad": "rad/s"}
+        forces = len(self.inputs) == len(self.dof) and all(u in ("N", "N*m") for u in self.input_units)
+        dist = [({"m": "N", "rad": "N*m"} if forces else {"m": "m/s^2", "rad": "rad/s^2"}).get(u, "") for u in
+                self.dof_units]
+        vel_units = [per_s.get(u, "") for u in self.dof_units]
+        out = {"t": "s"}
+        for k in _ARRAYS:
+            names = self._names(k)
+            if k in _INPUT_ARRAYS:
+                us = list(self.input_units)
+            elif k in _VEL_ARRAYS:
+                us = vel_units
+            elif k.startswith("disturbance"):
+                us = dist
+            else:
+                us = list(self.dof_units)
+            for nm, u in zip(names, us, strict=False):
+                out[f"{k}.{nm}"] = u
+        for nm in self.internals:
+            out[f"internals.{nm}"] = "1" if nm.startswith("thruster.u.") else ""
+        return out
 
 
 def read_result(path: str | Path) -> Result:

@@ -16,6 +16,7 @@ import csv
 import io
 import json
 import math
+import re
 import tomllib
 from pathlib import Path
 from typing import Annotated, Any, Literal
@@ -29,11 +30,13 @@ from .errors import ScenarioError
 from .registry import builtin_path, builtin_study_path
 
 PosFloat = Annotated[float, Field(gt=0)]
+#: the most components of an irregular sea (each costs a cosine per RK4 stage)
+MAX_WAVE_COMPONENTS = 10_000
 NonNegInt = Annotated[int, Field(ge=0)]
 
 
 class _Strict(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True, strict=True, frozen=True)
 
 
 # ------------------------------------------------------------------------------ vehicle
@@ -212,6 +215,16 @@ class WaveSpec(_Strict):
     foil_x: list[float] = [-8.93, 8.93]
     foil_depth: list[PosFloat] = [2.0, 2.0]
 
+    @model_validator(mode="after")
+    def _band(self) -> WaveSpec:
+        if not self.omega_hi > self.omega_lo:
+            raise ValueError(f"omega_hi ({self.omega_hi:g}) must exceed omega_lo ({self.omega_lo:g}) rad/s")
+        n = (self.omega_hi - self.omega_lo) / self.d_omega
+        if n > MAX_WAVE_COMPONENTS:
+            raise ValueError(f"d_omega = {self.d_omega:g} rad/s gives {n:.3g} wave components; at most "
+                             f"{MAX_WAVE_COMPONENTS} (raise d_omega)")
+        return self
+
 
 class EnvironmentSpec(_Strict):
     """Water velocity field acting through relative-velocity damping and the inertial
@@ -296,7 +309,8 @@ class ActuatorSpec(_Strict):
     optional first-order actuator lag with time constant ``time_constant`` (s, 0 = none) and an
     optional rate limit per channel (units/s)."""
 
-    limit: dict[str, PosFloat] | list[PosFloat] = {}
+    #: per input channel (a table by name, or a list of every channel in order); empty table: no limits
+    limit: dict[str, PosFloat] | Annotated[list[PosFloat], Field(min_length=1)] = {}
     lower: dict[str, float] = {}
     upper: dict[str, float] = {}
     delay: NonNegInt = 0
@@ -316,10 +330,10 @@ class OutputSpec(_Strict):
 class MetricSpec(_Strict):
     """Options of the metrics: steady-state window [t0, t1] (s), settling band, channels."""
 
-    steady_state_window: list[float] | None = None
+    steady_state_window: Annotated[list[float], Field(min_length=2, max_length=2)] | None = None
     settling_band: PosFloat = 0.02
     settling_tolerance: PosFloat = 0.05
-    channels: list[str] | None = None
+    channels: Annotated[list[str], Field(min_length=1)] | None = None
     #: threshold of the position settling time on ||(e_x, e_y)|| (m)
     position_tolerance: PosFloat = 0.1
     #: with avoidance: the tracking error (w.r.t. the nominal path) that counts as recovered (m)
@@ -328,6 +342,13 @@ class MetricSpec(_Strict):
     observer_from: float | None = None
     #: report angle errors and angle-valued inputs in degrees (an edge conversion; default rad)
     angle_unit: Literal["rad", "deg"] = "rad"
+
+    @model_validator(mode="after")
+    def _window(self) -> MetricSpec:
+        w = self.steady_state_window
+        if w is not None and not (0 <= w[0] < w[1]):
+            raise ValueError(f"steady_state_window must be [t0, t1] with 0 <= t0 < t1 (s), got {w}")
+        return self
 
 
 class Obstacle(_Strict):
@@ -398,8 +419,12 @@ def _block_spec(section: str, v: Any) -> Any:
         raise ScenarioError(field, err.message) from None
 
 
+#: a run's name: it names its files, so letters, digits and . _ + - = , only, not starting with a dot
+RunName = Annotated[str, Field(min_length=1, max_length=120, pattern=r"^[A-Za-z0-9_+\-=,][A-Za-z0-9._+\-=,]*$")]
+
+
 class Scenario(_Strict):
-    name: str
+    name: RunName
     description: str = ""
     paper: str | None = None
     seed: NonNegInt = 0
@@ -514,6 +539,8 @@ class Study(_Strict):
     description: str = ""
     paper: str | None = None
     base: str | dict[str, Any]
+    #: dotted overrides for every variant (applied before each variant's own ``set``)
+    set: dict[str, Any] = {}
     variants: list[Variant]
     monte_carlo: MonteCarloSpec | None = None
     #: run by ``marinesmc reproduce`` without arguments (false: only when named)
@@ -535,30 +562,99 @@ def monte_carlo_draws(mc: MonteCarloSpec) -> list[dict[str, Any]]:
 
 
 # ------------------------------------------------------------------------------ loading
-def _read_file(path: Path) -> dict[str, Any]:
+#: the largest scenario, study or vehicle file read (bytes); tables (CSV) may be larger
+MAX_FILE_BYTES = 8 * 2**20
+MAX_TABLE_BYTES = 64 * 2**20
+#: the deepest nesting of tables and lists accepted in a scenario
+MAX_DEPTH = 32
+
+
+def read_limited(path: Path, field: str, limit: int = MAX_FILE_BYTES) -> str:
+    """The UTF-8 text of a regular file of at most ``limit`` bytes (bad input: a one-line ScenarioError)."""
     try:
-        text = path.read_text(encoding="utf-8")
+        if not path.is_file():
+            what = "no such file" if not path.exists() else "not a regular file"
+            raise ScenarioError(field, f"cannot read {path}: {what}")
+        with open(path, "rb") as fh:
+            raw = fh.read(limit + 1)
     except OSError as exc:
-        raise ScenarioError("file", f"cannot read {path}: {exc.strerror or exc}") from None
+        raise ScenarioError(field, f"cannot read {path}: {exc.strerror or exc}") from None
+    if len(raw) > limit:
+        raise ScenarioError(field, f"{path} is larger than {limit // 2**20} MiB")
+    try:
+        return raw.decode("utf-8")
     except UnicodeDecodeError:
-        raise ScenarioError("file", f"{path} is not UTF-8 text") from None
-    suffix = path.suffix.lower()
+        raise ScenarioError(field, f"{path} is not UTF-8 text") from None
+
+
+class _SafeYamlLoader(yaml.SafeLoader):
+    """yaml.SafeLoader that refuses aliases (no expansion bombs) and duplicate keys."""
+
+    def compose_node(self, parent, index):  # noqa: ANN001, ANN201 - PyYAML's interface
+        if self.check_event(yaml.AliasEvent):
+            ev = self.peek_event()
+            raise yaml.YAMLError(f"aliases (*{ev.anchor}) are not allowed (line {ev.start_mark.line + 1})")
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node, deep=False):  # noqa: ANN001, ANN201
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.YAMLError(f"duplicate key {key!r} (line {key_node.start_mark.line + 1})")
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            raise ValueError(f"duplicate key {k!r}")
+        out[k] = v
+    return out
+
+
+def check_depth(data: Any, field: str = "scenario", limit: int = MAX_DEPTH) -> None:
+    """Refuse tables and lists nested deeper than ``limit`` (iteratively: no recursion limit hit here)."""
+    stack = [(data, 1)]
+    while stack:
+        node, d = stack.pop()
+        if isinstance(node, dict | list):
+            if d > limit:
+                raise ScenarioError(field, f"nested deeper than {limit} levels")
+            stack.extend((v, d + 1) for v in (node.values() if isinstance(node, dict) else node))
+
+
+def parse_text(text: str, suffix: str, where: str, field: str = "file") -> Any:
+    """Parse TOML, YAML (safe, no aliases) or JSON text; duplicate keys, integers too long to read and
+    nesting deeper than :data:`MAX_DEPTH` are refused."""
     try:
         if suffix in (".yaml", ".yml"):
-            data = yaml.safe_load(text)
+            data = yaml.load(text, Loader=_SafeYamlLoader)  # noqa: S506 - a SafeLoader subclass
         elif suffix == ".json":
-            data = json.loads(text)
+            data = json.loads(text, object_pairs_hook=_no_duplicates)
         elif suffix == ".toml":
             data = tomllib.loads(text)
         else:
-            raise ScenarioError("file", f"{path}: unknown format {suffix!r}; allowed: .toml, .yaml, .yml, .json")
+            raise ScenarioError(field, f"{where}: unknown format {suffix!r}; allowed: .toml, .yaml, .yml, .json")
+    except RecursionError:
+        raise ScenarioError(field, f"{where} is nested deeper than {MAX_DEPTH} levels") from None
     except json.JSONDecodeError as exc:
-        raise ScenarioError("file", f"{path} is not valid JSON: {exc}") from None
+        raise ScenarioError(field, f"{where} is not valid JSON: {exc}") from None
     except tomllib.TOMLDecodeError as exc:
-        raise ScenarioError("file", f"{path} is not valid TOML: {exc}") from None
+        raise ScenarioError(field, f"{where} is not valid TOML: {exc}") from None
     except yaml.YAMLError as exc:
-        msg = str(exc).replace("\n", " ")
-        raise ScenarioError("file", f"{path} is not valid YAML: {msg}") from None
+        msg = " ".join(str(exc).split())
+        raise ScenarioError(field, f"{where} is not valid YAML: {msg}") from None
+    except ValueError as exc:  # a duplicate JSON key, an integer of thousands of digits
+        raise ScenarioError(field, f"{where}: {' '.join(str(exc).split())[:200]}") from None
+    check_depth(data, field)
+    return data
+
+
+def _read_file(path: Path) -> dict[str, Any]:
+    data = parse_text(read_limited(path, "file"), path.suffix.lower(), str(path))
     if not isinstance(data, dict):
         raise ScenarioError("file", f"{path} must hold a table/mapping at the top level")
     return data
@@ -634,12 +730,33 @@ def _allowed_fields(model: type[BaseModel], loc: tuple) -> list[str] | None:
     return None
 
 
+#: the names pydantic gives the members of a union (dict[str,float], list[constrained-float], ...): never a field
+_TYPE_TAG = re.compile(r"^(dict|list|tuple|set|frozenset|str|int|float|bool|none|union|literal|nullable|chain|"
+                       r"constrained-[\w-]+|function-[\w-]+|json-or-python|is-instance|lax-or-strict|tagged-union)"
+                       r"(\[.*\])?$")
+
+
+def _user_loc(loc: tuple) -> list[str]:
+    """An error's path in the user's own names (pydantic's union member tags dropped)."""
+    return [str(p) for p in loc if not (isinstance(p, str) and _TYPE_TAG.match(p))]
+
+
+def _member_fits(err: dict[str, Any]) -> int:
+    """0 where the error comes from the union member of the input's own type (a list given for a
+    ``dict | list`` field: the list member's complaint is the useful one), else 1."""
+    tags = [p for p in err["loc"] if isinstance(p, str) and _TYPE_TAG.match(p)]
+    inp = err.get("input")
+    kind = "list" if isinstance(inp, list) else "dict" if isinstance(inp, dict) else None
+    return 0 if kind and tags and tags[-1].startswith(kind) else 1
+
+
 def _validation_error(exc: ValidationError, model: type[BaseModel] | None = None) -> ScenarioError:
     errors = exc.errors()
-    # a misspelt field also makes the real one "missing": report the misspelling first
-    errors.sort(key=lambda e: 0 if e["type"] == "extra_forbidden" else 1)
+    # a misspelt field also makes the real one "missing": report the misspelling first; of a union's
+    # members, the one of the input's type
+    errors.sort(key=lambda e: (0 if e["type"] == "extra_forbidden" else 1, _member_fits(e)))
     err = errors[0]
-    parts = [str(p) for p in err["loc"] if not str(p).startswith("function-")]
+    parts = _user_loc(err["loc"])
     # pydantic puts the tag of a discriminated union into the path (controller.smc.k): drop it
     if len(parts) > 1 and parts[0] in _UNION_TAGS and parts[1] in _UNION_TAGS[parts[0]]:
         del parts[1]
@@ -660,9 +777,12 @@ def _validation_error(exc: ValidationError, model: type[BaseModel] | None = None
     elif err["type"] in ("union_tag_invalid", "union_tag_not_found"):
         ctx = err.get("ctx", {})
         msg = f"kind must be one of {ctx.get('expected_tags', '')}"
+    elif err["type"] == "string_pattern_mismatch" and parts and parts[-1] == "name":
+        msg = "letters, digits and . _ + - = , only, not starting with a dot"
     inp = err.get("input")
     if err["type"] not in ("missing", "extra_forbidden") and not isinstance(inp, dict | list) and inp is not None:
-        msg += f" (got {inp!r})"
+        got = repr(inp)
+        msg += f" (got {got if len(got) <= 60 else got[:57] + '...'})"
     return ScenarioError(loc or "scenario", msg)
 
 
@@ -673,20 +793,43 @@ def _fix_loc(data: dict[str, Any]) -> None:
         raise ScenarioError("reference.kind", "required field is missing")
 
 
+def _kinds(d: dict[str, Any]) -> tuple[Any, Any]:
+    """(controller kind, observer kind) of plain scenario data."""
+    c, o = d.get("controller"), d.get("observer")
+    return (c.get("kind") if isinstance(c, dict) else c, o.get("kind", "none") if isinstance(o, dict) else o)
+
+
 def resolve(data: dict[str, Any], overrides: dict[str, Any] | None = None) -> dict[str, Any]:
     """Apply overrides and expand a paper preset: ``preset.*`` overrides act on the preset before
-    it expands, all others on the expanded scenario."""
-    from .papers import deep_merge, expand_preset
+    it expands, all others on the expanded scenario.
 
+    Merging with a preset: a section the file gives itself (``[reference]``, ``[timing]``, ...)
+    replaces the preset's section of that name whole; only ``options`` merges key by key (it records
+    the preset's choices). To change one field of a preset's section, use a dotted override
+    (``--set timing.duration=50``, a study's ``set``). Where the controller or observer kind ends up
+    other than the preset's, the preset's controller label is dropped (the records then carry the
+    kind), unless ``options.controller_label`` is given too."""
     overrides = overrides or {}
     pre = {k: v for k, v in overrides.items() if str(k) == "preset" or str(k).startswith("preset.")}
     post = {k: v for k, v in overrides.items() if k not in pre}
     data = apply_overrides(data, pre)
-    if "preset" in data:
-        data = dict(data)
-        preset = data.pop("preset")
-        data = deep_merge(expand_preset(preset), data)
-    return apply_overrides(data, post)
+    if "preset" not in data:
+        return apply_overrides(data, post)
+    from .papers import expand_preset
+
+    data = dict(data)
+    own_opts = data.get("options")
+    expanded = expand_preset(data.pop("preset"))
+    merged = {**expanded, **data}
+    if isinstance(expanded.get("options"), dict) and isinstance(own_opts, dict):
+        merged["options"] = {**expanded["options"], **own_opts}
+    out = apply_overrides(merged, post)
+    opts = out.get("options")
+    label_given = (isinstance(own_opts, dict) and "controller_label" in own_opts) or any(
+        str(k) in ("options", "options.controller_label") for k in post)
+    if isinstance(opts, dict) and "controller_label" in opts and not label_given and _kinds(out) != _kinds(expanded):
+        out["options"] = {k: v for k, v in opts.items() if k != "controller_label"}
+    return out
 
 
 _UNION_TAGS: dict[str, set[str]] = {}
@@ -700,6 +843,8 @@ def scenario_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Sc
     if not _UNION_TAGS:
         _UNION_TAGS.update(_union_tags())
     _fix_loc(data)
+    check_depth(data)
+    _inline_table_files(data, base_dir)
     load_plugins(data, base_dir)
     for sect in ("controller", "observer"):  # validated by their blocks, with the blocks' own field names
         if sect in data:
@@ -708,8 +853,7 @@ def scenario_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Sc
         sc = Scenario.model_validate(data)
     except ValidationError as exc:
         raise _validation_error(exc, Scenario) from None
-    # strip the union tag from error paths: pydantic reports reference.circle.radius
-    _inline_tables(sc, base_dir)
+    _check_tables(sc)
     return sc
 
 
@@ -732,10 +876,7 @@ def load_plugins(data: dict[str, Any], base_dir: Path | None) -> None:
 
 
 def _read_csv_table(path: Path, field: str) -> tuple[list[float], dict[str, list[float]]]:
-    try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise ScenarioError(field, f"cannot read {path}: {exc.strerror or exc}") from None
+    text = read_limited(path, field, MAX_TABLE_BYTES)
     rows = list(csv.reader(io.StringIO(text)))
     rows = [r for r in rows if r and not r[0].lstrip().startswith("#")]
     if len(rows) < 3:
@@ -755,18 +896,29 @@ def _read_csv_table(path: Path, field: str) -> tuple[list[float], dict[str, list
     return cols[0], {h: c for h, c in zip(header[1:], cols[1:], strict=True)}
 
 
-def _inline_tables(sc: Scenario, base_dir: Path | None) -> None:
+def _inline_table_files(data: dict[str, Any], base_dir: Path | None) -> None:
+    """Read the CSV files of tables (reference, disturbance.table) into ``data`` before validation."""
+    ref = data.get("reference")
+    dist = data.get("disturbance")
+    for obj, field in ((ref if isinstance(ref, dict) and ref.get("kind") == "table" else None, "reference"),
+                       (dist.get("table") if isinstance(dist, dict) else None, "disturbance.table")):
+        if not isinstance(obj, dict) or obj.get("file") is None:
+            continue
+        if not isinstance(obj["file"], str) or not obj["file"]:
+            raise ScenarioError(f"{field}.file", "must be a file path (string)")
+        if obj.get("t") is not None or obj.get("values") is not None:
+            raise ScenarioError(f"{field}.file", "give either file or t/values, not both")
+        p = Path(obj["file"])
+        if not p.is_absolute() and base_dir is not None:
+            p = base_dir / p
+        obj["t"], obj["values"] = _read_csv_table(p, f"{field}.file")
+        del obj["file"]
+
+
+def _check_tables(sc: Scenario) -> None:
     for obj, field in ((sc.reference, "reference"), (sc.disturbance.table, "disturbance.table")):
         if obj is None or not hasattr(obj, "file") or (field == "reference" and obj.kind != "table"):
             continue
-        if obj.file is not None:
-            if obj.t is not None or obj.values is not None:
-                raise ScenarioError(f"{field}.file", "give either file or t/values, not both")
-            p = Path(obj.file)
-            if not p.is_absolute() and base_dir is not None:
-                p = base_dir / p
-            t, values = _read_csv_table(p, f"{field}.file")
-            obj.t, obj.values, obj.file = t, values, None
         if obj.t is None or obj.values is None:
             raise ScenarioError(field, "a table needs t and values (or file)")
         t = obj.t
@@ -779,8 +931,6 @@ def _inline_tables(sc: Scenario, base_dir: Path | None) -> None:
         for k, v in obj.values.items():
             if len(v) != len(t):
                 raise ScenarioError(f"{field}.values.{k}", f"has {len(v)} samples, t has {len(t)}")
-            if not all(math.isfinite(x) for x in v):
-                raise ScenarioError(f"{field}.values.{k}", "must be finite numbers")
 
 
 def load_scenario(name_or_path: str | Path | dict[str, Any] | Scenario,
@@ -857,8 +1007,10 @@ def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None
             vname = v.name if draw is None else f"{v.name}-mc{i:0{width}d}"
             if variant is not None and vname != variant:
                 continue
-            d = resolve(base, {**v.set, **(draw or {}), **(overrides or {})})
-            d["name"] = f"{st.name}.{vname}"
+            user = dict(overrides or {})
+            name = user.pop("name", None)
+            d = resolve(base, {**st.set, **v.set, **(draw or {}), **user})
+            d["name"] = f"{st.name}.{vname}" if name is None else name
             d["study"] = st.name
             d["variant"] = vname
             if v.description:
@@ -884,6 +1036,8 @@ def parse_set(items: list[str]) -> dict[str, Any]:
     """Parse CLI ``--set key=value`` items; values are TOML literals, else plain strings."""
     out: dict[str, Any] = {}
     for item in items:
+        if "\n" in item or "\r" in item:
+            raise ScenarioError("--set", f"one key=value per --set, without line breaks; got {item[:60]!r}")
         if "=" not in item:
             raise ScenarioError("--set", f"expected key=value, got {item!r}")
         key, raw = item.split("=", 1)
@@ -894,5 +1048,8 @@ def parse_set(items: list[str]) -> dict[str, Any]:
             value = tomllib.loads(f"v = {raw}")["v"]
         except tomllib.TOMLDecodeError:
             value = raw
+        except (ValueError, RecursionError):  # an integer of thousands of digits, deep nesting
+            raise ScenarioError(key, f"cannot read the value {raw[:40]!r}...") from None
+        check_depth(value, key)
         out[key] = value
     return out

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import datetime as _dt
 import math
+import os
 import platform
 import time
 from collections.abc import Callable
@@ -256,7 +257,8 @@ def _build_thrusters(spec, veh: Vehicle, dt: float) -> tuple[np.ndarray, list[st
     try:
         T = TH.allocation_matrix(pos, dirs)
     except ValueError as exc:
-        raise ScenarioError("actuators.thrusters.positions", str(exc)) from None
+        fld = "directions" if "direction" in str(exc) else "positions"
+        raise ScenarioError(f"actuators.thrusters.{fld}", str(exc)) from None
     if np.linalg.matrix_rank(T) < 6:
         raise ScenarioError("actuators.thrusters", f"allocation matrix has rank {np.linalg.matrix_rank(T)} < 6")
     for fld in ("deadband_us", "plant_deadband_us"):
@@ -291,6 +293,52 @@ def _build_environment(spec, plant: Vehicle) -> np.ndarray:
     return ep
 
 
+#: default memory budget of one run (GiB): the log, noise, dropouts and delay lines it allocates
+DEFAULT_MAX_MEMORY_GIB = 4.0
+
+
+def memory_budget() -> float:
+    """The memory budget of one run in bytes: ``$MARINESMC_MAX_MEMORY_GIB`` (set by the command line's
+    ``--max-memory``, inherited by worker processes) or :data:`DEFAULT_MAX_MEMORY_GIB`."""
+    raw = os.environ.get("MARINESMC_MAX_MEMORY_GIB", "")
+    try:
+        gib = float(raw) if raw else DEFAULT_MAX_MEMORY_GIB
+    except ValueError:
+        raise ScenarioError("--max-memory", f"must be a number of GiB, got {raw!r}") from None
+    if not (gib > 0 and math.isfinite(gib)):
+        raise ScenarioError("--max-memory", f"must be a positive number of GiB, got {raw!r}")
+    return gib * 2**30
+
+
+def run_memory(sc: Scenario, n: int, n_u: int, n_steps: int) -> tuple[float, str]:
+    """(bytes, largest item) a run allocates up front for n_steps control steps: the log (and the
+    Result's copy of it), measurement noise, dropouts and delay lines. Computed in floats, so any
+    size can be judged."""
+    a = sc.actuators
+    n_thr = 8 if a.thrusters is not None else 0
+    rows = float(n_steps) / sc.timing.log_every + 1.0
+    width = 1 + 7 * n + 2 * n_u + 16 + n_thr  # t, x, r, measurements, inputs, d, d_hat, internals, thrusters
+    items = {
+        "timing.duration": 2.0 * rows * width * 8.0,
+        "sensors.noise": (n_steps + 1.0) * n * 8.0 * ((1 if sc.sensors.noise.eta else 0)
+                                                      + (1 if sc.sensors.noise.nu else 0)),
+        "sensors.dropout": (n_steps + 1.0) * 2.0 * (1 if (sc.sensors.dropout.eta or sc.sensors.dropout.nu) else 0),
+        "sensors.delay.eta": (sc.sensors.delay.eta + 2.0) * n * 8.0,
+        "sensors.delay.nu": (sc.sensors.delay.nu + 2.0) * n * 8.0,
+        "actuators.delay": (a.delay + 2.0) * n_u * 8.0,
+    }
+    return sum(items.values()), max(items, key=items.get)
+
+
+def check_memory(sc: Scenario, n: int, n_u: int, n_steps: int) -> None:
+    """Refuse a run whose up-front allocations exceed :func:`memory_budget` (before any is made)."""
+    need, field = run_memory(sc, n, n_u, n_steps)
+    budget = memory_budget()
+    if need > budget:
+        raise ScenarioError(field, f"the run needs about {need / 2**30:.3g} GiB ({n_steps} control steps), above "
+                                   f"the memory budget of {budget / 2**30:.3g} GiB (raise it with --max-memory)")
+
+
 def build(sc: Scenario) -> Built:
     """Resolve a validated scenario into the arrays of the compiled loop."""
     v = sc.vehicle
@@ -310,11 +358,18 @@ def build(sc: Scenario) -> Built:
             f"= {ratio:.6g} plant steps per control step)",
         )
     dt = 1.0 / tm.plant_rate_hz
-    n_steps = int(round(tm.duration * tm.control_rate_hz))
+    steps = tm.duration * tm.control_rate_hz
+    if not math.isfinite(steps) or steps * n_sub > 2e9:
+        raise ScenarioError("timing.duration", f"{tm.duration:g} s at {tm.plant_rate_hz:g} Hz is more than 2e9 "
+                                               "plant steps")
+    n_steps = int(round(steps))
     if n_steps < 1:
         raise ScenarioError("timing.duration", f"shorter than one control period ({1 / tm.control_rate_hz:g} s)")
-    if n_steps * n_sub > 2_000_000_000:
-        raise ScenarioError("timing.duration", "too many plant steps (> 2e9)")
+    check_memory(sc, n, len(info.inputs), n_steps)
+    if sc.metrics.channels is not None:
+        for c in sc.metrics.channels:
+            if c not in names:
+                raise ScenarioError("metrics.channels", f"unknown channel {c!r}; allowed: {', '.join(names)}")
 
     ref = build_reference(sc, nominal)
     dist = build_disturbance(sc, plant)  # the true plant's coefficients map waves to forces
@@ -338,8 +393,12 @@ def build(sc: Scenario) -> Built:
                        control_rate_hz=tm.control_rate_hz, n_steps=n_steps, observer=sc.observer)
     cblock = blocks.controller(sc.controller.kind)
     oblock = blocks.observer(sc.observer.kind)
-    cpk = cblock.pack(sc.controller, ctx)
-    opk = oblock.pack(sc.observer, ctx)
+    try:
+        cpk = cblock.pack(sc.controller, ctx)
+        opk = oblock.pack(sc.observer, ctx)
+    except MemoryError:
+        raise ScenarioError("timing.duration", f"the controller's state for {n_steps} steps does not fit in "
+                                               "memory") from None
 
     # actuators
     inputs = info.inputs
@@ -522,9 +581,16 @@ class _Runner:
                 L.Log(self.log, bool(self.log_meas), bool(self.log_dhat), self.status, self.fail),
             )
             helper = _warm.start_beside_loop(b, b.env_params) if not _ENTRIES else None
-            entry = loop_entry(groups)
+            try:
+                entry = loop_entry(groups)
+            except BaseException:
+                if helper is not None:
+                    from ._pool import end_processes
+
+                    end_processes([helper])
+                raise
             if helper is not None:
-                helper.join()
+                _warm.join_helper(helper)
             self._compiled = (entry, control_update(b.controller, b.observer), groups)
         return self._compiled
 

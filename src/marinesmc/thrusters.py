@@ -68,7 +68,11 @@ def allocation_matrix(positions, directions) -> np.ndarray:
     d = np.asarray(directions, float)
     if r.shape != d.shape or r.ndim != 2 or r.shape[1] != 3:
         raise ValueError("positions and directions must both be m x 3")
-    d = d / np.linalg.norm(d, axis=1, keepdims=True)
+    norm = np.linalg.norm(d, axis=1, keepdims=True)
+    for i, v in enumerate(norm[:, 0]):
+        if not v > 1e-9:
+            raise ValueError(f"direction {i} has zero length; give a nonzero body-frame vector")
+    d = d / norm
     return np.vstack([d.T, np.cross(r, d).T])
 
 

@@ -33,7 +33,7 @@ _COEFFS = tuple(f"a{i}" for i in range(1, 8)) + tuple(f"b{i}" for i in range(1, 
 class LiuPreset(BaseModel):
     """Options of the Liu et al. 2019 cases; defaults are the spec's recommended choices."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     name: Literal["liu2019"]
     controller: Literal["macsmc-ndob", "csmc-ndob", "csmc"] = "macsmc-ndob"

@@ -33,7 +33,7 @@ S3_BOATS = [("boat-1", [25.0, 0.0], [0.0, 0.3], 40.0), ("boat-2", [50.0, 0.0], [
 
 
 class TanPreset(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     name: Literal["tan2025"]
     case: Literal["s1", "s2", "s3"] = "s1"

@@ -25,7 +25,7 @@ TABLE2 = {("circle", "pid"): 6.8349, ("circle", "smc-tde"): 3.9051, ("vertical",
 
 
 class TugalPreset(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     name: Literal["tugal2022"]
     experiment: Literal["circle", "vertical"] = "circle"

@@ -45,7 +45,7 @@ LABELS = {"fsmc-fdo": "FSMC-FDO", "fsmc": "FSMC", "csmc": "CSMC"}
 class ZhouPreset(BaseModel):
     """Options of the Zhou & Mu 2024 cases; defaults are the spec's recommended choices."""
 
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False)
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     name: Literal["zhou2024"]
     case: Literal[1, 2, 3]
