@@ -123,3 +123,105 @@ def test_comparison_beyond_the_papers_is_computed_from_the_records():
     recs[2]["value"] = None
     assert _comparison_rows(recs, st)[0][1][2] is None
     assert _comparison_parts([r for r in recs if not r["scenario"].startswith(st)]) == ([], [])
+
+
+@pytest.fixture(scope="module")
+def small_dir(tmp_path_factory):
+    out = tmp_path_factory.mktemp("small")
+    st = out.parent / "zhou2024-case2-short.toml"  # Zhou's case 2, 2 s long, under its own runs' names
+    st.write_text('''name = "zhou2024-case2"
+set = { "timing.duration" = 2.0, "metrics.steady_state_window" = [0.5, 2.0] }
+[base]
+name = "zhou2024-case2"
+preset = { name = "zhou2024", case = 2 }
+[[variants]]
+name = "fsmc-fdo"
+set = { "preset.controller" = "fsmc-fdo" }
+[[variants]]
+name = "csmc"
+set = { "preset.controller" = "csmc" }
+''')
+    assert main(["reproduce", str(st), "--jobs", "1", "--no-series", "--out", str(out)]) == 0
+    for sid in ("zhou2024-case2.fsmc-fdo", "zhou2024-case2.csmc"):  # and their time series
+        assert main(["run", sid, "--set", "timing.duration=0.2", "--out", str(out / "series")]) == 0
+        for f in (out / "series").glob("*.parquet"):
+            f.rename(out / f.name)
+    doc = json.loads((out / "metrics.json").read_text())
+    for r in doc["runs"]:
+        r["file"] = r["scenario"] + ".parquet"
+    (out / "metrics.json").write_text(json.dumps(doc))
+    return out
+
+
+def _damaged_copy(src, tmp_path, damage):
+    work = tmp_path / "dmg"
+    shutil.copytree(src, work)
+    damage(work)
+    return work
+
+
+def _nan_records(w):
+    d = json.loads((w / "metrics.json").read_text())
+    for r in d["records"]:
+        if r["metric"] == "ss_rmse":
+            r["value"] = float("nan")
+    (w / "metrics.json").write_text(json.dumps(d))  # json writes NaN
+
+
+def _bad_types(w):
+    d = json.loads((w / "metrics.json").read_text())
+    d["records"][0]["value"] = "abc"
+    d["records"][1] = 5
+    d["runs"][0]["wall_time_s"] = "x"
+    (w / "metrics.json").write_text(json.dumps(d))
+
+
+@pytest.mark.parametrize("damage, expect", [
+    (_nan_records, "is not finite"),
+    (_bad_types, "is not a number"),
+    (lambda w: next(w.glob("*.parquet")).unlink(), "missing"),
+    (lambda w: next(w.glob("*.parquet")).write_bytes(b"garbage"), "unreadable"),
+    (lambda w: next(w.glob("*.scenario.json")).write_text("{not json"), "scenario.json missing or unreadable"),
+])
+def test_report_names_damaged_inputs_and_never_decides_from_them(small_dir, tmp_path, capsys, damage, expect):
+    work = _damaged_copy(small_dir, tmp_path, damage)
+    rc = main(["report", str(work)])
+    err = capsys.readouterr().err
+    assert rc == 0 and "Traceback" not in err
+    page = (work / "index.html").read_text(encoding="utf-8")
+    assert 'id="damaged"' in page and expect in page
+    assert "nan vs nan" not in page and ">nan<" not in page
+    runs = re.findall(r"<tr><td>zhou2024-case2\.[a-z-]+</td>.*?</tr>", page.split('id="runs"')[1])
+    if expect in ("missing", "unreadable"):
+        assert any(expect in r for r in runs) and not all(r.endswith("<td>ok</td></tr>") for r in runs)
+    cl = json.loads((work / "claims.json").read_text())["claims"]
+    z1 = next(c for c in cl if c["claim"].startswith("FSMC-FDO tracks with lower error than CSMC"))
+    if damage is _nan_records:  # the values that decide it are damaged: undecided, with the reason
+        assert z1["verdict"] == "undecided" and "no value for" in z1["evidence"]
+    else:
+        assert z1["verdict"] in ("holds", "does not hold")
+        assert all(isinstance(n["value"], float) for n in z1["numbers"]) and len(z1["numbers"]) >= 12
+
+
+@pytest.mark.parametrize("text", ["{", "[1, 2]", '{"records": 5}', ""])
+def test_report_of_an_unreadable_metrics_file_is_one_line(tmp_path, capsys, text):
+    (tmp_path / "metrics.json").write_text(text)
+    assert main(["report", str(tmp_path)]) == 2
+    err = capsys.readouterr().err
+    assert len(err.strip().splitlines()) == 1 and "metrics" in err
+
+
+def test_claims_json_has_every_claim_with_its_numbers(small_dir):
+    assert main(["report", str(small_dir)]) == 0
+    doc = json.loads((small_dir / "claims.json").read_text())
+    cl = doc["claims"]
+    assert {c["paper"] for c in cl} == set(PAPERS)
+    assert {c["verdict"] for c in cl} <= {"holds", "does not hold", "not run", "undecided"}
+    z1 = next(c for c in cl if c["claim"].startswith("FSMC-FDO tracks with lower error than CSMC"))
+    recs = {(r["scenario"], r["metric"], r["channel"]): r["value"]
+            for r in json.loads((small_dir / "metrics.json").read_text())["records"]}
+    for n in z1["numbers"]:  # the numbers are the records' own
+        assert recs[(n["scenario"], n["metric"], n["channel"])] == n["value"]
+    f, c = "zhou2024-case2.fsmc-fdo", "zhou2024-case2.csmc"
+    assert z1["holds"] == all(recs[(f, "ss_rmse", d)] < recs[(c, "ss_rmse", d)]
+                              for d in ("x", "y", "z", "phi", "theta", "psi"))

@@ -58,7 +58,6 @@ def _out_dir(out: Path) -> Path:
         raise ScenarioError("--out", f"cannot create {out}: {exc.strerror or exc}") from None
     if not out.is_dir():
         raise ScenarioError("--out", f"{out} is not a directory")
-    _clear_reports(out)
     return out
 
 
@@ -125,6 +124,7 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
             build(vs)
         if figures and sc.paper:
             papers.setdefault(sc.paper, []).extend(vs.name for vs in vessels)
+    _clear_reports(out)  # everything validated: from here on the old reports would describe stale runs
     datas = [sc.to_dict() for sc in scenarios]
     results: list[tuple[list[dict], dict] | None] = [None] * len(datas)
     left = {p: sum(1 for sc in scenarios if sc.paper == p) for p in papers}
@@ -373,6 +373,7 @@ def main(argv: list[str] | None = None) -> int:
     import threading
 
     old = None
+    mem = os.environ.get("MARINESMC_MAX_MEMORY_GIB")  # --max-memory holds for this command only
     if threading.current_thread() is threading.main_thread():
         old = signal.signal(signal.SIGTERM, _on_sigterm)
     try:
@@ -401,6 +402,10 @@ def main(argv: list[str] | None = None) -> int:
     finally:
         if old is not None:
             signal.signal(signal.SIGTERM, old)
+        if mem is None:
+            os.environ.pop("MARINESMC_MAX_MEMORY_GIB", None)
+        else:
+            os.environ["MARINESMC_MAX_MEMORY_GIB"] = mem
     if rc == 130:  # typer turns Ctrl-C inside a command into exit code 130
         err_console.print("error: interrupted", markup=False)
     return rc if isinstance(rc, int) else 0

@@ -17,7 +17,8 @@ from __future__ import annotations
 
 import html
 import json
-from dataclasses import dataclass
+import math
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -40,29 +41,46 @@ PAPERS = {
 class Claim:
     paper: str
     text: str
-    holds: bool | None  # None: the scenarios that decide it were not run
+    holds: bool | None  # None: the scenarios that decide it were not run, or a value it needs is missing
     evidence: str
+    #: the metric values the decision read: (scenario, metric, channel, value), in reading order
+    numbers: list[tuple[str, str, str, float | None]] = field(default_factory=list)
+    #: "holds", "does not hold", "not run" (its scenarios are missing) or "undecided" (a value is missing)
+    verdict: str = ""
+
+    def __post_init__(self) -> None:
+        if not self.verdict:
+            self.verdict = "not run" if self.holds is None else "holds" if self.holds else "does not hold"
 
 
 class _Index:
     def __init__(self, records: list[dict[str, Any]]):
         self.v = {(r["scenario"], r["metric"], r["channel"]): r["value"] for r in records}
         self.records = records
+        self.used: list[tuple[str, str, str, float | None]] | None = None  # reads, while a claim decides
 
     def get(self, scenario: str, metric: str, channel: str) -> float | None:
-        return self.v.get((scenario, metric, channel))
+        v = self.v.get((scenario, metric, channel))
+        if self.used is not None:
+            self.used.append((scenario, metric, channel, v))
+        return v
 
     def all(self, scenario: str, metric: str) -> dict[str, float | None]:
-        return {c: v for (s, m, c), v in self.v.items() if s == scenario and m == metric}
+        out = {c: v for (s, m, c), v in self.v.items() if s == scenario and m == metric}
+        if self.used is not None:
+            self.used.extend((scenario, metric, c, v) for c, v in out.items())
+        return out
 
     def has(self, *scenarios: str) -> bool:
         names = {s for (s, _, _) in self.v}
         return all(s in names for s in scenarios)
 
 
-def _f(v: float | None) -> str:
+def _f(v: Any) -> str:
     if v is None:
         return "—"
+    if isinstance(v, bool) or not isinstance(v, int | float):
+        return str(v)
     if v == 0:
         return "0"
     a = abs(v)
@@ -73,11 +91,21 @@ def _claim(paper: str, text: str, idx: _Index, need: list[str], decide) -> Claim
     if not idx.has(*need):
         return Claim(paper, text, None, "not run (scenarios missing: " + ", ".join(n for n in need
                                                                                if not idx.has(n)) + ")")
+    idx.used = []
     try:
         holds, ev = decide()
-    except (TypeError, KeyError, ValueError) as exc:  # a metric missing from a partial run
-        return Claim(paper, text, None, f"undecided: {exc}")
-    return Claim(paper, text, bool(holds), ev)
+        used = idx.used
+    except (TypeError, KeyError, ValueError, ZeroDivisionError) as exc:  # a value missing or damaged
+        used = idx.used
+        gone = sorted({f"{s} {m}.{c}" for s, m, c, v in used if v is None})
+        why = f"no value for {', '.join(gone)}" if gone else str(exc)
+        return Claim(paper, text, None, f"undecided: {why}", used, "undecided")
+    finally:
+        idx.used = None
+    if any(v is None for *_, v in used):  # decided around a missing value: say so, never a verdict
+        gone = sorted({f"{s} {m}.{c}" for s, m, c, v in used if v is None})
+        return Claim(paper, text, None, f"undecided: no value for {', '.join(gone)}", used, "undecided")
+    return Claim(paper, text, bool(holds), ev, used)
 
 
 def _sum(d: dict[str, float | None]) -> float:
@@ -317,9 +345,9 @@ def _e(s: Any) -> str:
     return html.escape(str(s))
 
 
-def _status(h: bool | None) -> str:
+def _status(h: bool | None, verdict: str = "not run") -> str:
     if h is None:
-        return '<span class="notrun">not run</span>'
+        return f'<span class="notrun">{_e(verdict)}</span>'
     return '<span class="holds">holds</span>' if h else '<span class="fails">does not hold</span>'
 
 
@@ -345,7 +373,11 @@ def _ambiguities(out: Path, runs: list[dict[str, Any]], paper: str) -> dict[str,
         p = out / f"{_safe(src)}.scenario.json"
         if not p.exists():
             continue
-        opts = json.loads(p.read_text(encoding="utf-8")).get("options", {})
+        try:
+            opts = json.loads(p.read_text(encoding="utf-8")).get("options", {})
+            opts.items()
+        except (OSError, UnicodeDecodeError, ValueError, AttributeError):  # damaged: its options are not shown
+            continue
         for k, v in (opts.get("ambiguities") or {}).items():
             table.setdefault(k, {}).setdefault(_fmt_option(v), []).append(src)
         for k, v in opts.items():
@@ -485,12 +517,9 @@ def render(out: Path) -> Path:
     mpath = out / "metrics.json"
     if not mpath.exists():
         raise ScenarioError("DIR", f"{out} has no metrics.json (run 'marinesmc reproduce --out {out}' first)")
-    try:
-        doc = json.loads(mpath.read_text(encoding="utf-8"))
-        records, runs = doc["records"], doc.get("runs", [])
-    except (json.JSONDecodeError, KeyError) as exc:
-        raise ScenarioError("DIR", f"{mpath} is not a marinesmc metrics file: {exc}") from None
+    doc, records, runs, damaged = load_results(out)
     cl = claims(records)
+    write_claims(out, cl, records)
     figs = sorted((out / "figures").glob("*.png")) if (out / "figures").is_dir() else []
     parts: list[str] = []
     n_hold = sum(c.holds is True for c in cl)
@@ -504,6 +533,10 @@ def render(out: Path) -> Path:
         else ""
     parts.append("<nav>" + "".join(f'<a href="#{p}">{_e(PAPERS[p][0])}</a>' for p in PAPERS) + mc_link
                  + '<a href="#runs">Runs</a></nav>')
+    if damaged:
+        parts.append('<h2 id="damaged">Damaged or missing inputs</h2><p>These inputs of the report could not be '
+                     "used; what depends on them is marked undecided or not run, never decided from them.</p><ul>"
+                     + "".join(f"<li>{_e(d)}</li>" for d in damaged) + "</ul>")
     parts.append(f'<h2 id="summary">Summary: every claim</h2><p>{n_hold} hold, {n_fail} do not hold, {n_nr} not run. '
                  "Each claim is decided from our metrics with the spec's defaults (a row that starts with … repeats "
                  "the claim above it under the alternative reading it names); the numbers are in the last column. "
@@ -511,7 +544,7 @@ def render(out: Path) -> Path:
                  "section's assumptions).</p>")
     parts.append('<table id="claims"><tr><th>paper</th><th>claim</th><th>ours</th><th>numbers that decide it</th></tr>')
     for c in cl:
-        parts.append(f"<tr><td>{_e(PAPERS[c.paper][0])}</td><td>{_e(c.text)}</td><td>{_status(c.holds)}</td>"
+        parts.append(f"<tr><td>{_e(PAPERS[c.paper][0])}</td><td>{_e(c.text)}</td><td>{_status(c.holds, c.verdict)}</td>"
                      f"<td>{_e(c.evidence)}</td></tr>")
     parts.append("</table>")
     cmp_summary, cmp_section = _comparison_parts(records)
@@ -530,7 +563,8 @@ def render(out: Path) -> Path:
                      f"<code>shared/spec/{_e(spec)}</code>.</p>")
         parts.append("<h3>Claims</h3><table><tr><th>claim</th><th>ours</th><th>numbers</th></tr>")
         for c in (c for c in cl if c.paper == paper):
-            parts.append(f"<tr><td>{_e(c.text)}</td><td>{_status(c.holds)}</td><td>{_e(c.evidence)}</td></tr>")
+            parts.append(f"<tr><td>{_e(c.text)}</td><td>{_status(c.holds, c.verdict)}</td>"
+                         f"<td>{_e(c.evidence)}</td></tr>")
         parts.append("</table>")
         pv = [r for r in records if r.get("paper_value") is not None and paper_of.get(r["scenario"]) == paper]
         if pv:
@@ -583,8 +617,8 @@ def render(out: Path) -> Path:
     parts.append('<h2 id="runs">Runs</h2><details><summary>wall time per scenario</summary><table><tr><th>scenario'
                  "</th><th>paper</th><th>wall time (s)</th><th>file</th><th>status</th></tr>")
     for r in runs:
-        st = ("failed (" + ("expected" if r.get("expected_failure") else "UNEXPECTED") + "): " + r["failed"]) \
-            if r.get("failed") else "ok"
+        st = ("failed (" + ("expected" if r.get("expected_failure") else "UNEXPECTED") + "): " + str(r["failed"])) \
+            if r.get("failed") else r.get("_file_state") or "ok"
         parts.append(f"<tr><td>{_e(r['scenario'])}</td><td>{_e(r.get('paper') or '')}</td>"
                      f"<td class=num>{_f(r.get('wall_time_s'))}</td><td>{_e(r.get('file') or '')}</td>"
                      f"<td>{_e(st)}</td></tr>")
@@ -596,7 +630,102 @@ def render(out: Path) -> Path:
     return write_text_atomic(out / "index.html", page)
 
 
-def claims_json(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+def _record_problem(r: Any) -> str | None:
+    """Why a metric record cannot be used (None: it can)."""
+    if not isinstance(r, dict):
+        return "not a table"
+    for k in ("scenario", "metric", "channel"):
+        if not isinstance(r.get(k), str):
+            return f"no {k}"
+    v = r.get("value")
+    if v is not None and (isinstance(v, bool) or not isinstance(v, int | float)):
+        return f"value {v!r} is not a number"
+    if v is not None and not math.isfinite(v):
+        return f"value {v!r} is not finite"
+    return None
+
+
+def _file_state(out: Path, name: Any) -> str | None:
+    """None if a run's Parquet file is readable, else what is wrong with it."""
+    if not isinstance(name, str) or not name:
+        return None
+    path = out / name
+    if not path.is_file():
+        return f"file {name} missing"
+    try:
+        import pyarrow.parquet as pq
+
+        pq.read_metadata(path)
+    except Exception as exc:  # noqa: BLE001 - any damage: name it
+        return f"file {name} unreadable ({type(exc).__name__})"
+    return None
+
+
+def load_results(out: Path) -> tuple[dict[str, Any], list[dict[str, Any]], list[dict[str, Any]], list[str]]:
+    """(document, usable records, runs, damaged inputs) of ``out/metrics.json``; a file that is not a
+    metrics file at all is a ScenarioError (exit 2). A record with a non-finite or non-numeric value is
+    dropped and named; a run whose Parquet file is missing or unreadable is marked so."""
+    mpath = out / "metrics.json"
+    from .scenario import MAX_FILE_BYTES, read_limited
+
+    text = read_limited(mpath, "DIR", 64 * MAX_FILE_BYTES)
+    try:
+        doc = json.loads(text, parse_constant=lambda c: {"-Infinity": -math.inf, "Infinity": math.inf}.get(c, math.nan))
+    except (json.JSONDecodeError, RecursionError, ValueError) as exc:
+        raise ScenarioError("DIR", f"{mpath} is not a marinesmc metrics file: {exc}") from None
+    if not isinstance(doc, dict) or not isinstance(doc.get("records"), list):
+        raise ScenarioError("DIR", f"{mpath} is not a marinesmc metrics file (no list of records)")
+    damaged: list[str] = []
+    records = []
+    for i, r in enumerate(doc["records"]):
+        why = _record_problem(r)
+        if why is None:
+            records.append(r)
+        else:
+            who = f"{r.get('scenario')} {r.get('metric')}.{r.get('channel')}" if isinstance(r, dict) else f"#{i}"
+            damaged.append(f"metrics.json record {who}: {why}")
+    runs_in = doc.get("runs", [])
+    if not isinstance(runs_in, list):
+        damaged.append("metrics.json: runs is not a list")
+        runs_in = []
+    runs = []
+    for i, r in enumerate(runs_in):
+        if not isinstance(r, dict) or not isinstance(r.get("scenario"), str):
+            damaged.append(f"metrics.json run #{i}: not a run entry")
+            continue
+        r = dict(r)
+        src = r.get("fleet") or r["scenario"]
+        sp = out / f"{_safe(str(src))}.scenario.json"
+        try:
+            json.loads(sp.read_text(encoding="utf-8"))["options"]
+        except (OSError, UnicodeDecodeError, ValueError, KeyError, TypeError):
+            damaged.append(f"run {r['scenario']}: {sp.name} missing or unreadable (its options are not shown)")
+        state = None if r.get("failed") else _file_state(out, r.get("file"))
+        if state:
+            r["_file_state"] = state
+            damaged.append(f"run {r['scenario']}: {state}")
+        runs.append(r)
+    return doc, records, runs, damaged
+
+
+def write_claims(out: Path, cl: list[Claim], records: list[dict[str, Any]]) -> Path:
+    """``out/claims.json``: every claim (paper, text, verdict, evidence and the numbers that decide it) and
+    the comparisons beyond the papers."""
+    from . import __version__
+    from ._io import write_text_atomic
+
+    doc = {"package_version": __version__, "claims": claims_json(records, cl),
+           "comparisons": [{"study": st, "what": what,
+                            "rows": [{"controller": lab, **{f"{m}.{c}": v for (m, c, _), v in
+                                                            zip(_CMP_HEADLINE, vals, strict=True)}}
+                                     for lab, vals in _comparison_rows(records, st)]}
+                           for st, what in COMPARISONS if _comparison_rows(records, st)]}
+    return write_text_atomic(out / "claims.json", json.dumps(doc, indent=1, allow_nan=False))
+
+
+def claims_json(records: list[dict[str, Any]], cl: list[Claim] | None = None) -> list[dict[str, Any]]:
     """The claims as plain data (for metrics consumers and tests)."""
-    return [{"paper": c.paper, "claim": c.text, "holds": c.holds, "evidence": c.evidence} for c in claims(records)]
+    return [{"paper": c.paper, "claim": c.text, "verdict": c.verdict, "holds": c.holds, "evidence": c.evidence,
+             "numbers": [{"scenario": sc, "metric": m, "channel": ch, "value": v} for sc, m, ch, v in c.numbers]}
+            for c in (claims(records) if cl is None else cl)]
 

@@ -22,7 +22,16 @@ from pathlib import Path
 from typing import Annotated, Any, Literal
 
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, SerializeAsAny, ValidationError, field_validator, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializeAsAny,
+    ValidationError,
+    ValidationInfo,
+    field_validator,
+    model_validator,
+)
 
 from . import blocks as _blocks
 from .blocks import BlockSpec, ControllerSpec, ObserverSpec, PerDof
@@ -215,15 +224,22 @@ class WaveSpec(_Strict):
     foil_x: list[float] = [-8.93, 8.93]
     foil_depth: list[PosFloat] = [2.0, 2.0]
 
-    @model_validator(mode="after")
-    def _band(self) -> WaveSpec:
-        if not self.omega_hi > self.omega_lo:
-            raise ValueError(f"omega_hi ({self.omega_hi:g}) must exceed omega_lo ({self.omega_lo:g}) rad/s")
-        n = (self.omega_hi - self.omega_lo) / self.d_omega
-        if n > MAX_WAVE_COMPONENTS:
-            raise ValueError(f"d_omega = {self.d_omega:g} rad/s gives {n:.3g} wave components; at most "
+    @field_validator("omega_hi")
+    @classmethod
+    def _band(cls, hi: float, info: ValidationInfo) -> float:
+        lo = info.data.get("omega_lo")
+        if lo is not None and not hi > lo:
+            raise ValueError(f"must exceed omega_lo ({lo:g} rad/s), got {hi:g}")
+        return hi
+
+    @field_validator("d_omega")
+    @classmethod
+    def _components(cls, dw: float, info: ValidationInfo) -> float:
+        lo, hi = info.data.get("omega_lo"), info.data.get("omega_hi")
+        if lo is not None and hi is not None and (hi - lo) / dw > MAX_WAVE_COMPONENTS:
+            raise ValueError(f"{dw:g} rad/s gives {(hi - lo) / dw:.3g} wave components; at most "
                              f"{MAX_WAVE_COMPONENTS} (raise d_omega)")
-        return self
+        return dw
 
 
 class EnvironmentSpec(_Strict):
@@ -343,12 +359,12 @@ class MetricSpec(_Strict):
     #: report angle errors and angle-valued inputs in degrees (an edge conversion; default rad)
     angle_unit: Literal["rad", "deg"] = "rad"
 
-    @model_validator(mode="after")
-    def _window(self) -> MetricSpec:
-        w = self.steady_state_window
+    @field_validator("steady_state_window")
+    @classmethod
+    def _window(cls, w: list[float] | None) -> list[float] | None:
         if w is not None and not (0 <= w[0] < w[1]):
-            raise ValueError(f"steady_state_window must be [t0, t1] with 0 <= t0 < t1 (s), got {w}")
-        return self
+            raise ValueError(f"must be [t0, t1] with 0 <= t0 < t1 (s), got {w}")
+        return w
 
 
 class Obstacle(_Strict):
