@@ -82,7 +82,13 @@ def overshoot(eta: np.ndarray, r_final: float) -> float | None:
 
 
 def compute_metrics(res: Result, controller: str | None = None) -> list[dict[str, Any]]:
-    """All metric records of one result."""
+    """All metric records of one result. A value that overflows (an input of 1e157 N squared) is
+    recorded as null, like an undefined one, and no numpy warning is printed."""
+    with np.errstate(all="ignore"):
+        return _compute_metrics(res, controller)
+
+
+def _compute_metrics(res: Result, controller: str | None = None) -> list[dict[str, Any]]:
     sc = res.provenance.get("scenario", {})
     name = sc.get("name", "")
     ctrl = controller or sc.get("options", {}).get("controller_label") or sc.get("controller", {}).get("kind", "")

@@ -12,6 +12,7 @@ import os
 import platform
 import time
 from collections.abc import Callable
+from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -339,11 +340,32 @@ def check_memory(sc: Scenario, n: int, n_u: int, n_steps: int) -> None:
                                    f"the memory budget of {budget / 2**30:.3g} GiB (raise it with --max-memory)")
 
 
+@contextmanager
+def _numeric(field: str):
+    """Numbers computed from the scenario while building: an overflow or an undefined value (1e306
+    times a mass, inf - inf) is bad input naming ``field``, never a numpy warning and a NaN."""
+    try:
+        with np.errstate(over="raise", invalid="raise", divide="raise", under="ignore"):
+            yield
+    except (FloatingPointError, OverflowError, ZeroDivisionError) as exc:
+        raise ScenarioError(field, f"a value derived from it overflows or is undefined ({exc}); check its "
+                                   "magnitude") from None
+
+
 def build(sc: Scenario) -> Built:
     """Resolve a validated scenario into the arrays of the compiled loop."""
+    with _numeric("scenario"):
+        return _build(sc)
+
+
+def _build(sc: Scenario) -> Built:
     v = sc.vehicle
-    nominal = build_vehicle(v.model, v.variant, v.params, v.options)
-    plant = perturbed(nominal, v.mismatch.scale, v.mismatch.factors)
+    with _numeric("vehicle"):
+        nominal = build_vehicle(v.model, v.variant, v.params, v.options)
+        plant = perturbed(nominal, v.mismatch.scale, v.mismatch.factors)
+        for veh, what in ((nominal, "params"), (plant, "mismatch")):
+            if not np.all(np.isfinite(veh.pack())):
+                raise ScenarioError(f"vehicle.{what}", "gives a model with non-finite coefficients")
     info = nominal.info
     names = info.dof
     n = len(names)
@@ -371,8 +393,10 @@ def build(sc: Scenario) -> Built:
             if c not in names:
                 raise ScenarioError("metrics.channels", f"unknown channel {c!r}; allowed: {', '.join(names)}")
 
-    ref = build_reference(sc, nominal)
-    dist = build_disturbance(sc, plant)  # the true plant's coefficients map waves to forces
+    with _numeric("reference"):
+        ref = build_reference(sc, nominal)
+    with _numeric("disturbance"):
+        dist = build_disturbance(sc, plant)  # the true plant's coefficients map waves to forces
 
     eta0 = per_dof(sc.initial.eta, names, "initial.eta")
     nu0 = per_dof(sc.initial.nu, info.vel, "initial.nu")
@@ -394,8 +418,10 @@ def build(sc: Scenario) -> Built:
     cblock = blocks.controller(sc.controller.kind)
     oblock = blocks.observer(sc.observer.kind)
     try:
-        cpk = cblock.pack(sc.controller, ctx)
-        opk = oblock.pack(sc.observer, ctx)
+        with _numeric("controller"):
+            cpk = cblock.pack(sc.controller, ctx)
+        with _numeric("observer"):
+            opk = oblock.pack(sc.observer, ctx)
     except MemoryError:
         raise ScenarioError("timing.duration", f"the controller's state for {n_steps} steps does not fit in "
                                                "memory") from None
@@ -418,7 +444,8 @@ def build(sc: Scenario) -> Built:
     tp = np.zeros(0)
     thruster_names: list[str] = []
     if a.thrusters is not None:
-        tp, thruster_names = _build_thrusters(a.thrusters, nominal, dt)
+        with _numeric("actuators.thrusters"):
+            tp, thruster_names = _build_thrusters(a.thrusters, nominal, dt)
         if a.thrusters.lag != "none" and (a.time_constant > 0 or a.rate_limit):
             raise ScenarioError("actuators.thrusters.lag", "cannot be combined with actuators.time_constant or "
                                 "actuators.rate_limit (the thrusters' own lag is the actuator dynamics)")
@@ -440,10 +467,11 @@ def build(sc: Scenario) -> Built:
     streams = np.random.SeedSequence(sc.seed).spawn(3)  # noise eta, noise nu, dropouts (children by index)
     noise_eta = np.zeros((0, n))
     noise_nu = np.zeros((0, n))
-    if np.any(s_eta > 0):
-        noise_eta = np.random.default_rng(streams[0]).standard_normal((n_steps + 1, n)) * s_eta
-    if np.any(s_nu > 0):
-        noise_nu = np.random.default_rng(streams[1]).standard_normal((n_steps + 1, n)) * s_nu
+    with _numeric("sensors.noise"):
+        if np.any(s_eta > 0):
+            noise_eta = np.random.default_rng(streams[0]).standard_normal((n_steps + 1, n)) * s_eta
+        if np.any(s_nu > 0):
+            noise_nu = np.random.default_rng(streams[1]).standard_normal((n_steps + 1, n)) * s_nu
     dp = sc.sensors.dropout
     drop = np.zeros((0, 2), dtype=np.uint8)
     if dp.eta > 0 or dp.nu > 0:  # 1: the sample of that signal (eta, nu) is lost; never the first one
@@ -459,10 +487,15 @@ def build(sc: Scenario) -> Built:
         delay_eta=sc.sensors.delay.eta, delay_nu=sc.sensors.delay.nu, delay_u=a.delay,
         lag_a=math.exp(-dt / a.time_constant) if a.time_constant > 0 else 0.0,
         rate=rate, thruster_params=tp, thruster_names=thruster_names,
-        env_params=_build_environment(sc.environment, plant),
+        env_params=_env(sc, plant),
         noise_eta=noise_eta, noise_nu=noise_nu, dropout=drop,
         **build_avoidance(sc, nominal, ref),
     )
+
+
+def _env(sc: Scenario, plant: Vehicle) -> np.ndarray:
+    with _numeric("environment"):
+        return _build_environment(sc.environment, plant)
 
 
 def build_avoidance(sc: Scenario, veh: Vehicle, ref: CompiledReference) -> dict[str, Any]:
