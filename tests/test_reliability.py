@@ -246,3 +246,10 @@ def test_interrupt_ends_the_run_and_its_workers(tmp_path, sig, code, word):
     assert not [k for k in kids if Path(f"/proc/{k}").exists()], "orphaned workers"
     assert not (out / "metrics.json").exists() and not (out / "index.html").exists()
     assert not list(out.glob(".*tmp*")) if out.exists() else True
+
+
+def test_a_huge_scenario_from_python_is_refused_before_an_unreadable_parquet():
+    d = marinesmc.load_scenario("rov6-pid-station").to_dict()
+    d["options"] = {"pad": ["x" * 1000] * 50_000}  # 50 MB of options (the fuzz case wrote a 246 MB Parquet)
+    with pytest.raises(marinesmc.ScenarioError, match="MiB as JSON"):
+        marinesmc.load_scenario(d)

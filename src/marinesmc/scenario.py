@@ -580,7 +580,10 @@ def monte_carlo_draws(mc: MonteCarloSpec) -> list[dict[str, Any]]:
 # ------------------------------------------------------------------------------ loading
 #: the largest scenario, study or vehicle file read (bytes); tables (CSV) may be larger
 MAX_FILE_BYTES = 8 * 2**20
-MAX_TABLE_BYTES = 64 * 2**20
+MAX_TABLE_BYTES = 16 * 2**20
+#: the largest resolved scenario (as JSON, tables inlined): every result file embeds it, and a Parquet
+#: footer beyond some 64 MB cannot be read back
+MAX_SCENARIO_BYTES = 16 * 2**20
 #: the deepest nesting of tables and lists accepted in a scenario
 MAX_DEPTH = 32
 
@@ -861,6 +864,13 @@ def scenario_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Sc
     _fix_loc(data)
     check_depth(data)
     _inline_table_files(data, base_dir)
+    try:
+        size = len(json.dumps(data, default=str))
+    except (TypeError, ValueError, RecursionError):
+        size = 0  # not JSON-like: pydantic names the field below
+    if size > MAX_SCENARIO_BYTES:
+        raise ScenarioError("scenario", f"is {size / 2**20:.1f} MiB as JSON (tables included); at most "
+                                        f"{MAX_SCENARIO_BYTES // 2**20} MiB, since every result file embeds it")
     load_plugins(data, base_dir)
     for sect in ("controller", "observer"):  # validated by their blocks, with the blocks' own field names
         if sect in data:
