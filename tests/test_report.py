@@ -225,3 +225,32 @@ def test_claims_json_has_every_claim_with_its_numbers(small_dir):
     f, c = "zhou2024-case2.fsmc-fdo", "zhou2024-case2.csmc"
     assert z1["holds"] == all(recs[(f, "ss_rmse", d)] < recs[(c, "ss_rmse", d)]
                               for d in ("x", "y", "z", "phi", "theta", "psi"))
+
+
+def test_findings_are_computed_from_the_records_and_declarations():
+    from marinesmc.report import findings
+
+    def run(sc, opt, study):
+        return {"scenario": sc, "study": study, "paper": "p", "controller_option": opt}
+
+    R = "ss_position_rmse"
+    recs = [
+        _rec("s.prop-nominal", "P", R, "xy", 0.138), _rec("s.base-nominal", "B", R, "xy", 0.013),
+        _rec("s.prop-nominal", "P", "rmse", "z", 0.019), _rec("s.base-nominal", "B", "rmse", "z", 0.015),
+        _rec("s.prop-nominal", "P", "rmse", "x", 0.010), _rec("s.base-nominal", "B", "rmse", "x", 0.0095),  # < 10 %
+        _rec("s.prop-perturbed", "P", "rmse", "z", 0.010), _rec("s.base-perturbed", "B", "rmse", "z", 0.5),
+        _rec("s.base-perturbed", "B", R, "xy", 0.001),  # no proposed value: nothing to beat
+        _rec("m.full", "P", R, "xy", 0.138), _rec("m.window-1s", "P", R, "xy", 0.023),
+        _rec("m.window-10s", "P", R, "xy", 5.0),
+    ]
+    runs = [run("s.prop-nominal", "prop", "s"), run("s.base-nominal", "base", "s"),
+            run("s.prop-perturbed", "prop", "s"), run("s.base-perturbed", "base", "s"), run("m.full", "prop", "m"),
+            run("m.window-1s", "prop", "m"), run("m.window-10s", "prop", "m")]
+    fs = findings(recs, runs, proposed={"p": "prop"}, references={"s": None, "m": "full"})
+    got = [(f.study, f.condition, f.kind, f.metric, f.channel, f.proposed, f.other, round(f.ratio, 3)) for f in fs]
+    assert got == [
+        ("m", "window-1s", "reading", "ss_position_rmse", "xy", "m.full", "m.window-1s", 6.0),
+        ("s", "nominal", "baseline", "ss_position_rmse", "xy", "s.prop-nominal", "s.base-nominal", 10.615),
+        ("s", "nominal", "baseline", "rmse", "z", "s.prop-nominal", "s.base-nominal", 1.267),
+    ]
+    assert findings(recs, runs, proposed={"p": None}, references={}) == []  # no declaration: no verdict

@@ -101,7 +101,8 @@ def _run_one(scenario: dict, out: str, record_failure: bool = False, series: boo
             if series else None
         infos.append({"scenario": rsc["name"], "study": sc.study, "file": path.name if path else None,
                       "wall_time_s": wall / len(results), "description": sc.description, "paper": sc.paper,
-                      "stored_every": sc.output.every, "fleet": sc.name if sc.fleet is not None else None})
+                      "stored_every": sc.output.every, "fleet": sc.name if sc.fleet is not None else None,
+                      "controller_option": sc.options.get("controller") if sc.options.get("preset") else None})
     if sc.fleet is not None:
         records.extend(fleet_metrics(results))
     write_text_atomic(outp / f"{_safe_name(sc.name)}.scenario.json", json.dumps(sc.to_dict(), indent=1))

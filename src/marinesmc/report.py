@@ -461,6 +461,129 @@ def _comparison_parts(records: list[dict[str, Any]]) -> tuple[list[str], list[st
     return summary, section
 
 
+#: the headline metrics of the findings table: (metric, channel); channel "*" is every DOF's own row,
+#: "sum" the metric added over the DOFs
+_FIND_HEADLINE = (("ss_position_rmse", "xy"), ("position_rmse", "xy"), ("rmse", "*"), ("error_norm", "all"),
+                  ("chattering", "sum"), ("control_effort", "all"))
+
+
+@dataclass
+class Finding:
+    """Where a baseline (or another reading of the spec) does better than the paper's proposed method."""
+
+    study: str
+    condition: str  # what the two runs share (the variant name without the controller), "" if nothing
+    kind: str  # "baseline": another controller; "reading": the proposed controller under another reading
+    metric: str
+    channel: str
+    proposed: str  # scenario of the proposed method (or the spec's reading)
+    proposed_value: float
+    other: str  # scenario that does better
+    other_value: float
+
+    @property
+    def ratio(self) -> float:
+        """proposed / other (> 1: the other is better by this factor)."""
+        return self.proposed_value / self.other_value if self.other_value else math.inf
+
+
+def _proposed_of(paper: str | None) -> str | None:
+    if not paper:
+        return None
+    from .papers import paper_module
+
+    mod = paper_module(paper)
+    return getattr(mod, "PROPOSED", None) if mod is not None else None
+
+
+def _reference_of(study: str) -> str | None:
+    from .registry import builtin_study_path
+    from .scenario import study_info
+
+    return study_info(study).reference if builtin_study_path(study) is not None else None
+
+
+def _headline_values(ix: _Index, sc: str) -> dict[tuple[str, str], float]:
+    out: dict[tuple[str, str], float] = {}
+    for m, c in _FIND_HEADLINE:
+        if c == "sum":
+            d = ix.all(sc, m)
+            if d and all(v is not None for v in d.values()):
+                out[(m, "sum")] = _sum(d)
+        elif c == "*":
+            for ch, v in ix.all(sc, m).items():
+                if v is not None:
+                    out[(m, ch)] = v
+        elif ix.get(sc, m, c) is not None:
+            out[(m, c)] = ix.get(sc, m, c)
+    return out
+
+
+def findings(records: list[dict[str, Any]], runs: list[dict[str, Any]],
+             proposed: dict[str, str | None] | None = None, references: dict[str, str | None] | None = None,
+             min_ratio: float = 1.1) -> list[Finding]:
+    """Every headline metric of every study where a baseline beats the paper's proposed controller run
+    under the same condition (the variant's name without the controller: "nominal", "perturbed", ...),
+    and where, in a study whose variants all run the proposed controller, another reading beats the
+    study's ``reference`` variant (the spec's own). ``proposed`` (paper -> preset controller) and
+    ``references`` (study -> variant) default to the papers' and studies' declarations; runs carry
+    ``study``, ``paper`` and ``controller_option`` (the preset's controller). Only where the other is
+    better by ``min_ratio`` or more (10 %: below that, sampling and solver noise). Sorted by study, then
+    by how much better the other does."""
+    ix = _Index(records)
+    by_study: dict[str, list[dict[str, Any]]] = {}
+    for r in runs:
+        if r.get("study") and not r.get("failed") and not monte_carlo_group(r["scenario"]):
+            by_study.setdefault(r["study"], []).append(r)
+    out: list[Finding] = []
+    for study, rs in by_study.items():
+        paper = rs[0].get("paper")
+        prop = proposed.get(paper) if proposed is not None else _proposed_of(paper)
+        ref = references.get(study) if references is not None else _reference_of(study)
+        if prop is None:
+            continue
+        groups: dict[str, list[tuple[str, str | None]]] = {}
+        for r in rs:
+            variant = r["scenario"].split(".", 1)[1] if "." in r["scenario"] else r["scenario"]
+            opt = r.get("controller_option")
+            cond = variant.replace(opt, "", 1).strip("-") if opt and opt in variant else variant
+            groups.setdefault(cond if opt != prop or not ref else "", []).append((r["scenario"], opt))
+        pairs: list[tuple[str, str, str, str]] = []  # (condition, kind, proposed scenario, other scenario)
+        for cond, members in groups.items():
+            props = [sc for sc, o in members if o == prop]
+            if ref:  # one controller, several readings: each against the spec's
+                base = [sc for sc in props if sc.split(".", 1)[-1] == ref]
+                pairs += [(sc.split(".", 1)[-1], "reading", base[0], sc) for sc in props if base and sc != base[0]]
+            elif len(props) == 1:
+                pairs += [(cond, "baseline", props[0], sc) for sc, o in members if o is not None and o != prop]
+        for cond, kind, a, b in pairs:
+            va, vb = _headline_values(ix, a), _headline_values(ix, b)
+            for (m, c), x in va.items():
+                y = vb.get((m, c))
+                if y is not None and y < x and (y <= 0 or x / y >= min_ratio):
+                    out.append(Finding(study, cond, kind, m, c, a, x, b, y))
+    out.sort(key=lambda f: (f.study, -f.ratio))
+    return out
+
+
+def _findings_table(fs: list[Finding]) -> list[str]:
+    if not fs:
+        return []
+    rows = "".join(
+        f"<tr><td>{_e(f.study)}</td><td>{_e(f.condition)}</td><td>{_e(f.metric)}</td><td>{_e(f.channel)}</td>"
+        f"<td>{_e(f.proposed.split('.', 1)[-1])}</td><td class=num>{_f(f.proposed_value)}</td>"
+        f"<td>{_e(f.other.split('.', 1)[-1])}{' (reading)' if f.kind == 'reading' else ''}</td>"
+        f"<td class=num>{_f(f.other_value)}</td><td class=num>{_f(f.ratio)}</td></tr>" for f in fs)
+    return ['<h2 id="findings">Findings beyond the papers\' claims</h2><p>Every headline metric (RMS position or '
+            "tracking error, error norm, chattering summed over the DOFs, effort) for which a baseline beats the "
+            "paper's proposed controller by 10 % or more under the same condition, or another reading of the spec "
+            "beats the spec's own (marked reading); computed from the metric records. Ratio: proposed / other."
+            "</p>" + f"<details{' open' if len(fs) <= 30 else ''}><summary>{len(fs)} rows, "
+            f"{len({f.study for f in fs})} studies</summary>" + '<table id="findings-table"><tr><th>study'
+            "</th><th>condition</th><th>metric</th><th>channel</th><th>proposed</th><th>value</th><th>better</th>"
+            "<th>value</th><th>ratio</th></tr>" + rows + "</table></details>"]
+
+
 #: metrics shown for Monte Carlo studies (those a run has), in this order
 _MC_HEADLINE = ("error_norm", "ss_position_rmse", "ss_rmse", "ss_mae", "control_effort", "saturation_fraction",
                 "min_clearance")
@@ -519,7 +642,7 @@ def render(out: Path) -> Path:
         raise ScenarioError("DIR", f"{out} has no metrics.json (run 'marinesmc reproduce --out {out}' first)")
     doc, records, runs, damaged = load_results(out)
     cl = claims(records)
-    write_claims(out, cl, records)
+    write_claims(out, cl, records, runs)
     figs = sorted((out / "figures").glob("*.png")) if (out / "figures").is_dir() else []
     parts: list[str] = []
     n_hold = sum(c.holds is True for c in cl)
@@ -547,6 +670,7 @@ def render(out: Path) -> Path:
         parts.append(f"<tr><td>{_e(PAPERS[c.paper][0])}</td><td>{_e(c.text)}</td><td>{_status(c.holds, c.verdict)}</td>"
                      f"<td>{_e(c.evidence)}</td></tr>")
     parts.append("</table>")
+    parts.extend(_findings_table(findings(records, runs)))
     cmp_summary, cmp_section = _comparison_parts(records)
     if cmp_summary:
         parts.append('<table id="beyond-summary"><tr><th>study</th><th>what it compares</th><th>measured</th></tr>'
@@ -708,13 +832,16 @@ def load_results(out: Path) -> tuple[dict[str, Any], list[dict[str, Any]], list[
     return doc, records, runs, damaged
 
 
-def write_claims(out: Path, cl: list[Claim], records: list[dict[str, Any]]) -> Path:
+def write_claims(out: Path, cl: list[Claim], records: list[dict[str, Any]],
+                 runs: list[dict[str, Any]]) -> Path:
     """``out/claims.json``: every claim (paper, text, verdict, evidence and the numbers that decide it) and
     the comparisons beyond the papers."""
     from . import __version__
     from ._io import write_text_atomic
 
     doc = {"package_version": __version__, "claims": claims_json(records, cl),
+           "findings": [{**{k: getattr(f, k) for k in Finding.__dataclass_fields__}, "ratio": f.ratio}
+                        for f in findings(records, runs)],
            "comparisons": [{"study": st, "what": what,
                             "rows": [{"controller": lab, **{f"{m}.{c}": v for (m, c, _), v in
                                                             zip(_CMP_HEADLINE, vals, strict=True)}}

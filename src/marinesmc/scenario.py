@@ -561,6 +561,9 @@ class Study(_Strict):
     monte_carlo: MonteCarloSpec | None = None
     #: run by ``marinesmc reproduce`` without arguments (false: only when named)
     default: bool = True
+    #: the variant that holds the paper's own reading (its spec's defaults) where every variant runs the
+    #: proposed controller: the report lists where another reading does better (``findings``)
+    reference: str | None = None
 
 
 def monte_carlo_draws(mc: MonteCarloSpec) -> list[dict[str, Any]]:

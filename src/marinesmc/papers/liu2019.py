@@ -18,6 +18,8 @@ from pydantic import BaseModel, ConfigDict, Field
 
 L_SETS = {"L1": (18.0, 9.0), "L2": (2.0, 3.0), "L3": (30.0, 20.0)}
 GAIN_SETS = {"Gain1": (0.4, 5.2), "Gain2": (0.4, 2.4), "Gain3": (1.5, 5.8)}
+#: the paper's proposed controller (its ``preset.controller`` value); the others are its baselines
+PROPOSED = "macsmc-ndob"
 LABELS = {"macsmc-ndob": "MACSMC-NDOB", "csmc-ndob": "CSMC-NDOB", "csmc": "CSMC"}
 _VARIANT = {"macsmc-ndob": "macsmc_ndob", "csmc-ndob": "csmc_ndob", "csmc": "csmc"}
 

@@ -16,6 +16,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+#: the paper's proposed controller (its ``preset.controller`` value); the others are its baselines
+PROPOSED = "afonftsmc"
 LABELS = {"afonftsmc": "AFONFTSMC", "afonftsmc-no-nldo": "AFONFTSMC w/o NLDO", "ntsmc": "NTSMC",
           "backstepping": "Backstepping"}
 GAINS = {"c1": [0.18, 0.18, 4.4], "c2": [0.18, 0.18, 3.7], "m1": [2.60, 2.604, 16.13], "m2": [0.22, 0.22, 0.89],

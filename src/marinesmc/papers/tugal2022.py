@@ -16,6 +16,8 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+#: the paper's proposed controller (its ``preset.controller`` value); the others are its baselines
+PROPOSED = "smc-tde"
 LABELS = {"smc-tde": "SMC-TDE", "pid": "PID"}
 SMC = {"kp": [50, 50, 110, 0, 0, 0.1], "ki": [5, 5, 2, 0, 0, 0.1], "kd": [150, 150, 350, 0, 0, 0.5],
        "mbar": [1.5, 1.5, 3, 1, 1, 0.1]}

@@ -39,6 +39,8 @@ TABLE3 = {
              "rmse.z": 1.4901},
 }
 
+#: the paper's proposed controller (its ``preset.controller`` value); the others are its baselines
+PROPOSED = "fsmc-fdo"
 LABELS = {"fsmc-fdo": "FSMC-FDO", "fsmc": "FSMC", "csmc": "CSMC"}
 
 
