@@ -14,6 +14,12 @@ A digital controller meets a continuous plant: at every control instant t_k = k*
 6. integrates the plant with fixed-step RK4 over ``n_sub`` plant steps (dt = Tc/n_sub) with the
    input held (zero-order hold); the disturbance is evaluated at every RK4 stage.
 
+Faults (see :mod:`marinesmc.faults`) act on the raw measurement (step 2, before dropouts and the
+delay lines; delay jitter moves the delay lines' read position), on the command that reaches the
+plant side (command loss, step 4, before the actuation delay line) and on the delivered input (per
+thruster after the thruster chain's static map, or per channel after the actuation delay line,
+before lag and rate limit). Without faults each of these stages costs one check of a flag.
+
 All state lives in arrays passed in, so a run can be split into chunks (progress bars) and a
 user can drive the loop by hand. Nothing is allocated per step and the cost is linear in steps.
 
@@ -33,6 +39,7 @@ from numba import njit, types
 
 from .apf import apf_apply
 from .disturbance import COS, FRAME_EARTH, dist_eval
+from .faults import actuator_faults, command_faults, fault_flags, jitter_read, sensor_faults, thrust_wrench
 from .reference import ref_eval
 from .thrusters import LAG_LEN, TP_HEAD, thruster_lag_output, thrusters_apply
 from .vehicles.kernels import attitude_ok, env_wrench, kin_J, kin_Jinv_mul_J, plant_deriv
@@ -61,6 +68,8 @@ Sensors = namedtuple("Sensors", "buf_eta buf_nu noise_eta noise_nu drop vel_st")
 Actuators = namedtuple("Actuators", "u_lo u_hi buf_u lag_a u_lag du_max u_rl thrusters thr_x")
 #: the controller's and the observer's parameters and state; number of controller internals
 Blocks = namedtuple("Blocks", "cp cs op os n_int")
+#: fault rows, their state and random draws (see marinesmc.faults); whether thrusts are logged
+Faults = namedtuple("Faults", "fp fs rnd log_thrust")
 #: log array and what it holds; status and failure state (see the module docstring)
 Log = namedtuple("Log", "log log_meas log_dhat status fail")
 
@@ -78,17 +87,18 @@ FAIL_REASONS = {
 }
 
 
-def log_layout(n: int, n_u: int, n_int: int, log_meas: bool = True, log_dhat: bool = True, n_thr: int = 0
-               ) -> dict[str, tuple[int, int]]:
+def log_layout(n: int, n_u: int, n_int: int, log_meas: bool = True, log_dhat: bool = True, n_thr: int = 0,
+               n_thrust: int = 0) -> dict[str, tuple[int, int]]:
     """Column ranges of the log array: name -> (start, stop). Without delay or noise the
-    measurement equals the state and is not logged; without an observer neither is the estimate."""
+    measurement equals the state and is not logged; without an observer neither is the estimate.
+    ``n_thrust``: with thruster faults, the commanded and delivered thrust per thruster (N)."""
     names = [("t", 1), ("eta", n), ("nu", n), ("eta_ref", n)]
     if log_meas:
         names += [("eta_meas", n), ("nu_meas", n)]
     names += [("tau_cmd", n_u), ("tau_applied", n_u), ("disturbance", n)]
     if log_dhat:
         names += [("disturbance_estimate", n)]
-    names += [("internals", n_int), ("thrusters", n_thr)]
+    names += [("internals", n_int), ("thrusters", n_thr), ("thrust_cmd", n_thrust), ("thrust", n_thrust)]
     out = {}
     c = 0
     for name, w in names:
@@ -148,7 +158,7 @@ def _earth_to_body(kind, x, n, tau_eta, J, d):
 
 
 @njit(cache=True)
-def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, blocks, lg):
+def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, blocks, faults, lg):
     """Run control steps k_start .. k_stop-1 (k = n_steps logs the final state only). ``control`` is
     the control update of the scenario's controller and observer (a compiled function of signature
     :data:`CONTROL_SIG`); the other arguments are the named groups above."""
@@ -159,6 +169,7 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
     buf_eta, buf_nu, noise_eta, noise_nu, drop, vel_st = sens
     u_lo, u_hi, buf_u, lag_a, u_lag, du_max, u_rl, tp, thr_x = act
     cp, cs, op, os, n_int = blocks
+    fp, fs, f_rnd, log_thrust = faults
     log, log_meas, log_dhat, status, fail = lg
     n = x.shape[0] // 2
     nx = 2 * n
@@ -222,6 +233,9 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
     has_noise_eta = noise_eta.shape[0] > 0
     has_noise_nu = noise_nu.shape[0] > 0
     has_drop = drop.shape[0] > 0
+    f_sens, f_jit, f_cmd, f_act = fault_flags(fp)
+    f_thr0 = np.zeros(max(n_thr, 1))  # with thruster faults: the chain's thrust before the fault
+    n_tl = n_thr if log_thrust else 0
 
     for k in range(k_start, k_stop):
         t = k * Tc
@@ -233,6 +247,8 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
                 eta_m[i] += noise_eta[k, i]
             if has_noise_nu:
                 nu_m[i] += noise_nu[k, i]
+        if f_sens:
+            sensor_faults(k, t, fp, fs, f_rnd, eta_m, nu_m)
         if k == 0:
             for j in range(D_eta):
                 for i in range(n):
@@ -242,6 +258,8 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
                     buf_nu[j, i] = nu_m[i]
         we, rd_e = k % D_eta, (k + 1) % D_eta
         wn, rd_n = k % D_nu, (k + 1) % D_nu
+        if f_jit:  # the delay lines are longer than the nominal delays: read at nominal + extra
+            rd_e, rd_n = jitter_read(k, fp, f_rnd, D_eta, D_nu)
         if has_drop:  # a lost sample repeats the previous one (sample and hold; never lost at k = 0)
             if drop[k, 0] != 0:
                 for i in range(n):
@@ -287,14 +305,23 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
         wu, ru = k % D_u, (k + 1) % D_u
         for i in range(n_u):
             buf_u[wu, i] = u_sat[i]
+        if f_cmd:  # a lost command does not reach the plant side
+            command_faults(k, fp, fs, buf_u[wu])
         for i in range(n_u):
             u_app[i] = buf_u[ru, i]
         if n_thr > 0:  # thruster chain: allocation, saturation, PWM, dead zones, thrust; T thrust
             thrusters_apply(tp, u_app, w6, u_raw, f_thr, pwm)
+            if f_act:  # thruster faults on the static thrusts; the wrench again from them
+                for j in range(n_thr):
+                    f_thr0[j] = f_thr[j]
+                actuator_faults(k, fp, fs, f_thr)
+                thrust_wrench(tp, f_thr, w6)
             if thr_lag:  # what the lagged thrusters deliver now (the states move per plant step)
                 thruster_lag_output(tp, f_thr, thr_x, w6, False)
             for i in range(n_u):
                 u_app[i] = w6[i]
+        elif f_act:  # thruster-equivalent faults on the input channels
+            actuator_faults(k, fp, fs, u_app)
         for i in range(n_u):
             if lag_a > 0.0 or has_rate:  # lag and/or rate limit: the plant sees the actuator state
                 u_tgt[i] = u_app[i]
@@ -346,6 +373,10 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
             c += n_int
             for i in range(n_thr):
                 log[row, c + i] = u_raw[i]
+            c += n_thr
+            for i in range(n_tl):
+                log[row, c + i] = f_thr0[i]
+                log[row, c + n_tl + i] = f_thr[i]
             status[2] = row + 1
         if k >= n_steps:
             break

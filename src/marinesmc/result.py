@@ -5,7 +5,9 @@ Array shapes: ``t`` (n_samples,), pose-like arrays (n_samples, n_dof), input arr
 ``nu_meas`` body frame (hydrofoil: earth rates); ``tau_cmd`` is what the controller asked for,
 ``tau_applied`` what reached the plant (after saturation and actuation delay), both in the
 plant-input units; ``disturbance`` is the ground truth that entered the dynamics (body frame),
-``disturbance_estimate`` the observer's estimate (None without an observer).
+``disturbance_estimate`` the observer's estimate (None without an observer). ``faults`` maps each
+fault event's name to a 0/1 (uint8) series, 1 where the fault was active (see :mod:`marinesmc.faults`;
+Parquet columns ``faults.<name>``); the schedule is in ``provenance["faults"]``.
 """
 
 from __future__ import annotations
@@ -43,6 +45,7 @@ class Result:
     internals: dict[str, np.ndarray] = field(default_factory=dict)
     provenance: dict[str, Any] = field(default_factory=dict)
     vel: tuple[str, ...] = ()
+    faults: dict[str, np.ndarray] = field(default_factory=dict)
 
     def _names(self, k: str) -> tuple[str, ...]:
         if k in _INPUT_ARRAYS:
@@ -73,7 +76,7 @@ class Result:
         prov["stored_every"] = every * int(prov.get("stored_every", 1))
         return Result(dof=self.dof, inputs=self.inputs, dof_units=self.dof_units, input_units=self.input_units,
                       angles=self.angles, internals={k: v[sl].copy() for k, v in self.internals.items()},
-                      provenance=prov, vel=self.vel, **kw)
+                      provenance=prov, vel=self.vel, faults={k: v[sl].copy() for k, v in self.faults.items()}, **kw)
 
     def arrays(self) -> dict[str, np.ndarray | None]:
         out: dict[str, np.ndarray | None] = {"t": self.t}
@@ -105,7 +108,12 @@ class Result:
             "internals": list(self.internals), "has_estimate": self.disturbance_estimate is not None,
             "provenance": self.provenance,
         }
-        table = pa.table({k: pa.array(np.ascontiguousarray(v), type=pa.float64()) for k, v in cols.items()})
+        if self.faults:
+            meta["faults"] = list(self.faults)
+        arrs = {k: pa.array(np.ascontiguousarray(v), type=pa.float64()) for k, v in cols.items()}
+        for nm, a in self.faults.items():
+            arrs[f"faults.{nm}"] = pa.array(np.ascontiguousarray(a, dtype=np.uint8), type=pa.uint8())
+        table = pa.table(arrs)
         table = table.replace_schema_metadata({b"marinesmc": json.dumps(meta).encode()})
         path = Path(path)
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -132,5 +140,6 @@ def read_result(path: str | Path) -> Result:
         dof=dof, inputs=inputs, dof_units=tuple(meta["dof_units"]), input_units=tuple(meta["input_units"]),
         angles=tuple(bool(a) for a in meta["angles"]), t=cols["t"],
         internals={nm: cols[f"internals.{nm}"] for nm in meta["internals"]},
-        provenance=meta["provenance"], vel=vel, **kw,
+        provenance=meta["provenance"], vel=vel,
+        faults={nm: cols[f"faults.{nm}"].astype(np.uint8) for nm in meta.get("faults", [])}, **kw,
     )

@@ -26,6 +26,7 @@ from pydantic import BaseModel, ConfigDict, Field, SerializeAsAny, ValidationErr
 from . import blocks as _blocks
 from .blocks import BlockSpec, ControllerSpec, ObserverSpec, PerDof
 from .errors import ScenarioError
+from .faults import FaultSpec, validate_faults
 from .registry import builtin_path, builtin_study_path
 
 PosFloat = Annotated[float, Field(gt=0)]
@@ -419,6 +420,8 @@ class Scenario(_Strict):
     fleet: FleetSpec | None = None
     sensors: SensorSpec = SensorSpec()
     actuators: ActuatorSpec = ActuatorSpec()
+    #: timed actuator and sensor faults (``[[faults]]`` tables; see marinesmc.faults)
+    faults: list[FaultSpec] = []
     metrics: MetricSpec = MetricSpec()
     output: OutputSpec = OutputSpec()
     #: choices made where a paper is ambiguous (A-n of the spec), recorded in every result
@@ -437,6 +440,11 @@ class Scenario(_Strict):
     @classmethod
     def _observer_block(cls, v: Any) -> Any:
         return _block_spec("observer", v)
+
+    @field_validator("faults", mode="before")
+    @classmethod
+    def _fault_events(cls, v: Any) -> Any:
+        return validate_faults(v)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain data that :func:`load_scenario` accepts back unchanged."""
@@ -704,6 +712,8 @@ def scenario_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Sc
     for sect in ("controller", "observer"):  # validated by their blocks, with the blocks' own field names
         if sect in data:
             data[sect] = _block_spec(sect, data[sect])
+    if "faults" in data:  # validated per event by the model of its kind (errors name faults.<i>.<field>)
+        data["faults"] = validate_faults(data["faults"])
     try:
         sc = Scenario.model_validate(data)
     except ValidationError as exc:

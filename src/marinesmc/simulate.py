@@ -21,6 +21,7 @@ from . import __version__, blocks
 from .blocks import BlockContext, ControllerBlock, ObserverBlock, Packed, per_dof
 from .disturbance import FRAME_BODY, FRAME_EARTH, CompiledDisturbance
 from .errors import NumericalError, ScenarioError
+from .faults import CompiledFaults, compile_faults
 from .loop import FAIL_REASONS, log_layout
 from .reference import HEADING_TANGENT, CompiledReference
 from .result import Result
@@ -77,6 +78,8 @@ class Built:
     apf_params: np.ndarray
     apf_obstacles: np.ndarray
     obstacle_names: list[str]
+    #: the fault events resolved into the loop's arrays (see marinesmc.faults)
+    faults: CompiledFaults
 
     @property
     def Tc(self) -> float:
@@ -390,6 +393,9 @@ def build(sc: Scenario) -> Built:
     if dp.eta > 0 or dp.nu > 0:  # 1: the sample of that signal (eta, nu) is lost; never the first one
         drop = (np.random.default_rng(streams[2]).uniform(size=(n_steps + 1, 2)) < [dp.eta, dp.nu]).astype(np.uint8)
         drop[0] = 0
+    faults = compile_faults(sc.faults, dof=names, vel=info.vel, inputs=inputs, thruster_names=thruster_names,
+                            n_steps=n_steps, Tc=dt * n_sub, seed=sc.seed, delay_eta=sc.sensors.delay.eta,
+                            delay_nu=sc.sensors.delay.nu)
 
     return Built(
         scenario=sc, plant=plant, nominal=nominal, dt=dt, n_sub=n_sub, n_steps=n_steps,
@@ -401,7 +407,7 @@ def build(sc: Scenario) -> Built:
         lag_a=math.exp(-dt / a.time_constant) if a.time_constant > 0 else 0.0,
         rate=rate, thruster_params=tp, thruster_names=thruster_names,
         env_params=_build_environment(sc.environment, plant),
-        noise_eta=noise_eta, noise_nu=noise_nu, dropout=drop,
+        noise_eta=noise_eta, noise_nu=noise_nu, dropout=drop, faults=faults,
         **build_avoidance(sc, nominal, ref),
     )
 
@@ -463,9 +469,11 @@ class _Runner:
         self.log_every = sc.timing.log_every
         n_rows = b.n_steps // self.log_every + 1
         self.log_meas = bool(b.delay_eta or b.delay_nu or b.noise_eta.shape[0] or b.noise_nu.shape[0]
-                             or sc.sensors.velocity == "differenced" or b.dropout.shape[0])
+                             or sc.sensors.velocity == "differenced" or b.dropout.shape[0] or b.faults.sensors)
         self.log_dhat = b.observer.estimates
-        self.layout = log_layout(n, n_u, self.n_int, self.log_meas, self.log_dhat, len(b.thruster_names))
+        self.n_thrust = len(b.thruster_names) if b.faults.log_thrust else 0
+        self.layout = log_layout(n, n_u, self.n_int, self.log_meas, self.log_dhat, len(b.thruster_names),
+                                 self.n_thrust)
         width = max(stop for _, stop in self.layout.values())
         self.log = np.zeros((n_rows, width))
         self.x = b.x0.astype(np.float64).copy()
@@ -473,8 +481,9 @@ class _Runner:
         self.os = b.obs_state.astype(np.float64).copy()
         self.status = np.zeros(3, dtype=np.int64)
         self.fail = np.zeros(1 + 2 * n)
-        self.buf_eta = np.zeros((b.delay_eta + 1, n))
-        self.buf_nu = np.zeros((b.delay_nu + 1, n))
+        self.buf_eta = np.zeros((b.delay_eta + 1 + b.faults.extra_eta, n))  # + the delay jitter's longest
+        self.buf_nu = np.zeros((b.delay_nu + 1 + b.faults.extra_nu, n))
+        self.fault_state = b.faults.fs.copy()
         self.buf_u = np.zeros((b.delay_u + 1, n_u))
         self.u_lag = np.zeros(n_u)
         self.u_rl = np.zeros(n_u)
@@ -519,6 +528,7 @@ class _Runner:
                 L.Actuators(b.u_lo, b.u_hi, self.buf_u, float(b.lag_a), self.u_lag, self.du_max, self.u_rl,
                             b.thruster_params, self.thr_x),
                 L.Blocks(b.ctrl_params, self.cs, b.obs_params, self.os, int(self.n_int)),
+                L.Faults(b.faults.fp, self.fault_state, b.faults.rnd, bool(self.n_thrust)),
                 L.Log(self.log, bool(self.log_meas), bool(self.log_dhat), self.status, self.fail),
             )
             helper = _warm.start_beside_loop(b, b.env_params) if not _ENTRIES else None
@@ -546,11 +556,16 @@ class _Runner:
         nom = b.nominal
         layout = self.layout
         log = self.log[:int(self.status[2])]
-        arrays = {name: log[:, a:b_] for name, (a, b_) in layout.items() if name not in ("internals", "thrusters")}
+        arrays = {name: log[:, a:b_] for name, (a, b_) in layout.items()
+                  if name not in ("internals", "thrusters", "thrust_cmd", "thrust")}
         arrays["t"] = arrays["t"][:, 0].copy()
         internals = {nm: log[:, layout["internals"][0] + i].copy() for i, nm in enumerate(b.internal_names)}
         for i, nm in enumerate(b.thruster_names):  # unclipped normalised command per thruster
             internals[f"thruster.u.{nm}"] = log[:, layout["thrusters"][0] + i].copy()
+        if self.n_thrust:  # with thruster faults: the chain's thrust and the delivered thrust (N)
+            for i, nm in enumerate(b.thruster_names):
+                internals[f"thruster.thrust_cmd.{nm}"] = log[:, layout["thrust_cmd"][0] + i].copy()
+                internals[f"thruster.thrust.{nm}"] = log[:, layout["thrust"][0] + i].copy()
         if not self.log_dhat:
             arrays["disturbance_estimate"] = None
         if not self.log_meas:  # the controller saw the true state: measurement = state, exactly
@@ -568,6 +583,7 @@ class _Runner:
             tau_cmd=arrays["tau_cmd"], tau_applied=arrays["tau_applied"],
             disturbance=arrays["disturbance"], disturbance_estimate=arrays["disturbance_estimate"],
             internals=internals, provenance=provenance(b, self.wall),
+            faults=b.faults.flags(log.shape[0], self.log_every),
         )
 
 
@@ -703,6 +719,7 @@ def provenance(b: Built, wall: float) -> dict[str, Any]:
         "blocks": {role: _block_provenance(blk) for role, blk in (("controller", b.controller),
                                                                  ("observer", b.observer))},
         "plugins": [{"path": p, "sha256": blocks.file_sha256(p)} for p in sc.plugins],
+        "faults": b.faults.schedule,
     }
 
 
