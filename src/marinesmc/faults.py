@@ -9,7 +9,8 @@ delivered input shows the fault). With a thruster chain (``actuators.thrusters``
 ``thruster``: an index (0-based, ``0`` is ``T1``) or a name (``"T3"``), or a list of them; the fault acts
 on the static thrust of that thruster (N) after allocation, saturation, PWM and dead zones, and
 before the thruster lag if any. Without a thruster chain the same kinds act on an input
-``channel`` (a name from the vehicle's inputs, e.g. ``"x"`` or ``"psi"``, or a list): the
+``channel`` (a name from the vehicle's inputs, e.g. ``"X"`` or ``"N"``, or, where the inputs are one per
+DOF, the DOF's name, e.g. ``"x"`` or ``"psi"``; or a list): the
 "thruster-equivalent channel faults", on the input after the actuation delay line and before the
 actuator lag and rate limit.
 
@@ -362,11 +363,15 @@ def compile_faults(specs: list[Any], *, dof: tuple[str, ...], vel: tuple[str, ..
                     raise ScenarioError(f"{f}.channel", "the vehicle has a thruster chain: give thruster, one of "
                                         f"{thr_allowed}")
                 idx = []
+                alias = len(inputs) == len(dof)  # inputs one per DOF: the DOF's name also names its input
                 for c in _list(sp.channel):
-                    if c not in inputs:
+                    if c in inputs:
+                        idx.append(inputs.index(c))
+                    elif alias and c in dof:
+                        idx.append(dof.index(c))
+                    else:
                         raise ScenarioError(f"{f}.channel", f"unknown input channel {c!r}; allowed: "
-                                            f"{', '.join(inputs)}")
-                    idx.append(inputs.index(c))
+                                            f"{', '.join(inputs)}" + (f" (or {', '.join(dof)})" if alias else ""))
                 entry["targets"] = [inputs[i] for i in idx]
             if len(set(idx)) != len(idx):
                 raise ScenarioError(f"{f}.{'thruster' if sp.thruster is not None else 'channel'}",
