@@ -429,6 +429,101 @@ def _comparison_parts(records: list[dict[str, Any]]) -> tuple[list[str], list[st
     return summary, section
 
 
+#: fault studies (see marinesmc.faults), each a shipped study whose variants are ``<controller>-<fault case>``
+#: (case ``nominal``: no fault): (study, what it compares). Measurement only, no verdict.
+FAULT_STUDIES = (
+    ("faults-bluerov2", "PID and SMC-TDE on Tugal et al.'s Exp. 1 circle (BlueROV2 Heavy, 8 thrusters): thruster T1 "
+     "lost at 20 s; T1 and T5 at 50 % efficiency from 20 s; the DVL (body velocity) frozen for 30-32 s; "
+     "the 200 ms pose delay jittered by ±100 ms per sample"),
+    ("faults-zhou2024-case2", "FSMC-FDO and CSMC on Zhou & Mu's case 2 (6-DOF ROV, no thruster chain) with "
+     "thruster-equivalent channel faults: surge force X at 50 % efficiency from 30 s; heave force Z stuck for "
+     "40-42 s; yaw moment N lost for 40-45 s"),
+)
+#: (metric, channel, header) of a fault study's table; metric "ratio" is the error norm over the same
+#: controller's error norm without a fault
+_FAULT_HEADLINE = (("error_norm", "all", "error norm"), ("ratio", "all", "error norm / no fault"),
+                   ("ss_position_rmse", "xy", "steady-state xy RMSE (m)"), ("max_abs_error", "x", "max |e_x| (m)"),
+                   ("control_effort", "all", "effort Σ‖τ‖²"))
+
+
+def _fault_cases(records: list[dict[str, Any]], study: str) -> tuple[list[str], list[str], dict]:
+    """(fault cases, controllers, (case, controller) -> scenario) of a fault study's runs, in run order;
+    a variant ``<controller>-<case>`` is split at its controller label (lower case)."""
+    cases: dict[str, None] = {}
+    ctrls: dict[str, None] = {}
+    where: dict[tuple[str, str], str] = {}
+    for r in records:
+        sc = r["scenario"]
+        if not sc.startswith(study + ".") or monte_carlo_group(sc):
+            continue
+        variant = sc[len(study) + 1:]
+        label = r.get("controller") or ""
+        pre = label.lower() + "-"
+        case = variant[len(pre):] if label and variant.lower().startswith(pre) else variant
+        cases.setdefault(case, None)
+        ctrls.setdefault(label, None)
+        where[(case, label)] = sc
+    return list(cases), list(ctrls), where
+
+
+def _fault_value(ix: _Index, where: dict, case: str, ctrl: str, m: str, c: str) -> float | None:
+    """A headline value of one fault case and controller (None where not run or undefined)."""
+    sc = where.get((case, ctrl))
+    if sc is None:
+        return None
+    if m == "ratio":
+        a, b = ix.get(sc, "error_norm", "all"), ix.get(where.get(("nominal", ctrl), ""), "error_norm", "all")
+        return a / b if a is not None and b else None
+    return ix.get(sc, m, c)
+
+
+def _faults_section(records: list[dict[str, Any]]) -> list[str]:
+    """Per fault study: per fault case and controller the headline metrics (from the records; a failed run
+    shows its time of failure), the lowest of each metric and case in bold."""
+    ix = _Index(records)
+    parts: list[str] = []
+    for study, what in FAULT_STUDIES:
+        cases, ctrls, where = _fault_cases(records, study)
+        if not cases:
+            continue
+
+        lower = dict.fromkeys(ctrls, 0)
+        n_cmp = 0
+        rows = []
+        for case in cases:
+            cells = []
+            for m, c, _ in _FAULT_HEADLINE:
+                vals = [_fault_value(ix, where, case, k, m, c) for k in ctrls]
+                have = [v for v in vals if v is not None]
+                best = min(have) if len(have) > 1 else None
+                for k, v in zip(ctrls, vals, strict=True):
+                    sc = where.get((case, k))
+                    failed = ix.get(sc, "failed_at", "t") if sc else None
+                    if failed is not None:
+                        cells.append(f"<td class=fails>failed at {_f(failed)} s</td>")
+                    else:
+                        b = best is not None and v == best
+                        cells.append(f"<td class=num>{'<b>' if b else ''}{_f(v)}{'</b>' if b else ''}</td>")
+            en = {k: _fault_value(ix, where, case, k, "error_norm", "all") for k in ctrls}
+            if case != "nominal" and all(v is not None for v in en.values()) and len(en) > 1:
+                n_cmp += 1
+                lower[min(en, key=lambda k: en[k])] += 1
+            rows.append(f"<tr><td>{_e(case)}</td>" + "".join(cells) + "</tr>")
+        parts.append(f'<h3 id="faults-{_e(study)}">{_e(study)}</h3><p>{_e(what)}. Lowest value of each metric and '
+                     "case in bold. Lower error norm under a fault: " + ", ".join(
+                         f"{_e(k)} in {lower[k]} of {n_cmp} cases" for k in ctrls) + ".</p>")
+        parts.append("<table><tr><th rowspan=2>fault case</th>" + "".join(
+            f"<th colspan={len(ctrls)}>{_e(h)}</th>" for _, _, h in _FAULT_HEADLINE) + "</tr><tr>"
+            + "".join(f"<th>{_e(k)}</th>" for _ in _FAULT_HEADLINE for k in ctrls) + "</tr>" + "".join(rows)
+            + "</table>")
+    if parts:
+        parts.insert(0, '<h2 id="faults">Faults</h2><p class=small>Controllers facing actuator and sensor faults '
+                        "(timed <code>[[faults]]</code> events; the schedule of each run is in its provenance and "
+                        "its Parquet file holds a 0/1 column per fault). Measured values only, no verdict; "
+                        "“nominal” is the same run without a fault.</p>")
+    return parts
+
+
 #: metrics shown for Monte Carlo studies (those a run has), in this order
 _MC_HEADLINE = ("error_norm", "ss_position_rmse", "ss_rmse", "ss_mae", "control_effort", "saturation_fraction",
                 "min_clearance")
@@ -502,8 +597,10 @@ def render(out: Path) -> Path:
                  f"{_e(doc.get('python_version', ''))} · numba {_e(doc.get('numba_version', ''))}</p></header><main>")
     mc_link = '<a href="#montecarlo">Monte Carlo</a>' if any(monte_carlo_group(r["scenario"]) for r in runs) \
         else ""
+    fault_parts = _faults_section(records)
+    fault_link = '<a href="#faults">Faults</a>' if fault_parts else ""
     parts.append("<nav>" + "".join(f'<a href="#{p}">{_e(PAPERS[p][0])}</a>' for p in PAPERS) + mc_link
-                 + '<a href="#runs">Runs</a></nav>')
+                 + fault_link + '<a href="#runs">Runs</a></nav>')
     parts.append(f'<h2 id="summary">Summary: every claim</h2><p>{n_hold} hold, {n_fail} do not hold, {n_nr} not run. '
                  "Each claim is decided from our metrics with the spec's defaults (a row that starts with … repeats "
                  "the claim above it under the alternative reading it names); the numbers are in the last column. "
@@ -579,6 +676,7 @@ def render(out: Path) -> Path:
             parts.append("</table>")
         parts.append("</section>")
     parts.extend(cmp_section)
+    parts.extend(fault_parts)
     parts.extend(_monte_carlo_section(records))
     parts.append('<h2 id="runs">Runs</h2><details><summary>wall time per scenario</summary><table><tr><th>scenario'
                  "</th><th>paper</th><th>wall time (s)</th><th>file</th><th>status</th></tr>")
