@@ -312,3 +312,43 @@ def test_channel_names_without_thrusters_are_checked():
     with pytest.raises(marinesmc.ScenarioError, match=r"faults.1.name.*duplicate"):
         marinesmc.load_scenario(_rov([{"kind": "command_loss", "start": 0.0, "name": "a"},
                                       {"kind": "command_loss", "start": 0.5, "name": "a"}]))
+
+
+def test_fault_studies_build_and_record_their_schedule():
+    from marinesmc.simulate import build
+
+    for st, n in (("faults-bluerov2", 10), ("faults-zhou2024-case2", 8)):
+        scs = marinesmc.load_study(st)
+        assert len(scs) == n and all(s.paper_values == {} for s in scs)
+        for s in scs:
+            b = build(s)
+            assert len(b.faults.windows) == len(s.faults) == (0 if s.name.endswith("-nominal") else 1)
+    b = build(marinesmc.load_study("faults-bluerov2", variant="pid-delay-jitter")[0])
+    assert b.faults.extra_eta == 3 and b.faults.extra_nu == 0  # 100 ms at 30 Hz, pose only
+
+
+def _rec(sc, ctrl, metric, channel, value):
+    return {"scenario": sc, "controller": ctrl, "metric": metric, "channel": channel, "value": value, "unit": "",
+            "paper_value": None}
+
+
+def test_report_faults_section_from_records():
+    from marinesmc.report import _faults_section
+
+    recs = []
+    for ctrl, lab, base in (("pid", "PID", 2.0), ("smc-tde", "SMC-TDE", 1.0)):
+        for case, f in (("nominal", 1.0), ("thruster-loss", 3.0), ("dvl-freeze", 2.0)):
+            sc = f"faults-bluerov2.{ctrl}-{case}"
+            if (ctrl, case) == ("smc-tde", "dvl-freeze"):
+                recs.append(_rec(sc, lab, "failed_at", "t", 31.5))
+                continue
+            recs += [_rec(sc, lab, "error_norm", "all", base * f), _rec(sc, lab, "ss_position_rmse", "xy", 0.1 * f),
+                     _rec(sc, lab, "control_effort", "all", 10.0 * f), _rec(sc, lab, "max_abs_error", "x", f)]
+    html = "".join(_faults_section(recs))
+    assert '<h2 id="faults">' in html and 'id="faults-faults-bluerov2"' in html
+    assert "faults-zhou2024-case2" not in html  # not run: no table
+    assert "<td>thruster-loss</td><td class=num>6</td><td class=num><b>3</b></td>" in html  # error norm, ratio
+    assert "<td class=num><b>3</b></td><td class=num><b>3</b></td>" in html  # both 3 x their nominal (a tie)
+    assert "failed at 31.5 s" in html
+    assert "PID in 0 of 1 cases, SMC-TDE in 1 of 1 cases" in html
+    assert _faults_section([]) == []
