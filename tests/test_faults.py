@@ -352,3 +352,15 @@ def test_report_faults_section_from_records():
     assert "failed at 31.5 s" in html
     assert "PID in 0 of 1 cases, SMC-TDE in 1 of 1 cases" in html
     assert _faults_section([]) == []
+
+
+def test_stuck_from_the_start_holds_zero_and_a_delayed_sensor_delays_the_fault():
+    r = marinesmc.simulate(_rov([{"kind": "thruster_stuck", "channel": "x", "start": 0.0, "end": 0.3}]))
+    assert np.all(r.tau_applied[:K_ON, 0] == 0.0) and np.any(r.tau_cmd[:K_ON, 0] != 0.0)
+    np.testing.assert_array_equal(r.tau_applied[K_ON:, 0], r.tau_cmd[K_ON:, 0])
+    # the fault is in the sensor: a 3-sample measurement delay delays what the controller sees of it
+    r = marinesmc.simulate(_rov([{"kind": "sensor_bias", "channels": "eta.z", "bias": 0.5, **W}],
+                                sensors={"delay": {"eta": 3}}))
+    d = r.eta_meas[3:, 2] - r.eta[:-3, 2]
+    np.testing.assert_allclose(d[K_ON:K_OFF], 0.5, atol=1e-12)
+    assert np.all(d[:K_ON] == 0.0) and np.all(d[K_OFF:] == 0.0)

@@ -40,6 +40,9 @@ The command link:
   the last command it received (zero if none) or, with ``fail_safe_after = T`` (s), drops to zero
   once the loss has lasted T s.
 
+Several events may overlap, also on one target: they apply in the order of the list (e.g. a bias on
+top of a drift; a freeze holds what the events before it produced).
+
 Random events (outliers, jitter) draw from child ``3 + j`` of ``SeedSequence(seed)`` (j: the event's
 index; children 0-2 are the sensor noise and dropouts), with ``seed`` the event's own ``seed`` if given,
 else the scenario seed: reruns are bit-identical.
@@ -524,20 +527,21 @@ def jitter_read(k, fp, rnd, D_eta, D_nu):
 
 
 @njit(cache=True)
-def command_faults(k, fp, fs, u):
-    """Command-loss rows on the command ``u`` that reaches the plant side at control step k (in place):
-    while lost the last received command is held (zero after the fail-safe step, if any)."""
-    n_u = u.shape[0]
+def command_faults(k, fp, fs, buf_u, row):
+    """Command-loss rows on the command that reaches the plant side at control step k, row ``row`` of the
+    actuation delay line ``buf_u`` (in place): while lost the last received command is held (zero from
+    the fail-safe step on, if any)."""
+    n_u = buf_u.shape[1]
     for r in range(fp.shape[0]):
         if int(fp[r, 0]) != F_CMD_LOSS:
             continue
         if fp[r, 1] <= k < fp[r, 2]:
             zero = fp[r, 4] >= 0.0 and k >= fp[r, 4]
             for i in range(n_u):
-                u[i] = 0.0 if zero else fs[r, i]
+                buf_u[row, i] = 0.0 if zero else fs[r, i]
         else:
             for i in range(n_u):
-                fs[r, i] = u[i]
+                fs[r, i] = buf_u[row, i]
 
 
 @njit(cache=True)

@@ -306,7 +306,7 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
         for i in range(n_u):
             buf_u[wu, i] = u_sat[i]
         if f_cmd:  # a lost command does not reach the plant side
-            command_faults(k, fp, fs, buf_u[wu])
+            command_faults(k, fp, fs, buf_u, wu)
         for i in range(n_u):
             u_app[i] = buf_u[ru, i]
         if n_thr > 0:  # thruster chain: allocation, saturation, PWM, dead zones, thrust; T thrust
