@@ -287,6 +287,8 @@ BAD = [
      "faults.0.bias", "per channel"),
     ({"kind": "delay_jitter", "max_delay": 0.01, "min_delay": 0.05, "start": 0.0}, "faults.0", "min_delay"),
     ({"kind": "command_loss", "fail_safe_after": -1.0, "start": 0.0}, "faults.0.fail_safe_after", "0"),
+    ({"kind": "command_loss", "start": "1.0"}, "faults.0.start", "number"),
+    ({"kind": "thruster_efficiency", "thruster": 0, "factor": True, "start": 0.0}, "faults.0.factor", "number"),
 ]
 
 

@@ -71,7 +71,8 @@ Targets = int | str | list[int | str]
 
 
 class _Fault(BaseModel):
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True)
+    # strict (no string or bool for a number) and frozen, like the scenario's own sections
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True, strict=True, frozen=True)
 
     #: label of the event in the logs (default "<index>-<kind>")
     name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")] | None = None
