@@ -57,19 +57,30 @@ def combos_of(scenarios: Iterable) -> list[Combo]:
     return list(out)
 
 
-def warm_up(jobs: int = 1, scenarios: Iterable | None = None) -> None:
+def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) -> None:
     """Make sure the loop and the scenarios' control updates are compiled and cached (see the module
-    docstring); with ``jobs >= 2`` the two compile side by side in two worker processes."""
+    docstring). With ``jobs >= 2`` they compile side by side in two worker processes (the loop in one,
+    the control updates shared out as tasks), in ``pool`` if given (its workers then keep them loaded
+    for the runs that follow), else in a pool of their own; this process then loads nothing."""
     combos = combos_of(scenarios or [])
-    if jobs >= 2:
-        from ._pool import process_pool
+    if jobs < 2:
+        compile_loop()
+        compile_controls(combos)
+        return
 
-        with process_pool(2) as pool:
-            futs = [pool.submit(compile_loop), pool.submit(compile_controls, combos)]
-            for f in futs:
-                f.result()
-    compile_loop()
-    compile_controls(combos)
+    def run(p: Any) -> None:  # the worker that finishes first takes the rest (the first control update
+        # also compiles the kernels they share)
+        futs = [p.submit(compile_loop)] + [p.submit(compile_controls, [c]) for c in combos]
+        for f in futs:
+            f.result()
+
+    if pool is not None:
+        run(pool)
+        return
+    from ._pool import process_pool
+
+    with process_pool(2) as own:
+        run(own)
 
 
 def _cached(dispatcher: Any) -> bool:

@@ -119,10 +119,14 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
     from .simulate import build, fleet_scenarios
 
     papers: dict[str, list[str]] = {}  # paper -> names of its runs (fleet vessels expanded)
+    cost: list[float] = []  # plant steps: the longest runs go to the pool first, so no long one is last
     for sc in scenarios:  # validate and build everything before running anything
         vessels = fleet_scenarios(sc)
+        steps = 0.0
         for vs in vessels:
-            build(vs)
+            b = build(vs)
+            steps += float(b.n_steps) * b.n_sub * (1.0 + len(b.internal_names) / 20.0)
+        cost.append(steps)
         if figures and sc.paper:
             papers.setdefault(sc.paper, []).extend(vs.name for vs in vessels)
     _clear_reports(out)  # everything validated: from here on the old reports would describe stale runs
@@ -143,19 +147,21 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
             for p, names in papers.items():
                 figs.extend(Path(f) for f in _figures_of(p, names, str(out)))
         else:
-            from ._warm import warm_up
-
-            warm_up(jobs, scenarios)  # compile (or load) once here, not in every worker at the same time
             from concurrent.futures import FIRST_COMPLETED, wait
 
+            from ._warm import warm_up
+
             with process_pool(jobs) as pool:
+                warm_up(jobs, scenarios, pool)  # compiled once, side by side, not in every worker at once
                 # a few tasks in flight at a time, so that a paper's figures start as soon as its runs are done
+                order = sorted(range(len(datas)), key=lambda i: -cost[i])
                 nxt = 0
                 futs: dict = {}
                 fig_futs = []
                 while nxt < len(datas) or futs:
                     while nxt < len(datas) and len(futs) < jobs + 1:
-                        futs[pool.submit(_run_one, datas[nxt], str(out), record_failures, series)] = nxt
+                        i = order[nxt]
+                        futs[pool.submit(_run_one, datas[i], str(out), record_failures, series)] = i
                         nxt += 1
                     done, _ = wait(list(futs), return_when=FIRST_COMPLETED)
                     for f in done:

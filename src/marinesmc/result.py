@@ -121,7 +121,9 @@ class Result:
 
         path = Path(path)
         with atomic_path(path) as tmp:
-            pq.write_table(table, tmp, compression="zstd")
+            # float64 columns: no dictionaries (3x the write time for nothing), byte-stream split (a quarter
+            # smaller, faster to read and write); lossless either way
+            pq.write_table(table, tmp, compression="zstd", use_dictionary=False, use_byte_stream_split=list(cols))
         return path
 
     def column_units(self) -> dict[str, str]:
