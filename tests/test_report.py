@@ -254,3 +254,31 @@ def test_findings_are_computed_from_the_records_and_declarations():
         ("s", "nominal", "baseline", "rmse", "z", "s.prop-nominal", "s.base-nominal", 1.267),
     ]
     assert findings(recs, runs, proposed={"p": None}, references={}) == []  # no declaration: no verdict
+
+
+def test_a_claim_is_robust_or_fragile_over_its_sensitivity_studies():
+    from marinesmc.report import claims
+
+    dofs = ("x", "y", "z", "phi", "theta", "psi")
+
+    def pair(prefix, f, c):
+        return [_rec(f"{prefix}fsmc-fdo", "FSMC-FDO", "ss_rmse", d, f) for d in dofs] + \
+            [_rec(f"{prefix}csmc", "CSMC", "ss_rmse", d, c) for d in dofs]
+
+    def cond(study, name, f, c):
+        return [_rec(f"{study}.fsmc-fdo-{name}", "FSMC-FDO", "ss_rmse", d, f) for d in dofs] + \
+            [_rec(f"{study}.csmc-{name}", "CSMC", "ss_rmse", d, c) for d in dofs]
+
+    text = "FSMC-FDO tracks with lower error than CSMC under the case-2 disturbance"
+    base = pair("zhou2024-case2.", 0.01, 0.02)
+    one = next(c for c in claims(base, sensitivity={}) if c.text.startswith(text))
+    assert one.verdict == "holds" and one.robustness == "single run"
+    recs = base + cond("zz", "mc00", 0.01, 0.03) + cond("zz", "mc01", 0.04, 0.03)  # the second draw flips it
+    c = next(c for c in claims(recs, sensitivity={"zz": "zhou2024-case2"}) if c.text.startswith(text))
+    assert c.verdict == "holds" and c.robustness == "fragile"
+    assert "flipped by zz" in c.robustness_detail and "1 of 2 conditions" in c.robustness_detail
+    recs = base + cond("zz", "mc00", 0.01, 0.03) + cond("zz", "mc01", 0.01, 0.05)
+    c = next(c for c in claims(recs, sensitivity={"zz": "zhou2024-case2"}) if c.text.startswith(text))
+    assert c.robustness == "robust" and "2 of 2 conditions" in c.robustness_detail
+    c = next(c for c in claims(recs, sensitivity={"zz": "zhou2024-case1"}) if c.text.startswith(text))
+    assert c.robustness == "single run"  # a study that re-tests another claim does not count

@@ -47,6 +47,10 @@ class Claim:
     numbers: list[tuple[str, str, str, float | None]] = field(default_factory=list)
     #: "holds", "does not hold", "not run" (its scenarios are missing) or "undecided" (a value is missing)
     verdict: str = ""
+    #: "robust", "fragile" or "single run": the verdict re-decided on every shipped study that runs the
+    #: same variants under another condition (Monte Carlo draws included); ``robustness_detail`` says where
+    robustness: str = "single run"
+    robustness_detail: str = ""
 
     def __post_init__(self) -> None:
         if not self.verdict:
@@ -58,22 +62,28 @@ class _Index:
         self.v = {(r["scenario"], r["metric"], r["channel"]): r["value"] for r in records}
         self.records = records
         self.used: list[tuple[str, str, str, float | None]] | None = None  # reads, while a claim decides
+        #: scenario name -> the name read instead (a claim re-decided on a sensitivity study's runs)
+        self.remap: dict[str, str] = {}
+        self.names = {s for (s, _, _) in self.v}
+        #: study -> the study whose claims it re-tests (None: the built-in studies' declarations)
+        self.sensitivity: dict[str, str] | None = None
 
     def get(self, scenario: str, metric: str, channel: str) -> float | None:
+        scenario = self.remap.get(scenario, scenario)
         v = self.v.get((scenario, metric, channel))
         if self.used is not None:
             self.used.append((scenario, metric, channel, v))
         return v
 
     def all(self, scenario: str, metric: str) -> dict[str, float | None]:
+        scenario = self.remap.get(scenario, scenario)
         out = {c: v for (s, m, c), v in self.v.items() if s == scenario and m == metric}
         if self.used is not None:
             self.used.extend((scenario, metric, c, v) for c, v in out.items())
         return out
 
     def has(self, *scenarios: str) -> bool:
-        names = {s for (s, _, _) in self.v}
-        return all(s in names for s in scenarios)
+        return all(self.remap.get(s, s) in self.names for s in scenarios)
 
 
 def _f(v: Any) -> str:
@@ -105,16 +115,91 @@ def _claim(paper: str, text: str, idx: _Index, need: list[str], decide) -> Claim
     if any(v is None for *_, v in used):  # decided around a missing value: say so, never a verdict
         gone = sorted({f"{s} {m}.{c}" for s, m, c, v in used if v is None})
         return Claim(paper, text, None, f"undecided: no value for {', '.join(gone)}", used, "undecided")
-    return Claim(paper, text, bool(holds), ev, used)
+    claim = Claim(paper, text, bool(holds), ev, used)
+    _robustness(claim, idx, need, decide)
+    return claim
+
+
+def _sensitivity_studies() -> dict[str, str]:
+    """Built-in study -> the study whose claims it re-tests (its ``sensitivity_of``)."""
+    from .registry import builtin_studies
+    from .scenario import study_info
+
+    out = {}
+    for st in builtin_studies():
+        of = study_info(st).sensitivity_of
+        if of:
+            out[st] = of
+    return out
+
+
+def _alternatives(idx: _Index, need: list[str], sensitivity: dict[str, str]) -> dict[str, list[dict[str, str]]]:
+    """The sensitivity studies of the study a claim reads (all its scenarios from one study) that ran its
+    variants: study -> name maps, one per condition (variant ``<v>`` itself, or ``<v>-<condition>`` for
+    each condition all the variants have, Monte Carlo draws ``-mcNN`` included)."""
+    studies = {n.split(".", 1)[0] for n in need}
+    if len(studies) != 1 or not all("." in n for n in need):
+        return {}
+    own = studies.pop()
+    variants = [n.split(".", 1)[1] for n in need]
+    by_study: dict[str, set[str]] = {}
+    for name in idx.names:
+        if "." in name:
+            st, var = name.split(".", 1)
+            if sensitivity.get(st) == own:
+                by_study.setdefault(st, set()).add(var)
+    out: dict[str, list[dict[str, str]]] = {}
+    for st, vs in sorted(by_study.items()):
+        if all(v in vs for v in variants):
+            out[st] = [{n: f"{st}.{v}" for n, v in zip(need, variants, strict=True)}]
+            continue
+        conds = sorted({x[len(v) + 1:] for x in vs for v in variants if x.startswith(v + "-")})
+        maps = [{n: f"{st}.{v}-{c}" for n, v in zip(need, variants, strict=True)} for c in conds
+                if all(f"{v}-{c}" in vs for v in variants)]
+        if maps:
+            out[st] = maps
+    return out
+
+
+def _robustness(claim: Claim, idx: _Index, need: list[str], decide) -> None:
+    """Re-decide a decided claim on every condition of its sensitivity studies; robust if the verdict never
+    flips there, fragile (naming the study) if it does, single run without any."""
+    if idx.sensitivity is None:
+        idx.sensitivity = _sensitivity_studies()
+    alts = _alternatives(idx, need, idx.sensitivity)
+    if not alts:
+        return
+    parts, flips = [], []
+    for st, maps in alts.items():
+        same = 0
+        for m in maps:
+            idx.remap = m
+            try:
+                h, _ = decide()
+                same += bool(h) == claim.holds
+            except (TypeError, KeyError, ValueError, ZeroDivisionError):
+                pass  # a value missing there: it neither confirms nor flips
+            finally:
+                idx.remap = {}
+        parts.append(f"{st}: holds" if claim.holds and len(maps) == 1 and same else
+                     f"{st}: {'the same verdict' if same == len(maps) else 'flips'}" if len(maps) == 1 else
+                     f"{st}: the same verdict in {same} of {len(maps)} conditions")
+        if same < len(maps):
+            flips.append(st)
+    claim.robustness = "fragile" if flips else "robust"
+    claim.robustness_detail = ("flipped by " + ", ".join(flips) + "; " if flips else "") + \
+        "re-decided on " + "; ".join(parts)
 
 
 def _sum(d: dict[str, float | None]) -> float:
     return float(sum(v for v in d.values() if v is not None))
 
 
-def claims(records: list[dict[str, Any]]) -> list[Claim]:
-    """Every paper's claims, decided from our metric records."""
+def claims(records: list[dict[str, Any]], sensitivity: dict[str, str] | None = None) -> list[Claim]:
+    """Every paper's claims, decided from our metric records; each decided one also over its sensitivity
+    studies (``sensitivity``: study -> the study it re-tests; default: the built-in declarations)."""
     ix = _Index(records)
+    ix.sensitivity = sensitivity
     out: list[Claim] = []
     dofs6 = ("x", "y", "z", "phi", "theta", "psi")
 
@@ -343,6 +428,13 @@ document.body.setAttribute('data-errors',String(window.__errors.length));documen
 
 def _e(s: Any) -> str:
     return html.escape(str(s))
+
+
+def _robust_cell(c: Claim) -> str:
+    if c.holds is None:
+        return "—"
+    return _e(c.robustness) + (f'<br><span class="small">{_e(c.robustness_detail)}</span>'
+                               if c.robustness_detail else "")
 
 
 def _status(h: bool | None, verdict: str = "not run") -> str:
@@ -760,10 +852,11 @@ def render(out: Path) -> Path:
                  "the claim above it under the alternative reading it names); the numbers are in the last column. "
                  "The papers' own tables and figures were made with details the papers do not give (see each "
                  "section's assumptions).</p>")
-    parts.append('<table id="claims"><tr><th>paper</th><th>claim</th><th>ours</th><th>numbers that decide it</th></tr>')
+    parts.append('<table id="claims"><tr><th>paper</th><th>claim</th><th>ours</th><th>robust?</th>'
+                 "<th>numbers that decide it</th></tr>")
     for c in cl:
-        parts.append(f"<tr><td>{_e(PAPERS[c.paper][0])}</td><td>{_e(c.text)}</td><td>{_status(c.holds, c.verdict)}</td>"
-                     f"<td>{_e(c.evidence)}</td></tr>")
+        parts.append(f"<tr><td>{_e(PAPERS[c.paper][0])}</td><td>{_e(c.text)}</td>"
+                     f"<td>{_status(c.holds, c.verdict)}</td><td>{_robust_cell(c)}</td><td>{_e(c.evidence)}</td></tr>")
     parts.append("</table>")
     parts.extend(_findings_table(findings(records, runs)))
     cmp_summary, cmp_section = _comparison_parts(records)
@@ -780,9 +873,9 @@ def render(out: Path) -> Path:
         pr = [r for r in runs if r.get("paper") == paper]
         parts.append(f'<p class="small">{len(pr)} runs; equations, parameters and ambiguities from '
                      f"<code>shared/spec/{_e(spec)}</code>.</p>")
-        parts.append("<h3>Claims</h3><table><tr><th>claim</th><th>ours</th><th>numbers</th></tr>")
+        parts.append("<h3>Claims</h3><table><tr><th>claim</th><th>ours</th><th>robust?</th><th>numbers</th></tr>")
         for c in (c for c in cl if c.paper == paper):
-            parts.append(f"<tr><td>{_e(c.text)}</td><td>{_status(c.holds, c.verdict)}</td>"
+            parts.append(f"<tr><td>{_e(c.text)}</td><td>{_status(c.holds, c.verdict)}</td><td>{_robust_cell(c)}</td>"
                          f"<td>{_e(c.evidence)}</td></tr>")
         parts.append("</table>")
         pv = [r for r in records if r.get("paper_value") is not None and paper_of.get(r["scenario"]) == paper]
@@ -949,6 +1042,7 @@ def write_claims(out: Path, cl: list[Claim], records: list[dict[str, Any]],
 def claims_json(records: list[dict[str, Any]], cl: list[Claim] | None = None) -> list[dict[str, Any]]:
     """The claims as plain data (for metrics consumers and tests)."""
     return [{"paper": c.paper, "claim": c.text, "verdict": c.verdict, "holds": c.holds, "evidence": c.evidence,
+             "robustness": c.robustness if c.holds is not None else None, "robustness_detail": c.robustness_detail,
              "numbers": [{"scenario": sc, "metric": m, "channel": ch, "value": v} for sc, m, ch, v in c.numbers]}
             for c in (claims(records) if cl is None else cl)]
 

@@ -572,6 +572,10 @@ class Study(_Strict):
     #: the variant that holds the paper's own reading (its spec's defaults) where every variant runs the
     #: proposed controller: the report lists where another reading does better (``findings``)
     reference: str | None = None
+    #: the study whose claims this one re-tests under other conditions (its variants are that study's,
+    #: by the same names or as ``<variant>-<condition>``, Monte Carlo draws included): the report marks
+    #: each claim robust or fragile over them
+    sensitivity_of: str | None = None
 
 
 def monte_carlo_draws(mc: MonteCarloSpec) -> list[dict[str, Any]]:
