@@ -282,3 +282,16 @@ def test_a_claim_is_robust_or_fragile_over_its_sensitivity_studies():
     assert c.robustness == "robust" and "2 of 2 conditions" in c.robustness_detail
     c = next(c for c in claims(recs, sensitivity={"zz": "zhou2024-case1"}) if c.text.startswith(text))
     assert c.robustness == "single run"  # a study that re-tests another claim does not count
+
+
+def test_tan_note_is_built_from_the_records():
+    from marinesmc.report import _paper_note
+
+    names = {"tan2025-s1.afonftsmc": 0.129, "tan2025-s1.ntsmc": 0.159, "tan2025-s2.afonftsmc": 0.138,
+             "tan2025-s2.ntsmc": 0.013, "tan2025-memory.window-10s": 5.31, "tan2025-memory.window-1s": 0.023,
+             "tan2025-s2.afonftsmc-no-nldo": 0.687}
+    recs = [_rec(sc, "", "ss_position_rmse", "xy", v) for sc, v in names.items()]
+    note = _paper_note("tan2025", recs)
+    assert "0.129 m (S1) and 0.138 m (S2)" in note and "0.159 m on S1 against 0.013 m on S2" in note
+    assert _paper_note("tan2025", recs[1:]) == ""  # a number missing: no note rather than a partial one
+    assert _paper_note("zhou2024", recs) == ""

@@ -430,6 +430,26 @@ def _e(s: Any) -> str:
     return html.escape(str(s))
 
 
+def _paper_note(paper: str, records: list[dict[str, Any]]) -> str:
+    """A measured explanation for a paper's section, built from the records (empty where they are missing)."""
+    if paper != "tan2025":
+        return ""
+    ix = _Index(records)
+    m = "ss_position_rmse"
+    v = {k: ix.get(sc, m, "xy") for k, sc in (
+        ("a1", "tan2025-s1.afonftsmc"), ("n1", "tan2025-s1.ntsmc"), ("a2", "tan2025-s2.afonftsmc"),
+        ("n2", "tan2025-s2.ntsmc"), ("w10", "tan2025-memory.window-10s"), ("w1", "tan2025-memory.window-1s"),
+        ("nn", "tan2025-s2.afonftsmc-no-nldo"))}
+    if any(x is None for x in v.values()):
+        return ""
+    return (f"Why NTSMC beats AFONFTSMC on S2 but not on S1 (steady-state position RMSE, measured): AFONFTSMC "
+            f"with the spec's full fractional memory (A-6) sits at the same floor on both paths, {_f(v['a1'])} m "
+            f"(S1) and {_f(v['a2'])} m (S2); what changes is NTSMC, {_f(v['n1'])} m on S1 against {_f(v['n2'])} m "
+            f"on S2. The floor is the memory's: on S2 a 1 s window gives {_f(v['w1'])} m and a 10 s window a limit "
+            f"cycle of {_f(v['w10'])} m (tan2025-memory); without the NLDO it is {_f(v['nn'])} m. No window is "
+            "picked here to change the verdict.")
+
+
 def _robust_cell(c: Claim) -> str:
     if c.holds is None:
         return "—"
@@ -873,6 +893,9 @@ def render(out: Path) -> Path:
         pr = [r for r in runs if r.get("paper") == paper]
         parts.append(f'<p class="small">{len(pr)} runs; equations, parameters and ambiguities from '
                      f"<code>shared/spec/{_e(spec)}</code>.</p>")
+        note = _paper_note(paper, records)
+        if note:
+            parts.append(f'<p class="note">{_e(note)}</p>')
         parts.append("<h3>Claims</h3><table><tr><th>claim</th><th>ours</th><th>robust?</th><th>numbers</th></tr>")
         for c in (c for c in cl if c.paper == paper):
             parts.append(f"<tr><td>{_e(c.text)}</td><td>{_status(c.holds, c.verdict)}</td><td>{_robust_cell(c)}</td>"
