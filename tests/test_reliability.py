@@ -253,3 +253,12 @@ def test_a_huge_scenario_from_python_is_refused_before_an_unreadable_parquet():
     d["options"] = {"pad": ["x" * 1000] * 50_000}  # 50 MB of options (the fuzz case wrote a 246 MB Parquet)
     with pytest.raises(marinesmc.ScenarioError, match="MiB as JSON"):
         marinesmc.load_scenario(d)
+
+
+def test_an_unexpected_failure_in_reproduce_exits_1(tmp_path, capsys):
+    p = tmp_path / "diverges.toml"
+    p.write_text(BASE.replace("[timing]\n", "[timing]\nmax_abs_state = 0.5\n"))  # the reference x = 1 m lies beyond
+    rc = main(["reproduce", str(p), "--jobs", "1", "--no-series", "--out", str(tmp_path / "o")])
+    err = capsys.readouterr().err
+    assert rc == 1, err  # main() passes the command's exit code on (it returned 0 before)
+    assert "UNEXPECTED failure" in err and "Traceback" not in err
