@@ -222,7 +222,9 @@ def test_interrupt_ends_the_run_and_its_workers(tmp_path, sig, code, word):
     out = tmp_path / "o"
     p = subprocess.Popen([sys.executable, "-m", "marinesmc", "reproduce", "liu2019-chi45", "tugal2022-circle",
                           "--jobs", "2", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
-                         start_new_session=True)
+                         start_new_session=True,  # as from a terminal, even where this test runs in the
+                         # background (which leaves SIGINT ignored, and a program keeps that on purpose)
+                         preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     kids: list[int] = []
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and p.poll() is None:
