@@ -276,10 +276,10 @@ def test_a_claim_is_robust_or_fragile_over_its_sensitivity_studies():
     recs = base + cond("zz", "mc00", 0.01, 0.03) + cond("zz", "mc01", 0.04, 0.03)  # the second draw flips it
     c = next(c for c in claims(recs, sensitivity={"zz": "zhou2024-case2"}) if c.text.startswith(text))
     assert c.verdict == "holds" and c.robustness == "fragile"
-    assert "flipped by zz" in c.robustness_detail and "1 of 2 conditions" in c.robustness_detail
+    assert "flipped by zz" in c.robustness_detail and "holds in 1 of 2 draws" in c.robustness_detail
     recs = base + cond("zz", "mc00", 0.01, 0.03) + cond("zz", "mc01", 0.01, 0.05)
     c = next(c for c in claims(recs, sensitivity={"zz": "zhou2024-case2"}) if c.text.startswith(text))
-    assert c.robustness == "robust" and "2 of 2 conditions" in c.robustness_detail
+    assert c.robustness == "robust" and "holds in 2 of 2 draws" in c.robustness_detail
     c = next(c for c in claims(recs, sensitivity={"zz": "zhou2024-case1"}) if c.text.startswith(text))
     assert c.robustness == "single run"  # a study that re-tests another claim does not count
 

@@ -183,7 +183,8 @@ def _robustness(claim: Claim, idx: _Index, need: list[str], decide) -> None:
                 idx.remap = {}
         parts.append(f"{st}: holds" if claim.holds and len(maps) == 1 and same else
                      f"{st}: {'the same verdict' if same == len(maps) else 'flips'}" if len(maps) == 1 else
-                     f"{st}: the same verdict in {same} of {len(maps)} conditions")
+                     f"{st}: {'holds' if claim.holds else 'the same verdict'} in {same} of {len(maps)} "
+                     f"{'draws' if all('-mc' in next(iter(m.values())) for m in maps) else 'conditions'}")
         if same < len(maps):
             flips.append(st)
     claim.robustness = "fragile" if flips else "robust"
