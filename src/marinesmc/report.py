@@ -580,6 +580,11 @@ _FIND_HEADLINE = (("ss_position_rmse", "xy"), ("position_rmse", "xy"), ("rmse", 
                   ("chattering", "sum"), ("control_effort", "all"))
 
 
+#: the least difference that counts for the error metrics (m or rad; error norm: mixed): below a
+#: millimetre both runs track alike, whatever the ratio of two near-zero numbers
+_FIND_FLOOR = {"ss_position_rmse": 1e-3, "position_rmse": 1e-3, "rmse": 1e-3, "error_norm": 1e-3}
+
+
 @dataclass
 class Finding:
     """Where a baseline (or another reading of the spec) does better than the paper's proposed method."""
@@ -641,8 +646,9 @@ def findings(records: list[dict[str, Any]], runs: list[dict[str, Any]],
     study's ``reference`` variant (the spec's own). ``proposed`` (paper -> preset controller) and
     ``references`` (study -> variant) default to the papers' and studies' declarations; runs carry
     ``study``, ``paper`` and ``controller_option`` (the preset's controller). Only where the other is
-    better by ``min_ratio`` or more (10 %: below that, sampling and solver noise). Sorted by study, then
-    by how much better the other does."""
+    better by ``min_ratio`` or more (10 %: below that, sampling and solver noise) and, for the error
+    metrics, by at least 1 mm or 1 mrad (:data:`_FIND_FLOOR`). Sorted by study, then by how much better
+    the other does."""
     ix = _Index(records)
     by_study: dict[str, list[dict[str, Any]]] = {}
     for r in runs:
@@ -673,10 +679,25 @@ def findings(records: list[dict[str, Any]], runs: list[dict[str, Any]],
             va, vb = _headline_values(ix, a), _headline_values(ix, b)
             for (m, c), x in va.items():
                 y = vb.get((m, c))
-                if y is not None and y < x and (y <= 0 or x / y >= min_ratio):
+                if y is not None and y < x and (y <= 0 or x / y >= min_ratio) and x - y >= _FIND_FLOOR.get(m, 0.0):
                     out.append(Finding(study, cond, kind, m, c, a, x, b, y))
     out.sort(key=lambda f: (f.study, -f.ratio))
     return out
+
+
+def _findings_digest(fs: list[Finding]) -> str:
+    """One line per study: how many rows, and its largest (the other's best ratio)."""
+    best: dict[str, tuple[Finding, int]] = {}
+    for f in fs:
+        b, n = best.get(f.study, (f, 0))
+        best[f.study] = (f if f.ratio > b.ratio else b, n + 1)
+    items = []
+    for st, (f, n) in sorted(best.items(), key=lambda kv: -kv[1][0].ratio):
+        items.append(f"<li>{_e(st)}: {n} row{'s' if n > 1 else ''}; largest {_e(f.metric)}.{_e(f.channel)}"
+                     f"{' (' + _e(f.condition) + ')' if f.condition else ''}: {_e(f.proposed.split('.', 1)[-1])} "
+                     f"{_f(f.proposed_value)} against {_e(f.other.split('.', 1)[-1])} {_f(f.other_value)} "
+                     f"({_f(f.ratio)}×)</li>")
+    return '<ul id="findings-digest">' + "".join(items) + "</ul>"
 
 
 def _findings_table(fs: list[Finding]) -> list[str]:
@@ -689,12 +710,15 @@ def _findings_table(fs: list[Finding]) -> list[str]:
         f"<td class=num>{_f(f.other_value)}</td><td class=num>{_f(f.ratio)}</td></tr>" for f in fs)
     return ['<h2 id="findings">Findings beyond the papers\' claims</h2><p>Every headline metric (RMS position or '
             "tracking error, error norm, chattering summed over the DOFs, effort) for which a baseline beats the "
-            "paper's proposed controller by 10 % or more under the same condition, or another reading of the spec "
+            "paper's proposed controller by 10 % or more (and, for errors, by at least 1 mm or 1 mrad) under the "
+            "same condition, or another reading of the spec "
             "beats the spec's own (marked reading); computed from the metric records. Ratio: proposed / other."
-            "</p>" + f"<details{' open' if len(fs) <= 30 else ''}><summary>{len(fs)} rows, "
+            "</p>" + _findings_digest(fs) + f"<details{' open' if len(fs) <= 30 else ''}><summary>all {len(fs)} rows, "
             f"{len({f.study for f in fs})} studies</summary>" + '<table id="findings-table"><tr><th>study'
             "</th><th>condition</th><th>metric</th><th>channel</th><th>proposed</th><th>value</th><th>better</th>"
             "<th>value</th><th>ratio</th></tr>" + rows + "</table></details>"]
+
+
 #: fault studies (see marinesmc.faults), each a shipped study whose variants are ``<controller>-<fault case>``
 #: (case ``nominal``: no fault): (study, what it compares). Measurement only, no verdict.
 FAULT_STUDIES = (
