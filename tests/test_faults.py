@@ -11,6 +11,7 @@ import marinesmc
 from marinesmc.cli import main
 
 from .conftest import scenario
+from .test_cli import GOOD
 
 PID6 = {"kind": "pid", "kp": {"x": 40, "y": 40, "z": 40, "psi": 10}, "kd": {"x": 20, "y": 20, "z": 20, "psi": 5},
         "ki": {"x": 2.0}}
@@ -234,20 +235,7 @@ def test_faults_are_in_the_parquet_file_and_the_provenance(tmp_path):
 
 def test_fault_in_a_study_file_runs_from_toml(tmp_path, capsys):
     f = tmp_path / "s.toml"
-    f.write_text(textwrap.dedent("""
-        name = "fault-toml"
-        [vehicle]
-        model = "cybership2"
-        [timing]
-        duration = 1.0
-        plant_rate_hz = 100
-        control_rate_hz = 100
-        [reference]
-        kind = "constant"
-        value = { x = 1.0 }
-        [controller]
-        kind = "pid"
-        kp = { x = 40 }
+    f.write_text(GOOD.replace('name = "cli-test"', 'name = "fault-toml"') + textwrap.dedent("""
         [[faults]]
         kind = "thruster_efficiency"
         channel = "X"

@@ -15,21 +15,9 @@ import pytest
 import marinesmc
 from marinesmc.cli import main
 
-BASE = textwrap.dedent("""
-    name = "rel"
-    [vehicle]
-    model = "cybership2"
-    [timing]
-    duration = 0.5
-    plant_rate_hz = 100
-    control_rate_hz = 100
-    [reference]
-    kind = "constant"
-    value = { x = 1.0 }
-    [controller]
-    kind = "pid"
-    kp = { x = 40 }
-""")
+from .test_cli import GOOD
+
+BASE = GOOD  # a small valid scenario (Cybership II, PID, 2 s at 100 Hz)
 
 
 def _bad(argv, capsys, field):

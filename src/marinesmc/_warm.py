@@ -125,14 +125,3 @@ def start_beside_loop(built: Any, env_params: Any) -> Any:
     proc.start()
     return proc
 
-
-def join_helper(proc: Any) -> None:
-    """Wait for the helper of :func:`start_beside_loop`; if this process is interrupted meanwhile, the
-    helper is ended first."""
-    try:
-        proc.join()
-    except BaseException:
-        from ._pool import end_processes
-
-        end_processes([proc])
-        raise

@@ -64,8 +64,8 @@ def run_many(scenarios: Iterable[Scenario | str | Path | dict[str, Any]], jobs: 
         from ._pool import process_pool
         from ._warm import warm_up
 
-        warm_up(jobs, scs)  # compile (or load) once here, not in every worker at the same time
         with process_pool(min(jobs, len(datas))) as pool:
+            warm_up(jobs, scs, pool)  # compiled once, side by side, not in every worker at once
             outs = list(pool.map(_one, datas, [keep_results] * len(datas)))
     failures = {sc.name: msg for sc, (_, _, msg) in zip(scs, outs, strict=True) if msg is not None}
     return Batch(records=[r for recs, _, _ in outs for r in recs],

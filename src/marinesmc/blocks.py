@@ -215,23 +215,24 @@ def observers() -> dict[str, ObserverBlock]:
     return dict(_OBSERVERS)
 
 
+def _lookup(table: dict[str, Any], what: str, kind: Any, field_name: str) -> Any:
+    """The block registered as ``kind`` in ``table``; an unknown name is a ScenarioError naming the allowed ones."""
+    _builtins()
+    blk = table.get(kind) if isinstance(kind, str) else None
+    if blk is None:
+        raise ScenarioError(field_name, f"unknown {what} {kind!r}; registered: {', '.join(sorted(table))}"
+                            f" (a plugin's {what} needs plugins = [\"file.py\"] in the scenario)")
+    return blk
+
+
 def controller(kind: str, field_name: str = "controller.kind") -> ControllerBlock:
     """The controller registered as ``kind``; an unknown name is a ScenarioError naming the allowed ones."""
-    _builtins()
-    blk = _CONTROLLERS.get(kind) if isinstance(kind, str) else None
-    if blk is None:
-        raise ScenarioError(field_name, f"unknown controller {kind!r}; registered: {', '.join(sorted(_CONTROLLERS))}"
-                            " (a plugin's controller needs plugins = [\"file.py\"] in the scenario)")
-    return blk
+    return _lookup(_CONTROLLERS, "controller", kind, field_name)
 
 
 def observer(kind: str, field_name: str = "observer.kind") -> ObserverBlock:
-    _builtins()
-    blk = _OBSERVERS.get(kind) if isinstance(kind, str) else None
-    if blk is None:
-        raise ScenarioError(field_name, f"unknown observer {kind!r}; registered: {', '.join(sorted(_OBSERVERS))}"
-                            " (a plugin's observer needs plugins = [\"file.py\"] in the scenario)")
-    return blk
+    """The observer registered as ``kind``; an unknown name is a ScenarioError naming the allowed ones."""
+    return _lookup(_OBSERVERS, "observer", kind, field_name)
 
 
 def per_dof(value: Any, names: tuple[str, ...], field: str, default: float = 0.0) -> np.ndarray:

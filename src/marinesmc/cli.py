@@ -235,6 +235,12 @@ def _write_outputs(out: Path, records: list[dict], runs: list[dict], wall: float
     })
 
 
+#: --max-memory of the commands that run scenarios
+_MaxMemory = Annotated[float | None, typer.Option(
+    "--max-memory", min=0.001, help="memory budget of one run in GiB (log, noise, delay lines; default 4, or "
+                                    "$MARINESMC_MAX_MEMORY_GIB)")]
+
+
 def _set_memory(gib: float | None) -> None:
     """--max-memory: the budget of every run of this command, worker processes included (environment)."""
     if gib is not None:
@@ -258,9 +264,7 @@ def run_cmd(
     file: Annotated[str, typer.Argument(help="scenario file (TOML, YAML or JSON) or built-in id")],
     set_: Annotated[list[str] | None, typer.Option("--set", help="override a field: key=value (TOML literal)")] = None,
     out: Annotated[Path, typer.Option("--out", help="output directory")] = Path("marinesmc-run"),
-    max_memory: Annotated[float | None, typer.Option(
-        "--max-memory", min=0.001, help="memory budget of one run in GiB (log, noise, delay lines; default "
-                                        "4, or $MARINESMC_MAX_MEMORY_GIB)")] = None,
+    max_memory: _MaxMemory = None,
 ) -> None:
     """Run one scenario; write DIR/metrics.json and DIR/<scenario>.parquet."""
     from .scenario import load_scenario, parse_set
@@ -285,9 +289,7 @@ def reproduce_cmd(
     series: Annotated[bool, typer.Option("--series/--no-series", help="write each run's Parquet time series "
                                          "(--no-series: metrics, summary and report only, no figures; for "
                                          "large Monte Carlo studies)")] = True,
-    max_memory: Annotated[float | None, typer.Option(
-        "--max-memory", min=0.001, help="memory budget of one run in GiB (log, noise, delay lines; default "
-                                        "4, or $MARINESMC_MAX_MEMORY_GIB)")] = None,
+    max_memory: _MaxMemory = None,
 ) -> None:
     """Run built-in studies and scenarios (all by default) or study/scenario files; write metrics.json,
     Parquet files, the papers' figures, summary.json for Monte Carlo studies, and index.html."""

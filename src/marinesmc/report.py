@@ -82,6 +82,13 @@ class _Index:
             self.used.extend((scenario, metric, c, v) for c, v in out.items())
         return out
 
+    def value(self, scenario: str, metric: str, channel: str) -> float | None:
+        """One value; channel "sum": the metric added over every channel it has (None if any is missing)."""
+        if channel != "sum":
+            return self.get(scenario, metric, channel)
+        d = self.all(scenario, metric)
+        return _sum(d) if d and all(v is not None for v in d.values()) else None
+
     def has(self, *scenarios: str) -> bool:
         return all(self.remap.get(s, s) in self.names for s in scenarios)
 
@@ -533,14 +540,7 @@ def _comparison_rows(records: list[dict[str, Any]], study: str) -> list[tuple[st
         if r["scenario"].startswith(study + "."):
             labels.setdefault(r["scenario"], r.get("controller") or r["scenario"].rsplit(".", 1)[-1])
     for sc, label in labels.items():
-        vals: list[float | None] = []
-        for m, c, _ in _CMP_HEADLINE:
-            if c == "sum":
-                d = ix.all(sc, m)
-                vals.append(_sum(d) if d and all(v is not None for v in d.values()) else None)
-            else:
-                vals.append(ix.get(sc, m, c))
-        rows.append((label, vals))
+        rows.append((label, [ix.value(sc, m, c) for m, c, _ in _CMP_HEADLINE]))
     return rows
 
 
@@ -624,16 +624,8 @@ def _reference_of(study: str) -> str | None:
 def _headline_values(ix: _Index, sc: str) -> dict[tuple[str, str], float]:
     out: dict[tuple[str, str], float] = {}
     for m, c in _FIND_HEADLINE:
-        if c == "sum":
-            d = ix.all(sc, m)
-            if d and all(v is not None for v in d.values()):
-                out[(m, "sum")] = _sum(d)
-        elif c == "*":
-            for ch, v in ix.all(sc, m).items():
-                if v is not None:
-                    out[(m, ch)] = v
-        elif ix.get(sc, m, c) is not None:
-            out[(m, c)] = ix.get(sc, m, c)
+        vals = ix.all(sc, m) if c == "*" else {c: ix.value(sc, m, c)}
+        out.update(((m, ch), v) for ch, v in vals.items() if v is not None)
     return out
 
 

@@ -626,14 +626,13 @@ class _Runner:
             helper = _warm.start_beside_loop(b, b.env_params) if not _ENTRIES else None
             try:
                 entry = loop_entry(groups)
-            except BaseException:
+                if helper is not None:
+                    helper.join()
+            finally:  # interrupted: the helper ends first (a finished one is only reaped)
                 if helper is not None:
                     from ._pool import end_processes
 
                     end_processes([helper])
-                raise
-            if helper is not None:
-                _warm.join_helper(helper)
             self._compiled = (entry, control_update(b.controller, b.observer), groups)
         return self._compiled
 
