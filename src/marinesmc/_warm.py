@@ -91,37 +91,38 @@ def _cached(dispatcher: Any) -> bool:
         return True
 
 
-def _compile_beside(plant_sig: tuple, cb: Any, ob: Any) -> None:
-    """In the forked helper: the plant derivative (the loop's largest callee), then the control update."""
+def _compile_beside(structure: str, cb: Any, ob: Any) -> None:
+    """In the forked helper: the vehicle structure's kernels (the loop's largest callees), then the
+    control update."""
     from ._pool import _worker_init
     from .control import control_update
-    from .vehicles.kernels import plant_deriv
+    from .vehicles.base import KIN_SIG, MODEL_SIG, RK4_SIG, TRUTH_SIG
+    from .vehicles.base import structure as vstructure
 
     _worker_init()  # Ctrl-C is the parent's; end with the parent
     try:
-        plant_deriv.compile(plant_sig)
+        st = vstructure(structure)
+        for fn, sig in ((st.rk4_step, RK4_SIG), (st.model, MODEL_SIG), (st.truth, TRUTH_SIG),
+                        (st.kinematics, KIN_SIG)):
+            fn.compile(sig)
         control_update(cb, ob)
     except Exception:  # noqa: BLE001 - the parent compiles whatever is missing itself
         os._exit(1)
 
 
-def start_beside_loop(built: Any, env_params: Any) -> Any:
-    """From an empty cache, the first run of a process compiles its loop (about 20 s) here while a forked
-    helper compiles the plant derivative and the control update into the cache, where the loop's compile
-    then finds them. Returns the helper process (join it before loading the control update), or None
-    where the loop is cached already or processes cannot be forked."""
+def start_beside_loop(built: Any) -> Any:
+    """From an empty cache, the first run of a process compiles its loop here while a forked helper
+    compiles the vehicle's kernels and the control update into the cache (the loop calls them through
+    function pointers, so its own compile does not wait for them). Returns the helper process (join it
+    before loading the control update), or None where the loop is cached already or processes cannot be
+    forked."""
     from .loop import run_loop
 
     if _cached(run_loop) or "fork" not in multiprocessing.get_all_start_methods():
         return None
-    import numba
-
-    f8, f8_2 = numba.types.float64[::1], numba.types.float64[:, ::1]
-    ep = numba.typeof(env_params)
-    plant_sig = (numba.types.int64, f8, f8, f8, f8, f8, f8_2, f8, f8, f8, f8, numba.types.float64, ep, f8, f8, f8)
     proc = multiprocessing.get_context("fork").Process(target=_compile_beside,
-                                                       args=(plant_sig, built.controller, built.observer),
+                                                       args=(built.nominal.info.structure, built.controller,
+                                                             built.observer),
                                                        daemon=True)
     proc.start()
     return proc
-

@@ -14,24 +14,25 @@ and a call that registers it by name: :func:`register_controller` or :func:`regi
 
 Controller step (all arrays float64 and C-contiguous unless noted)::
 
-    step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
-         w1, w2, w3, W) -> None
+    step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W)
+        -> None
 
 ``cp`` the packed parameters (read only), ``cs`` the state (read/write, persists between steps),
-``t`` the time (s), ``Tc`` the control period (s), ``kind`` the vehicle's structure
-(:mod:`marinesmc.vehicles.kernels`), ``pn`` the nominal vehicle's packed parameters, ``ang``
-(int64) 1 where a DOF is an angle, ``eta``/``nu`` the measured pose (earth frame, NED, zyx Euler
-angles) and body velocity, ``r, rd, rdd`` the reference and its first two time derivatives (earth
-frame), ``dhat`` the observer's disturbance estimate (frame of ``nu``; zero without an observer),
-``u_lo, u_hi`` the input limits, ``J = J(eta)`` and ``nn = n(eta, nu) = C nu + D nu + g`` of the
-nominal model at the measurement (read only). Write the plant input (body wrench, or the vehicle's
-input channels) into ``u`` and what is worth plotting into ``internals``. ``w1..w3`` (n) and ``W``
-(n x n) are scratch. Nothing may be allocated.
+``t`` the time (s), ``Tc`` the control period (s), ``ang`` (int64) 1 where a DOF is an angle,
+``eta``/``nu`` the measured pose (earth frame, NED, zyx Euler angles) and body velocity, ``r, rd,
+rdd`` the reference and its first two time derivatives (earth frame), ``dhat`` the observer's
+disturbance estimate (frame of ``nu``; zero without an observer), ``u_lo, u_hi`` the input limits.
+``MX`` and ``VC`` are the nominal model at the measurement (read only; :mod:`marinesmc.vehicles.base`):
+``MX[MX_J]`` = J(eta), ``VC[VC_N]`` = n(eta, nu) = C nu + D nu + g, and the helpers ``mass_mul``,
+``input_map_inv``, ``jinv_mul``, ``jdot_nu`` (``jdot_mul``, ``cd_mul``, ``VC[VC_G]`` where the block
+is registered with ``needs=("jdot", "cd", "g")``), so a controller runs on every vehicle. Write the plant
+input (body wrench, or the vehicle's input channels) into ``u`` and what is worth plotting into
+``internals``. ``w1..w3`` (n) and ``W`` (n x n) are scratch. Nothing may be allocated.
 
 Observer output and update::
 
-    output(op, os, kind, pn, eta, nu, dhat, w1) -> None          # write dhat (frame of nu)
-    update(op, os, kind, pn, Tc, eta, nu, u, dhat, nn, w1, w2) -> None   # advance os by Tc
+    output(op, os, MX, VC, eta, nu, dhat, w1) -> None          # write dhat (frame of nu)
+    update(op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2) -> None   # advance os by Tc
 
 ``update`` is called after the controller with the input ``u`` that was sent (saturated).
 
@@ -100,9 +101,6 @@ class BlockContext:
     def n(self) -> int:
         return len(self.dof)
 
-    @property
-    def kind(self) -> int:
-        return int(self.vehicle.kind)
 
 
 @dataclass
@@ -131,6 +129,17 @@ class Block:
     spec: type[BlockSpec]
     pack: Callable[[Any, BlockContext], Packed]
     module: str
+    #: what the block reads of the nominal model beyond J, J^-1, n and J_dot nu (see vehicles.base.NEEDS)
+    needs: tuple[str, ...] = ()
+
+    @property
+    def need_mask(self) -> int:
+        from .vehicles.base import NEEDS
+
+        m = 0
+        for k in self.needs:
+            m |= NEEDS[k]
+        return m
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -170,21 +179,33 @@ def _check_name(kind: str, table: dict, what: str, module: str) -> None:
         raise ValueError(f"{what} {kind!r} is already registered by {old.module}")
 
 
+def _check_needs(kind: str, needs: Any, what: str) -> tuple[str, ...]:
+    from .vehicles.base import NEEDS
+
+    needs = tuple(needs)
+    bad = [k for k in needs if k not in NEEDS]
+    if bad:
+        raise ValueError(f"{what} {kind!r}: unknown needs {bad}; allowed: {', '.join(NEEDS)}")
+    return needs
+
+
 def register_controller(kind: str, spec: type[ControllerSpec], pack: Callable[[Any, BlockContext], Packed],
-                        step: Any) -> ControllerBlock:
-    """Register a controller under ``kind`` (the name a scenario's ``controller.kind`` gives)."""
+                        step: Any, needs: tuple[str, ...] = ()) -> ControllerBlock:
+    """Register a controller under ``kind`` (the name a scenario's ``controller.kind`` gives). ``needs``:
+    what it reads of the nominal model beyond J, J^-1, n and J_dot nu ("jdot", "cd", "g")."""
     module = getattr(step, "py_func", step).__module__
     _check_name(kind, _CONTROLLERS, "controller", module)
     _spec_kind(spec, kind, "controller")
     if not hasattr(step, "py_func"):
         raise TypeError(f"controller {kind!r}: step must be a numba @njit function")
-    blk = ControllerBlock(kind=kind, spec=spec, pack=pack, module=module, step=step)
+    blk = ControllerBlock(kind=kind, spec=spec, pack=pack, module=module, step=step,
+                          needs=_check_needs(kind, needs, "controller"))
     _CONTROLLERS[kind] = blk
     return blk
 
 
 def register_observer(kind: str, spec: type[ObserverSpec], pack: Callable[[Any, BlockContext], Packed],
-                      output: Any, update: Any, estimates: bool = True) -> ObserverBlock:
+                      output: Any, update: Any, estimates: bool = True, needs: tuple[str, ...] = ()) -> ObserverBlock:
     """Register an observer under ``kind`` (the name a scenario's ``observer.kind`` gives)."""
     module = getattr(output, "py_func", output).__module__
     _check_name(kind, _OBSERVERS, "observer", module)
@@ -193,7 +214,7 @@ def register_observer(kind: str, spec: type[ObserverSpec], pack: Callable[[Any, 
         if not hasattr(f, "py_func"):
             raise TypeError(f"observer {kind!r}: {nm} must be a numba @njit function")
     blk = ObserverBlock(kind=kind, spec=spec, pack=pack, module=module, output=output, update=update,
-                        estimates=estimates)
+                        estimates=estimates, needs=_check_needs(kind, needs, "observer"))
     _OBSERVERS[kind] = blk
     return blk
 

@@ -1,9 +1,9 @@
 """The control update: one controller and one observer at one control instant, compiled per combination.
 
 At every control instant the simulator's loop and the runtime :class:`~marinesmc.runtime.Controller` do
-the same thing: evaluate J(eta) and n(eta, nu) of the nominal model at the measurement, ask the
-observer for its estimate, run the controller, saturate its input, and advance the observer with the
-input that was sent. :func:`control_update` returns that one compiled function for a controller and an
+the same thing: evaluate the nominal model at the measurement (the vehicle structure's ``model``, see
+:mod:`marinesmc.vehicles.base`), ask the observer for its estimate, run the controller, saturate its
+input, and advance the observer with the input that was sent. :func:`control_update` returns that one compiled function for a controller and an
 observer, so the loop and the runtime controller call the very same machine code.
 
 The function is written into a small module (``<numba cache>/generated/``) that imports the two blocks'
@@ -35,20 +35,19 @@ from numba import njit
 from marinesmc.apf import apf_apply
 from marinesmc.reference import ref_eval
 from marinesmc.thrusters import thrusters_apply
-from marinesmc.vehicles.kernels import model_terms
 from {cmod} import {cstep} as controller_step
 from {omod} import {oout} as observer_output
 from {omod} import {oupd} as observer_update
 
 
 @njit(cache=True)
-def control_update(t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat, dhat,
-                   internals, J, nn, W, Ws):
-    """Observer estimate, controller, saturation and observer update at time t; False (and the observer
-    not advanced) where the controller's input is not finite."""
-    model_terms(kind, pn, eta, nu, J, nn)
-    observer_output(op, os, kind, pn, eta, nu, dhat, W[0])
-    controller_step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u_cmd, internals,
+def control_update(t, Tc, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat, dhat, internals,
+                   MX, VC, W, Ws):
+    """Observer estimate, controller, saturation and observer update at time t, with the nominal model
+    MX, VC already evaluated at the measurement; False (and the observer not advanced) where the
+    controller's input is not finite."""
+    observer_output(op, os, MX, VC, eta, nu, dhat, W[0])
+    controller_step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u_cmd, internals,
                     W[0], W[1], W[2], Ws)
     finite = True
     for i in range(u_cmd.shape[0]):
@@ -61,16 +60,17 @@ def control_update(t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_
             v = u_lo[i]
         u_sat[i] = v
     if finite:
-        observer_update(op, os, kind, pn, Tc, eta, nu, u_sat, dhat, nn, W[3], W[4])
+        observer_update(op, os, MX, VC, Tc, eta, nu, u_sat, dhat, W[3], W[4])
     return finite
 
 
 @njit(cache=True)
-def runtime_step(t, eta_in, nu_in, own_ref, Tc, kind, pn, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi,
-                 u_cmd, u_sat, dhat, internals, J, nn, W, Ws, ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask,
+def runtime_step(t, eta_in, nu_in, own_ref, Tc, vmodel, pn, need, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo,
+                 u_hi, u_cmd, u_sat, dhat, internals, MX, VC, W, Ws, ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask,
                  heading, ix, iy, ipsi, ap, apf_obs, apf_st, tp, w6, u_raw, f_thr, pwm, out):
     """One step of marinesmc.Controller in one call: the measurement copied in, the scenario's reference
-    at t (with its potential field) unless ``own_ref``, the control update, the thruster chain, and
+    at t (with its potential field) unless ``own_ref``, the vehicle's nominal model ``vmodel`` at the
+    measurement, the control update, the thruster chain, and
     out = [tau, tau_limited, thrust, u (clipped), u_raw, pwm, internals]; False where the input is not
     finite (then out holds tau only)."""
     n = eta.shape[0]
@@ -81,8 +81,9 @@ def runtime_step(t, eta_in, nu_in, own_ref, Tc, kind, pn, ang, eta, nu, r, rd, r
         ref_eval(t, ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, r, rd, rdd)
         if ap.shape[0] > 0:
             apf_apply(t, Tc, ap, apf_obs, apf_st, heading, ix, iy, ipsi, r, rd, rdd)
-    finite = control_update(t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat,
-                            dhat, internals, J, nn, W, Ws)
+    vmodel(pn, eta, nu, need, MX, VC)
+    finite = control_update(t, Tc, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat, dhat,
+                            internals, MX, VC, W, Ws)
     n_u = u_cmd.shape[0]
     for i in range(n_u):
         out[i] = u_cmd[i]

@@ -42,22 +42,27 @@ from .disturbance import COS, FRAME_EARTH, dist_eval
 from .faults import actuator_faults, command_faults, fault_flags, jitter_read, sensor_faults, thrust_wrench
 from .reference import ref_eval
 from .thrusters import LAG_LEN, TP_HEAD, thruster_lag_output, thrusters_apply
-from .vehicles.kernels import attitude_ok, env_wrench, kin_J, kin_Jinv_mul_J, plant_deriv
+from .vehicles.base import KIN_TYPE, MODEL_TYPE, N_S, RK4_TYPE, S_XT, TRUTH_TYPE, jinv_mul
 
 _f8 = types.float64[::1]
 _f8_2 = types.float64[:, ::1]
+_f8_3 = types.float64[:, :, ::1]
 #: signature of the control update (see :mod:`marinesmc.control`) that the loop calls at every control
-#: instant: (t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat, dhat,
-#: internals, J, nn, W, Ws) -> finite; one signature for every controller and observer
-CONTROL_SIG = types.boolean(types.float64, types.float64, types.int64, _f8, types.int64[::1], _f8, _f8, _f8, _f8,
-                            _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8_2, _f8, _f8_2, _f8_2)
+#: instant: (t, Tc, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat, dhat, internals,
+#: MX, VC, W, Ws) -> finite; one signature for every controller and observer
+CONTROL_SIG = types.boolean(types.float64, types.float64, types.int64[::1], _f8, _f8, _f8, _f8, _f8, _f8, _f8,
+                            _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8_3, _f8_2, _f8_2, _f8_2)
 CONTROL_TYPE = types.FunctionType(CONTROL_SIG)
+#: the function-pointer types of the loop's arguments, in order after k_start, k_stop: the control update
+#: and the vehicle structure's four kernels (see marinesmc.vehicles.base)
+FUNCTION_TYPES = (CONTROL_TYPE, RK4_TYPE, MODEL_TYPE, KIN_TYPE, TRUTH_TYPE)
 
 # The loop's inputs, grouped by what they describe (plain named tuples of arrays and scalars).
 #: n_steps control steps of n_sub RK4 plant steps of dt (s); every log_every-th instant logged
 Timing = namedtuple("Timing", "n_steps dt n_sub log_every max_abs_state")
-#: vehicle structure kind, true and nominal packed parameters, state x = [eta, nu], angle flags, environment
-Plant = namedtuple("Plant", "kind p p_nom x ang env")
+#: true and nominal packed parameters, state x = [eta, nu], angle flags, environment, the nominal model's
+#: matrices and vectors (constant rows filled; see marinesmc.vehicles.base)
+Plant = namedtuple("Plant", "p p_nom x ang env MX VC")
 #: reference terms and table (see marinesmc.reference), heading mode, x/y/psi indices, potential field
 Reference = namedtuple("Reference", "terms tab_t tab_c tab_mask heading ix iy ipsi apf apf_obstacles apf_state")
 #: disturbance frame, terms and table (see marinesmc.disturbance)
@@ -66,8 +71,9 @@ Disturbance = namedtuple("Disturbance", "frame terms tab_t tab_y")
 Sensors = namedtuple("Sensors", "buf_eta buf_nu noise_eta noise_nu drop vel_st")
 #: limits, actuation delay line, first-order lag, rate limit, thruster chain and its lag states
 Actuators = namedtuple("Actuators", "u_lo u_hi buf_u lag_a u_lag du_max u_rl thrusters thr_x")
-#: the controller's and the observer's parameters and state; number of controller internals
-Blocks = namedtuple("Blocks", "cp cs op os n_int")
+#: the controller's and the observer's parameters and state; number of controller internals; what they read of
+#: the nominal model (a vehicles.base NEED_* mask)
+Blocks = namedtuple("Blocks", "cp cs op os n_int need")
 #: fault rows, their state and random draws (see marinesmc.faults); whether thrusts are logged
 Faults = namedtuple("Faults", "fp fs rnd log_thrust")
 #: log array and what it holds; status and failure state (see the module docstring)
@@ -147,28 +153,19 @@ def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot
 
 
 @njit(cache=True)
-def _earth_to_body(kind, x, n, tau_eta, J, d):
-    """d = J(eta)^T tau_eta for an earth-frame disturbance tau_eta (one stage's row; J reads eta = x[:n])."""
-    kin_J(kind, x, J)
-    for i in range(n):
-        s = 0.0
-        for l in range(n):
-            s += J[l, i] * tau_eta[l]
-        d[i] = s
-
-
-@njit(cache=True)
-def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, blocks, faults, lg):
+def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, timing, plant, ref, dist, sens, act, blocks,
+             faults, lg):
     """Run control steps k_start .. k_stop-1 (k = n_steps logs the final state only). ``control`` is
     the control update of the scenario's controller and observer (a compiled function of signature
-    :data:`CONTROL_SIG`); the other arguments are the named groups above."""
+    :data:`CONTROL_SIG`); ``rk4_step``, ``vmodel``, ``vkin``, ``vtruth`` are the vehicle structure's
+    kernels (see :mod:`marinesmc.vehicles.base`); the other arguments are the named groups above."""
     n_steps, dt, n_sub, log_every, max_abs_state = timing
-    kind, p_plant, p_nom, x, ang, ep = plant
+    p_plant, p_nom, x, ang, ep, MX, VC = plant
     ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, ap, apf_obs, apf_st = ref
     d_frame, d_terms, d_tab_t, d_tab_y = dist
     buf_eta, buf_nu, noise_eta, noise_nu, drop, vel_st = sens
     u_lo, u_hi, buf_u, lag_a, u_lag, du_max, u_rl, tp, thr_x = act
-    cp, cs, op, os, n_int = blocks
+    cp, cs, op, os, n_int, need = blocks
     fp, fs, f_rnd, log_thrust = faults
     log, log_meas, log_dhat, status, fail = lg
     n = x.shape[0] // 2
@@ -177,15 +174,8 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
     Tc = dt * n_sub
     # scratch
     J = np.zeros((n, n))
-    Jm = np.zeros((n, n))
     W = np.zeros((5, n))
-    nm = np.zeros(n)
-    w4 = np.zeros(n)
-    se = np.zeros(n)
-    sn = np.zeros(n)
-    se2 = np.zeros(n)
-    w1 = np.zeros(n)
-    w2 = np.zeros(n)
+    S = np.zeros((N_S, nx))
     tmp = np.zeros(n)
     d = np.zeros(n)
     dstage = np.zeros((2 * n_sub + 1, n))
@@ -197,11 +187,6 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
         rot[q, 1] = math.sin(0.5 * dt * d_terms[q, 3])
     has_dist = d_terms.shape[0] > 0 or d_tab_t.shape[0] > 1
     n_thr = int(tp[0]) if tp.shape[0] > 0 else 0
-    snr = np.zeros(n)
-    svw = np.zeros(3)
-    saw = np.zeros(3)
-    has_env = ep.shape[0] > 0 and ep[0] != 0.0
-    denv = np.zeros(n)
     u_raw = np.zeros(max(n_thr, 1))
     f_thr = np.zeros(max(n_thr, 1))
     pwm = np.zeros(max(n_thr, 1))
@@ -222,11 +207,6 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
     u_app = np.zeros(n_u)
     u_tgt = np.zeros(n_u)
     internals = np.zeros(max(n_int, 1))
-    k1 = np.zeros(nx)
-    k2 = np.zeros(nx)
-    k3 = np.zeros(nx)
-    k4 = np.zeros(nx)
-    xt = np.zeros(nx)
     D_eta = buf_eta.shape[0]
     D_nu = buf_nu.shape[0]
     D_u = buf_u.shape[0]
@@ -282,17 +262,18 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
                 for i in range(n):
                     vel_st[i] = eta_m[i]
             else:
-                kin_J(kind, eta_m, Jm)  # Jm: the control update fills it again with J(eta_m)
+                vkin(eta_m, MX)  # J, J^-1 at eta_m (the nominal model is evaluated again below)
                 for i in range(n):
                     de = eta_m[i] - vel_st[i]
                     if ang[i] != 0:
                         de = (de + math.pi) % (2.0 * math.pi) - math.pi
                     tmp[i] = de / Tc
                     vel_st[i] = eta_m[i]
-                kin_Jinv_mul_J(kind, Jm, tmp, nu_m)
-        # observer estimate, controller, saturation, observer update (marinesmc.control)
-        if not control(t, Tc, kind, p_nom, ang, eta_m, nu_m, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat,
-                       dhat, internals, Jm, nm, W, J):  # J: free scratch here
+                jinv_mul(MX, tmp, nu_m)
+        # the nominal model at the measurement; observer estimate, controller, saturation, observer update
+        vmodel(p_nom, eta_m, nu_m, need, MX, VC)
+        if not control(t, Tc, ang, eta_m, nu_m, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat, dhat,
+                       internals, MX, VC, W, J):  # J: free scratch here
             status[0] = 4
             status[1] = k
             fail[0] = t
@@ -334,15 +315,8 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
         # ---- log
         if k % log_every == 0:
             row = k // log_every
-            if d_frame == FRAME_EARTH:  # d: the disturbance of stage 0 in the frame of nu
-                _earth_to_body(kind, x, n, dstage[0], J, d)
-            else:
-                for i in range(n):
-                    d[i] = dstage[0, i]
-            if has_env:  # ground truth includes the water's effective wrench
-                env_wrench(p_plant, ep, t, x, denv, Jm, snr, w4, svw, saw)  # Jm, w4: free scratch here
-                for i in range(n):
-                    d[i] += denv[i]
+            # d: the disturbance of stage 0 in the frame of nu, plus the wrench of moving water
+            vtruth(p_plant, ep, t, x, dstage[0], d_frame == FRAME_EARTH, d, S, J)
             c = 0
             log[row, c] = t
             c += 1
@@ -400,46 +374,9 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
                     u_app[i] = v
             if thr_lag:
                 thruster_lag_output(tp, f_thr, thr_x, u_app, True)
-            if d_frame == FRAME_EARTH:  # d: the disturbance of stage 2 * sub in the frame of nu
-                _earth_to_body(kind, x, n, dstage[2 * sub], J, d)
-            else:
-                for i in range(n):
-                    d[i] = dstage[2 * sub, i]
-            plant_deriv(kind, p_plant, x, u_app, d, k1, J, w1, w2, se, sn, ts, ep, snr, svw, saw)
-            for i in range(nx):
-                xt[i] = x[i] + 0.5 * dt * k1[i]
-            if d_frame == FRAME_EARTH:  # d: the disturbance of stage 2 * sub + 1 in the frame of nu
-                _earth_to_body(kind, xt, n, dstage[2 * sub + 1], J, d)
-            else:
-                for i in range(n):
-                    d[i] = dstage[2 * sub + 1, i]
-            plant_deriv(kind, p_plant, xt, u_app, d, k2, J, w1, w2, se, sn, ts + 0.5 * dt, ep, snr, svw, saw)
-            for i in range(nx):
-                xt[i] = x[i] + 0.5 * dt * k2[i]
-            if d_frame == FRAME_EARTH:  # a body-frame disturbance is the same at stages 2 and 3
-                _earth_to_body(kind, xt, n, dstage[2 * sub + 1], J, d)
-            plant_deriv(kind, p_plant, xt, u_app, d, k3, J, w1, w2, se, sn, ts + 0.5 * dt, ep, snr, svw, saw)
-            for i in range(nx):
-                xt[i] = x[i] + dt * k3[i]
-            if d_frame == FRAME_EARTH:  # d: the disturbance of stage 2 * sub + 2 in the frame of nu
-                _earth_to_body(kind, xt, n, dstage[2 * sub + 2], J, d)
-            else:
-                for i in range(n):
-                    d[i] = dstage[2 * sub + 2, i]
-            plant_deriv(kind, p_plant, xt, u_app, d, k4, J, w1, w2, se, sn, ts + dt, ep, snr, svw, saw)
-            code = 0
-            for i in range(nx):
-                xn = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])
-                if not math.isfinite(xn):
-                    code = 1
-                elif abs(xn) > max_abs_state:
-                    code = 2
-                xt[i] = xn
-            for i in range(n):
-                se[i] = x[i]
-                se2[i] = xt[i]
-            if code == 0 and not attitude_ok(kind, se, se2):
-                code = 3
+            # one RK4 step of the vehicle structure (the disturbance of stages 2 sub .. 2 sub + 2)
+            code = rk4_step(p_plant, ep, ts, dt, x, u_app, dstage, 2 * sub, d_frame == FRAME_EARTH, max_abs_state,
+                            S, J)
             if code != 0:
                 status[0] = code
                 status[1] = k
@@ -447,4 +384,4 @@ def run_loop(k_start, k_stop, control, timing, plant, ref, dist, sens, act, bloc
                 fail[1:1 + nx] = x
                 return
             for i in range(nx):
-                x[i] = xt[i]
+                x[i] = S[S_XT, i]

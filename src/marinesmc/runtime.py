@@ -66,7 +66,8 @@ class Controller:
         self._capacity = pk.capacity
         self._rebase = pk.rebase
         self._fn = runtime_step(b.controller, b.observer)
-        self._kind = int(nom.kind)
+        self._vmodel = nom.structure.model
+        self._need = int(b.controller.need_mask | b.observer.need_mask)
         self._pn = nom.pack()
         self._ang = np.asarray(nom.info.angles, dtype=np.int64)
         self._u_lo, self._u_hi = b.u_lo, b.u_hi
@@ -77,7 +78,9 @@ class Controller:
         self._u_cmd, self._u_sat = np.zeros(n_u), np.zeros(n_u)
         self._dhat = np.zeros(n)
         self._internals = np.zeros(max(1, len(b.internal_names)))
-        self._J, self._nn = np.zeros((n, n)), np.zeros(n)
+        from .vehicles.base import model_view
+
+        self._MX, self._VC = model_view(self._pn, nom.structure)
         self._W, self._Ws = np.zeros((5, n)), np.zeros((n, n))
         self._ref = b.reference.arrays()
         self._apf = b.apf_params
@@ -90,6 +93,7 @@ class Controller:
         self._names = tuple(b.internal_names)
         # out = [tau, tau_limited, thrust, u, u_raw, pwm, internals] (see marinesmc.control.runtime_step)
         self._out = np.zeros(2 * n_u + 4 * m + len(self._names))
+        self._entry = None
         self.reset()
 
     @classmethod
@@ -121,11 +125,19 @@ class Controller:
         self._steps = 0
         terms, tab_t, tab_c, tab_mask, heading, ix, iy, ipsi = self._ref
         f_thr, u_raw, pwm = self._thr
-        self._head = (self.Tc, self._kind, self._pn, self._ang, self._eta, self._nu, self._r, self._rd, self._rdd,
-                      b.ctrl_params, self._cs, b.obs_params, self._os, self._u_lo, self._u_hi, self._u_cmd,
-                      self._u_sat, self._dhat, self._internals, self._J, self._nn, self._W, self._Ws, terms, tab_t,
+        self._head = (self.Tc, self._vmodel, self._pn, self._need, self._ang, self._eta, self._nu, self._r, self._rd,
+                      self._rdd, b.ctrl_params, self._cs, b.obs_params, self._os, self._u_lo, self._u_hi, self._u_cmd,
+                      self._u_sat, self._dhat, self._internals, self._MX, self._VC, self._W, self._Ws, terms, tab_t,
                       tab_c, tab_mask, heading, ix, iy, ipsi, self._apf, self._obstacles, self._apf_state, self._tp,
                       self._w6, u_raw, f_thr, pwm, self._out)
+        if self._entry is None:  # compiled (or loaded from the cache) for these argument types, once
+            import numba
+
+            from .vehicles.base import MODEL_TYPE
+
+            types = [numba.typeof(a) for a in (0.0, self._eta, self._nu, False) + self._head]
+            types[5] = MODEL_TYPE  # the vehicle's model goes in as a function pointer
+            self._entry = self._fn.compile(tuple(types))
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The scenario's reference (eta_d, eta_d', eta_d'') at time t (s, scenario time), shifted by
@@ -162,7 +174,7 @@ class Controller:
                                    f"({self._capacity * self.Tc:g} s); build it with a longer duration")
             self._steps = int(self._rebase(self._b.ctrl_params, self._cs))  # the block's step count after it
         t = float(t)
-        finite = self._fn(t, e, v, ref is not None, *self._head)
+        finite = self._entry(t, e, v, ref is not None, *self._head)
         self._steps += 1
         out = self._out.copy()
         n_u = self._u_cmd.shape[0]

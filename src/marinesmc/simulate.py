@@ -29,7 +29,8 @@ from .reference import HEADING_TANGENT, CompiledReference
 from .result import Result
 from .scenario import Scenario, load_scenario
 from .vehicles import Vehicle, build_vehicle, perturbed
-from .vehicles import kernels as VK
+from .vehicles import hydrofoil2, rigid6
+from .vehicles.base import model_view
 
 _BIG = 1e300
 
@@ -240,7 +241,7 @@ def _add_waves(dist: CompiledDisturbance, sc: Scenario, veh: Vehicle) -> None:
     except ValueError as exc:
         raise ScenarioError("disturbance.waves.d_omega", str(exc)) from None
     p = veh.pack()
-    D = p[VK.H2_D:VK.H2_D + 4].reshape(2, 2)
+    D = p[hydrofoil2.H2_D:hydrofoil2.H2_D + 4].reshape(2, 2)
     for ch, amp, om, ph in W.liu2019_foil_map(comp, x_a=w.foil_x[0], x_b=w.foil_x[1], depth_a=w.foil_depth[0],
                                               depth_b=w.foil_depth[1], a1=veh.params["a1"], b4=veh.params["b4"],
                                               D=D):
@@ -250,7 +251,7 @@ def _add_waves(dist: CompiledDisturbance, sc: Scenario, veh: Vehicle) -> None:
 def _build_thrusters(spec, veh: Vehicle, dt: float) -> tuple[np.ndarray, list[str]]:
     from . import thrusters as TH
 
-    if veh.kind != VK.RIGID6:
+    if not (veh.structure.body_frame and veh.n == 6):
         raise ScenarioError("actuators.thrusters", f"thruster allocation needs a 6-DOF vehicle, not {veh.model}")
     if spec.layout == "bluerov2_heavy":
         pos, dirs = TH.BLUEROV2_HEAVY_POSITIONS, TH.BLUEROV2_HEAVY_DIRECTIONS
@@ -279,17 +280,17 @@ def _build_thrusters(spec, veh: Vehicle, dt: float) -> tuple[np.ndarray, list[st
 def _build_environment(spec, plant: Vehicle) -> np.ndarray:
     if spec.kind == "none":
         return np.zeros(0)
-    if plant.kind != VK.RIGID6:
+    if not plant.structure.water:
         raise ScenarioError("environment.kind", f"a water velocity field needs a 6-DOF vehicle, not {plant.model}")
     if len(spec.current) != 3:
         raise ScenarioError("environment.current", f"needs 3 values (north, east, down), got {len(spec.current)}")
-    kind = {"current": VK.ENV_CURRENT, "airy_progressive": VK.ENV_AIRY_PROGRESSIVE,
-            "airy_standing": VK.ENV_AIRY_STANDING}[spec.kind]
+    kind = {"current": rigid6.ENV_CURRENT, "airy_progressive": rigid6.ENV_AIRY_PROGRESSIVE,
+            "airy_standing": rigid6.ENV_AIRY_STANDING}[spec.kind]
     w = 2 * math.pi / spec.period
     p = plant.pack()
-    rho_vol = p[VK.R6_B] / plant.params["g"]  # displaced mass rho * volume (kg)
+    rho_vol = p[rigid6.R6_B] / plant.params["g"]  # displaced mass rho * volume (kg)
     madd = [-plant.params[k] for k in ("X_udot", "Y_vdot", "Z_wdot")]
-    ep = np.zeros(VK.ENV_LEN)
+    ep = np.zeros(rigid6.ENV_LEN)
     ep[:5] = [kind, spec.height / 2, w, w * w / spec.g, spec.ramp]
     ep[5:8] = spec.current
     ep[8:11] = [rho_vol + m for m in madd]
@@ -408,12 +409,12 @@ def _build(sc: Scenario) -> Built:
             raise ScenarioError("initial.from_reference", "cannot be combined with initial.eta or initial.nu")
         R, Rd, _ = ref.evaluate(np.array([0.0]))
         eta0 = R[0]
-        J = np.zeros((n, n))
-        VK.kin_J(nominal.kind, eta0, J)
+        J = _kinematics(nominal, eta0)[0]
         nu0 = np.linalg.solve(J, Rd[0])
     x0 = np.concatenate([eta0, nu0])
-    if nominal.kind == VK.RIGID6 and abs(math.cos(eta0[4])) < 1e-6:
-        raise ScenarioError("initial.eta.theta", "pitch at the Euler singularity (|cos(theta)| < 1e-6)")
+    pitch = nominal.structure.pitch
+    if pitch >= 0 and abs(math.cos(eta0[pitch])) < 1e-6:
+        raise ScenarioError(f"initial.eta.{names[pitch]}", "pitch at the Euler singularity (|cos(theta)| < 1e-6)")
 
     # controller and observer: the registered blocks pack their specs (see marinesmc.blocks)
     ctx = BlockContext(vehicle=nominal, dof=names, vel=info.vel, inputs=info.inputs, Tc=dt * n_sub,
@@ -531,14 +532,24 @@ ProgressFn = Callable[[int, int], None]
 _ENTRIES: dict[tuple, Any] = {}
 
 
+def _kinematics(veh: Vehicle, eta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(J(eta), J(eta)^-1) of a vehicle (its structure's compiled kinematics)."""
+    from .vehicles.base import MX_J, MX_JINV, N_MX
+
+    n = veh.n
+    MX = np.zeros((N_MX, n, n))
+    veh.structure.kinematics(np.ascontiguousarray(eta, dtype=np.float64), MX)
+    return MX[MX_J].copy(), MX[MX_JINV].copy()
+
+
 def loop_entry(groups: tuple) -> Any:
     """The compiled loop for the types of its input groups (compiled or loaded from the numba cache once
     per process; the control update is a function pointer, so one loop serves every block)."""
     import numba
 
-    from .loop import CONTROL_TYPE, run_loop
+    from .loop import FUNCTION_TYPES, run_loop
 
-    sig = (numba.types.int64, numba.types.int64, CONTROL_TYPE) + tuple(numba.typeof(g) for g in groups)
+    sig = (numba.types.int64, numba.types.int64) + FUNCTION_TYPES + tuple(numba.typeof(g) for g in groups)
     entry = _ENTRIES.get(sig)
     if entry is None:
         entry = run_loop.compile(sig)
@@ -584,6 +595,7 @@ class _Runner:
         self.ang = np.asarray(nom.info.angles, dtype=np.int64)
         self.p_plant = b.plant.pack()
         self.p_nom = nom.pack()
+        self.MX, self.VC = model_view(self.p_nom, nom.structure)  # the nominal model's constant rows filled
         self.du_max = b.rate * b.dt
         # obstacles: the scenario's, then rows that a fleet driver refreshes (other vessels)
         obs = b.apf_obstacles
@@ -612,18 +624,19 @@ class _Runner:
             groups = (
                 L.Timing(int(b.n_steps), float(b.dt), int(b.n_sub), int(self.log_every),
                          float(sc.timing.max_abs_state)),
-                L.Plant(int(b.nominal.kind), self.p_plant, self.p_nom, self.x, self.ang, b.env_params),
+                L.Plant(self.p_plant, self.p_nom, self.x, self.ang, b.env_params, self.MX, self.VC),
                 L.Reference(terms, tab_t, tab_c, tab_mask, int(heading), int(ix), int(iy), int(ipsi), b.apf_params,
                             self.obstacles, self.apf_state),
                 L.Disturbance(*self.dist_args),
                 L.Sensors(self.buf_eta, self.buf_nu, b.noise_eta, b.noise_nu, b.dropout, self.vel_st),
                 L.Actuators(b.u_lo, b.u_hi, self.buf_u, float(b.lag_a), self.u_lag, self.du_max, self.u_rl,
                             b.thruster_params, self.thr_x),
-                L.Blocks(b.ctrl_params, self.cs, b.obs_params, self.os, int(self.n_int)),
+                L.Blocks(b.ctrl_params, self.cs, b.obs_params, self.os, int(self.n_int),
+                         int(b.controller.need_mask | b.observer.need_mask)),
                 L.Faults(b.faults.fp, self.fault_state, b.faults.rnd, bool(self.n_thrust)),
                 L.Log(self.log, bool(self.log_meas), bool(self.log_dhat), self.status, self.fail),
             )
-            helper = _warm.start_beside_loop(b, b.env_params) if not _ENTRIES else None
+            helper = _warm.start_beside_loop(b) if not _ENTRIES else None
             try:
                 entry = loop_entry(groups)
                 if helper is not None:
@@ -633,15 +646,17 @@ class _Runner:
                     from ._pool import end_processes
 
                     end_processes([helper])
-            self._compiled = (entry, control_update(b.controller, b.observer), groups)
+            st = b.nominal.structure
+            self._compiled = (entry, (control_update(b.controller, b.observer), st.rk4_step, st.model,
+                                      st.kinematics, st.truth), groups)
         return self._compiled
 
     def step(self, k0: int, k1: int) -> None:
         """Run control steps k0 .. k1-1; raise NumericalError on failure."""
         b = self.b
         t0 = time.perf_counter()
-        entry, control, groups = self._loop()
-        entry(int(k0), int(k1), control, *groups)
+        entry, kernels, groups = self._loop()
+        entry(int(k0), int(k1), *kernels, *groups)
         self.wall += time.perf_counter() - t0
         if self.status[0] != 0:
             nom = b.nominal
@@ -765,15 +780,14 @@ def simulate_fleet(scenario: Scenario | str | Path | dict[str, Any], overrides: 
     every = 1 if fl.exchange_period is None else max(1, int(round(fl.exchange_period / Tc)))
     total = runs[0].total
     # per vessel: kind, DOF count, indices of x and y, a J(eta) buffer
-    kin = [(r.b.nominal.kind, r.b.nominal.n, r.b.nominal.info.dof.index("x"), r.b.nominal.info.dof.index("y"),
-            np.zeros((r.b.nominal.n, r.b.nominal.n))) for r in runs] if share else []
+    kin = [(r.b.nominal, r.b.nominal.n, r.b.nominal.info.dof.index("x"), r.b.nominal.info.dof.index("y"))
+           for r in runs] if share else []
     for k0 in range(0, total, every):
         k1 = min(total, k0 + every)
         if share:
             states = []
-            for r, (kind, n, ix, iy, Jn) in zip(runs, kin, strict=True):
-                VK.kin_J(kind, r.x[:n], Jn)
-                vel = Jn @ r.x[n:]  # earth-frame velocity
+            for r, (veh, n, ix, iy) in zip(runs, kin, strict=True):
+                vel = _kinematics(veh, r.x[:n])[0] @ r.x[n:]  # earth-frame velocity
                 states.append((r.x[ix], r.x[iy], vel[ix], vel[iy]))
             for i, r in enumerate(runs):
                 row = r.n_fixed_obstacles
@@ -813,7 +827,7 @@ def provenance(b: Built, wall: float) -> dict[str, Any]:
         },
         "timing": {"plant_dt_s": b.dt, "control_dt_s": b.Tc, "plant_steps_per_control": b.n_sub,
                    "control_steps": b.n_steps},
-        "disturbance_frame_logged": "body" if b.nominal.kind != VK.HYDROFOIL2 else "generalised",
+        "disturbance_frame_logged": "body" if b.nominal.structure.body_frame else "generalised",
         "blocks": {role: _block_provenance(blk) for role, blk in (("controller", b.controller),
                                                                  ("observer", b.observer))},
         "plugins": [{"path": p, "sha256": blocks.file_sha256(p)} for p in sc.plugins],

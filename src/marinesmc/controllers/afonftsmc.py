@@ -29,7 +29,7 @@ from pydantic import Field
 
 from ..blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
 from ..errors import ScenarioError
-from ..vehicles.kernels import input_map_inv, kin_Jdot_nu_J
+from ..vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu
 from .common import REACH_MODES, model_force, reach_map, sig, switch, tracking
 from .fractional import gl_far3, gl_near3, gl_sum3
 
@@ -134,8 +134,9 @@ def rebase(n: int, cp: np.ndarray, cs: np.ndarray) -> int:
 
 
 @njit(cache=True)
-def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
-         w1, w2, w3, W):
+def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    J = MX[MX_J]
+    nn = VC[VC_N]
     n = eta.shape[0]
     b = 8 * n  # per-DOF gains, then the boundary layers phi_b (n)
     pq, phi, chi, mode = cp[b], cp[b + 1], cp[b + 2], int(cp[b + 3])
@@ -178,7 +179,7 @@ def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J,
             cs[sums + m1] = y
         if cnt > 2:
             cs[sums + m2] = z
-    kin_Jdot_nu_J(kind, nu, J, w3)  # J_dot nu
+    jdot_nu(VC, w3)  # J_dot nu
     for i in range(n):
         e, ed = cs[eo + i], cs[eo + n + i]
         c1, c2, m1, m2 = cp[i], cp[n + i], cp[2 * n + i], cp[3 * n + i]
@@ -199,11 +200,11 @@ def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J,
         cs[n + i] = n2 + Tc * cp[5 * n + i] * abs(e) * abs(s)
         cs[2 * n + i] = n3 + Tc * cp[6 * n + i] * abs(ed) * abs(s)
     cs[5 * n] = k + 1.0
-    model_force(kind, pn, J, w1, w2, w3)  # w3 = M J^-1 (eta_dd_d - F - J_dot nu)
-    reach_map(mode, kind, pn, J, u, w2, w1)  # w1 = mapped tau_r
+    model_force(MX, w1, w2, w3)  # w3 = M J^-1 (eta_dd_d - F - J_dot nu)
+    reach_map(mode, MX, u, w2, w1)  # w1 = mapped tau_r
     for i in range(n):
         w2[i] = nn[i] + w3[i] - dhat[i] + w1[i]
-    input_map_inv(kind, pn, w2, u)
+    input_map_inv(MX, w2, u)
 
 
 register_controller("afonftsmc", FONTSMCSpec, pack, step)

@@ -16,8 +16,7 @@ from numba import njit
 
 from ..blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
 from ..errors import ScenarioError
-from ..vehicles import kernels as VK
-from ..vehicles.kernels import cd_mul, input_map_inv, kin_Jdot, kin_Jinv_mul_J, restoring
+from ..vehicles.base import MX_J, MX_JDOT, VC_G, cd_mul, input_map_inv, jinv_mul
 from .common import model_force, tracking
 
 
@@ -31,7 +30,7 @@ class BacksteppingSpec(ControllerSpec):
 
 
 def pack(c: BacksteppingSpec, ctx: BlockContext) -> Packed:
-    if ctx.kind == VK.HYDROFOIL2:
+    if not ctx.vehicle.structure.body_frame:
         raise ScenarioError("controller.kind", "backstepping needs a vehicle with M, C, D (not the hydrofoil)")
     names = ctx.dof
     cp = np.concatenate([per_dof(c.K1, names, "controller.K1"), per_dof(c.K2, names, "controller.K2")])
@@ -39,9 +38,9 @@ def pack(c: BacksteppingSpec, ctx: BlockContext) -> Packed:
 
 
 @njit(cache=True)
-def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
-         w1, w2, w3, W):
-    Jd = W  # n x n scratch
+def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    J = MX[MX_J]
+    Jd = MX[MX_JDOT]
     n = eta.shape[0]
     for i in range(n):
         e, ed = tracking(i, eta, nu, r, rd, ang, J)
@@ -50,17 +49,17 @@ def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J,
         w1[i] = rd[i] - K1 * e  # alpha1
         w2[i] = rdd[i] - K1 * ed  # alpha1_dot
     nur = cs[0:n]
-    kin_Jinv_mul_J(kind, J, w1, nur)  # nu_r = J^-1 alpha1
-    kin_Jdot(kind, eta, nu, Jd)
+    jinv_mul(MX, w1, nur)  # nu_r = J^-1 alpha1
     for i in range(n):
         acc = 0.0
         for j in range(n):
             acc += Jd[i, j] * nur[j]
         w2[i] -= acc  # alpha1_dot - J_dot nu_r
-    model_force(kind, pn, J, w2, w1, w3)  # M nu_r_dot, nu_r_dot = J^-1 (alpha1_dot - J_dot nu_r)
-    cd_mul(kind, pn, nu, nur, w1)  # (C(nu) + D(nu)) nu_r
+    model_force(MX, w2, w1, w3)  # M nu_r_dot, nu_r_dot = J^-1 (alpha1_dot - J_dot nu_r)
+    cd_mul(MX, nur, w1)  # (C(nu) + D(nu)) nu_r
     g = cs[2 * n:3 * n]
-    restoring(kind, pn, eta, g)
+    for i in range(n):
+        g[i] = VC[VC_G, i]
     for i in range(n):
         acc = w3[i] + w1[i] + g[i] - dhat[i]
         for j in range(n):
@@ -68,7 +67,7 @@ def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J,
         z2 = nu[i] - nur[i]
         internals[i] = z2
         w2[i] = acc - cp[n + i] * z2
-    input_map_inv(kind, pn, w2, u)
+    input_map_inv(MX, w2, u)
 
 
-register_controller("backstepping", BacksteppingSpec, pack, step)
+register_controller("backstepping", BacksteppingSpec, pack, step, needs=("jdot", "cd", "g"))

@@ -10,7 +10,7 @@ import numpy as np
 from numba import njit
 
 from ..kinematics import wrap_pi
-from ..vehicles.kernels import input_map_inv, kin_Jinv_mul_J, mass_mul
+from ..vehicles.base import MX_J, input_map_inv, jinv_mul, mass_mul
 
 #: where the reaching term tau_r of the terminal SMCs enters (Tan spec A-3)
 REACH_R = 0  # tau += J^T tau_r (force units, earth axes rotated to the body; default)
@@ -102,39 +102,37 @@ def tracking(i: int, eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndar
 
 
 @njit(cache=True)
-def earth_to_input(kind: int, pn: np.ndarray, J: np.ndarray, tau_eta: np.ndarray, w: np.ndarray,
-                   u: np.ndarray) -> None:
+def earth_to_input(MX: np.ndarray, tau_eta: np.ndarray, w: np.ndarray, u: np.ndarray) -> None:
     """u = B_u^-1 J^T tau_eta: an earth-frame generalised force as the plant input (w: scratch)."""
     n = tau_eta.shape[0]
     for i in range(n):
         acc = 0.0
         for j in range(n):
-            acc += J[j, i] * tau_eta[j]
+            acc += MX[MX_J, j, i] * tau_eta[j]
         w[i] = acc
-    input_map_inv(kind, pn, w, u)
+    input_map_inv(MX, w, u)
 
 
 @njit(cache=True)
-def model_force(kind: int, pn: np.ndarray, J: np.ndarray, a: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
+def model_force(MX: np.ndarray, a: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
     """out = M J^-1 a (a: an earth-frame acceleration less J_dot nu); w: scratch."""
-    kin_Jinv_mul_J(kind, J, a, w)
-    mass_mul(kind, pn, w, out)
+    jinv_mul(MX, a, w)
+    mass_mul(MX, w, out)
 
 
 @njit(cache=True)
-def reach_map(mode: int, kind: int, pn: np.ndarray, J: np.ndarray, tr: np.ndarray, w: np.ndarray,
-               out: np.ndarray) -> None:
+def reach_map(mode: int, MX: np.ndarray, tr: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
     """out = the body-frame force of the reaching term tau_r (see REACH_*); w: scratch."""
     n = tr.shape[0]
     if mode == REACH_R:
         for i in range(n):
             acc = 0.0
             for j in range(n):
-                acc += J[j, i] * tr[j]
+                acc += MX[MX_J, j, i] * tr[j]
             out[i] = acc
     elif mode == REACH_MR:
-        kin_Jinv_mul_J(kind, J, tr, w)
-        mass_mul(kind, pn, w, out)
+        jinv_mul(MX, tr, w)
+        mass_mul(MX, w, out)
     else:
         for i in range(n):
             out[i] = tr[i]

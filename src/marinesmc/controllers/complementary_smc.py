@@ -22,7 +22,7 @@ from pydantic import Field
 
 from ..blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
 from ..errors import ScenarioError
-from ..vehicles.kernels import input_map_inv, kin_Jdot_nu_J, mass_inv_mul
+from ..vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu, mass_inv_mul
 from .common import model_force, sgn, tracking
 
 COMP_CSMC = 0  # complementary SMC with K sgn(sigma)
@@ -81,8 +81,9 @@ def pack(c: ComplementarySMCSpec, ctx: BlockContext) -> Packed:
 
 
 @njit(cache=True)
-def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
-         w1, w2, w3, W):
+def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    J = MX[MX_J]
+    nn = VC[VC_N]
     n = eta.shape[0]
     o = 2 * n
     variant = int(cp[o])
@@ -92,13 +93,13 @@ def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J,
     eta_sm = cp[o + 11] != 0.0  # A-4 flagged variant: eta*S_m in place of sigma+ (S_m' eta sigma)
     mu_hat = cs[n]
     # disturbance estimate as an eta-acceleration: J M^-1 d_hat  (w2)
-    mass_inv_mul(kind, pn, dhat, w1)
+    mass_inv_mul(MX, dhat, w1)
     for i in range(n):
         acc = 0.0
         for j in range(n):
             acc += J[i, j] * w1[j]
         w2[i] = acc
-    kin_Jdot_nu_J(kind, nu, J, w3)  # J_dot nu
+    jdot_nu(VC, w3)  # J_dot nu
     use_dh = 1.0 if variant != COMP_CSMC else 0.0
     lam_s = lam if variant == COMP_MACSMC_NDOB else 0.0
     ss = 0.0
@@ -137,10 +138,10 @@ def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J,
         cs[n] = mu_hat + Tc * (beta * (normIlamL * norm_s + 2.0 * Mb * normP) - leak * mu_hat)
     internals[n] = cs[n]
     # tau = n + M J^-1 (v - J_dot nu), u = B_u^-1 tau
-    model_force(kind, pn, J, w1, w2, w3)
+    model_force(MX, w1, w2, w3)
     for i in range(n):
         w1[i] = nn[i] + w3[i]
-    input_map_inv(kind, pn, w1, u)
+    input_map_inv(MX, w1, u)
 
 
 register_controller("complementary_smc", ComplementarySMCSpec, pack, step)

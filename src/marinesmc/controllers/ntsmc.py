@@ -16,7 +16,7 @@ from pydantic import Field
 
 from ..blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
 from ..errors import ScenarioError
-from ..vehicles.kernels import input_map_inv, kin_Jdot_nu_J
+from ..vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu
 from .afonftsmc import ReachingMode, boundary
 from .common import REACH_MODES, model_force, reach_map, sig, switch, tracking
 
@@ -48,11 +48,12 @@ def pack(c: NTSMCSpec, ctx: BlockContext) -> Packed:
 
 
 @njit(cache=True)
-def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
-         w1, w2, w3, W):
+def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    J = MX[MX_J]
+    nn = VC[VC_N]
     n = eta.shape[0]
     mode = int(cp[5 * n])
-    kin_Jdot_nu_J(kind, nu, J, w3)
+    jdot_nu(VC, w3)
     for i in range(n):
         e, ed = tracking(i, eta, nu, r, rd, ang, J)
         beta, gam, kn, k2 = cp[i], cp[n + i], cp[2 * n + i], cp[3 * n + i]
@@ -60,11 +61,11 @@ def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J,
         internals[i] = s
         u[i] = -kn * switch(s, cp[4 * n + i]) - k2 * s
         w1[i] = rdd[i] - beta / gam * sig(ed, 2.0 - gam) - w3[i]
-    model_force(kind, pn, J, w1, w2, w3)
-    reach_map(mode, kind, pn, J, u, w2, w1)
+    model_force(MX, w1, w2, w3)
+    reach_map(mode, MX, u, w2, w1)
     for i in range(n):
         w2[i] = nn[i] + w3[i] - dhat[i] + w1[i]
-    input_map_inv(kind, pn, w2, u)
+    input_map_inv(MX, w2, u)
 
 
 register_controller("ntsmc", NTSMCSpec, pack, step)

@@ -34,8 +34,7 @@ def pack(c: OpenLoopSpec, ctx: BlockContext) -> Packed:
 
 
 @njit(cache=True)
-def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
-         w1, w2, w3, W):
+def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
     m = cp.shape[0] // 7
     dist_eval(t, cp[: m * 7].reshape((m, 7)), cp[:0], W[:0], u)  # no table: empty views, nothing allocated
 

@@ -19,6 +19,7 @@ import numpy as np
 from numba import njit
 
 from ..blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
+from ..vehicles.base import MX_J
 from ..errors import ScenarioError
 from .common import earth_to_input, tracking
 
@@ -44,8 +45,8 @@ def pack(c: PIDSpec, ctx: BlockContext) -> Packed:
 
 
 @njit(cache=True)
-def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
-         w1, w2, w3, W):
+def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    J = MX[MX_J]
     n = eta.shape[0]
     e, ed = w1, w2
     for i in range(n):
@@ -55,7 +56,7 @@ def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J,
     # earth-frame generalised force, then the plant input
     for i in range(n):
         ed[i] = cp[i] * e[i] + cp[n + i] * cs[i] + cp[2 * n + i] * ed[i]
-    earth_to_input(kind, pn, J, ed, w3, u)
+    earth_to_input(MX, ed, w3, u)
     saturated = False
     for i in range(u.shape[0]):
         if u[i] > u_hi[i] or u[i] < u_lo[i]:

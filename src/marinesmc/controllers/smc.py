@@ -21,7 +21,7 @@ from pydantic import Field
 
 from ..blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
 from ..errors import ScenarioError
-from ..vehicles.kernels import input_map_inv, kin_Jdot_nu_J
+from ..vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu
 from .common import LAW_CONSTANT, LAW_EXPONENTIAL, LAW_FAST, fast_gain, model_force, reaching, reaching_f, tracking
 
 __all__ = ["LAW_CONSTANT", "LAW_EXPONENTIAL", "LAW_FAST", "SMCSpec", "reaching", "step"]
@@ -66,13 +66,14 @@ def pack(c: SMCSpec, ctx: BlockContext) -> Packed:
 
 
 @njit(cache=True)
-def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
-         w1, w2, w3, W):
+def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    J = MX[MX_J]
+    nn = VC[VC_N]
     n = eta.shape[0]
     law = int(cp[7 * n])
     use_tanh = cp[7 * n + 1] != 0.0
     s0_floor = cp[7 * n + 2]
-    kin_Jdot_nu_J(kind, nu, J, w3)  # w3 = J_dot nu
+    jdot_nu(VC, w3)  # w3 = J_dot nu
     first = cs[n] == 0.0
     for i in range(n):
         e, ed = tracking(i, eta, nu, r, rd, ang, J)
@@ -88,10 +89,10 @@ def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J,
         internals[n + i] = f
     if first:
         cs[n] = 1.0
-    model_force(kind, pn, J, w1, w2, w3)
+    model_force(MX, w1, w2, w3)
     for i in range(n):
         w1[i] = nn[i] + w3[i] - dhat[i]
-    input_map_inv(kind, pn, w1, u)
+    input_map_inv(MX, w1, u)
 
 
 register_controller("smc", SMCSpec, pack, step)

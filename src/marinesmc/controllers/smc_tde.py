@@ -23,6 +23,7 @@ from numba import njit
 from pydantic import Field
 
 from ..blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
+from ..vehicles.base import MX_J
 from ..errors import ScenarioError
 from .common import earth_to_input, tracking
 
@@ -66,8 +67,8 @@ def pack(c: SMCTDESpec, ctx: BlockContext) -> Packed:
 
 
 @njit(cache=True)
-def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
-         w1, w2, w3, W):
+def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    J = MX[MX_J]
     n = eta.shape[0]
     mu, beta, ks = cp[4 * n], cp[4 * n + 1], cp[4 * n + 2]
     delta, dd, dc, a_f = cp[4 * n + 3], cp[4 * n + 4], cp[4 * n + 5], cp[4 * n + 6]
@@ -100,7 +101,7 @@ def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J,
         cs[4 * n + i] = cs[3 * n + i]
         cs[3 * n + i] = etadot
     cs[5 * n] = steps + 1.0
-    earth_to_input(kind, pn, J, w1, w2, u)
+    earth_to_input(MX, w1, w2, u)
 
 
 register_controller("smc_tde", SMCTDESpec, pack, step)

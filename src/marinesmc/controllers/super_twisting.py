@@ -28,7 +28,7 @@ from numba import njit
 
 from ..blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
 from ..errors import ScenarioError
-from ..vehicles.kernels import input_map_inv, kin_Jdot_nu_J
+from ..vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu
 from .common import model_force, sgn, tracking
 
 
@@ -67,10 +67,11 @@ def pack(c: SuperTwistingSpec, ctx: BlockContext) -> Packed:
 
 
 @njit(cache=True)
-def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
-         w1, w2, w3, W):
+def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    J = MX[MX_J]
+    nn = VC[VC_N]
     n = eta.shape[0]
-    kin_Jdot_nu_J(kind, nu, J, w3)  # w3 = J_dot nu
+    jdot_nu(VC, w3)  # w3 = J_dot nu
     for i in range(n):
         e, ed = tracking(i, eta, nu, r, rd, ang, J)
         e, ed = -e, -ed  # desired minus actual
@@ -81,10 +82,10 @@ def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J,
         cs[i] = z + Tc * k2 * sgn(s)
         internals[i] = s
         internals[n + i] = z
-    model_force(kind, pn, J, w1, w2, w3)  # w3 = M J^-1 (...)
+    model_force(MX, w1, w2, w3)  # w3 = M J^-1 (...)
     for i in range(n):
         w1[i] = nn[i] + w3[i] - dhat[i]
-    input_map_inv(kind, pn, w1, u)
+    input_map_inv(MX, w1, u)
 
 
 register_controller("super_twisting", SuperTwistingSpec, pack, step)

@@ -17,7 +17,7 @@ from pydantic import Field
 
 from ..blocks import BlockContext, ObserverSpec, Packed, PerDof, per_dof, register_observer
 from ..controllers.common import sgn, sig
-from ..vehicles.kernels import input_map, mass_mul, restoring
+from ..vehicles.base import VC_G, VC_N, input_map, mass_mul
 
 
 class FDOSpec(ObserverSpec):
@@ -42,26 +42,28 @@ def pack(o: FDOSpec, ctx: BlockContext) -> Packed:
 
 
 @njit(cache=True)
-def output(op, os, kind, pn, eta, nu, dhat, w1):
+def output(op, os, MX, VC, eta, nu, dhat, w1):
     n = nu.shape[0]
     Mnu = w1
     if os[n] == 0.0:  # first call: Upsilon(0) = M nu(0), so E(0) = 0 and w_hat(0) = 0
-        mass_mul(kind, pn, nu, os[:n])
+        mass_mul(MX, nu, os[:n])
         os[n] = 1.0
     delta, zeta = op[4 * n], op[4 * n + 1]
-    mass_mul(kind, pn, nu, Mnu)
+    mass_mul(MX, nu, Mnu)
     for i in range(n):
         E = Mnu[i] - os[i]
         dhat[i] = op[i] * E + op[n + i] * sgn(E) + op[2 * n + i] * sig(E, delta) + op[3 * n + i] * sig(E, zeta)
 
 
 @njit(cache=True)
-def update(op, os, kind, pn, Tc, eta, nu, u, dhat, nn, w1, w2):
+def update(op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2):
     n = nu.shape[0]
+    nn = VC[VC_N]
     tau, g = w1, w2
-    input_map(kind, pn, u, tau)
+    input_map(MX, u, tau)
     if op[4 * n + 2] == 0.0:
-        restoring(kind, pn, eta, g)
+        for i in range(n):
+            g[i] = VC[VC_G, i]
     else:
         for i in range(n):
             g[i] = 0.0
@@ -69,4 +71,4 @@ def update(op, os, kind, pn, Tc, eta, nu, u, dhat, nn, w1, w2):
         os[i] += Tc * (tau[i] - (nn[i] - g[i]) + dhat[i])
 
 
-register_observer("fdo", FDOSpec, pack, output, update)
+register_observer("fdo", FDOSpec, pack, output, update, needs=("g",))

@@ -16,7 +16,7 @@ from numba import njit
 
 from ..blocks import BlockContext, ObserverSpec, Packed, PerDofOrScalar, per_dof, register_observer
 from ..errors import ScenarioError
-from ..vehicles.kernels import input_map, mass_mul
+from ..vehicles.base import VC_N, input_map, mass_mul
 
 
 class NDOBSpec(ObserverSpec):
@@ -36,9 +36,9 @@ def pack(o: NDOBSpec, ctx: BlockContext) -> Packed:
 
 
 @njit(cache=True)
-def output(op, os, kind, pn, eta, nu, dhat, w1):
+def output(op, os, MX, VC, eta, nu, dhat, w1):
     n = nu.shape[0]
-    mass_mul(kind, pn, nu, w1)
+    mass_mul(MX, nu, w1)
     if os[n] == 0.0:  # p(0) = -L M nu(0): d_hat(0) = 0
         for i in range(n):
             os[i] = -op[i] * w1[i]
@@ -48,12 +48,13 @@ def output(op, os, kind, pn, eta, nu, dhat, w1):
 
 
 @njit(cache=True)
-def update(op, os, kind, pn, Tc, eta, nu, u, dhat, nn, w1, w2):
+def update(op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2):
     # p_dot = -L p - L (B_u u - n + L M nu)  =>  d_hat_dot = L (d - d_hat)
     n = nu.shape[0]
+    nn = VC[VC_N]
     tau, g = w1, w2
-    input_map(kind, pn, u, tau)
-    mass_mul(kind, pn, nu, g)
+    input_map(MX, u, tau)
+    mass_mul(MX, nu, g)
     for i in range(n):
         L = op[i]
         os[i] += Tc * (-L * os[i] - L * (tau[i] - nn[i] + L * g[i]))

@@ -21,13 +21,13 @@ def pack(o: NoObserver, ctx: BlockContext) -> Packed:
 
 
 @njit(cache=True)
-def output(op, os, kind, pn, eta, nu, dhat, w1):
+def output(op, os, MX, VC, eta, nu, dhat, w1):
     for i in range(dhat.shape[0]):
         dhat[i] = 0.0
 
 
 @njit(cache=True)
-def update(op, os, kind, pn, Tc, eta, nu, u, dhat, nn, w1, w2):
+def update(op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2):
     pass
 
 

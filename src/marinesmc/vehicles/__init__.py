@@ -1,5 +1,11 @@
-"""Vehicle models (parameter sets) and their compiled kernels."""
+"""Vehicles: one file per structure (``rigid6``, ``surface3``, ``hydrofoil2``), registered by name.
 
-from .models import MODELS, ModelInfo, Vehicle, build_vehicle, model_info, perturbed
+See :mod:`marinesmc.vehicles.base` for what a structure provides and for the nominal-model helpers
+that controllers and observers use.
+"""
 
-__all__ = ["MODELS", "ModelInfo", "Vehicle", "build_vehicle", "model_info", "perturbed"]
+from .base import ModelInfo, VehicleStructure, model_info, register_vehicle
+from .models import MODELS, Vehicle, build_vehicle, perturbed
+
+__all__ = ["MODELS", "ModelInfo", "Vehicle", "VehicleStructure", "build_vehicle", "model_info", "perturbed",
+           "register_vehicle"]

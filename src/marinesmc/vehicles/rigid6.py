@@ -1,0 +1,510 @@
+"""6-DOF rigid body (ROV, AUV) in Fossen's form: the vehicle structure ``rigid6``.
+
+eta = [x, y, z, phi, theta, psi] (NED, zyx Euler angles; m, rad), nu = [u, v, w, p, q, r] (body; m/s,
+rad/s), u = tau, the body wrench (N, N*m), so B_u = I. M = M_RB + M_A (inertia about the origin by the
+parallel-axis theorem, Fossen 2021 eq. 3.44), C(nu) from M (Fossen Thm 3.2), D(nu) = diag(D_l + D_q |nu|)
+evaluated at the velocity relative to the water, g(eta) Fossen eq. 4.6. In a water velocity field
+(``environment``) the plant also feels the Froude-Krylov and added-mass force of the accelerating water.
+
+Sign convention (SNAME): hydrodynamic derivatives keep their physical sign (X_u < 0, X_udot < 0), so
+M_A = -diag(X_udot, ...) and D = -diag(X_u + X_uu |u|, ...) are positive; X_uu stands for X_{u|u|}.
+Sources: ``shared/spec/vehicles.md`` (sections a and c).
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from numba import njit
+
+from ..errors import ScenarioError
+from ..kinematics import J6_into, J6dot_into
+from .base import (MX_C, MX_D, MX_J, MX_JDOT, MX_JINV, NEED_CD, NEED_G, NEED_JDOT, S_AW, S_ETA, S_NU, S_NUR,
+                   S_VW, S_W1, S_W2, VC_G, VC_JDOT_NU, VC_N, ModelInfo, VehicleStructure, register_vehicle, rk4)
+
+N = 6
+
+# ---- packed parameters -----------------------------------------------------------------------------
+R6_M = 0  # 6x6 mass matrix M = M_RB + M_A (row-major)
+R6_MINV = 36  # its inverse
+R6_MC = 72  # 6x6 matrix whose Fossen Coriolis form gives C(nu) (normally = M)
+R6_DL = 108  # 6 linear damping coefficients (positive, = -X_u, ...)
+R6_DQ = 114  # 6 quadratic damping coefficients (positive, = -X_u|u|, ...)
+R6_W = 120  # weight (N)
+R6_B = 121  # buoyancy (N)
+R6_RG = 122  # centre of gravity (3, body, m)
+R6_RB = 125  # centre of buoyancy (3, body, m)
+R6_DIAG = 128  # 1.0 if M and MC are both diagonal (then only their diagonals are used)
+R6_LEN = 129
+
+# ---- parameter sets --------------------------------------------------------------------------------
+_ZHOU2024 = {
+    # Zhou & Mu 2024, Table 1 (vehicles.md a). Origin at CG; CB 5 cm above CG (A-3 assumption).
+    "m": 23.5, "Ix": 10.13, "Iy": 16.48, "Iz": 17.52,
+    "X_udot": -17.25, "Y_vdot": -20.22, "Z_wdot": -22.73,
+    "K_pdot": -2.65, "M_qdot": -1.23, "N_rdot": -6.23,
+    "X_u": -36.27, "Y_v": -43.72, "Z_w": -105.29, "K_p": -7.86, "M_q": -8.16, "N_r": -10.21,
+    "X_uu": -9.44, "Y_vv": -13.53, "Z_ww": -35.62, "K_pp": -10.65, "M_qq": -9.23, "N_rr": -102.32,
+    "g": 9.81, "xG": 0.0, "yG": 0.0, "zG": 0.0, "xB": 0.0, "yB": 0.0, "zB": -0.05,
+}
+
+_VONBENZON2022 = {
+    # BlueROV2 Heavy, von Benzon et al. 2022 Table A1 (vehicles.md c). K_pdot: 0.189 (not 0.1858).
+    "m": 13.5, "volume": 0.0134, "rho": 1000.0, "g": 9.82,
+    "Ix": 0.26, "Iy": 0.23, "Iz": 0.37,
+    "X_udot": -6.36, "Y_vdot": -7.12, "Z_wdot": -18.68,
+    "K_pdot": -0.189, "M_qdot": -0.135, "N_rdot": -0.222,
+    "X_u": -13.7, "Y_v": 0.0, "Z_w": -33.0, "K_p": 0.0, "M_q": -0.8, "N_r": 0.0,
+    "X_uu": -141.0, "Y_vv": -217.0, "Z_ww": -190.0, "K_pp": -1.19, "M_qq": -0.47, "N_rr": -1.5,
+    "xG": 0.0, "yG": 0.0, "zG": 0.0, "xB": 0.0, "yB": 0.0, "zB": -0.01,
+}
+
+_WU2018 = {
+    # BlueROV2 (Wu 2018 via the OsloMet Heavy Simulink model), vehicles.md c "alternative set".
+    "m": 11.5, "W": 112.8, "B": 114.8, "g": 9.81,
+    "Ix": 0.16, "Iy": 0.16, "Iz": 0.16,
+    "X_udot": -5.5, "Y_vdot": -12.7, "Z_wdot": -14.57,
+    "K_pdot": -0.12, "M_qdot": -0.12, "N_rdot": -0.12,
+    "X_u": -4.03, "Y_v": -6.22, "Z_w": -5.18, "K_p": -0.07, "M_q": -0.07, "N_r": -0.07,
+    "X_uu": -18.18, "Y_vv": -21.66, "Z_ww": -36.99, "K_pp": -1.55, "M_qq": -1.55, "N_rr": -1.55,
+    "xG": 0.0, "yG": 0.0, "zG": 0.02, "xB": 0.0, "yB": 0.0, "zB": 0.0,
+}
+
+_R6_SCALABLE = (
+    "m", "Ix", "Iy", "Iz", "X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot",
+    "X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r", "X_uu", "Y_vv", "Z_ww", "K_pp", "M_qq", "N_rr",
+)
+_DOF = dict(
+    dof=("x", "y", "z", "phi", "theta", "psi"), dof_units=("m", "m", "m", "rad", "rad", "rad"),
+    vel=("u", "v", "w", "p", "q", "r"), vel_units=("m/s", "m/s", "m/s", "rad/s", "rad/s", "rad/s"),
+    inputs=("X", "Y", "Z", "K", "M", "N"), input_units=("N", "N", "N", "N*m", "N*m", "N*m"),
+    angles=(False, False, False, True, True, True), scalable=_R6_SCALABLE, extra_params=("W", "B"),
+)
+MODELS = {
+    "zhou2024_rov": ModelInfo(
+        name="zhou2024_rov", structure="rigid6",
+        description="6-DOF ROV of Zhou & Mu 2024 (Table 1), diagonal M, W = B",
+        variants={"zhou2024": _ZHOU2024}, default_variant="zhou2024",
+        # 'printed': rotational block of C uses the rigid-body inertias only (paper eq. 7 as printed)
+        options={"coriolis": ("printed", "fossen")}, **_DOF,
+    ),
+    "bluerov2_heavy": ModelInfo(
+        name="bluerov2_heavy", structure="rigid6",
+        description="BlueROV2 Heavy 6-DOF rigid body (von Benzon et al. 2022; Wu 2018 alternative)",
+        variants={"vonbenzon2022": _VONBENZON2022, "wu2018": _WU2018}, default_variant="vonbenzon2022",
+        options={"coriolis": ("fossen",)}, **_DOF,
+    ),
+}
+
+
+def pack(p: dict[str, float], options: dict[str, Any]) -> np.ndarray:
+    """Float64 parameter array (layout R6_* above) of a parameter dict and the options."""
+    m = p["m"]
+    rg = np.array([p["xG"], p["yG"], p["zG"]])
+    rb = np.array([p["xB"], p["yB"], p["zB"]])
+    Io = np.diag([p["Ix"], p["Iy"], p["Iz"]])
+    S = np.array([[0, -rg[2], rg[1]], [rg[2], 0, -rg[0]], [-rg[1], rg[0], 0]])
+    M_RB = np.zeros((6, 6))
+    M_RB[:3, :3] = m * np.eye(3)
+    M_RB[:3, 3:] = -m * S
+    M_RB[3:, :3] = m * S
+    # inertia about the origin (parallel-axis theorem), Fossen eq. 3.44
+    M_RB[3:, 3:] = Io - m * S @ S
+    M_A = -np.diag([p[k] for k in ("X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot")])
+    M = M_RB + M_A
+    if options.get("coriolis") == "printed":
+        # Zhou & Mu 2024 eq. 7 as printed: translational block with added mass, rotational
+        # block with rigid-body inertias only.
+        MC = np.diag([m - p["X_udot"], m - p["Y_vdot"], m - p["Z_wdot"], p["Ix"], p["Iy"], p["Iz"]])
+    else:
+        MC = M
+    Dl = -np.array([p[k] for k in ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r")])
+    Dq = -np.array([p[k] for k in ("X_uu", "Y_vv", "Z_ww", "K_pp", "M_qq", "N_rr")])
+    if "W" in p:
+        W = p["W"]
+    else:
+        W = m * p["g"]
+    if "B" in p:
+        B = p["B"]
+    elif "volume" in p:
+        B = p["rho"] * p["g"] * p["volume"]
+    else:
+        B = W
+    out = np.zeros(R6_LEN)
+    out[R6_M:R6_M + 36] = M.ravel()
+    out[R6_MINV:R6_MINV + 36] = np.linalg.inv(M).ravel()
+    out[R6_MC:R6_MC + 36] = MC.ravel()
+    out[R6_DL:R6_DL + 6] = Dl
+    out[R6_DQ:R6_DQ + 6] = Dq
+    out[R6_W] = W
+    out[R6_B] = B
+    out[R6_RG:R6_RG + 3] = rg
+    out[R6_RB:R6_RB + 3] = rb
+    diag = not np.any(M - np.diag(np.diag(M))) and not np.any(MC - np.diag(np.diag(MC)))
+    out[R6_DIAG] = 1.0 if diag else 0.0
+    return out
+
+
+def constants(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(M, B_u) of a packed vehicle."""
+    return p[R6_M:R6_M + 36].reshape(6, 6).copy(), np.eye(6)
+
+
+def check(veh: Any, field_prefix: str) -> None:
+    """A mass matrix that is not positive definite is refused."""
+    M, _ = constants(veh.pack())
+    if not np.all(np.linalg.eigvalsh(0.5 * (M + M.T)) > 0):
+        raise ScenarioError(field_prefix, f"mass matrix of {veh.model} is not positive definite")
+
+
+# ---- model terms -----------------------------------------------------------------------------------
+@njit(cache=True, inline="always")
+def _dot6(p: np.ndarray, off: int, x: np.ndarray) -> float:
+    return (p[off] * x[0] + p[off + 1] * x[1] + p[off + 2] * x[2] + p[off + 3] * x[3] + p[off + 4] * x[4]
+            + p[off + 5] * x[5])
+
+
+@njit(cache=True, inline="always")
+def _mc_nu(p: np.ndarray, nu: np.ndarray) -> tuple:
+    """a = M_C nu (the momentum whose cross products give C(nu) nu)."""
+    if p[R6_DIAG] != 0.0:
+        return (p[R6_MC] * nu[0], p[R6_MC + 7] * nu[1], p[R6_MC + 14] * nu[2], p[R6_MC + 21] * nu[3],
+                p[R6_MC + 28] * nu[4], p[R6_MC + 35] * nu[5])
+    return (_dot6(p, R6_MC, nu), _dot6(p, R6_MC + 6, nu), _dot6(p, R6_MC + 12, nu), _dot6(p, R6_MC + 18, nu),
+            _dot6(p, R6_MC + 24, nu), _dot6(p, R6_MC + 30, nu))
+
+
+@njit(cache=True, inline="always")
+def _c_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """out = C(nu) v (Fossen 2011, Thm 3.2): with a = M_C nu split as (a1, a2) and v = (v1, v2),
+    C(nu) v = [v2 x a1 ; v1 x a1 + v2 x a2]."""
+    a0, a1, a2, a3, a4, a5 = _mc_nu(p, nu)
+    v0, v1, v2, w0, w1, w2 = v[0], v[1], v[2], v[3], v[4], v[5]
+    out[0] = w1 * a2 - w2 * a1
+    out[1] = w2 * a0 - w0 * a2
+    out[2] = w0 * a1 - w1 * a0
+    out[3] = v1 * a2 - v2 * a1 + w1 * a5 - w2 * a4
+    out[4] = v2 * a0 - v0 * a2 + w2 * a3 - w0 * a5
+    out[5] = v0 * a1 - v1 * a0 + w0 * a4 - w1 * a3
+
+
+@njit(cache=True)
+def _n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray, nur: np.ndarray) -> None:
+    """C(nu) nu + D(nu_r) nu_r + g(eta), g from s(theta), c(theta)s(phi), c(theta)c(phi); nu_r is the
+    velocity relative to the water (= nu without current)."""
+    _c_mul(p, nu, nu, out)
+    for i in range(6):
+        out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nur[i])) * nur[i]
+    W, B = p[R6_W], p[R6_B]
+    xg, yg, zg = p[R6_RG], p[R6_RG + 1], p[R6_RG + 2]
+    xb, yb, zb = p[R6_RB], p[R6_RB + 1], p[R6_RB + 2]
+    out[0] += (W - B) * sth
+    out[1] += -(W - B) * cs
+    out[2] += -(W - B) * cc
+    out[3] += -(yg * W - yb * B) * cc + (zg * W - zb * B) * cs
+    out[4] += (zg * W - zb * B) * sth + (xg * W - xb * B) * cc
+    out[5] += -(xg * W - xb * B) * cs - (yg * W - yb * B) * sth
+
+
+@njit(cache=True)
+def restoring(p: np.ndarray, eta: np.ndarray, g: np.ndarray) -> None:
+    """g(eta) (Fossen 2011 eq. 4.6)."""
+    W, B = p[R6_W], p[R6_B]
+    xg, yg, zg = p[R6_RG], p[R6_RG + 1], p[R6_RG + 2]
+    xb, yb, zb = p[R6_RB], p[R6_RB + 1], p[R6_RB + 2]
+    cphi, sphi = math.cos(eta[3]), math.sin(eta[3])
+    cth, sth = math.cos(eta[4]), math.sin(eta[4])
+    g[0] = (W - B) * sth
+    g[1] = -(W - B) * cth * sphi
+    g[2] = -(W - B) * cth * cphi
+    g[3] = -(yg * W - yb * B) * cth * cphi + (zg * W - zb * B) * cth * sphi
+    g[4] = (zg * W - zb * B) * sth + (xg * W - xb * B) * cth * cphi
+    g[5] = -(xg * W - xb * B) * cth * sphi - (yg * W - yb * B) * sth
+
+
+@njit(cache=True)
+def _coriolis_damping(p: np.ndarray, nu: np.ndarray, C: np.ndarray, D: np.ndarray) -> None:
+    """C(nu) (skew-symmetric) and D(nu) as matrices."""
+    a = _mc_nu(p, nu)
+    for i in range(6):
+        for j in range(6):
+            C[i, j] = 0.0
+            D[i, j] = 0.0
+        D[i, i] = p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])
+    # -S(a1) in blocks (0,1) and (1,0); -S(a2) in block (1,1)
+    for blk in range(3):
+        if blk == 0:
+            r0, c0, a0 = 0, 3, 0
+        elif blk == 1:
+            r0, c0, a0 = 3, 0, 0
+        else:
+            r0, c0, a0 = 3, 3, 3
+        x, y, z = a[a0], a[a0 + 1], a[a0 + 2]
+        C[r0 + 0, c0 + 1] = z
+        C[r0 + 0, c0 + 2] = -y
+        C[r0 + 1, c0 + 0] = -z
+        C[r0 + 1, c0 + 2] = x
+        C[r0 + 2, c0 + 0] = y
+        C[r0 + 2, c0 + 1] = -x
+
+
+@njit(cache=True, inline="always")
+def _jinv(J: np.ndarray, Ji: np.ndarray) -> None:
+    """J^-1 = blkdiag(R^T, T^-1) from J, T^-1 = [[1, 0, J20], [0, J44, J21], [0, J45, J22]]."""
+    for i in range(6):
+        for j in range(6):
+            Ji[i, j] = 0.0
+    for i in range(3):
+        for j in range(3):
+            Ji[i, j] = J[j, i]
+    Ji[3, 3] = 1.0
+    Ji[3, 5] = J[2, 0]
+    Ji[4, 4] = J[4, 4]
+    Ji[4, 5] = J[2, 1]
+    Ji[5, 4] = J[4, 5]
+    Ji[5, 5] = J[2, 2]
+
+
+@njit(cache=True, inline="always")
+def _jdot_nu(nu: np.ndarray, J: np.ndarray, out: np.ndarray) -> None:
+    """out = J_dot(eta, nu) nu given J (no trig): translational R (w x v); rotational d/dt(T) w with
+    c(phi) = J44, s(phi) = -J45, tan(theta), sec(theta) from rows 3 and 5."""
+    v0, v1, v2, p, q, r = nu[0], nu[1], nu[2], nu[3], nu[4], nu[5]
+    c0 = q * v2 - r * v1
+    c1 = r * v0 - p * v2
+    c2 = p * v1 - q * v0
+    for i in range(3):
+        out[i] = J[i, 0] * c0 + J[i, 1] * c1 + J[i, 2] * c2
+    cf = J[4, 4]
+    sf = -J[4, 5]
+    if abs(cf) >= abs(sf):
+        tt = J[3, 5] / cf
+        sec = J[5, 5] / cf
+    else:
+        tt = J[3, 4] / sf
+        sec = J[5, 4] / sf
+    sec2 = sec * sec
+    sth = tt / sec
+    fd = p + sf * tt * q + cf * tt * r
+    td = cf * q - sf * r
+    out[3] = (cf * tt * fd + sf * sec2 * td) * q + (-sf * tt * fd + cf * sec2 * td) * r
+    out[4] = -sf * fd * q - cf * fd * r
+    out[5] = (cf * sec * fd + sf * sth * sec2 * td) * q + (-sf * sec * fd + cf * sth * sec2 * td) * r
+
+
+# ---- moving water ----------------------------------------------------------------------------------
+ENV_NONE = 0
+ENV_CURRENT = 1  # uniform current only
+ENV_AIRY_PROGRESSIVE = 2  # deep-water Airy wave travelling along +x (earth), plus the current
+ENV_AIRY_STANDING = 3  # standing wave with an antinode at x = x_a, amplitude ramped over `ramp` s
+# layout: [kind, a (m), omega (rad/s), k (rad/m), ramp (s), vc_x, vc_y, vc_z (m/s, earth),
+#          m_fk_x, m_fk_y, m_fk_z (kg: rho*volume + added mass, per translational axis), x_a (m)]
+ENV_LEN = 12
+
+
+@njit(cache=True)
+def water_velocity(ep: np.ndarray, t: float, x: float, z: float, vw: np.ndarray, aw: np.ndarray) -> None:
+    """Water velocity vw and its local time derivative aw (earth frame, NED) at (x, z), time t.
+
+    Progressive: u = a(t) w e^(-k z) cos(k x - w t), w_z = -a(t) w e^(-k z) sin(k x - w t).
+    Standing (two opposite progressive waves of amplitude a/2, elevation a cos(k(x - x_a)) cos(w t)):
+    u = a(t) w e^(-k z) sin(k (x - x_a)) sin(w t), w_z = a(t) w e^(-k z) cos(k (x - x_a)) sin(w t);
+    at the antinode x = x_a the water moves vertically only, at a node (k (x - x_a) = pi/2)
+    horizontally only. a(t) = a min(t / ramp, 1) (ramp = 0: a). z is the depth (positive down);
+    a uniform current is added to both."""
+    kind = int(ep[0])
+    a, w, k, ramp = ep[1], ep[2], ep[3], ep[4]
+    for i in range(3):
+        vw[i] = ep[5 + i]
+        aw[i] = 0.0
+    if ramp > 0.0 and t < ramp:  # amplitude grows linearly to a over `ramp` s
+        at, dat = a * max(t, 0.0) / ramp, a / ramp
+    else:
+        at, dat = a, 0.0
+    if kind == ENV_AIRY_PROGRESSIVE:
+        dec = w * math.exp(-k * z)
+        ph = k * x - w * t
+        c, s = math.cos(ph), math.sin(ph)
+        vw[0] += at * dec * c
+        vw[2] += -at * dec * s
+        aw[0] += at * dec * w * s + dat * dec * c
+        aw[2] += at * dec * w * c - dat * dec * s
+    elif kind == ENV_AIRY_STANDING:
+        dec = w * math.exp(-k * z)
+        s, c = math.sin(w * t), math.cos(w * t)
+        ph = k * (x - ep[11])
+        sx, cx = math.sin(ph), math.cos(ph)
+        vw[0] += at * dec * sx * s
+        aw[0] += (at * w * c + dat * s) * dec * sx
+        vw[2] += at * dec * cx * s
+        aw[2] += (at * w * c + dat * s) * dec * cx
+
+
+@njit(cache=True)
+def water_velocity(ep: np.ndarray, t: float, x: float, z: float, vw: np.ndarray, aw: np.ndarray) -> None:
+    """Water velocity vw and its local time derivative aw (earth frame, NED) at (x, z), time t.
+
+    Progressive: u = a(t) w e^(-k z) cos(k x - w t), w_z = -a(t) w e^(-k z) sin(k x - w t).
+    Standing (two opposite progressive waves of amplitude a/2, elevation a cos(k(x - x_a)) cos(w t)):
+    u = a(t) w e^(-k z) sin(k (x - x_a)) sin(w t), w_z = a(t) w e^(-k z) cos(k (x - x_a)) sin(w t);
+    at the antinode x = x_a the water moves vertically only, at a node (k (x - x_a) = pi/2)
+    horizontally only. a(t) = a min(t / ramp, 1) (ramp = 0: a). z is the depth (positive down);
+    a uniform current is added to both."""
+    kind = int(ep[0])
+    a, w, k, ramp = ep[1], ep[2], ep[3], ep[4]
+    for i in range(3):
+        vw[i] = ep[5 + i]
+        aw[i] = 0.0
+    if ramp > 0.0 and t < ramp:  # amplitude grows linearly to a over `ramp` s
+        at, dat = a * max(t, 0.0) / ramp, a / ramp
+    else:
+        at, dat = a, 0.0
+    if kind == ENV_AIRY_PROGRESSIVE:
+        dec = w * math.exp(-k * z)
+        ph = k * x - w * t
+        c, s = math.cos(ph), math.sin(ph)
+        vw[0] += at * dec * c
+        vw[2] += -at * dec * s
+        aw[0] += at * dec * w * s + dat * dec * c
+        aw[2] += at * dec * w * c - dat * dec * s
+    elif kind == ENV_AIRY_STANDING:
+        dec = w * math.exp(-k * z)
+        s, c = math.sin(w * t), math.cos(w * t)
+        ph = k * (x - ep[11])
+        sx, cx = math.sin(ph), math.cos(ph)
+        vw[0] += at * dec * sx * s
+        aw[0] += (at * w * c + dat * s) * dec * sx
+        vw[2] += at * dec * cx * s
+        aw[2] += (at * w * c + dat * s) * dec * cx
+
+
+@njit(cache=True)
+def _env_forces(p: np.ndarray, ep: np.ndarray, t: float, eta: np.ndarray, nu: np.ndarray, J: np.ndarray,
+                nur: np.ndarray, f: np.ndarray, vw: np.ndarray, aw: np.ndarray) -> None:
+    """Relative velocity nu_r = nu - [R^T v_w; 0] and the inertial (Froude-Krylov + added-mass)
+    force f = [M_fk R^T a_w; 0], with J = J(eta) filled (R = J[:3, :3])."""
+    water_velocity(ep, t, eta[0], eta[2], vw, aw)
+    for i in range(3):
+        vb = J[0, i] * vw[0] + J[1, i] * vw[1] + J[2, i] * vw[2]
+        ab = J[0, i] * aw[0] + J[1, i] * aw[1] + J[2, i] * aw[2]
+        nur[i] = nu[i] - vb
+        f[i] = ep[8 + i] * ab
+    for i in range(3, 6):
+        nur[i] = nu[i]
+        f[i] = 0.0
+
+
+@njit(cache=True)
+def _n_in_water(p, ep, t, eta, nu, J, nur, vw, aw, out, f):
+    """n(eta, nu) in moving water, minus the inertial force (kept out of line: still water is the
+    common case and the hot path stays small)."""
+    _env_forces(p, ep, t, eta, nu, J, nur, f, vw, aw)
+    _n(p, nu, -J[2, 0], J[2, 1], J[2, 2], out, nur)
+    for i in range(6):
+        out[i] -= f[i]  # the force enters with a minus inside n
+
+
+# ---- the structure's kernels (see marinesmc.vehicles.base) -----------------------------------------
+@njit(cache=True)
+def deriv(p, ep, t, x, u, d, dx, J, S):
+    """dx = d/dt [eta, nu] at time t under input u and disturbance d (body frame); J, S: scratch."""
+    eta, nu, w1, w2 = S[S_ETA], S[S_NU], S[S_W1], S[S_W2]
+    for i in range(N):
+        eta[i] = x[i]
+        nu[i] = x[N + i]
+    J6_into(eta, J)
+    for i in range(N):
+        s = 0.0
+        for j in range(N):
+            s += J[i, j] * nu[j]
+        dx[i] = s
+    if ep.shape[0] > 0 and ep[0] != ENV_NONE:
+        _n_in_water(p, ep, t, eta, nu, J, S[S_NUR], S[S_VW], S[S_AW], w1, w2)
+    else:
+        _n(p, nu, -J[2, 0], J[2, 1], J[2, 2], w1, nu)
+    for i in range(N):
+        w2[i] = u[i] + d[i] - w1[i]
+    if p[R6_DIAG] != 0.0:
+        for i in range(N):
+            dx[N + i] = p[R6_MINV + 7 * i] * w2[i]
+    else:
+        for i in range(N):
+            s = 0.0
+            for j in range(N):
+                s += p[R6_MINV + i * N + j] * w2[j]
+            dx[N + i] = s
+
+
+@njit(cache=True, inline="always")
+def to_body(x, tau, J, d):
+    """d = J(eta)^T tau: an earth-frame force in the body frame (J: scratch)."""
+    J6_into(x, J)
+    for i in range(N):
+        s = 0.0
+        for l in range(N):
+            s += J[l, i] * tau[l]
+        d[i] = s
+
+
+@njit(cache=True, inline="always")
+def attitude_ok(x_old, x_new):
+    """False where a step reached or crossed theta = +-pi/2 (a sign change of cos(theta), or
+    |cos(theta)| < 1e-6)."""
+    c0, c1 = math.cos(x_old[4]), math.cos(x_new[4])
+    return abs(c1) > 1e-6 and c0 * c1 > 0.0
+
+
+@njit(cache=True)
+def rk4_step(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
+    return rk4(deriv, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
+
+
+@njit(cache=True)
+def model(p, eta, nu, need, MX, VC):
+    J = MX[MX_J]
+    J6_into(eta, J)
+    _n(p, nu, -J[2, 0], J[2, 1], J[2, 2], VC[VC_N], nu)
+    _jinv(J, MX[MX_JINV])
+    _jdot_nu(nu, J, VC[VC_JDOT_NU])
+    if need & NEED_JDOT:
+        J6dot_into(eta, nu, MX[MX_JDOT])
+    if need & NEED_CD:
+        _coriolis_damping(p, nu, MX[MX_C], MX[MX_D])
+    if need & NEED_G:
+        restoring(p, eta, VC[VC_G])
+
+
+@njit(cache=True)
+def kinematics(eta, MX):
+    J6_into(eta, MX[MX_J])
+    _jinv(MX[MX_J], MX[MX_JINV])
+
+
+@njit(cache=True)
+def truth(p, ep, t, x, tau, earth, d, S, J):
+    """The disturbance at x in the body frame: tau (earth frame where ``earth``) plus the effective wrench
+    of moving water, D(nu) nu - D(nu_r) nu_r + the inertial force."""
+    if earth:
+        to_body(x, tau, J, d)
+    else:
+        for i in range(N):
+            d[i] = tau[i]
+    if ep.shape[0] > 0 and ep[0] != 0.0:
+        eta, nu, nur, f = S[S_ETA], S[S_NU], S[S_NUR], S[S_W1]
+        for i in range(N):
+            eta[i] = x[i]
+            nu[i] = x[N + i]
+        J6_into(eta, J)
+        _env_forces(p, ep, t, eta, nu, J, nur, f, S[S_VW], S[S_AW])
+        for i in range(N):
+            dn = (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * nu[i]
+            dr = (p[R6_DL + i] + p[R6_DQ + i] * abs(nur[i])) * nur[i]
+            d[i] += dn - dr + f[i]
+
+
+STRUCTURE = register_vehicle(VehicleStructure(
+    name="rigid6", n=N, module=__name__, models=MODELS, pack=pack, constants=constants, check=check,
+    rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=True, water=True, pitch=4,
+))
