@@ -15,7 +15,7 @@ from numba import njit
 
 from marinesmc.blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
 from marinesmc.controllers.common import tracking
-from marinesmc.vehicles.kernels import input_map_inv, restoring
+from marinesmc.vehicles.base import MX_J, VC_G, input_map_inv
 
 
 class MyPDSpec(ControllerSpec):
@@ -34,20 +34,19 @@ def pack(spec: MyPDSpec, ctx: BlockContext) -> Packed:
 
 
 @njit(cache=True)
-def step(cp, cs, t, Tc, kind, pn, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, J, nn, u, internals,
-         w1, w2, w3, W):
+def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
     n = eta.shape[0]
+    J = MX[MX_J]  # J(eta) of the nominal model at the measurement
     for i in range(n):
         e, ed = tracking(i, eta, nu, r, rd, ang, J)  # actual minus desired
         w1[i] = -(cp[i] * e + cp[n + i] * ed)  # earth-frame force
         internals[i] = -e
-    restoring(kind, pn, eta, w3)  # g(eta), body frame
     for i in range(n):
-        acc = w3[i]
+        acc = VC[VC_G, i]  # g(eta), body frame (the block asks for it: needs=("g",))
         for j in range(n):
             acc += J[j, i] * w1[j]  # J^T: earth-frame force to body
         w2[i] = acc
-    input_map_inv(kind, pn, w2, u)
+    input_map_inv(MX, w2, u)
 
 
-register_controller("my_pd", MyPDSpec, pack, step)
+register_controller("my_pd", MyPDSpec, pack, step, needs=("g",))

@@ -193,15 +193,18 @@ def test_bad_inputs_name_the_field():
 @pytest.mark.parametrize("model", ["zhou2024_rov", "bluerov2_heavy", "cybership2"])
 def test_cd_mul_equals_the_matrices(model, rng):
     """(C(nu) + D(nu)) v of the allocation-free kernel equals the product with the matrices."""
+    from marinesmc.vehicles import base as VB
     from marinesmc.vehicles import build_vehicle
-    from marinesmc.vehicles import kernels as VK
 
     v = build_vehicle(model)
-    p, n = v.pack(), v.n
-    C, D, out = np.zeros((n, n)), np.zeros((n, n)), np.zeros(n)
+    st, p, n = v.structure, v.pack(), v.n
+    MX, VC = VB.model_view(p, st)
+    out = np.zeros(n)
     for _ in range(5):
         nu, x = rng.standard_normal(n), rng.standard_normal(n)
-        VK.coriolis_matrix(v.kind, p, nu, C)
-        VK.damping_matrix(v.kind, p, nu, D)
-        VK.cd_mul(v.kind, p, nu, x, out)
+        st.model(p, np.zeros(n), nu, VB.NEED_CD | VB.NEED_G, MX, VC)
+        C, D = MX[VB.MX_C], MX[VB.MX_D]
+        VB.cd_mul(MX, x, out)
         np.testing.assert_allclose(out, (C + D) @ x, rtol=1e-12, atol=1e-12)
+        # the plant's and the controllers' n(eta, nu) (no matrices formed) is the same C, D at nu
+        np.testing.assert_allclose(VC[VB.VC_N], (C + D) @ nu + VC[VB.VC_G], rtol=1e-12, atol=1e-12)

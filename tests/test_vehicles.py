@@ -1,12 +1,15 @@
 """Vehicle models: parameter values from the spec, skew-symmetric C, restoring forces, passivity."""
 
+import dataclasses
+
 import numpy as np
 import pytest
 
 import marinesmc
 from marinesmc.errors import ScenarioError
 from marinesmc.vehicles import MODELS, build_vehicle, perturbed
-from marinesmc.vehicles import kernels as K
+from marinesmc.vehicles import base as VB
+from marinesmc.vehicles import hydrofoil2, rigid6
 
 from .conftest import scenario
 
@@ -57,15 +60,13 @@ def test_cybership2_mass_and_coriolis():
 def test_hydrofoil_matrices_and_open_loop_poles():
     v = build_vehicle("hydrofoil_liu2019")
     p = v.pack()
-    B = p[K.H2_B:K.H2_B + 4].reshape(2, 2)
+    B = p[hydrofoil2.H2_B:hydrofoil2.H2_B + 4].reshape(2, 2)
     np.testing.assert_allclose(B, [[-70.99, -59.75], [5.716, -0.924]], atol=6e-3)
-    D = p[K.H2_D:K.H2_D + 4].reshape(2, 2)
+    D = p[hydrofoil2.H2_D:hydrofoil2.H2_D + 4].reshape(2, 2)
     np.testing.assert_allclose(D, [[-1.058, 3.607], [0.0169, -1.058]], atol=6e-4)
     # linearise x2_dot = f1 + f2 about 0 numerically: x = [z, th, zd, thd]
     def f(x):
-        out = np.zeros(2)
-        K.n_terms(K.HYDROFOIL2, p, x[:2].copy(), x[2:].copy(), out)
-        return -out
+        return -v.n_terms(x[:2], x[2:])
     A = np.zeros((4, 4))
     A[0, 2] = A[1, 3] = 1
     h = 1e-7
@@ -90,14 +91,11 @@ def test_coriolis_skew_symmetric(model, variant, options, rng):
 @pytest.mark.parametrize("model,variant,options", ALL)
 def test_n_terms_equal_C_plus_D_plus_g(model, variant, options, rng):
     v = build_vehicle(model, variant, options=options)
-    if v.kind == K.HYDROFOIL2:
+    if not v.structure.body_frame:
         pytest.skip("hydrofoil n = -(f1 + f2), checked by the pole test")
-    p = v.pack()
     for _ in range(10):
         eta, nu = rng.normal(size=v.n) * 0.5, rng.normal(size=v.n)
-        out = np.zeros(v.n)
-        K.n_terms(v.kind, p, eta, nu, out)
-        np.testing.assert_allclose(out, v.C(nu) @ nu + v.D(nu) @ nu + v.g(eta), atol=1e-10)
+        np.testing.assert_allclose(v.n_terms(eta, nu), v.C(nu) @ nu + v.D(nu) @ nu + v.g(eta), atol=1e-10)
 
 
 def _kinetic_energy_series(model, variant, params, nu0, duration=60.0):
@@ -160,24 +158,56 @@ def test_unknown_vehicle_and_param():
 
 
 @pytest.mark.parametrize("model,variant,options", ALL)
-def test_J_derived_shortcuts_equal_direct_forms(model, variant, options, rng):
-    """The hot path reads restoring terms, J^-1 and J_dot nu off J itself; they must equal the direct forms."""
+def test_nominal_model_view_equals_direct_forms(model, variant, options, rng):
+    """The structure's model kernel fills J^-1 and J_dot nu off J itself, and the controllers' helpers use
+    the constant rows: each must equal the direct form."""
     v = build_vehicle(model, variant, options=options)
-    p, n = v.pack(), v.n
+    st, p, n = v.structure, v.pack(), v.n
+    MX, VC = VB.model_view(p, st)
+    M = MX[VB.MX_M].copy()
+    out = np.zeros(n)
     for _ in range(20):
         eta = rng.normal(size=n) * 0.6
         nu = rng.normal(size=n)
-        J, Jd = np.zeros((n, n)), np.zeros((n, n))
-        K.kin_J(v.kind, eta, J)
-        K.kin_Jdot(v.kind, eta, nu, Jd)
-        a, b = np.zeros(n), np.zeros(n)
-        K.n_terms(v.kind, p, eta, nu, a)
-        K.n_terms_J(v.kind, p, eta, nu, J, b)
-        np.testing.assert_allclose(b, a, rtol=1e-12, atol=1e-12)
+        st.model(p, eta, nu, VB.NEED_JDOT | VB.NEED_CD | VB.NEED_G, MX, VC)
+        J, Jd = MX[VB.MX_J], MX[VB.MX_JDOT]
+        np.testing.assert_allclose(MX[VB.MX_JINV], np.linalg.inv(J), rtol=1e-10, atol=1e-12)
+        np.testing.assert_allclose(VC[VB.VC_JDOT_NU], Jd @ nu, rtol=1e-10, atol=1e-12)
+        if st.body_frame:
+            np.testing.assert_allclose(VC[VB.VC_N], MX[VB.MX_C] @ nu + MX[VB.MX_D] @ nu + VC[VB.VC_G],
+                                       rtol=1e-12, atol=1e-10)
+        # J_dot by central differences of J along the motion eta_dot = J nu
+        h = 1e-6
+        MXa, _ = VB.model_view(p, st)
+        st.kinematics(eta + h * (J @ nu), MXa)
+        Jp = MXa[VB.MX_J].copy()
+        st.kinematics(eta - h * (J @ nu), MXa)
+        np.testing.assert_allclose((Jp - MXa[VB.MX_J]) / (2 * h), Jd, rtol=1e-5, atol=1e-6)
         x = rng.normal(size=n)
-        K.kin_Jinv_mul_J(v.kind, J, x, a)
-        np.testing.assert_allclose(a, np.linalg.solve(J, x), rtol=1e-10, atol=1e-12)
-        K.kin_Jdot_nu_J(v.kind, nu, J, a)
-        np.testing.assert_allclose(a, Jd @ nu, rtol=1e-10, atol=1e-12)
-    assert (v.pack()[K.R6_DIAG] == 1.0) == (v.model == "zhou2024_rov" or v.variant == "vonbenzon2022") \
-        if v.kind == K.RIGID6 else True
+        VB.mass_mul(MX, x, out)
+        np.testing.assert_allclose(out, M @ x, rtol=1e-13, atol=1e-13)
+        VB.mass_inv_mul(MX, x, out)
+        np.testing.assert_allclose(out, np.linalg.solve(M, x), rtol=1e-10, atol=1e-12)
+        VB.input_map_inv(MX, x, out)
+        np.testing.assert_allclose(MX[VB.MX_B] @ out, x, rtol=1e-10, atol=1e-12)
+        VB.jinv_mul(MX, x, out)
+        np.testing.assert_allclose(J @ out, x, rtol=1e-10, atol=1e-12)
+    if st.name == "rigid6":
+        assert (p[rigid6.R6_DIAG] == 1.0) == (v.model == "zhou2024_rov" or v.variant == "vonbenzon2022")
+        assert MX[VB.MX_INFO, 0, 0] == p[rigid6.R6_DIAG]
+
+
+def test_vehicle_registry_names_structures_and_refuses_unknown():
+    assert {m: i.structure for m, i in VB.models().items()} == {
+        "zhou2024_rov": "rigid6", "bluerov2_heavy": "rigid6", "cybership2": "surface3",
+        "hydrofoil_liu2019": "hydrofoil2"}
+    with pytest.raises(ScenarioError, match="unknown vehicle 'otter'; allowed: bluerov2_heavy"):
+        VB.model_info("otter")
+    with pytest.raises(KeyError, match="unknown vehicle structure 'rigid7'"):
+        VB.structure("rigid7")
+    # a model whose DOF count differs from its structure's is refused at registration
+    st = VB.structure("surface3")
+    bad = dataclasses.replace(st.models["cybership2"], name="cs2_6dof", dof=("x",) * 6)
+    with pytest.raises(ValueError, match="does not match 'surface3'"):
+        VB.register_vehicle(dataclasses.replace(st, models={"cs2_6dof": bad}))
+    assert "cs2_6dof" not in VB.models()

@@ -1,10 +1,11 @@
-"""Compile the closed loop and the scenarios' control updates into the numba cache, in parallel.
+"""Compile the closed loop, the vehicles' kernels and the control updates into the numba cache, in parallel.
 
-The loop is compiled once for every controller and observer (it calls the control update through a
-function pointer, see :mod:`marinesmc.control`); each combination of controller and observer has a small
-control update of its own. From an empty cache, one worker process compiles the loop while the other
-compiles the control updates the runs will need; afterwards every process loads them from the cache.
-With a warm cache this costs only the loads.
+The loop is compiled once for every vehicle, controller and observer: it calls the vehicle structure's
+kernels (:mod:`marinesmc.vehicles.base`) and the control update (:mod:`marinesmc.control`) through
+function pointers. Each vehicle structure and each combination of controller and observer is a small
+compile of its own. From an empty cache, one worker process compiles the loop while the other compiles
+the vehicle kernels and control updates the runs will need; afterwards every process loads them from
+the cache. With a warm cache this costs only the loads.
 """
 
 from __future__ import annotations
@@ -28,13 +29,38 @@ WARM_SCENARIO = {
 Combo = tuple[str, str, tuple[str, ...]]  # controller kind, observer kind, plugin files
 
 
+#: set while the loop is compiled as one task among others (no helper process beside it then)
+_IN_WARM_UP = False
+
+
 def compile_loop() -> str:
     """Compile (or load) the loop with the warm-up scenario's argument types (in a worker)."""
+    global _IN_WARM_UP
     from .scenario import load_scenario
     from .simulate import _Runner, build
 
-    _Runner(build(load_scenario(WARM_SCENARIO)))._loop()
+    _IN_WARM_UP = True
+    try:
+        _Runner(build(load_scenario(WARM_SCENARIO)))._loop()
+    finally:
+        _IN_WARM_UP = False
     return "loop"
+
+
+def compile_vehicle(structure: str, plugins: tuple[str, ...] = ()) -> str:
+    """Compile (or load) a vehicle structure's four kernels for the loop's function-pointer signatures
+    (``plugins``: files to import first, where a plugin registers the structure)."""
+    from . import blocks
+    from .vehicles.base import KIN_SIG, MODEL_SIG, RK4_SIG, TRUTH_SIG
+    from .vehicles.base import structure as vstructure
+
+    for p in plugins:
+        blocks.load_plugin(p)
+
+    st = vstructure(structure)
+    for fn, sig in ((st.rk4_step, RK4_SIG), (st.model, MODEL_SIG), (st.truth, TRUTH_SIG), (st.kinematics, KIN_SIG)):
+        fn.compile(sig)
+    return structure
 
 
 def compile_controls(combos: list[Combo]) -> str:
@@ -47,6 +73,13 @@ def compile_controls(combos: list[Combo]) -> str:
             blocks.load_plugin(p)
         control_update(blocks.controller(ck), blocks.observer(ok))
     return "controls"
+
+
+def structures_of(scenarios: Iterable) -> list[tuple[str, tuple[str, ...]]]:
+    """The distinct (vehicle structure, plugins) of validated scenarios (plant and nominal model share one)."""
+    from .vehicles.base import model_info
+
+    return list(dict.fromkeys((model_info(sc.vehicle.model).structure, tuple(sc.plugins)) for sc in scenarios))
 
 
 def combos_of(scenarios: Iterable) -> list[Combo]:
@@ -62,15 +95,20 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) 
     docstring). With ``jobs >= 2`` they compile side by side in two worker processes (the loop in one,
     the control updates shared out as tasks), in ``pool`` if given (its workers then keep them loaded
     for the runs that follow), else in a pool of their own; this process then loads nothing."""
-    combos = combos_of(scenarios or [])
+    scenarios = list(scenarios or [])
+    combos = combos_of(scenarios)
+    structures = structures_of(scenarios)
     if jobs < 2:
         compile_loop()
+        for st, plugins in structures:
+            compile_vehicle(st, plugins)
         compile_controls(combos)
         return
 
     def run(p: Any) -> None:  # the worker that finishes first takes the rest (the first control update
         # also compiles the kernels they share)
-        futs = [p.submit(compile_loop)] + [p.submit(compile_controls, [c]) for c in combos]
+        futs = ([p.submit(compile_loop)] + [p.submit(compile_vehicle, st, pl) for st, pl in structures]
+                + [p.submit(compile_controls, [c]) for c in combos])
         for f in futs:
             f.result()
 
@@ -96,15 +134,10 @@ def _compile_beside(structure: str, cb: Any, ob: Any) -> None:
     control update."""
     from ._pool import _worker_init
     from .control import control_update
-    from .vehicles.base import KIN_SIG, MODEL_SIG, RK4_SIG, TRUTH_SIG
-    from .vehicles.base import structure as vstructure
 
     _worker_init()  # Ctrl-C is the parent's; end with the parent
     try:
-        st = vstructure(structure)
-        for fn, sig in ((st.rk4_step, RK4_SIG), (st.model, MODEL_SIG), (st.truth, TRUTH_SIG),
-                        (st.kinematics, KIN_SIG)):
-            fn.compile(sig)
+        compile_vehicle(structure)
         control_update(cb, ob)
     except Exception:  # noqa: BLE001 - the parent compiles whatever is missing itself
         os._exit(1)
@@ -118,7 +151,7 @@ def start_beside_loop(built: Any) -> Any:
     forked."""
     from .loop import run_loop
 
-    if _cached(run_loop) or "fork" not in multiprocessing.get_all_start_methods():
+    if _IN_WARM_UP or _cached(run_loop) or "fork" not in multiprocessing.get_all_start_methods():
         return None
     proc = multiprocessing.get_context("fork").Process(target=_compile_beside,
                                                        args=(built.nominal.info.structure, built.controller,
