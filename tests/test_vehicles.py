@@ -7,9 +7,8 @@ import pytest
 
 import marinesmc
 from marinesmc.errors import ScenarioError
-from marinesmc.vehicles import MODELS, build_vehicle, perturbed
+from marinesmc.vehicles import MODELS, build_vehicle, hydrofoil2, perturbed, rigid6
 from marinesmc.vehicles import base as VB
-from marinesmc.vehicles import hydrofoil2, rigid6
 
 from .conftest import scenario
 

@@ -3,8 +3,9 @@
 At every control instant the simulator's loop and the runtime :class:`~marinesmc.runtime.Controller` do
 the same thing: evaluate the nominal model at the measurement (the vehicle structure's ``model``, see
 :mod:`marinesmc.vehicles.base`), ask the observer for its estimate, run the controller, saturate its
-input, and advance the observer with the input that was sent. :func:`control_update` returns that one compiled function for a controller and an
-observer, so the loop and the runtime controller call the very same machine code.
+input, and advance the observer with the input that was sent. :func:`control_update` returns that one
+compiled function for a controller and an observer, so the loop and the runtime controller call the very
+same machine code.
 
 The function is written into a small module (``<numba cache>/generated/``) that imports the two blocks'
 kernels by name, so numba compiles and caches it like any other kernel. Its name carries the SHA-256 of

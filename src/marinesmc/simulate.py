@@ -28,8 +28,7 @@ from .loop import FAIL_REASONS, log_layout
 from .reference import HEADING_TANGENT, CompiledReference
 from .result import Result
 from .scenario import Scenario, load_scenario
-from .vehicles import Vehicle, build_vehicle, perturbed
-from .vehicles import hydrofoil2, rigid6
+from .vehicles import Vehicle, build_vehicle, hydrofoil2, perturbed, rigid6
 from .vehicles.base import model_view
 
 _BIG = 1e300

@@ -19,8 +19,8 @@ import numpy as np
 from numba import njit
 
 from ..blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
-from ..vehicles.base import MX_J
 from ..errors import ScenarioError
+from ..vehicles.base import MX_J
 from .common import earth_to_input, tracking
 
 

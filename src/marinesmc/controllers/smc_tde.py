@@ -23,8 +23,8 @@ from numba import njit
 from pydantic import Field
 
 from ..blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
-from ..vehicles.base import MX_J
 from ..errors import ScenarioError
+from ..vehicles.base import MX_J
 from .common import earth_to_input, tracking
 
 PosFloat = Annotated[float, Field(gt=0)]

@@ -16,8 +16,25 @@ import numpy as np
 from numba import njit
 
 from ..errors import ScenarioError
-from .base import (MX_C, MX_D, MX_J, MX_JDOT, MX_JINV, NEED_CD, NEED_G, NEED_JDOT, S_W1, S_W2, VC_G,
-                   VC_JDOT_NU, VC_N, ModelInfo, VehicleStructure, register_vehicle, rk4)
+from .base import (
+    MX_C,
+    MX_D,
+    MX_J,
+    MX_JDOT,
+    MX_JINV,
+    NEED_CD,
+    NEED_G,
+    NEED_JDOT,
+    S_W1,
+    S_W2,
+    VC_G,
+    VC_JDOT_NU,
+    VC_N,
+    ModelInfo,
+    VehicleStructure,
+    register_vehicle,
+    rk4,
+)
 
 N = 2
 

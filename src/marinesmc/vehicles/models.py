@@ -98,9 +98,8 @@ def build_vehicle(
     p = dict(info.variants[variant])
     for k, v in (params or {}).items():
         if k not in p and k not in info.extra_params:
-            raise ScenarioError(
-                f"vehicle.params.{k}", f"unknown parameter for {model}; allowed: {', '.join(sorted(set(p) | set(info.extra_params)))}"
-            )
+            allowed = ", ".join(sorted(set(p) | set(info.extra_params)))
+            raise ScenarioError(f"vehicle.params.{k}", f"unknown parameter for {model}; allowed: {allowed}")
         p[k] = float(v)
     opts: dict[str, Any] = {}
     for oname, allowed in info.options.items():

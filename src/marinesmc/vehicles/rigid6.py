@@ -21,8 +21,30 @@ from numba import njit
 
 from ..errors import ScenarioError
 from ..kinematics import J6_into, J6dot_into
-from .base import (MX_C, MX_D, MX_J, MX_JDOT, MX_JINV, NEED_CD, NEED_G, NEED_JDOT, S_AW, S_ETA, S_NU, S_NUR,
-                   S_VW, S_W1, S_W2, VC_G, VC_JDOT_NU, VC_N, ModelInfo, VehicleStructure, register_vehicle, rk4)
+from .base import (
+    MX_C,
+    MX_D,
+    MX_J,
+    MX_JDOT,
+    MX_JINV,
+    NEED_CD,
+    NEED_G,
+    NEED_JDOT,
+    S_AW,
+    S_ETA,
+    S_NU,
+    S_NUR,
+    S_VW,
+    S_W1,
+    S_W2,
+    VC_G,
+    VC_JDOT_NU,
+    VC_N,
+    ModelInfo,
+    VehicleStructure,
+    register_vehicle,
+    rk4,
+)
 
 N = 6
 
@@ -302,44 +324,6 @@ ENV_AIRY_STANDING = 3  # standing wave with an antinode at x = x_a, amplitude ra
 # layout: [kind, a (m), omega (rad/s), k (rad/m), ramp (s), vc_x, vc_y, vc_z (m/s, earth),
 #          m_fk_x, m_fk_y, m_fk_z (kg: rho*volume + added mass, per translational axis), x_a (m)]
 ENV_LEN = 12
-
-
-@njit(cache=True)
-def water_velocity(ep: np.ndarray, t: float, x: float, z: float, vw: np.ndarray, aw: np.ndarray) -> None:
-    """Water velocity vw and its local time derivative aw (earth frame, NED) at (x, z), time t.
-
-    Progressive: u = a(t) w e^(-k z) cos(k x - w t), w_z = -a(t) w e^(-k z) sin(k x - w t).
-    Standing (two opposite progressive waves of amplitude a/2, elevation a cos(k(x - x_a)) cos(w t)):
-    u = a(t) w e^(-k z) sin(k (x - x_a)) sin(w t), w_z = a(t) w e^(-k z) cos(k (x - x_a)) sin(w t);
-    at the antinode x = x_a the water moves vertically only, at a node (k (x - x_a) = pi/2)
-    horizontally only. a(t) = a min(t / ramp, 1) (ramp = 0: a). z is the depth (positive down);
-    a uniform current is added to both."""
-    kind = int(ep[0])
-    a, w, k, ramp = ep[1], ep[2], ep[3], ep[4]
-    for i in range(3):
-        vw[i] = ep[5 + i]
-        aw[i] = 0.0
-    if ramp > 0.0 and t < ramp:  # amplitude grows linearly to a over `ramp` s
-        at, dat = a * max(t, 0.0) / ramp, a / ramp
-    else:
-        at, dat = a, 0.0
-    if kind == ENV_AIRY_PROGRESSIVE:
-        dec = w * math.exp(-k * z)
-        ph = k * x - w * t
-        c, s = math.cos(ph), math.sin(ph)
-        vw[0] += at * dec * c
-        vw[2] += -at * dec * s
-        aw[0] += at * dec * w * s + dat * dec * c
-        aw[2] += at * dec * w * c - dat * dec * s
-    elif kind == ENV_AIRY_STANDING:
-        dec = w * math.exp(-k * z)
-        s, c = math.sin(w * t), math.cos(w * t)
-        ph = k * (x - ep[11])
-        sx, cx = math.sin(ph), math.cos(ph)
-        vw[0] += at * dec * sx * s
-        aw[0] += (at * w * c + dat * s) * dec * sx
-        vw[2] += at * dec * cx * s
-        aw[2] += (at * w * c + dat * s) * dec * cx
 
 
 @njit(cache=True)

@@ -11,7 +11,6 @@ Sources: ``shared/spec/vehicles.md`` (section b).
 
 from __future__ import annotations
 
-import math
 from typing import Any
 
 import numpy as np
@@ -19,8 +18,27 @@ from numba import njit
 
 from ..errors import ScenarioError
 from ..kinematics import R3_into, R3dot_into
-from .base import (MX_C, MX_D, MX_J, MX_JDOT, MX_JINV, NEED_CD, NEED_G, NEED_JDOT, S_ETA, S_NU, S_W1, S_W2,
-                   VC_G, VC_JDOT_NU, VC_N, ModelInfo, VehicleStructure, register_vehicle, rk4)
+from .base import (
+    MX_C,
+    MX_D,
+    MX_J,
+    MX_JDOT,
+    MX_JINV,
+    NEED_CD,
+    NEED_G,
+    NEED_JDOT,
+    S_ETA,
+    S_NU,
+    S_W1,
+    S_W2,
+    VC_G,
+    VC_JDOT_NU,
+    VC_N,
+    ModelInfo,
+    VehicleStructure,
+    register_vehicle,
+    rk4,
+)
 
 N = 3
 
