@@ -37,12 +37,15 @@ from collections import namedtuple
 import numpy as np
 from numba import njit, types
 
+from . import _fcf
 from .apf import apf_apply
 from .disturbance import COS, FRAME_EARTH, dist_eval
 from .faults import actuator_faults, command_faults, fault_flags, jitter_read, sensor_faults, thrust_wrench
 from .reference import ref_eval
 from .thrusters import LAG_LEN, TP_HEAD, thruster_lag_output, thrusters_apply
 from .vehicles.base import KIN_TYPE, MODEL_TYPE, N_S, RK4_TYPE, S_XT, TRUTH_TYPE, jinv_mul
+
+_fcf.install()  # calls with function-pointer arguments look their addresses up once
 
 _f8 = types.float64[::1]
 _f8_2 = types.float64[:, ::1]

@@ -65,8 +65,7 @@ class Controller:
                                 "or give Controller.from_scenario(..., duration=T) for a run of at most T s")
         self._capacity = pk.capacity
         self._rebase = pk.rebase
-        self._fn = runtime_step(b.controller, b.observer)
-        self._vmodel = nom.structure.model
+        self._fn = runtime_step(b.controller, b.observer, nom.structure)
         self._need = int(b.controller.need_mask | b.observer.need_mask)
         self._pn = nom.pack()
         self._ang = np.asarray(nom.info.angles, dtype=np.int64)
@@ -93,7 +92,6 @@ class Controller:
         self._names = tuple(b.internal_names)
         # out = [tau, tau_limited, thrust, u, u_raw, pwm, internals] (see marinesmc.control.runtime_step)
         self._out = np.zeros(2 * n_u + 4 * m + len(self._names))
-        self._entry = None
         self.reset()
 
     @classmethod
@@ -125,19 +123,12 @@ class Controller:
         self._steps = 0
         terms, tab_t, tab_c, tab_mask, heading, ix, iy, ipsi = self._ref
         f_thr, u_raw, pwm = self._thr
-        self._head = (self.Tc, self._vmodel, self._pn, self._need, self._ang, self._eta, self._nu, self._r, self._rd,
+        self._head = (self.Tc, self._pn, self._need, self._ang, self._eta, self._nu, self._r, self._rd,
                       self._rdd, b.ctrl_params, self._cs, b.obs_params, self._os, self._u_lo, self._u_hi, self._u_cmd,
                       self._u_sat, self._dhat, self._internals, self._MX, self._VC, self._W, self._Ws, terms, tab_t,
                       tab_c, tab_mask, heading, ix, iy, ipsi, self._apf, self._obstacles, self._apf_state, self._tp,
                       self._w6, u_raw, f_thr, pwm, self._out)
-        if self._entry is None:  # compiled (or loaded from the cache) for these argument types, once
-            import numba
 
-            from .vehicles.base import MODEL_TYPE
-
-            types = [numba.typeof(a) for a in (0.0, self._eta, self._nu, False) + self._head]
-            types[5] = MODEL_TYPE  # the vehicle's model goes in as a function pointer
-            self._entry = self._fn.compile(tuple(types))
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The scenario's reference (eta_d, eta_d', eta_d'') at time t (s, scenario time), shifted by
@@ -174,7 +165,7 @@ class Controller:
                                    f"({self._capacity * self.Tc:g} s); build it with a longer duration")
             self._steps = int(self._rebase(self._b.ctrl_params, self._cs))  # the block's step count after it
         t = float(t)
-        finite = self._entry(t, e, v, ref is not None, *self._head)
+        finite = self._fn(t, e, v, ref is not None, *self._head)
         self._steps += 1
         out = self._out.copy()
         n_u = self._u_cmd.shape[0]
