@@ -128,3 +128,41 @@ def test_registering_a_name_twice_from_another_module_is_refused():
         blocks.register_controller("pid2", Other, pack, step)
     with pytest.raises(TypeError, match="numba @njit"):
         blocks.register_controller("pid", PIDSpec, pack, step.py_func)
+
+
+HEAVE = ROOT / "examples" / "heave1-pid-depth.toml"
+
+
+def test_plugin_vehicle_equals_the_builtin_6dof_body_in_heave(tmp_path):
+    """A vehicle structure in one file (examples/heave1.py): the BlueROV2 restricted to heave. In pure
+    heave at zero roll and pitch the 6-DOF body is decoupled, so both give the same depth response, bit
+    for bit; the plugin runs in worker processes too and is recorded in the provenance."""
+    sc = marinesmc.load_scenario(HEAVE)
+    res = marinesmc.simulate(sc)
+    assert res.provenance["plugins"][0]["sha256"] == blocks.file_sha256(EX.parent / "heave1.py")
+    assert res.provenance["vehicle"]["model"] == "heave1_bluerov2" and res.eta.shape[1] == 1
+    six = marinesmc.load_scenario({
+        "name": "b6", "vehicle": {"model": "bluerov2_heavy"}, "timing": sc.timing.model_dump(),
+        "reference": {"kind": "step", "value": {"z": 1.0}}, "observer": {"kind": "none"},
+        "controller": {"kind": "pid", "kp": {"z": 120.0}, "ki": {"z": 10.0}, "kd": {"z": 80.0}}})
+    r6 = marinesmc.simulate(six)
+    np.testing.assert_array_equal(r6.eta[:, 2], res.eta[:, 0])
+    np.testing.assert_array_equal(r6.nu[:, 2], res.nu[:, 0])
+    np.testing.assert_array_equal(r6.tau_cmd[:, 2], res.tau_cmd[:, 0])
+    assert np.all(r6.eta[:, [0, 1, 3, 4, 5]] == 0.0)
+    assert 0.9 < res.eta[-1, 0] < 1.1  # the PID reaches the 1 m step
+    scs = [marinesmc.load_scenario(HEAVE, {"seed": s, "name": f"h-{s}", "timing.duration": 2.0,
+                                           "sensors.noise.eta": {"z": 0.01}}) for s in range(3)]
+    serial = marinesmc.run_many(scs, jobs=1).records
+    pooled = marinesmc.run_many(scs, jobs=2).records  # the workers load the vehicle plugin
+    assert json.dumps(serial, sort_keys=True) == json.dumps(pooled, sort_keys=True)
+
+
+def test_a_plugin_vehicle_without_its_plugin_is_one_line_exit_2(tmp_path):
+    bad = tmp_path / "bad.toml"
+    bad.write_text(HEAVE.read_text().replace('plugins = ["heave1.py"]\n', ""))
+    out = _cli("run", str(bad), "--out", str(tmp_path / "o"))
+    assert out.returncode == 2
+    lines = [ln for ln in out.stderr.splitlines() if ln.strip()]
+    assert len(lines) == 1 and "vehicle.model: unknown vehicle 'heave1_bluerov2'; allowed:" in lines[0]
+    assert "Traceback" not in out.stderr

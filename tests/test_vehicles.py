@@ -193,7 +193,7 @@ def test_nominal_model_view_equals_direct_forms(model, variant, options, rng):
         np.testing.assert_allclose(J @ out, x, rtol=1e-10, atol=1e-12)
     if st.name == "rigid6":
         assert (p[rigid6.R6_DIAG] == 1.0) == (v.model == "zhou2024_rov" or v.variant == "vonbenzon2022")
-        assert MX[VB.MX_INFO, 0, 0] == p[rigid6.R6_DIAG]
+        assert MX[VB.MX_INFO, 0, 0] == VB.INFO_B_EYE + (VB.INFO_M_DIAG if p[rigid6.R6_DIAG] else 0)
 
 
 def test_vehicle_registry_names_structures_and_refuses_unknown():

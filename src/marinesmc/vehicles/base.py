@@ -58,8 +58,10 @@ MX_JINV = 5  # J(eta)^-1
 MX_JDOT = 6  # dJ/dt along the motion (with NEED_JDOT)
 MX_C = 7  # C(nu) (with NEED_CD)
 MX_D = 8  # D(nu) (with NEED_CD)
-MX_INFO = 9  # [0, 0] = 1 where M and M^-1 are diagonal, [0, 1] = 1 where B_u = I (fast paths)
+MX_INFO = 9  # [0, 0] = INFO_M_DIAG where M and M^-1 are diagonal, + INFO_B_EYE where B_u = I (fast paths)
 N_MX = 10
+INFO_M_DIAG = 1
+INFO_B_EYE = 2
 VC_N = 0  # n(eta, nu) = C(nu) nu + D(nu) nu + g(eta)
 VC_JDOT_NU = 1  # J_dot(eta, nu) nu
 VC_G = 2  # g(eta) (with NEED_G)
@@ -199,8 +201,7 @@ def model_view(p: np.ndarray, st: VehicleStructure) -> tuple[np.ndarray, np.ndar
     MX[MX_B] = B
     MX[MX_BINV] = np.linalg.inv(B)
     diag = not np.any(M - np.diag(np.diag(M))) and not np.any(MX[MX_MINV] - np.diag(np.diag(MX[MX_MINV])))
-    MX[MX_INFO, 0, 0] = 1.0 if diag else 0.0
-    MX[MX_INFO, 0, 1] = 1.0 if np.array_equal(B, np.eye(n)) else 0.0
+    MX[MX_INFO, 0, 0] = (INFO_M_DIAG if diag else 0) + (INFO_B_EYE if np.array_equal(B, np.eye(n)) else 0)
     return MX, VC
 
 
@@ -255,19 +256,19 @@ def rk4(deriv, to_body, attitude_ok, n, p, ep, t, dt, x, u, dstage, j, earth, ma
 @njit(cache=True, inline="always")
 def mass_mul(MX: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """out = M x."""
-    _mul(MX, MX_M, MX[MX_INFO, 0, 0] != 0.0, x, out)
+    _mul(MX, MX_M, int(MX[MX_INFO, 0, 0]) & INFO_M_DIAG != 0, x, out)
 
 
 @njit(cache=True, inline="always")
 def mass_inv_mul(MX: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """out = M^-1 x."""
-    _mul(MX, MX_MINV, MX[MX_INFO, 0, 0] != 0.0, x, out)
+    _mul(MX, MX_MINV, int(MX[MX_INFO, 0, 0]) & INFO_M_DIAG != 0, x, out)
 
 
 @njit(cache=True, inline="always")
 def input_map(MX: np.ndarray, u: np.ndarray, out: np.ndarray) -> None:
     """out = B_u u: the generalised force the plant input produces."""
-    if MX[MX_INFO, 0, 1] != 0.0:
+    if int(MX[MX_INFO, 0, 0]) & INFO_B_EYE != 0:
         for i in range(out.shape[0]):
             out[i] = u[i]
     else:
@@ -277,7 +278,7 @@ def input_map(MX: np.ndarray, u: np.ndarray, out: np.ndarray) -> None:
 @njit(cache=True, inline="always")
 def input_map_inv(MX: np.ndarray, f: np.ndarray, out: np.ndarray) -> None:
     """out = B_u^-1 f: the plant input that produces the generalised force f."""
-    if MX[MX_INFO, 0, 1] != 0.0:
+    if int(MX[MX_INFO, 0, 0]) & INFO_B_EYE != 0:
         for i in range(out.shape[0]):
             out[i] = f[i]
     else:
