@@ -21,8 +21,9 @@ from ..errors import ScenarioError
 from . import base
 from .base import ModelInfo, VehicleStructure, model_info
 
-#: the registered vehicle models by name (built-ins; a plugin's register_vehicle adds to base.models())
-MODELS: dict[str, ModelInfo] = base.models()
+base.models()  # the built-in structures register themselves
+#: the registered vehicle models by name, live: a plugin's register_vehicle adds to it (read only)
+MODELS: dict[str, ModelInfo] = base._MODELS
 
 
 @dataclass(frozen=True)
