@@ -97,3 +97,27 @@ def test_reset_restarts_and_ref_can_be_given():
     assert np.all(np.abs(at_ref.tau) < 1e-12)
     with pytest.raises(ValueError, match="6 values"):
         ctrl.step(0.0, np.zeros(3), np.zeros(6))
+
+
+def test_reset_t0_is_the_callers_clock_at_scenario_start():
+    """reset(t0): step(t) evaluates the scenario at t - t0, so a loop can pass its own clock; a time
+    that goes backwards or is not finite is refused."""
+    a = marinesmc.Controller.from_scenario("bluerov2-pid-circle")
+    b = marinesmc.Controller.from_scenario("bluerov2-pid-circle")
+    rng = np.random.default_rng(3)
+    a.reset()
+    b.reset(t0=1000.25)
+    for k in range(50):
+        eta, nu = rng.normal(size=6) * 0.1, rng.normal(size=6) * 0.1
+        t = 1000.25 + k * b.Tc
+        ca = a.step(t - 1000.25, eta, nu)  # the same scenario time, to the bit
+        cb = b.step(t, eta, nu)
+        np.testing.assert_array_equal(ca.tau, cb.tau)
+        np.testing.assert_array_equal(ca.pwm, cb.pwm)
+    np.testing.assert_array_equal(a.reference(3.0)[0], b.reference(1003.25)[0])
+    with pytest.raises(ValueError, match="not before the last step"):
+        b.step(1000.0, np.zeros(6), np.zeros(6))
+    with pytest.raises(ValueError, match="must be finite"):
+        b.step(float("nan"), np.zeros(6), np.zeros(6))
+    with pytest.raises(ValueError, match="t0 must be a finite"):
+        b.reset(t0=float("inf"))

@@ -16,6 +16,7 @@ controller keeps its window; full fractional memory is refused without a ``durat
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -111,7 +112,13 @@ class Controller:
 
     def reset(self, t0: float = 0.0) -> None:
         """Start again: the controller's and observer's initial state (the observer initialises itself
-        from the first measurement), the reference filter of a potential field, step count zero."""
+        from the first measurement), the reference filter of a potential field, step count zero.
+
+        ``t0`` (s) is the time on the caller's clock at which the scenario starts: :meth:`step` and
+        :meth:`reference` take times on that clock and evaluate the scenario at ``t - t0`` (so
+        ``reset(time.monotonic())`` lets a loop pass ``time.monotonic()`` itself)."""
+        if not math.isfinite(t0):
+            raise ValueError(f"t0 must be a finite time in seconds, got {t0}")
         from .apf import AS_LEN
 
         b = self._b
@@ -120,6 +127,7 @@ class Controller:
         self._apf_state = np.zeros(AS_LEN)
         self._obstacles = np.ascontiguousarray(b.apf_obstacles.copy())
         self._t0 = float(t0)
+        self._last_t = -math.inf
         self._steps = 0
         terms, tab_t, tab_c, tab_mask, heading, ix, iy, ipsi = self._ref
         f_thr, u_raw, pwm = self._thr
@@ -131,11 +139,13 @@ class Controller:
 
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """The scenario's reference (eta_d, eta_d', eta_d'') at time t (s, scenario time), shifted by
-        the potential field where the scenario has one (which advances its filter by one period)."""
+        """The scenario's reference (eta_d, eta_d', eta_d'') at time t (s, the caller's clock; scenario
+        time t - t0 of :meth:`reset`), shifted by the potential field where the scenario has one (which
+        advances its filter by one period)."""
         from .apf import apf_apply
         from .reference import ref_eval
 
+        t = float(t) - self._t0
         terms, tab_t, tab_c, tab_mask, heading, ix, iy, ipsi = self._ref
         ref_eval(float(t), terms, tab_t, tab_c, tab_mask, heading, ix, iy, ipsi, self._r, self._rd, self._rdd)
         if self._apf.shape[0] > 0:
@@ -144,9 +154,15 @@ class Controller:
         return self._r, self._rd, self._rdd
 
     def step(self, t: float, eta: Any, nu: Any, ref: Any = None) -> Command:
-        """One control update at time t (s) from the measured pose ``eta`` (NED, zyx Euler angles: m,
-        rad) and body velocity ``nu`` (m/s, rad/s). ``ref``: None (the scenario's reference at t), a
-        pose eta_d, or a tuple (eta_d, eta_d', eta_d'') in the earth frame."""
+        """One control update at time t (s, the caller's clock: scenario time t - t0 of :meth:`reset`)
+        from the measured pose ``eta`` (NED, zyx Euler angles: m, rad) and body velocity ``nu`` (m/s,
+        rad/s). ``ref``: None (the scenario's reference at t), a pose eta_d, or a tuple (eta_d, eta_d',
+        eta_d'') in the earth frame. A time that is not finite, or earlier than the last step's, is a
+        ValueError (the controller's state assumes one period Tc between steps)."""
+        t = float(t)
+        if not math.isfinite(t) or t < self._last_t:
+            raise ValueError(f"step time t = {t} s must be finite and not before the last step's "
+                             f"({self._last_t} s); reset() starts again")
         n = self.n
         e = np.ascontiguousarray(eta, dtype=np.float64)
         v = np.ascontiguousarray(nu, dtype=np.float64)
@@ -164,8 +180,8 @@ class Controller:
                 raise RuntimeError(f"the controller's state is sized for {self._capacity} steps "
                                    f"({self._capacity * self.Tc:g} s); build it with a longer duration")
             self._steps = int(self._rebase(self._b.ctrl_params, self._cs))  # the block's step count after it
-        t = float(t)
-        finite = self._fn(t, e, v, ref is not None, *self._head)
+        finite = self._fn(t - self._t0, e, v, ref is not None, *self._head)
+        self._last_t = t
         self._steps += 1
         out = self._out.copy()
         n_u = self._u_cmd.shape[0]
