@@ -190,6 +190,14 @@ def structure(name: str) -> VehicleStructure:
         raise KeyError(f"unknown vehicle structure {name!r}; registered: {', '.join(sorted(_STRUCTURES))}") from None
 
 
+def check_mass_matrix(veh: Any, field_prefix: str) -> None:
+    """A structure's ``check`` for vehicles whose only physical condition is M = M^T > 0: a mass matrix
+    (rigid body plus added mass) that is not positive definite is refused."""
+    M, _ = veh.structure.constants(veh.pack())
+    if not np.all(np.linalg.eigvalsh(0.5 * (M + M.T)) > 0):
+        raise ScenarioError(field_prefix, f"mass matrix of {veh.model} is not positive definite")
+
+
 def model_view(p: np.ndarray, st: VehicleStructure) -> tuple[np.ndarray, np.ndarray]:
     """(MX, VC) of a packed nominal vehicle with the constant rows filled (see the module docstring)."""
     n = st.n

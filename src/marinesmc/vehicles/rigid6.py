@@ -19,7 +19,6 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from ..errors import ScenarioError
 from ..kinematics import J6_into, J6dot_into
 from .base import (
     MX_C,
@@ -42,6 +41,7 @@ from .base import (
     VC_N,
     ModelInfo,
     VehicleStructure,
+    check_mass_matrix,
     register_vehicle,
     rk4,
 )
@@ -172,13 +172,6 @@ def pack(p: dict[str, float], options: dict[str, Any]) -> np.ndarray:
 def constants(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(M, B_u) of a packed vehicle."""
     return p[R6_M:R6_M + 36].reshape(6, 6).copy(), np.eye(6)
-
-
-def check(veh: Any, field_prefix: str) -> None:
-    """A mass matrix that is not positive definite is refused."""
-    M, _ = constants(veh.pack())
-    if not np.all(np.linalg.eigvalsh(0.5 * (M + M.T)) > 0):
-        raise ScenarioError(field_prefix, f"mass matrix of {veh.model} is not positive definite")
 
 
 # ---- model terms -----------------------------------------------------------------------------------
@@ -489,6 +482,6 @@ def truth(p, ep, t, x, tau, earth, d, S, J):
 
 
 STRUCTURE = register_vehicle(VehicleStructure(
-    name="rigid6", n=N, module=__name__, models=MODELS, pack=pack, constants=constants, check=check,
+    name="rigid6", n=N, module=__name__, models=MODELS, pack=pack, constants=constants, check=check_mass_matrix,
     rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=True, water=True, pitch=4,
 ))
