@@ -153,7 +153,7 @@ def test_unknown_vehicle_and_param():
         build_vehicle("zhou2024_rov", params={"X_q": 1.0})
     with pytest.raises(ScenarioError, match="vehicle.variant"):
         build_vehicle("cybership2", "tan2026")
-    assert set(MODELS) >= {"zhou2024_rov", "bluerov2_heavy", "cybership2", "hydrofoil_liu2019"}
+    assert set(MODELS) >= {"zhou2024_rov", "bluerov2_heavy", "fossen6", "cybership2", "hydrofoil_liu2019"}
 
 
 @pytest.mark.parametrize("model,variant,options", ALL)
@@ -199,8 +199,8 @@ def test_nominal_model_view_equals_direct_forms(model, variant, options, rng):
 def test_vehicle_registry_names_structures_and_refuses_unknown():
     builtin = {m: i.structure for m, i in VB.models().items() if VB.structure(i.structure).module.startswith(
         "marinesmc.vehicles.")}  # plugins loaded by other tests register more
-    assert builtin == {"zhou2024_rov": "rigid6", "bluerov2_heavy": "rigid6", "cybership2": "surface3",
-                       "hydrofoil_liu2019": "hydrofoil2"}
+    assert builtin == {"zhou2024_rov": "rigid6", "bluerov2_heavy": "rigid6", "fossen6": "rigid6",
+                       "cybership2": "surface3", "hydrofoil_liu2019": "hydrofoil2"}
     with pytest.raises(ScenarioError, match="unknown vehicle 'otter'; allowed: bluerov2_heavy"):
         VB.model_info("otter")
     with pytest.raises(KeyError, match="unknown vehicle structure 'rigid7'"):

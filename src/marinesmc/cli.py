@@ -259,6 +259,19 @@ def list_cmd() -> None:
         typer.echo(f"{sid}\tscenario\t{describe(sid)[1]}")
 
 
+@app.command("vehicles")
+def vehicles_cmd() -> None:
+    """List the shipped vehicle files (for vehicle.file) and the registered vehicle models."""
+    from .vehicles import MODELS
+    from .vehicles import files as vehicle_files
+
+    for name, path in vehicle_files.shipped().items():
+        data, _ = vehicle_files.read(path)
+        typer.echo(f"{name}	file ({data['model']})	{data.get('description', '')}")
+    for name, info in MODELS.items():
+        typer.echo(f"{name}	model ({info.structure})	{info.description}")
+
+
 @app.command("run")
 def run_cmd(
     file: Annotated[str, typer.Argument(help="scenario file (TOML, YAML or JSON) or built-in id")],

@@ -57,12 +57,29 @@ class Mismatch(_Strict):
     factors: dict[str, float] = {}
 
 
+#: a vehicle parameter: a number, or (for a generic model such as fossen6) a vector or matrix
+VehicleParam = float | list[float] | list[list[float]]
+
+
 class VehicleSpec(_Strict):
-    model: str
+    """The vehicle: a registered ``model`` with its ``variant``, ``params`` and ``options``, or a vehicle
+    ``file`` (a path relative to the scenario, or a shipped name; see :mod:`marinesmc.vehicles.files`)
+    whose contents are read into this section when the scenario loads (``name``, ``file_sha256``)."""
+
+    model: str | None = None
     variant: str | None = None
-    params: dict[str, float] = {}
+    params: dict[str, VehicleParam] = {}
     options: dict[str, str] = {}
     mismatch: Mismatch = Mismatch()
+    file: str | None = None
+    file_sha256: str | None = None
+    name: str | None = None
+
+    @model_validator(mode="after")
+    def _needs_model(self) -> VehicleSpec:
+        if self.model is None:
+            raise ValueError("vehicle.model: required (or vehicle.file)")
+        return self
 
 
 class InitialSpec(_Strict):
@@ -879,6 +896,9 @@ def scenario_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Sc
     _fix_loc(data)
     check_depth(data)
     _inline_table_files(data, base_dir)
+    from .vehicles import files as vehicle_files
+
+    vehicle_files.inline(data, base_dir)
     try:
         size = len(json.dumps(data, default=str))
     except (TypeError, ValueError, RecursionError):

@@ -287,8 +287,12 @@ def _build_environment(spec, plant: Vehicle) -> np.ndarray:
             "airy_standing": rigid6.ENV_AIRY_STANDING}[spec.kind]
     w = 2 * math.pi / spec.period
     p = plant.pack()
-    rho_vol = p[rigid6.R6_B] / plant.params["g"]  # displaced mass rho * volume (kg)
-    madd = [-plant.params[k] for k in ("X_udot", "Y_vdot", "Z_wdot")]
+    rho_vol = p[rigid6.R6_B] / p[rigid6.R6_G]  # displaced mass rho * volume (kg)
+    M_A = rigid6.added_mass(plant)
+    if np.any(M_A[:3, :3] - np.diag(np.diag(M_A[:3, :3]))):
+        raise ScenarioError("environment.kind", f"a water velocity field needs a diagonal translational added "
+                            f"mass; {plant.model} couples surge, sway and heave")
+    madd = list(p[rigid6.R6_MA3:rigid6.R6_MA3 + 3])
     ep = np.zeros(rigid6.ENV_LEN)
     ep[:5] = [kind, spec.height / 2, w, w * w / spec.g, spec.ramp]
     ep[5:8] = spec.current
@@ -818,6 +822,9 @@ def provenance(b: Built, wall: float) -> dict[str, Any]:
         "created": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         "wall_time_s": wall,
         "vehicle": {
+            "name": sc.vehicle.name or b.nominal.model,
+            "file": sc.vehicle.file,
+            "file_sha256": sc.vehicle.file_sha256,
             "model": b.nominal.model,
             "variant": b.nominal.variant,
             "options": dict(b.nominal.options),

@@ -113,6 +113,8 @@ class ModelInfo:
     options: dict[str, tuple[str, ...]] = field(default_factory=dict)
     #: parameters that may be given although no variant sets them (e.g. W and B of a 6-DOF body)
     extra_params: tuple[str, ...] = ()
+    #: parameters given as vectors or matrices (nested lists); every other parameter is one number
+    matrix_params: tuple[str, ...] = ()
 
 
 @dataclass(frozen=True)
@@ -139,6 +141,9 @@ class VehicleStructure:
     body_frame: bool = True
     water: bool = False
     pitch: int = -1
+    #: ``prepare(model, params, options, field_prefix) -> params``: checks and normalises a parameter dict
+    #: before packing (matrices given as lists, diagonals as vectors); None: every parameter is one number
+    prepare: Callable[[str, dict[str, Any], dict[str, Any], str], dict[str, Any]] | None = None
 
 
 _STRUCTURES: dict[str, VehicleStructure] = {}

@@ -11,7 +11,6 @@ and the controller's nominal model are two Vehicles that may differ (mismatch).
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -85,10 +84,11 @@ class Vehicle:
 def build_vehicle(
     model: str,
     variant: str | None = None,
-    params: dict[str, float] | None = None,
+    params: dict[str, Any] | None = None,
     options: dict[str, Any] | None = None,
 ) -> Vehicle:
-    """Resolve a vehicle from its model name, variant and parameter overrides."""
+    """Resolve a vehicle from its model name, variant and parameter overrides (a number each; a generic
+    model such as ``fossen6`` takes matrices as nested lists)."""
     info = model_info(model)
     variant = variant or info.default_variant
     if variant not in info.variants:
@@ -101,7 +101,16 @@ def build_vehicle(
         if k not in p and k not in info.extra_params:
             allowed = ", ".join(sorted(set(p) | set(info.extra_params)))
             raise ScenarioError(f"vehicle.params.{k}", f"unknown parameter for {model}; allowed: {allowed}")
-        p[k] = float(v)
+        if k in info.matrix_params:
+            try:
+                p[k] = np.asarray(v, dtype=float).tolist() if isinstance(v, list | tuple | np.ndarray) else v
+            except (TypeError, ValueError):
+                raise ScenarioError(f"vehicle.params.{k}", "needs numbers in rows of equal length (a vector or a "
+                                    "matrix)") from None
+        elif isinstance(v, list | tuple | np.ndarray):
+            raise ScenarioError(f"vehicle.params.{k}", f"must be one number for {model}")
+        else:
+            p[k] = float(v)
     opts: dict[str, Any] = {}
     for oname, allowed in info.options.items():
         opts[oname] = allowed[0]
@@ -117,8 +126,12 @@ def build_vehicle(
             )
         opts[k] = v
     for k, v in p.items():
-        if not math.isfinite(v):
-            raise ScenarioError(f"vehicle.params.{k}", f"must be a finite number, got {v}")
+        if not np.all(np.isfinite(np.asarray(v, dtype=float))):
+            raise ScenarioError(f"vehicle.params.{k}", f"must be finite numbers, got {v}")
+    prep = base.structure(info.structure).prepare
+    if prep is not None:
+        p = {k: (v.tolist() if isinstance(v, np.ndarray) else v)
+             for k, v in prep(model, p, opts, "vehicle.params").items()}
     veh = Vehicle(model=model, variant=variant, params=p, options=opts)
     _check_physical(veh)
     return veh
@@ -134,17 +147,24 @@ def perturbed(vehicle: Vehicle, scale: float = 1.0, factors: dict[str, float] | 
     p = dict(vehicle.params)
     if scale != 1.0:
         for k in info.scalable:
-            p[k] = p[k] * scale
+            p[k] = _times(p[k], scale)
     for k, f in (factors or {}).items():
         if k not in p:
             raise ScenarioError(
                 f"vehicle.mismatch.factors.{k}",
                 f"unknown parameter for {vehicle.model}; allowed: {', '.join(sorted(p))}",
             )
-        p[k] = p[k] * float(f)
+        p[k] = _times(p[k], float(f))
     veh = Vehicle(model=vehicle.model, variant=vehicle.variant, params=p, options=dict(vehicle.options))
     _check_physical(veh, field_prefix="vehicle.mismatch")
     return veh
+
+
+def _times(v: Any, f: float) -> Any:
+    """A parameter (a number, or a matrix as nested lists) times f."""
+    if isinstance(v, list):
+        return (np.asarray(v, dtype=float) * f).tolist()
+    return v * f
 
 
 def _check_physical(veh: Vehicle, field_prefix: str = "vehicle.params") -> None:

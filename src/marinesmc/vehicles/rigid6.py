@@ -19,6 +19,7 @@ from typing import Any
 import numpy as np
 from numba import njit
 
+from ..errors import ScenarioError
 from ..kinematics import J6_into, J6dot_into
 from .base import (
     MX_C,
@@ -59,7 +60,12 @@ R6_B = 121  # buoyancy (N)
 R6_RG = 122  # centre of gravity (3, body, m)
 R6_RB = 125  # centre of buoyancy (3, body, m)
 R6_DIAG = 128  # 1.0 if M and MC are both diagonal (then only their diagonals are used)
-R6_LEN = 129
+R6_DLM = 129  # 6x6 linear damping matrix D_l (positive definite part; row-major)
+R6_DQM = 165  # 6x6 quadratic damping matrix D_q, acting on |nu| * nu elementwise
+R6_DDIAG = 201  # 1.0 if D_l and D_q are diagonal (then R6_DL, R6_DQ are used)
+R6_MA3 = 202  # diagonal of the translational added mass (3, kg: the water's inertial force)
+R6_G = 205  # gravity (m/s^2)
+R6_LEN = 206
 
 # ---- parameter sets --------------------------------------------------------------------------------
 _ZHOU2024 = {
@@ -121,29 +127,115 @@ MODELS = {
 }
 
 
-def pack(p: dict[str, float], options: dict[str, Any]) -> np.ndarray:
-    """Float64 parameter array (layout R6_* above) of a parameter dict and the options."""
-    m = p["m"]
+#: the parameters of the generic model ``fossen6`` (a vehicle described entirely by data)
+FOSSEN6_PARAMS = ("m", "I_g", "r_g", "r_b", "M_A", "D_l", "D_q", "W", "B", "volume", "rho", "g")
+MODELS["fossen6"] = ModelInfo(
+    name="fossen6", structure="rigid6",
+    description="any 6-DOF rigid body from data: m, I_g (3x3, about CG), r_g, r_b, W and B (or volume and rho), "
+                "M_A, D_l, D_q (6x6, or 6 for a diagonal); from a vehicle file or vehicle.params",
+    variants={"data": {}}, default_variant="data",
+    options={"coriolis": ("fossen", "printed"), "buoyancy": ("given", "neutral")},
+    **{**_DOF, "scalable": ("m", "I_g", "M_A", "D_l", "D_q"), "extra_params": FOSSEN6_PARAMS,
+       "matrix_params": ("I_g", "r_g", "r_b", "M_A", "D_l", "D_q")},
+)
+
+
+def _matrix(p: dict[str, Any], k: str, shape: tuple[int, ...], prefix: str, diag_ok: bool = False) -> np.ndarray:
+    v = p.get(k)
+    if v is None:
+        raise ScenarioError(f"{prefix}.{k}", f"required by fossen6 ({'x'.join(map(str, shape))} values)")
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise ScenarioError(f"{prefix}.{k}", f"needs {'x'.join(map(str, shape))} numbers") from None
+    if diag_ok and a.shape == shape[:1]:
+        a = np.diag(a)
+    if a.shape != shape:
+        raise ScenarioError(f"{prefix}.{k}", f"needs shape {'x'.join(map(str, shape))}"
+                            f"{' (or ' + str(shape[0]) + ' values for a diagonal)' if diag_ok else ''}, "
+                            f"got {'x'.join(map(str, a.shape)) or 'a scalar'}")
+    if not np.all(np.isfinite(a)):
+        raise ScenarioError(f"{prefix}.{k}", "must be finite numbers")
+    return a
+
+
+def _symmetric(a: np.ndarray) -> bool:
+    return bool(np.allclose(a, a.T, rtol=1e-9, atol=1e-12 * max(1.0, float(np.max(np.abs(a))))))
+
+
+def prepare(model: str, p: dict[str, Any], options: dict[str, Any], prefix: str) -> dict[str, Any]:
+    """The parameters of a model checked and normalised: for ``fossen6`` every matrix present with its
+    shape (a 6-vector is a diagonal), I_g and M symmetric positive definite, D_l and D_q dissipative
+    (symmetric parts positive semidefinite), and B or volume and rho given, or ``options.buoyancy =
+    "neutral"`` (B = W, also when a mismatch scales the mass). Named models pass."""
+    if model != "fossen6":
+        return p
+    out: dict[str, Any] = {}
+    m = p.get("m")
+    if not isinstance(m, int | float) or not m > 0:
+        raise ScenarioError(f"{prefix}.m", "required by fossen6: the mass (kg), > 0")
+    out["m"] = float(m)
+    out["I_g"] = _matrix(p, "I_g", (3, 3), prefix, diag_ok=True)
+    out["r_g"] = _matrix(p, "r_g", (3,), prefix)
+    out["r_b"] = _matrix(p, "r_b", (3,), prefix)
+    for k in ("M_A", "D_l", "D_q"):
+        out[k] = _matrix(p, k, (6, 6), prefix, diag_ok=True)
+    for k in ("W", "B", "volume", "rho", "g"):
+        if k in p:
+            v = p[k]
+            if not isinstance(v, int | float) or not v > 0:
+                raise ScenarioError(f"{prefix}.{k}", "must be a number > 0")
+            out[k] = float(v)
+    out.setdefault("g", 9.81)
+    if "W" in out and abs(out["W"] - out["m"] * out["g"]) > 1e-9 * out["W"]:
+        raise ScenarioError(f"{prefix}.W", f"W = {out['W']:g} N is not m g = {out['m'] * out['g']:g} N")
+    if options.get("buoyancy") == "neutral":
+        for k in ("B", "volume", "rho"):
+            if k in out:
+                raise ScenarioError(f"{prefix}.{k}", "not with options.buoyancy = \"neutral\" (B = W)")
+    elif "B" not in out:
+        if "volume" not in out or "rho" not in out:
+            raise ScenarioError(f"{prefix}.B", "fossen6 needs the buoyancy B (N), or volume (m^3) and rho "
+                                "(kg/m^3), or options.buoyancy = \"neutral\"")
+        out["B"] = out["rho"] * out["g"] * out["volume"]
+    if not _symmetric(out["I_g"]) or not np.all(np.linalg.eigvalsh(out["I_g"]) > 0):
+        raise ScenarioError(f"{prefix}.I_g", "the inertia tensor must be symmetric positive definite")
+    if not _symmetric(out["M_A"]):
+        raise ScenarioError(f"{prefix}.M_A", "the added-mass matrix must be symmetric (M = M_RB + M_A is)")
+    for k in ("D_l", "D_q"):
+        d = out[k]
+        if np.any(np.diag(d) < 0) or np.min(np.linalg.eigvalsh(0.5 * (d + d.T))) < -1e-12 * max(1.0, np.abs(d).max()):
+            raise ScenarioError(f"{prefix}.{k}", "negative damping: the symmetric part must be positive "
+                                "semidefinite (positive signs, D = -[X_u, ...])")
+    return out
+
+
+def _fossen6_matrices(p: dict[str, Any]) -> tuple:
+    """(m, r_g, r_b, I_g, M_A, D_l, D_q) of a parameter dict, named SNAME coefficients or fossen6 data."""
+    if "I_g" in p:
+        return (p["m"], np.asarray(p["r_g"], float), np.asarray(p["r_b"], float), np.asarray(p["I_g"], float),
+                np.asarray(p["M_A"], float), np.asarray(p["D_l"], float), np.asarray(p["D_q"], float))
     rg = np.array([p["xG"], p["yG"], p["zG"]])
     rb = np.array([p["xB"], p["yB"], p["zB"]])
     Io = np.diag([p["Ix"], p["Iy"], p["Iz"]])
-    S = np.array([[0, -rg[2], rg[1]], [rg[2], 0, -rg[0]], [-rg[1], rg[0], 0]])
-    M_RB = np.zeros((6, 6))
-    M_RB[:3, :3] = m * np.eye(3)
-    M_RB[:3, 3:] = -m * S
-    M_RB[3:, :3] = m * S
-    # inertia about the origin (parallel-axis theorem), Fossen eq. 3.44
-    M_RB[3:, 3:] = Io - m * S @ S
     M_A = -np.diag([p[k] for k in ("X_udot", "Y_vdot", "Z_wdot", "K_pdot", "M_qdot", "N_rdot")])
-    M = M_RB + M_A
+    Dl = -np.diag([p[k] for k in ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r")])
+    Dq = -np.diag([p[k] for k in ("X_uu", "Y_vv", "Z_ww", "K_pp", "M_qq", "N_rr")])
+    return p["m"], rg, rb, Io, M_A, Dl, Dq
+
+
+def pack(p: dict[str, Any], options: dict[str, Any]) -> np.ndarray:
+    """Float64 parameter array (layout R6_* above) of a parameter dict and the options."""
+    m, rg, rb, Io, M_A, DlM, DqM = _fossen6_matrices(p)
+    M = _m_rb(m, rg, Io) + M_A
     if options.get("coriolis") == "printed":
         # Zhou & Mu 2024 eq. 7 as printed: translational block with added mass, rotational
-        # block with rigid-body inertias only.
-        MC = np.diag([m - p["X_udot"], m - p["Y_vdot"], m - p["Z_wdot"], p["Ix"], p["Iy"], p["Iz"]])
+        # block with rigid-body inertias only (diagonals).
+        MC = np.diag([m + M_A[0, 0], m + M_A[1, 1], m + M_A[2, 2], Io[0, 0], Io[1, 1], Io[2, 2]])
     else:
         MC = M
-    Dl = -np.array([p[k] for k in ("X_u", "Y_v", "Z_w", "K_p", "M_q", "N_r")])
-    Dq = -np.array([p[k] for k in ("X_uu", "Y_vv", "Z_ww", "K_pp", "M_qq", "N_rr")])
+    Dl = np.diag(DlM).copy()
+    Dq = np.diag(DqM).copy()
     if "W" in p:
         W = p["W"]
     else:
@@ -166,6 +258,29 @@ def pack(p: dict[str, float], options: dict[str, Any]) -> np.ndarray:
     out[R6_RB:R6_RB + 3] = rb
     diag = not np.any(M - np.diag(np.diag(M))) and not np.any(MC - np.diag(np.diag(MC)))
     out[R6_DIAG] = 1.0 if diag else 0.0
+    out[R6_DLM:R6_DLM + 36] = DlM.ravel()
+    out[R6_DQM:R6_DQM + 36] = DqM.ravel()
+    ddiag = not np.any(DlM - np.diag(Dl)) and not np.any(DqM - np.diag(Dq))
+    out[R6_DDIAG] = 1.0 if ddiag else 0.0
+    out[R6_MA3:R6_MA3 + 3] = np.diag(M_A)[:3]
+    out[R6_G] = p["g"] if "g" in p else 9.81
+    return out
+
+
+def added_mass(veh: Any) -> np.ndarray:
+    """M_A (6x6) of a vehicle of this structure."""
+    return _fossen6_matrices(veh.params)[4]
+
+
+def _m_rb(m: float, rg: np.ndarray, Io: np.ndarray) -> np.ndarray:
+    """M_RB about the body origin from the mass, the CG and the inertia about the CG (parallel-axis
+    theorem, Fossen eq. 3.44)."""
+    S = np.array([[0, -rg[2], rg[1]], [rg[2], 0, -rg[0]], [-rg[1], rg[0], 0]])
+    out = np.zeros((6, 6))
+    out[:3, :3] = m * np.eye(3)
+    out[:3, 3:] = -m * S
+    out[3:, :3] = m * S
+    out[3:, 3:] = Io - m * S @ S
     return out
 
 
@@ -205,13 +320,26 @@ def _c_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> Non
     out[5] = v0 * a1 - v1 * a0 + w0 * a4 - w1 * a3
 
 
+@njit(cache=True, inline="always")
+def _damping_row(p: np.ndarray, i: int, v: np.ndarray) -> float:
+    """Row i of D(v) v = D_l v + D_q (|v| v) with full matrices."""
+    s = 0.0
+    for j in range(6):
+        s += p[R6_DLM + 6 * i + j] * v[j] + p[R6_DQM + 6 * i + j] * abs(v[j]) * v[j]
+    return s
+
+
 @njit(cache=True)
 def _n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray, nur: np.ndarray) -> None:
     """C(nu) nu + D(nu_r) nu_r + g(eta), g from s(theta), c(theta)s(phi), c(theta)c(phi); nu_r is the
     velocity relative to the water (= nu without current)."""
     _c_mul(p, nu, nu, out)
-    for i in range(6):
-        out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nur[i])) * nur[i]
+    if p[R6_DDIAG] != 0.0:
+        for i in range(6):
+            out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nur[i])) * nur[i]
+    else:
+        for i in range(6):
+            out[i] += _damping_row(p, i, nur)
     W, B = p[R6_W], p[R6_B]
     xg, yg, zg = p[R6_RG], p[R6_RG + 1], p[R6_RG + 2]
     xb, yb, zb = p[R6_RB], p[R6_RB + 1], p[R6_RB + 2]
@@ -246,8 +374,9 @@ def _coriolis_damping(p: np.ndarray, nu: np.ndarray, C: np.ndarray, D: np.ndarra
     for i in range(6):
         for j in range(6):
             C[i, j] = 0.0
-            D[i, j] = 0.0
-        D[i, i] = p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])
+            D[i, j] = p[R6_DLM + 6 * i + j] + p[R6_DQM + 6 * i + j] * abs(nu[j])
+        if p[R6_DDIAG] != 0.0:
+            D[i, i] = p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])
     # -S(a1) in blocks (0,1) and (1,0); -S(a2) in block (1,1)
     for blk in range(3):
         if blk == 0:
@@ -476,12 +605,17 @@ def truth(p, ep, t, x, tau, earth, d, S, J):
         J6_into(eta, J)
         _env_forces(p, ep, t, eta, nu, J, nur, f, S[S_VW], S[S_AW])
         for i in range(N):
-            dn = (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * nu[i]
-            dr = (p[R6_DL + i] + p[R6_DQ + i] * abs(nur[i])) * nur[i]
+            if p[R6_DDIAG] != 0.0:
+                dn = (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * nu[i]
+                dr = (p[R6_DL + i] + p[R6_DQ + i] * abs(nur[i])) * nur[i]
+            else:
+                dn = _damping_row(p, i, nu)
+                dr = _damping_row(p, i, nur)
             d[i] += dn - dr + f[i]
 
 
 STRUCTURE = register_vehicle(VehicleStructure(
     name="rigid6", n=N, module=__name__, models=MODELS, pack=pack, constants=constants, check=check_mass_matrix,
+    prepare=prepare,
     rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=True, water=True, pitch=4,
 ))
