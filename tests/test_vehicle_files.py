@@ -29,10 +29,12 @@ def _with_file(sid: str, file: str, overrides: dict | None = None):
     ("tugal2022-vertical.smc-tde", "bluerov2_heavy"),      # standing Airy wave: relative velocity, Froude-Krylov
     ("zhou2024-case2.fsmc-fdo", "zhou2024_rov"),           # the printed Coriolis option
     ("rov6-pid-mismatch.plus20", "zhou2024_rov"),          # a plant/model mismatch scale on the matrices
+    ("tan2025-s2.backstepping", "cybership2"),             # fossen3: C, D matrices (backstepping needs them)
+    ("tan2025-s2.afonftsmc", "cybership2"),                # fractional SMC + NLDO on the 3-DOF vessel
 ])
 def test_shipped_vehicle_files_reproduce_the_builtin_models_bit_for_bit(sid, file):
     builtin, from_file = _with_file(sid, file)
-    assert from_file.vehicle.model == "fossen6" and from_file.vehicle.name == file
+    assert from_file.vehicle.model in ("fossen6", "fossen3") and from_file.vehicle.name == file
     a, b = marinesmc.simulate(builtin), marinesmc.simulate(from_file)
     for name in ("eta", "nu", "tau_cmd", "tau_applied", "disturbance"):
         np.testing.assert_array_equal(getattr(a, name), getattr(b, name), err_msg=name)
@@ -163,3 +165,19 @@ def test_vehicles_command_lists_the_shipped_files():
     out = _cli("vehicles")
     assert out.returncode == 0
     assert "bluerov2_heavy\tfile (fossen6)" in out.stdout and "fossen6\tmodel (rigid6)" in out.stdout
+
+
+def test_fossen3_checks_its_matrices():
+    base = vehicle_files.read(vehicle_files.shipped()["cybership2"])[0]["params"]
+    assert build_vehicle("fossen3", params=base).M()[1, 2] == pytest.approx(23.8 * 0.046)
+    bad = {**base, "D_l": [[-0.7, 0, 0], [0, 0.86, 0.1], [0, -0.1, 1.9]]}
+    with pytest.raises(ScenarioError, match="vehicle.params.D_l: negative damping"):
+        build_vehicle("fossen3", params=bad)
+    bad = {**base, "D_abs_v": [[0, 0, 0], [0, -40.0, 0], [0, 0, 0]]}
+    with pytest.raises(ScenarioError, match="vehicle.params.D_abs_v: negative damping"):
+        build_vehicle("fossen3", params=bad)
+    bad = {**base, "M_A": [[2.0, 0.5, 0.0], [0.0, 10.0, 0.0], [0.0, 0.0, 1.0]]}
+    with pytest.raises(ScenarioError, match="vehicle.params.M_A: the added-mass matrix must be symmetric"):
+        build_vehicle("fossen3", params=bad)
+    with pytest.raises(ScenarioError, match="vehicle.params.I_z: required by fossen3"):
+        build_vehicle("fossen3", params={k: v for k, v in base.items() if k != "I_z"})

@@ -199,7 +199,7 @@ def test_nominal_model_view_equals_direct_forms(model, variant, options, rng):
 def test_vehicle_registry_names_structures_and_refuses_unknown():
     builtin = {m: i.structure for m, i in VB.models().items() if VB.structure(i.structure).module.startswith(
         "marinesmc.vehicles.")}  # plugins loaded by other tests register more
-    assert builtin == {"zhou2024_rov": "rigid6", "bluerov2_heavy": "rigid6", "fossen6": "rigid6",
+    assert builtin == {"zhou2024_rov": "rigid6", "bluerov2_heavy": "rigid6", "fossen6": "rigid6", "fossen3": "surface3",
                        "cybership2": "surface3", "hydrofoil_liu2019": "hydrofoil2"}
     with pytest.raises(ScenarioError, match="unknown vehicle 'otter'; allowed: bluerov2_heavy"):
         VB.model_info("otter")

@@ -11,11 +11,13 @@ Sources: ``shared/spec/vehicles.md`` (section b).
 
 from __future__ import annotations
 
+import itertools
 from typing import Any
 
 import numpy as np
 from numba import njit
 
+from ..errors import ScenarioError
 from ..kinematics import R3_into, R3dot_into
 from .base import (
     MX_C,
@@ -45,8 +47,14 @@ N = 3
 # ---- packed parameters -----------------------------------------------------------------------------
 S3_M = 0  # 3x3 M
 S3_MINV = 9
-S3_D = 18  # X_u, X_uu, X_uuu, Y_v, Y_vv, Y_rv, Y_r, Y_vr, Y_rr, N_v, N_vv, N_rv, N_r, N_vr, N_rr
-S3_LEN = 33
+S3_DL = 18  # 3x3 linear damping D_l (positive: -[X_u, ...])
+S3_DT = 27  # six 3x3 matrices multiplying |u|, |v|, |r|, u^2, v^2, r^2 in D(nu) (positive)
+S3_DON = 81  # 7 flags: D_l and each term matrix nonzero (a zero term is skipped)
+S3_LEN = 88
+#: the terms of the nonlinear damping D(nu) = D_l + sum_k D_k phi_k(nu), in the order of S3_DT
+DAMPING_TERMS = ("D_abs_u", "D_abs_v", "D_abs_r", "D_sq_u", "D_sq_v", "D_sq_r")
+#: fossen3's damping must be dissipative for speeds up to this (m/s, rad/s)
+DISSIPATIVE_UP_TO = 1.0
 
 # ---- parameter sets --------------------------------------------------------------------------------
 _CS2_TAN2025 = {
@@ -81,12 +89,59 @@ MODELS = {
     ),
 }
 
-_D_NAMES = ("X_u", "X_uu", "X_uuu", "Y_v", "Y_vv", "Y_rv", "Y_r", "Y_vr", "Y_rr",
-            "N_v", "N_vv", "N_rv", "N_r", "N_vr", "N_rr")
+#: the parameters of the generic model ``fossen3`` (a surface vessel described entirely by data)
+FOSSEN3_MATRICES = ("M_A", "D_l") + DAMPING_TERMS
+MODELS["fossen3"] = ModelInfo(
+    name="fossen3", structure="surface3",
+    description="any 3-DOF surface vessel from data: m, I_z (about the body origin), x_g, M_A and D_l (3x3, or 3 "
+                "for a diagonal), nonlinear damping D_abs_u/v/r (times |u|, |v|, |r|), D_sq_u/v/r (times u^2, ...)",
+    variants={"data": {}}, default_variant="data",
+    dof=("x", "y", "psi"), dof_units=("m", "m", "rad"), vel=("u", "v", "r"), vel_units=("m/s", "m/s", "rad/s"),
+    inputs=("X", "Y", "N"), input_units=("N", "N", "N*m"), angles=(False, False, True),
+    scalable=("m", "I_z", "M_A", "D_l") + DAMPING_TERMS, extra_params=("m", "I_z", "x_g") + FOSSEN3_MATRICES,
+    matrix_params=FOSSEN3_MATRICES,
+)
 
 
-def pack(p: dict[str, float], options: dict[str, Any]) -> np.ndarray:
-    """Float64 parameter array (layout S3_* above) of a parameter dict."""
+def prepare(model: str, p: dict[str, Any], options: dict[str, Any], prefix: str) -> dict[str, Any]:
+    """For ``fossen3``: m > 0, I_z > 0 and x_g given, M_A and D_l 3x3 (or a diagonal), M_A symmetric, the
+    damping matrices 3x3 (absent terms are zero) with positive semidefinite symmetric parts. Named models
+    pass."""
+    if model != "fossen3":
+        return p
+    from .rigid6 import _matrix, _symmetric
+
+    out: dict[str, Any] = {}
+    for k, cond in (("m", "> 0"), ("I_z", "> 0"), ("x_g", "")):
+        v = p.get(k)
+        if not isinstance(v, int | float) or (cond and not v > 0):
+            raise ScenarioError(f"{prefix}.{k}", f"required by fossen3: a number{' ' + cond if cond else ''}")
+        out[k] = float(v)
+    out["M_A"] = _matrix(p, "M_A", (3, 3), prefix, diag_ok=True)
+    out["D_l"] = _matrix(p, "D_l", (3, 3), prefix, diag_ok=True)
+    for k in DAMPING_TERMS:
+        out[k] = _matrix(p, k, (3, 3), prefix, diag_ok=True) if k in p else np.zeros((3, 3))
+    if not _symmetric(out["M_A"]):
+        raise ScenarioError(f"{prefix}.M_A", "the added-mass matrix must be symmetric (M = M_RB + M_A is)")
+    # dissipative: D(nu) + D(nu)^T positive semidefinite at rest and over |u|, |v|, |r| up to DISSIPATIVE_UP_TO
+    # (a single term may be negative, as Cybership II's N_vr is, where the sum stays dissipative)
+    for speeds in itertools.product((0.0, 0.5 * DISSIPATIVE_UP_TO, DISSIPATIVE_UP_TO), repeat=3):
+        au, av, ar = speeds
+        d = out["D_l"] + au * out["D_abs_u"] + av * out["D_abs_v"] + ar * out["D_abs_r"] + au * au * out["D_sq_u"] \
+            + av * av * out["D_sq_v"] + ar * ar * out["D_sq_r"]
+        if np.min(np.linalg.eigvalsh(0.5 * (d + d.T))) < -1e-12 * max(1.0, np.abs(d).max()):
+            where = "D_l" if not any(speeds) else "D_abs_" + "uvr"[next(i for i, x in enumerate(speeds) if x)]
+            raise ScenarioError(f"{prefix}.{where}", f"negative damping: D(nu) is not dissipative at |u|, |v|, "
+                                f"|r| = {au:g}, {av:g}, {ar:g} (positive signs: D = -[X_u, ...])")
+    return out
+
+
+def _matrices(p: dict[str, Any]) -> tuple[np.ndarray, np.ndarray, list[np.ndarray]]:
+    """(M, D_l, [D_abs_u, D_abs_v, D_abs_r, D_sq_u, D_sq_v, D_sq_r]) of named SNAME coefficients or fossen3 data."""
+    if "I_z" in p:
+        m, xg = p["m"], p["x_g"]
+        M = np.array([[m, 0.0, 0.0], [0.0, m, m * xg], [0.0, m * xg, p["I_z"]]]) + np.asarray(p["M_A"], float)
+        return M, np.asarray(p["D_l"], float), [np.asarray(p[k], float) for k in DAMPING_TERMS]
     m = p["m"]
     M = np.array(
         [
@@ -95,10 +150,33 @@ def pack(p: dict[str, float], options: dict[str, Any]) -> np.ndarray:
             [0.0, m * p["xg"] - p["N_vdot"], p["Iz"] - p["N_rdot"]],
         ]
     )
+
+    def neg(rows: list[list[str | None]]) -> np.ndarray:
+        return -np.array([[p[k] if k else 0.0 for k in row] for row in rows])
+
+    Dl = neg([["X_u", None, None], [None, "Y_v", "Y_r"], [None, "N_v", "N_r"]])
+    terms = [
+        neg([["X_uu", None, None], [None, None, None], [None, None, None]]),  # |u|
+        neg([[None, None, None], [None, "Y_vv", "Y_vr"], [None, "N_vv", "N_vr"]]),  # |v|
+        neg([[None, None, None], [None, "Y_rv", "Y_rr"], [None, "N_rv", "N_rr"]]),  # |r|
+        neg([["X_uuu", None, None], [None, None, None], [None, None, None]]),  # u^2
+        np.zeros((3, 3)), np.zeros((3, 3)),  # v^2, r^2
+    ]
+    return M, Dl, terms
+
+
+def pack(p: dict[str, Any], options: dict[str, Any]) -> np.ndarray:
+    """Float64 parameter array (layout S3_* above) of a parameter dict."""
+    M, Dl, terms = _matrices(p)
     out = np.zeros(S3_LEN)
     out[S3_M:S3_M + 9] = M.ravel()
     out[S3_MINV:S3_MINV + 9] = np.linalg.inv(M).ravel()
-    out[S3_D:S3_D + 15] = [p[k] for k in _D_NAMES]
+    out[S3_DL:S3_DL + 9] = Dl.ravel()
+    for k, T in enumerate(terms):
+        out[S3_DT + 9 * k:S3_DT + 9 * (k + 1)] = T.ravel()
+    out[S3_DON] = 1.0 if np.any(Dl) else 0.0
+    for k, T in enumerate(terms):
+        out[S3_DON + 1 + k] = 1.0 if np.any(T) else 0.0
     return out
 
 
@@ -109,45 +187,59 @@ def constants(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 # ---- model terms -----------------------------------------------------------------------------------
 @njit(cache=True, inline="always")
-def _cd_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
-    """out = (C(nu) + D(nu)) v."""
-    u, vv, r = nu[0], nu[1], nu[2]
-    c13 = -p[S3_M + 4] * vv - p[S3_M + 5] * r
-    c23 = p[S3_M + 0] * u
-    c = p[S3_D:S3_D + 15]
-    d11 = -c[0] - c[1] * abs(u) - c[2] * u * u
-    d22 = -c[3] - c[4] * abs(vv) - c[5] * abs(r)
-    d23 = -c[6] - c[7] * abs(vv) - c[8] * abs(r)
-    d32 = -c[9] - c[10] * abs(vv) - c[11] * abs(r)
-    d33 = -c[12] - c[13] * abs(vv) - c[14] * abs(r)
-    out[0] = c13 * v[2] + d11 * v[0]
-    out[1] = c23 * v[2] + d22 * v[1] + d23 * v[2]
-    out[2] = -c13 * v[0] - c23 * v[1] + d32 * v[1] + d33 * v[2]
+def _d_entry(p: np.ndarray, k: int, u: float, v: float, r: float) -> float:
+    """Entry k (row-major) of D(nu) = D_l + D_abs_u |u| + ... + D_sq_u u u + ...; zero term matrices are
+    skipped (in this order, so a named model's D equals its SNAME expression to the bit)."""
+    d = p[S3_DL + k] if p[S3_DON] != 0.0 else 0.0
+    if p[S3_DON + 1] != 0.0:
+        d += p[S3_DT + k] * abs(u)
+    if p[S3_DON + 2] != 0.0:
+        d += p[S3_DT + 9 + k] * abs(v)
+    if p[S3_DON + 3] != 0.0:
+        d += p[S3_DT + 18 + k] * abs(r)
+    if p[S3_DON + 4] != 0.0:
+        d += p[S3_DT + 27 + k] * u * u
+    if p[S3_DON + 5] != 0.0:
+        d += p[S3_DT + 36 + k] * v * v
+    if p[S3_DON + 6] != 0.0:
+        d += p[S3_DT + 45 + k] * r * r
+    return d
 
 
 @njit(cache=True)
 def _coriolis_damping(p: np.ndarray, nu: np.ndarray, C: np.ndarray, D: np.ndarray) -> None:
-    """C(nu) (skew-symmetric) and D(nu) as matrices (the same terms as _cd_mul)."""
-    m11 = p[S3_M + 0]
-    m22 = p[S3_M + 4]
-    m23 = p[S3_M + 5]
-    c13 = -m22 * nu[1] - m23 * nu[2]
-    c23 = m11 * nu[0]
+    """C(nu) = [[0, 0, -a2], [0, 0, a1], [a2, -a1, 0]] with (a1, a2) the first two rows of M nu (Fossen's
+    3-DOF form, skew-symmetric), and D(nu)."""
+    u, v, r = nu[0], nu[1], nu[2]
+    a1 = p[S3_M + 0] * u + p[S3_M + 1] * v + p[S3_M + 2] * r
+    a2 = p[S3_M + 3] * u + p[S3_M + 4] * v + p[S3_M + 5] * r
     for i in range(3):
         for j in range(3):
             C[i, j] = 0.0
-            D[i, j] = 0.0
-    C[0, 2] = c13
-    C[1, 2] = c23
-    C[2, 0] = -c13
-    C[2, 1] = -c23
-    c = p[S3_D:S3_D + 15]
-    u, v, r = nu[0], nu[1], nu[2]
-    D[0, 0] = -c[0] - c[1] * abs(u) - c[2] * u * u
-    D[1, 1] = -c[3] - c[4] * abs(v) - c[5] * abs(r)
-    D[1, 2] = -c[6] - c[7] * abs(v) - c[8] * abs(r)
-    D[2, 1] = -c[9] - c[10] * abs(v) - c[11] * abs(r)
-    D[2, 2] = -c[12] - c[13] * abs(v) - c[14] * abs(r)
+    C[0, 2] = -a2
+    C[1, 2] = a1
+    C[2, 0] = a2
+    C[2, 1] = -a1
+    for k in range(9):
+        D[k // 3, k % 3] = _d_entry(p, k, u, v, r)
+
+
+@njit(cache=True)
+def _cd_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """out = C(nu) v + D(nu) v, row by row (the matrices of _coriolis_damping, not stored)."""
+    u, vv, r = nu[0], nu[1], nu[2]
+    a1 = p[S3_M + 0] * u + p[S3_M + 1] * vv + p[S3_M + 2] * r
+    a2 = p[S3_M + 3] * u + p[S3_M + 4] * vv + p[S3_M + 5] * r
+    for i in range(3):
+        if i == 0:
+            s = -a2 * v[2]
+        elif i == 1:
+            s = a1 * v[2]
+        else:
+            s = a2 * v[0] - a1 * v[1]
+        for j in range(3):
+            s += _d_entry(p, 3 * i + j, u, vv, r) * v[j]
+        out[i] = s
 
 
 # ---- the structure's kernels (see marinesmc.vehicles.base) -----------------------------------------
@@ -241,5 +333,6 @@ def truth(p, ep, t, x, tau, earth, d, S, J):
 
 STRUCTURE = register_vehicle(VehicleStructure(
     name="surface3", n=N, module=__name__, models=MODELS, pack=pack, constants=constants, check=check_mass_matrix,
+    prepare=prepare,
     rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=True, water=False, pitch=-1,
 ))
