@@ -13,6 +13,7 @@ __version__ = "0.1.0"
 from ._cache import CACHE_DIR  # noqa: E402,F401  (must run before any kernel is decorated)
 from .batch import Batch, run_many  # noqa: E402
 from .errors import NumericalError, ScenarioError  # noqa: E402
+from .linearize import Linearization, linearize  # noqa: E402
 from .metrics import compute_metrics, summarize  # noqa: E402
 from .result import Result, read_result  # noqa: E402
 from .runtime import Command, Controller  # noqa: E402
@@ -20,7 +21,7 @@ from .scenario import Scenario, load_scenario, load_study  # noqa: E402
 from .simulate import build, simulate  # noqa: E402
 
 __all__ = [
-    "Batch", "Command", "Controller",
+    "Batch", "Command", "Controller", "Linearization",
     "NumericalError", "Result", "Scenario", "ScenarioError", "__version__", "build", "compute_metrics",
-    "load_scenario", "load_study", "read_result", "run_many", "simulate", "summarize",
+    "linearize", "load_scenario", "load_study", "read_result", "run_many", "simulate", "summarize",
 ]
