@@ -30,7 +30,8 @@ def test_decoupled_diagonal_surge_and_kinematics_have_their_closed_forms():
     zg, zb = p["zG"], p["zB"]
     assert lin.A[10, 4] == pytest.approx(-(zg * W - zb * B) / M[4, 4], rel=1e-7)
     assert lin.states[0] == "eta.x" and lin.inputs == ("X", "Y", "Z", "K", "M", "N")
-    np.testing.assert_allclose(lin.f0[6], (-(-p["X_u"]) * u0 - (-p["X_uu"]) * u0 * u0) / m11, rtol=1e-12)
+    d_l, d_q = -p["X_u"], -p["X_uu"]  # positive damping coefficients
+    np.testing.assert_allclose(lin.f0[6], -(d_l * u0 + d_q * u0 * u0) / m11, rtol=1e-12)
 
 
 def test_hydrofoil_open_loop_poles_from_the_linearisation():
