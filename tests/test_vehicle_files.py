@@ -43,32 +43,10 @@ def test_shipped_vehicle_files_reproduce_the_builtin_models_bit_for_bit(sid, fil
     assert pv["file_sha256"] == vehicle_files.read(vehicle_files.shipped()[file])[1]
 
 
-USER_ROV = """
-name = "my_rov"
-model = "fossen6"
-description = "a user's ROV: 13.5 kg, full added-mass matrix, CB above CG"
-source = "made up for the test"
-[params]
-m = 13.5
-I_g = [[0.26, 0.01, 0.0], [0.01, 0.23, 0.0], [0.0, 0.0, 0.37]]
-r_g = [0.0, 0.0, 0.02]
-r_b = [0.0, 0.0, -0.01]
-volume = 0.0134
-rho = 1025.0
-M_A = [[6.4, 0.0, 0.3, 0.0, 0.1, 0.0],
-       [0.0, 7.1, 0.0, -0.2, 0.0, 0.05],
-       [0.3, 0.0, 18.7, 0.0, 0.0, 0.0],
-       [0.0, -0.2, 0.0, 0.19, 0.0, 0.0],
-       [0.1, 0.0, 0.0, 0.0, 0.14, 0.0],
-       [0.0, 0.05, 0.0, 0.0, 0.0, 0.22]]
-D_l = [[13.7, 0.0, 1.0, 0.0, 0.0, 0.0],
-       [0.0, 6.0, 0.0, 0.0, 0.0, 0.0],
-       [1.0, 0.0, 33.0, 0.0, 0.0, 0.0],
-       [0.0, 0.0, 0.0, 0.9, 0.0, 0.0],
-       [0.0, 0.0, 0.0, 0.0, 0.8, 0.0],
-       [0.0, 0.0, 0.0, 0.0, 0.0, 0.5]]
-D_q = [141.0, 217.0, 190.0, 1.19, 0.47, 1.5]
-"""
+ROOT = __import__("pathlib").Path(__file__).resolve().parents[1]
+#: the README's example: a user's ROV in one vehicle file (fossen6, six thrusters)
+USER_ROV = (ROOT / "examples" / "my_rov.toml").read_text()
+
 
 
 def _user_scenario(tmp_path, blocks_from: str | None = None, vehicle_text: str = USER_ROV) -> str:
@@ -90,10 +68,16 @@ def _user_scenario(tmp_path, blocks_from: str | None = None, vehicle_text: str =
     return str(sc)
 
 
+
+
+
 @pytest.mark.parametrize("blocks_from", ["zhou2024-case2.fsmc-fdo", "tugal2022-circle.smc-tde"])
 def test_a_users_rov_from_its_own_file_runs_with_fsmc_fdo_and_smc_tde(tmp_path, blocks_from):
+    """The whole vehicle in one file: 13.5 kg, full added mass, coupled damping, six thrusters."""
     sc = marinesmc.load_scenario(_user_scenario(tmp_path, blocks_from))
+    assert sc.actuators.thrusters is not None and len(sc.actuators.thrusters.positions) == 6
     res = marinesmc.simulate(sc)
+    assert sum(nm.startswith("thruster.u.") for nm in res.internals) == 6  # the six commands are logged
     assert res.provenance["vehicle"]["name"] == "my_rov"
     assert res.provenance["vehicle"]["file"] == str((tmp_path / "vehicles" / "my_rov.toml").resolve())
     assert np.all(np.isfinite(res.eta))
@@ -181,3 +165,12 @@ def test_fossen3_checks_its_matrices():
         build_vehicle("fossen3", params=bad)
     with pytest.raises(ScenarioError, match="vehicle.params.I_z: required by fossen3"):
         build_vehicle("fossen3", params={k: v for k, v in base.items() if k != "I_z"})
+
+
+def test_the_example_vehicle_file_runs_from_the_command_line(tmp_path):
+    out = _cli("run", str(ROOT / "examples" / "my_rov-circle.toml"), "--set", "timing.duration=5",
+               "--out", str(tmp_path))
+    assert out.returncode == 0, out.stderr
+    m = json.loads((tmp_path / "metrics.json").read_text())
+    rmse = {r["channel"]: r["value"] for r in m["records"] if r["metric"] == "rmse"}
+    assert rmse["x"] < 0.05 and rmse["y"] < 0.05  # started on the circle, it stays there

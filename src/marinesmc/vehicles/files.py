@@ -12,9 +12,14 @@ shipped in ``marinesmc/data/vehicles/`` (``marinesmc vehicles`` lists them). The
     I_g = [[0.26, 0, 0], [0, 0.23, 0], [0, 0, 0.37]]     # or [0.26, 0.23, 0.37]
     M_A = [...]                      # 6x6 (or 6 values: the diagonal), and D_l, D_q, r_g, r_b, ...
     [options]
+    [thrusters]                      # optional: the vehicle's thrusters (fields of actuators.thrusters)
+    layout = "custom"
+    positions = [[0.15, 0.1, 0.0], ...]      # m, body frame
+    directions = [[1.0, 0.0, 0.0], ...]      # unit thrust directions, body frame
 
 The file is read when the scenario is loaded: its model, parameters and options become the scenario's
-``vehicle`` section (a scenario's own ``vehicle.params`` entries override the file's), and its path and
+``vehicle`` section (a scenario's own ``vehicle.params`` entries override the file's) and its thrusters
+the scenario's ``actuators.thrusters`` (key by key under the scenario's own entries); its path and
 SHA-256 are kept there, so that the resolved scenario needs no file and every result records it.
 """
 
@@ -27,7 +32,7 @@ from typing import Any
 from ..errors import ScenarioError
 
 SHIPPED_DIR = Path(__file__).resolve().parent.parent / "data" / "vehicles"
-KEYS = ("name", "model", "variant", "description", "source", "params", "options")
+KEYS = ("name", "model", "variant", "description", "source", "params", "options", "thrusters")
 
 
 def shipped() -> dict[str, Path]:
@@ -69,7 +74,7 @@ def read(path: Path, field: str = "vehicle.file") -> tuple[dict[str, Any], str]:
             raise ScenarioError(f"{field}.{k}", f"unknown key in {path.name}; allowed: {', '.join(KEYS)}")
     if not isinstance(data.get("model"), str):
         raise ScenarioError(f"{field}.model", f"{path.name} needs model = \"fossen6\" (or a registered model)")
-    for k in ("params", "options"):
+    for k in ("params", "options", "thrusters"):
         if not isinstance(data.get(k, {}), dict):
             raise ScenarioError(f"{field}.{k}", f"must be a table in {path.name}")
     return data, hashlib.sha256(text.encode("utf-8")).hexdigest()
@@ -94,3 +99,11 @@ def inline(data: dict[str, Any], base_dir: Path | None) -> None:
         veh["name"] = fd.get("name", path.stem)
     veh["file"] = str(path)
     veh["file_sha256"] = sha
+    if fd.get("thrusters"):
+        act = data.setdefault("actuators", {})
+        if not isinstance(act, dict):
+            raise ScenarioError("actuators", "must be a table")
+        own = act.get("thrusters") or {}
+        if not isinstance(own, dict):
+            raise ScenarioError("actuators.thrusters", "must be a table")
+        act["thrusters"] = {**fd["thrusters"], **own}
