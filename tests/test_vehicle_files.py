@@ -174,3 +174,27 @@ def test_the_example_vehicle_file_runs_from_the_command_line(tmp_path):
     m = json.loads((tmp_path / "metrics.json").read_text())
     rmse = {r["channel"]: r["value"] for r in m["records"] if r["metric"] == "rmse"}
     assert rmse["x"] < 0.05 and rmse["y"] < 0.05  # started on the circle, it stays there
+
+
+def test_fossen3_general_damping_equals_the_closed_form_of_cybership2():
+    """The generic D(nu) path (any fossen3 pattern) and Cybership II's closed form agree, so a vessel off
+    that pattern runs on the same equations."""
+    from marinesmc.vehicles import surface3 as S3
+
+    p = build_vehicle("cybership2").pack()
+    assert p[S3.S3_FAST] == 1.0
+    rng = np.random.default_rng(11)
+    a, b = np.zeros(3), np.zeros(3)
+    for _ in range(50):
+        nu, v = rng.normal(size=3), rng.normal(size=3)
+        S3._cd_mul_cs2(p, nu, v, a)
+        S3._cd_mul_general(p, nu, v, b)
+        np.testing.assert_allclose(a, b, rtol=1e-13, atol=1e-13)
+    off = dict(vehicle_files.read(vehicle_files.shipped()["cybership2"])[0]["params"])
+    off["D_sq_v"] = [[0.0, 0.0, 0.0], [0.0, 2.0, 0.0], [0.0, 0.0, 0.0]]  # a term Cybership II lacks
+    q = build_vehicle("fossen3", params=off).pack()
+    assert q[S3.S3_FAST] == 0.0
+    nu = np.array([0.3, -0.2, 0.1])
+    S3._cd_mul_general(q, nu, nu, b)
+    S3._cd_mul_cs2(p, nu, nu, a)
+    np.testing.assert_allclose(b - a, [0.0, 2.0 * 0.04 * -0.2, 0.0], atol=1e-14)

@@ -330,6 +330,13 @@ def _damping_row(p: np.ndarray, i: int, v: np.ndarray) -> float:
 
 
 @njit(cache=True)
+def _damping_add(p: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """out += D_l v + D_q (|v| v) with full matrices (out of line: the diagonal case is the hot one)."""
+    for i in range(6):
+        out[i] += _damping_row(p, i, v)
+
+
+@njit(cache=True)
 def _n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray, nur: np.ndarray) -> None:
     """C(nu) nu + D(nu_r) nu_r + g(eta), g from s(theta), c(theta)s(phi), c(theta)c(phi); nu_r is the
     velocity relative to the water (= nu without current)."""
@@ -338,8 +345,7 @@ def _n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.
         for i in range(6):
             out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nur[i])) * nur[i]
     else:
-        for i in range(6):
-            out[i] += _damping_row(p, i, nur)
+        _damping_add(p, nur, out)
     W, B = p[R6_W], p[R6_B]
     xg, yg, zg = p[R6_RG], p[R6_RG + 1], p[R6_RG + 2]
     xb, yb, zb = p[R6_RB], p[R6_RB + 1], p[R6_RB + 2]

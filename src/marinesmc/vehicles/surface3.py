@@ -50,7 +50,9 @@ S3_MINV = 9
 S3_DL = 18  # 3x3 linear damping D_l (positive: -[X_u, ...])
 S3_DT = 27  # six 3x3 matrices multiplying |u|, |v|, |r|, u^2, v^2, r^2 in D(nu) (positive)
 S3_DON = 81  # 7 flags: D_l and each term matrix nonzero (a zero term is skipped)
-S3_LEN = 88
+S3_FAST = 88  # 1.0 where M and D(nu) have Cybership II's pattern: then the 15 coefficients below are used
+S3_C = 89  # X_u, X_uu, X_uuu, Y_v, Y_vv, Y_rv, Y_r, Y_vr, Y_rr, N_v, N_vv, N_rv, N_r, N_vr, N_rr (SNAME signs)
+S3_LEN = 104
 #: the terms of the nonlinear damping D(nu) = D_l + sum_k D_k phi_k(nu), in the order of S3_DT
 DAMPING_TERMS = ("D_abs_u", "D_abs_v", "D_abs_r", "D_sq_u", "D_sq_v", "D_sq_r")
 #: fossen3's damping must be dissipative for speeds up to this (m/s, rad/s)
@@ -177,6 +179,19 @@ def pack(p: dict[str, Any], options: dict[str, Any]) -> np.ndarray:
     out[S3_DON] = 1.0 if np.any(Dl) else 0.0
     for k, T in enumerate(terms):
         out[S3_DON + 1 + k] = 1.0 if np.any(T) else 0.0
+    # Cybership II's pattern (Skjetne 2004): surge decoupled in M and D, D = D_l + D_|u| |u| + D_uu u^2 in
+    # surge and D_l + D_|v| |v| + D_|r| |r| in sway-yaw: the closed form of _cd_mul_cs2 then applies
+    au, av, ar, su, sv, sr = terms
+    sway_yaw = np.zeros((3, 3), dtype=bool)
+    sway_yaw[1:, 1:] = True
+    surge = np.zeros((3, 3), dtype=bool)
+    surge[0, 0] = True
+    fast = (not np.any(M[0, 1:]) and not np.any(M[1:, 0]) and not np.any(Dl[~(surge | sway_yaw)])
+            and not np.any(au[~surge]) and not np.any(su[~surge]) and not np.any(av[~sway_yaw])
+            and not np.any(ar[~sway_yaw]) and not np.any(sv) and not np.any(sr))
+    out[S3_FAST] = 1.0 if fast else 0.0
+    out[S3_C:S3_C + 15] = [-Dl[0, 0], -au[0, 0], -su[0, 0], -Dl[1, 1], -av[1, 1], -ar[1, 1], -Dl[1, 2], -av[1, 2],
+                           -ar[1, 2], -Dl[2, 1], -av[2, 1], -ar[2, 1], -Dl[2, 2], -av[2, 2], -ar[2, 2]]
     return out
 
 
@@ -224,8 +239,34 @@ def _coriolis_damping(p: np.ndarray, nu: np.ndarray, C: np.ndarray, D: np.ndarra
         D[k // 3, k % 3] = _d_entry(p, k, u, v, r)
 
 
-@njit(cache=True)
+@njit(cache=True, inline="always")
+def _cd_mul_cs2(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """out = (C(nu) + D(nu)) v in the closed form of Cybership II's pattern (S3_FAST)."""
+    u, vv, r = nu[0], nu[1], nu[2]
+    c13 = -p[S3_M + 4] * vv - p[S3_M + 5] * r
+    c23 = p[S3_M + 0] * u
+    c = p[S3_C:S3_C + 15]
+    d11 = -c[0] - c[1] * abs(u) - c[2] * u * u
+    d22 = -c[3] - c[4] * abs(vv) - c[5] * abs(r)
+    d23 = -c[6] - c[7] * abs(vv) - c[8] * abs(r)
+    d32 = -c[9] - c[10] * abs(vv) - c[11] * abs(r)
+    d33 = -c[12] - c[13] * abs(vv) - c[14] * abs(r)
+    out[0] = c13 * v[2] + d11 * v[0]
+    out[1] = c23 * v[2] + d22 * v[1] + d23 * v[2]
+    out[2] = -c13 * v[0] - c23 * v[1] + d32 * v[1] + d33 * v[2]
+
+
+@njit(cache=True, inline="always")
 def _cd_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """out = C(nu) v + D(nu) v."""
+    if p[S3_FAST] != 0.0:
+        _cd_mul_cs2(p, nu, v, out)
+    else:
+        _cd_mul_general(p, nu, v, out)
+
+
+@njit(cache=True)
+def _cd_mul_general(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = C(nu) v + D(nu) v, row by row (the matrices of _coriolis_damping, not stored)."""
     u, vv, r = nu[0], nu[1], nu[2]
     a1 = p[S3_M + 0] * u + p[S3_M + 1] * vv + p[S3_M + 2] * r
@@ -243,9 +284,10 @@ def _cd_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> No
 
 
 # ---- the structure's kernels (see marinesmc.vehicles.base) -----------------------------------------
-@njit(cache=True)
-def deriv(p, ep, t, x, u, d, dx, J, S):
-    """dx = d/dt [eta, nu] at time t under input u and disturbance d (body frame); J, S: scratch."""
+@njit(cache=True, inline="always")
+def _deriv(p, x, u, d, dx, J, S, general):
+    """dx = d/dt [eta, nu] under input u and disturbance d (body frame); J, S: scratch. ``general``: D(nu)
+    from its matrices, else Cybership II's closed form (two kernels, so the common case stays small)."""
     eta, nu, w1, w2 = S[S_ETA], S[S_NU], S[S_W1], S[S_W2]
     for i in range(N):
         eta[i] = x[i]
@@ -256,7 +298,10 @@ def deriv(p, ep, t, x, u, d, dx, J, S):
         for j in range(N):
             s += J[i, j] * nu[j]
         dx[i] = s
-    _cd_mul(p, nu, nu, w1)
+    if general:
+        _cd_mul_general(p, nu, nu, w1)
+    else:
+        _cd_mul_cs2(p, nu, nu, w1)
     for i in range(N):
         w2[i] = u[i] + d[i] - w1[i]
     for i in range(N):
@@ -264,6 +309,18 @@ def deriv(p, ep, t, x, u, d, dx, J, S):
         for j in range(N):
             s += p[S3_MINV + i * N + j] * w2[j]
         dx[N + i] = s
+
+
+@njit(cache=True)
+def deriv(p, ep, t, x, u, d, dx, J, S):
+    """dx = d/dt [eta, nu] at time t (Cybership II's closed form of D; see _deriv)."""
+    _deriv(p, x, u, d, dx, J, S, False)
+
+
+@njit(cache=True)
+def deriv_general(p, ep, t, x, u, d, dx, J, S):
+    """dx = d/dt [eta, nu] at time t with D(nu) from its matrices (see _deriv)."""
+    _deriv(p, x, u, d, dx, J, S, True)
 
 
 @njit(cache=True, inline="always")
@@ -285,7 +342,9 @@ def attitude_ok(x_old, x_new):
 
 @njit(cache=True)
 def rk4_step(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
-    return rk4(deriv, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
+    if p[S3_FAST] != 0.0:
+        return rk4(deriv, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
+    return rk4(deriv_general, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
 
 
 @njit(cache=True, inline="always")
