@@ -116,6 +116,8 @@ def _cli(*args):
     (("r_b = [0.0, 0.0, -0.01]", "r_b = [0.0, -0.01]"), "vehicle.params.r_b: needs shape 3"),
     (('source = "made up for the test"', 'sourse = "x"'), "vehicle.file.sourse: unknown key"),
     (("volume = 0.0134\n", ""), "vehicle.params.B: fossen6 needs the buoyancy"),
+    (("[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]]", "[0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.0, 0.0]]"),
+     "actuators.thrusters.directions: direction 5 has zero length"),
 ])
 def test_a_bad_vehicle_file_is_one_line_exit_2(tmp_path, edit, field):
     assert edit[0] in USER_ROV
