@@ -18,8 +18,22 @@ def test_still_water_equals_no_environment():
     base = dict(scenario("bluerov2_heavy", initial={"nu": [0.3, 0.1, -0.2, 0.1, 0.0, 0.2]}))
     a = marinesmc.simulate(base)
     b = marinesmc.simulate(dict(base, environment={"kind": "current", "current": [0.0, 0.0, 0.0]}))
-    np.testing.assert_array_equal(a.eta, b.eta)
-    np.testing.assert_array_equal(a.nu, b.nu)
+    # the moving-water path splits C(nu) nu into C_RB(nu) nu + C_A(nu_r) nu_r: equal up to rounding
+    np.testing.assert_allclose(a.eta, b.eta, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(a.nu, b.nu, rtol=1e-12, atol=1e-15)
+    np.testing.assert_allclose(b.disturbance, 0.0, atol=1e-12)
+
+
+def test_a_body_at_rest_in_a_uniform_current_feels_nothing():
+    """Fossen's relative-velocity model: a neutrally buoyant body drifting with a uniform current is at rest
+    relative to the water, so no hydrodynamic force acts (no Munk moment from the added mass: psi stays 0)."""
+    sc = scenario("bluerov2_heavy", vehicle={"model": "bluerov2_heavy", "params": {"volume": 0.0135, "zB": 0.0}},
+                  controller={"kind": "none"}, timing={"duration": 20.0, "plant_rate_hz": 1000, "control_rate_hz": 100},
+                  environment={"kind": "current", "current": [0.3, 0.2, 0.0]}, initial={"nu": [0.3, 0.2, 0, 0, 0, 0]})
+    r = marinesmc.simulate(sc)
+    assert np.max(np.abs(r.eta[:, 3:])) < 1e-9
+    np.testing.assert_allclose(r.nu, np.tile([0.3, 0.2, 0, 0, 0, 0], (r.nu.shape[0], 1)), atol=1e-9)
+    np.testing.assert_allclose(r.eta[-1, :2], [0.3 * 20.0, 0.2 * 20.0], atol=1e-9)
 
 
 def test_free_vehicle_drifts_with_the_current():
@@ -58,9 +72,14 @@ def _wave_wrench(p, H, T, t, eta, nu, g=9.81, standing_at=None):
     vw, aw = R.T @ vw, R.T @ aw  # water velocity and acceleration in the body frame
     Dl = -np.array([p[k_] for k_ in ("X_u", "Y_v", "Z_w")])
     Dq = -np.array([p[k_] for k_ in ("X_uu", "Y_vv", "Z_ww")])
+    MA = -np.array([p[k_] for k_ in ("X_udot", "Y_vdot", "Z_wdot")])  # diagonal added mass
     nur = nu[:3] - vw
-    mfk = 1000.0 * p["volume"] - np.array([p["X_udot"], p["Y_vdot"], p["Z_wdot"]])
-    return (Dl + Dq * np.abs(nu[:3])) * nu[:3] - (Dl + Dq * np.abs(nur)) * nur + mfk * aw
+    w = nu[3:]
+    # what a still-water model misses (Fossen's relative-velocity model, diagonal M_A): damping at nu_r, the
+    # added-mass Coriolis C_A(nu_r) nu_r instead of C_A(nu) nu (translational part w x M_A (nu - nu_r)), the
+    # added mass on nu_c_dot = R^T a_w - w x R^T v_w, and Froude-Krylov rho V R^T a_w
+    return ((Dl + Dq * np.abs(nu[:3])) * nu[:3] - (Dl + Dq * np.abs(nur)) * nur + np.cross(w, MA * vw)
+            + MA * (aw - np.cross(w, vw)) + 1000.0 * p["volume"] * aw)
 
 
 def test_progressive_wave_wrench_matches_an_independent_formula():

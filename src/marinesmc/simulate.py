@@ -287,16 +287,11 @@ def _build_environment(spec, plant: Vehicle) -> np.ndarray:
             "airy_standing": rigid6.ENV_AIRY_STANDING}[spec.kind]
     w = 2 * math.pi / spec.period
     p = plant.pack()
-    rho_vol = p[rigid6.R6_B] / p[rigid6.R6_G]  # displaced mass rho * volume (kg)
-    M_A = rigid6.added_mass(plant)
-    if np.any(M_A[:3, :3] - np.diag(np.diag(M_A[:3, :3]))):
-        raise ScenarioError("environment.kind", f"a water velocity field needs a diagonal translational added "
-                            f"mass; {plant.model} couples surge, sway and heave")
-    madd = list(p[rigid6.R6_MA3:rigid6.R6_MA3 + 3])
+    rho_vol = p[rigid6.R6_B] / p[rigid6.R6_G]  # displaced mass rho * volume (kg): the Froude-Krylov mass
     ep = np.zeros(rigid6.ENV_LEN)
     ep[:5] = [kind, spec.height / 2, w, w * w / spec.g, spec.ramp]
     ep[5:8] = spec.current
-    ep[8:11] = [rho_vol + m for m in madd]
+    ep[8:11] = rho_vol
     ep[11] = spec.antinode_x
     return ep
 

@@ -32,11 +32,13 @@ from .base import (
     NEED_JDOT,
     S_AW,
     S_ETA,
+    S_F,
     S_NU,
     S_NUR,
     S_VW,
     S_W1,
     S_W2,
+    S_X0,
     VC_G,
     VC_JDOT_NU,
     VC_N,
@@ -65,7 +67,10 @@ R6_DQM = 165  # 6x6 quadratic damping matrix D_q, acting on |nu| * nu elementwis
 R6_DDIAG = 201  # 1.0 if D_l and D_q are diagonal (then R6_DL, R6_DQ are used)
 R6_MA3 = 202  # diagonal of the translational added mass (3, kg: the water's inertial force)
 R6_G = 205  # gravity (m/s^2)
-R6_LEN = 206
+R6_MCRB = 206  # 6x6: the part of R6_MC from the rigid body (C_RB from it, at nu)
+R6_MCA = 242  # 6x6: the part from the added mass (C_A from it, at the relative velocity nu_r)
+R6_MAM = 278  # 6x6 added mass M_A (its force on the water's acceleration)
+R6_LEN = 314
 
 # ---- parameter sets --------------------------------------------------------------------------------
 _ZHOU2024 = {
@@ -227,13 +232,16 @@ def _fossen6_matrices(p: dict[str, Any]) -> tuple:
 def pack(p: dict[str, Any], options: dict[str, Any]) -> np.ndarray:
     """Float64 parameter array (layout R6_* above) of a parameter dict and the options."""
     m, rg, rb, Io, M_A, DlM, DqM = _fossen6_matrices(p)
-    M = _m_rb(m, rg, Io) + M_A
+    M = _m_rb(m, rg, Io) + M_A  # (the same sum as M_RB + M_A below, to the bit)
+    M_RB = _m_rb(m, rg, Io)
     if options.get("coriolis") == "printed":
         # Zhou & Mu 2024 eq. 7 as printed: translational block with added mass, rotational
         # block with rigid-body inertias only (diagonals).
         MC = np.diag([m + M_A[0, 0], m + M_A[1, 1], m + M_A[2, 2], Io[0, 0], Io[1, 1], Io[2, 2]])
+        MC_RB = np.diag([m, m, m, Io[0, 0], Io[1, 1], Io[2, 2]])
+        MC_A = np.diag([M_A[0, 0], M_A[1, 1], M_A[2, 2], 0.0, 0.0, 0.0])
     else:
-        MC = M
+        MC, MC_RB, MC_A = M, M_RB, M_A
     Dl = np.diag(DlM).copy()
     Dq = np.diag(DqM).copy()
     if "W" in p:
@@ -264,6 +272,9 @@ def pack(p: dict[str, Any], options: dict[str, Any]) -> np.ndarray:
     out[R6_DDIAG] = 1.0 if ddiag else 0.0
     out[R6_MA3:R6_MA3 + 3] = np.diag(M_A)[:3]
     out[R6_G] = p["g"] if "g" in p else 9.81
+    out[R6_MCRB:R6_MCRB + 36] = MC_RB.ravel()
+    out[R6_MCA:R6_MCA + 36] = MC_A.ravel()
+    out[R6_MAM:R6_MAM + 36] = M_A.ravel()
     return out
 
 
@@ -311,6 +322,12 @@ def _c_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> Non
     """out = C(nu) v (Fossen 2011, Thm 3.2): with a = M_C nu split as (a1, a2) and v = (v1, v2),
     C(nu) v = [v2 x a1 ; v1 x a1 + v2 x a2]."""
     a0, a1, a2, a3, a4, a5 = _mc_nu(p, nu)
+    _c_from_a(a0, a1, a2, a3, a4, a5, v, out)
+
+
+@njit(cache=True, inline="always")
+def _c_from_a(a0, a1, a2, a3, a4, a5, v, out):
+    """out = C v of Fossen's Thm 3.2 with a = M_C nu: [w x a1 ; v1 x a1 + w x a2] for v = (v1, w)."""
     v0, v1, v2, w0, w1, w2 = v[0], v[1], v[2], v[3], v[4], v[5]
     out[0] = w1 * a2 - w2 * a1
     out[1] = w2 * a0 - w0 * a2
@@ -346,6 +363,12 @@ def _n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.
             out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nur[i])) * nur[i]
     else:
         _damping_add(p, nur, out)
+    _g_add(p, sth, cs, cc, out)
+
+
+@njit(cache=True, inline="always")
+def _g_add(p: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray) -> None:
+    """out += g(eta) from s(theta), c(theta)s(phi), c(theta)c(phi) (Fossen 2011 eq. 4.6)."""
     W, B = p[R6_W], p[R6_B]
     xg, yg, zg = p[R6_RG], p[R6_RG + 1], p[R6_RG + 2]
     xb, yb, zb = p[R6_RB], p[R6_RB + 1], p[R6_RB + 2]
@@ -450,7 +473,7 @@ ENV_CURRENT = 1  # uniform current only
 ENV_AIRY_PROGRESSIVE = 2  # deep-water Airy wave travelling along +x (earth), plus the current
 ENV_AIRY_STANDING = 3  # standing wave with an antinode at x = x_a, amplitude ramped over `ramp` s
 # layout: [kind, a (m), omega (rad/s), k (rad/m), ramp (s), vc_x, vc_y, vc_z (m/s, earth),
-#          m_fk_x, m_fk_y, m_fk_z (kg: rho*volume + added mass, per translational axis), x_a (m)]
+#          m_fk_x, m_fk_y, m_fk_z (kg: the Froude-Krylov mass rho*volume, per translational axis), x_a (m)]
 ENV_LEN = 12
 
 
@@ -493,29 +516,58 @@ def water_velocity(ep: np.ndarray, t: float, x: float, z: float, vw: np.ndarray,
 
 
 @njit(cache=True)
-def _env_forces(p: np.ndarray, ep: np.ndarray, t: float, eta: np.ndarray, nu: np.ndarray, J: np.ndarray,
-                nur: np.ndarray, f: np.ndarray, vw: np.ndarray, aw: np.ndarray) -> None:
-    """Relative velocity nu_r = nu - [R^T v_w; 0] and the inertial (Froude-Krylov + added-mass)
-    force f = [M_fk R^T a_w; 0], with J = J(eta) filled (R = J[:3, :3])."""
+def _n_in_water(p, ep, t, eta, nu, J, nur, vw, aw, out, f):
+    """n(eta, nu) in moving water, minus the water's inertial force, with J = J(eta) filled (R = J[:3, :3]):
+    Fossen's relative-velocity model (2021, sections 6.5 and 10.3)
+
+        M_RB nu_dot + M_A nu_r_dot + C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g(eta) = tau + tau_FK
+
+    with nu_r = nu - nu_c, nu_c = [R^T v_w; 0], nu_c_dot = [R^T a_w - w x R^T v_w; 0] (v_w, a_w the water's
+    velocity and local acceleration at the body, earth frame) and the Froude-Krylov force tau_FK = [rho V
+    R^T a_w; 0]. So out = C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g - M_A nu_c_dot - tau_FK: a body at
+    rest in the water feels no hydrodynamic force. Kept out of line: still water is the common case."""
     water_velocity(ep, t, eta[0], eta[2], vw, aw)
-    for i in range(3):
-        vb = J[0, i] * vw[0] + J[1, i] * vw[1] + J[2, i] * vw[2]
-        ab = J[0, i] * aw[0] + J[1, i] * aw[1] + J[2, i] * aw[2]
-        nur[i] = nu[i] - vb
-        f[i] = ep[8 + i] * ab
+    vb0 = J[0, 0] * vw[0] + J[1, 0] * vw[1] + J[2, 0] * vw[2]
+    vb1 = J[0, 1] * vw[0] + J[1, 1] * vw[1] + J[2, 1] * vw[2]
+    vb2 = J[0, 2] * vw[0] + J[1, 2] * vw[1] + J[2, 2] * vw[2]
+    ab0 = J[0, 0] * aw[0] + J[1, 0] * aw[1] + J[2, 0] * aw[2]
+    ab1 = J[0, 1] * aw[0] + J[1, 1] * aw[1] + J[2, 1] * aw[2]
+    ab2 = J[0, 2] * aw[0] + J[1, 2] * aw[1] + J[2, 2] * aw[2]
+    nur[0] = nu[0] - vb0
+    nur[1] = nu[1] - vb1
+    nur[2] = nu[2] - vb2
     for i in range(3, 6):
         nur[i] = nu[i]
-        f[i] = 0.0
-
-
-@njit(cache=True)
-def _n_in_water(p, ep, t, eta, nu, J, nur, vw, aw, out, f):
-    """n(eta, nu) in moving water, minus the inertial force (kept out of line: still water is the
-    common case and the hot path stays small)."""
-    _env_forces(p, ep, t, eta, nu, J, nur, f, vw, aw)
-    _n(p, nu, -J[2, 0], J[2, 1], J[2, 2], out, nur)
+    wp, wq, wr = nu[3], nu[4], nu[5]
+    c0 = ab0 - (wq * vb2 - wr * vb1)  # nu_c_dot: the body-frame components of the water velocity change
+    c1 = ab1 - (wr * vb0 - wp * vb2)
+    c2 = ab2 - (wp * vb1 - wq * vb0)
+    _c_mul_at(p, R6_MCRB, nu, nu, out)
+    _c_mul_at(p, R6_MCA, nur, nur, f)
     for i in range(6):
-        out[i] -= f[i]  # the force enters with a minus inside n
+        out[i] += f[i]
+    if p[R6_DDIAG] != 0.0:
+        for i in range(6):
+            out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nur[i])) * nur[i]
+    else:
+        _damping_add(p, nur, out)
+    _g_add(p, -J[2, 0], J[2, 1], J[2, 2], out)
+    for i in range(6):
+        fi = p[R6_MAM + 6 * i] * c0 + p[R6_MAM + 6 * i + 1] * c1 + p[R6_MAM + 6 * i + 2] * c2
+        if i == 0:
+            fi += ep[8] * ab0
+        elif i == 1:
+            fi += ep[9] * ab1
+        elif i == 2:
+            fi += ep[10] * ab2
+        out[i] -= fi  # the water's inertial force enters with a minus inside n
+
+
+@njit(cache=True, inline="always")
+def _c_mul_at(p: np.ndarray, off: int, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """out = C(nu) v with C from the 6x6 matrix at p[off] (Thm 3.2)."""
+    _c_from_a(_dot6(p, off, nu), _dot6(p, off + 6, nu), _dot6(p, off + 12, nu), _dot6(p, off + 18, nu),
+              _dot6(p, off + 24, nu), _dot6(p, off + 30, nu), v, out)
 
 
 # ---- the structure's kernels (see marinesmc.vehicles.base) -----------------------------------------
@@ -597,27 +649,23 @@ def kinematics(eta, MX):
 @njit(cache=True)
 def truth(p, ep, t, x, tau, earth, d, S, J):
     """The disturbance at x in the body frame: tau (earth frame where ``earth``) plus the effective wrench
-    of moving water, D(nu) nu - D(nu_r) nu_r + the inertial force."""
+    of moving water, n_still(eta, nu) - n_water(eta, nu) (see _n_in_water): what a still-water model of
+    the same vehicle is missing."""
     if earth:
         to_body(x, tau, J, d)
     else:
         for i in range(N):
             d[i] = tau[i]
     if ep.shape[0] > 0 and ep[0] != 0.0:
-        eta, nu, nur, f = S[S_ETA], S[S_NU], S[S_NUR], S[S_W1]
+        eta, nu, ns, nw = S[S_ETA], S[S_NU], S[S_F], S[S_X0]
         for i in range(N):
             eta[i] = x[i]
             nu[i] = x[N + i]
         J6_into(eta, J)
-        _env_forces(p, ep, t, eta, nu, J, nur, f, S[S_VW], S[S_AW])
+        _n(p, nu, -J[2, 0], J[2, 1], J[2, 2], ns, nu)  # what a still-water model expects at this state
+        _n_in_water(p, ep, t, eta, nu, J, S[S_NUR], S[S_VW], S[S_AW], nw, S[S_W1])
         for i in range(N):
-            if p[R6_DDIAG] != 0.0:
-                dn = (p[R6_DL + i] + p[R6_DQ + i] * abs(nu[i])) * nu[i]
-                dr = (p[R6_DL + i] + p[R6_DQ + i] * abs(nur[i])) * nur[i]
-            else:
-                dn = _damping_row(p, i, nu)
-                dr = _damping_row(p, i, nur)
-            d[i] += dn - dr + f[i]
+            d[i] += ns[i] - nw[i]
 
 
 STRUCTURE = register_vehicle(VehicleStructure(
