@@ -47,18 +47,18 @@ def compile_loop() -> str:
     return "loop"
 
 
-def compile_vehicle(structure: str, plugins: tuple[str, ...] = ()) -> str:
+def compile_vehicle(structure: str, plugins: tuple[str, ...] = (), water: bool = False) -> str:
     """Compile (or load) a vehicle structure's four kernels for the loop's function-pointer signatures
-    (``plugins``: files to import first, where a plugin registers the structure)."""
+    (``water``: those for a run in a water velocity field; ``plugins``: files to import first, where a
+    plugin registers the structure)."""
     from . import blocks
-    from .vehicles.base import KIN_SIG, MODEL_SIG, RK4_SIG, TRUTH_SIG
+    from .vehicles.base import KIN_SIG, MODEL_SIG, RK4_SIG, TRUTH_SIG, kernels
     from .vehicles.base import structure as vstructure
 
     for p in plugins:
         blocks.load_plugin(p)
-
-    st = vstructure(structure)
-    for fn, sig in ((st.rk4_step, RK4_SIG), (st.model, MODEL_SIG), (st.truth, TRUTH_SIG), (st.kinematics, KIN_SIG)):
+    rk4_step, model, kinematics, truth = kernels(vstructure(structure), water)
+    for fn, sig in ((rk4_step, RK4_SIG), (model, MODEL_SIG), (truth, TRUTH_SIG), (kinematics, KIN_SIG)):
         fn.compile(sig)
     return structure
 
@@ -75,11 +75,13 @@ def compile_controls(combos: list[Combo]) -> str:
     return "controls"
 
 
-def structures_of(scenarios: Iterable) -> list[tuple[str, tuple[str, ...]]]:
-    """The distinct (vehicle structure, plugins) of validated scenarios (plant and nominal model share one)."""
+def structures_of(scenarios: Iterable) -> list[tuple[str, tuple[str, ...], bool]]:
+    """The distinct (vehicle structure, plugins, in a water field) of validated scenarios (plant and
+    nominal model share one structure)."""
     from .vehicles.base import model_info
 
-    return list(dict.fromkeys((model_info(sc.vehicle.model).structure, tuple(sc.plugins)) for sc in scenarios))
+    return list(dict.fromkeys((model_info(sc.vehicle.model).structure, tuple(sc.plugins),
+                               sc.environment.kind != "none") for sc in scenarios))
 
 
 def combos_of(scenarios: Iterable) -> list[Combo]:
@@ -100,14 +102,14 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) 
     structures = structures_of(scenarios)
     if jobs < 2:
         compile_loop()
-        for st, plugins in structures:
-            compile_vehicle(st, plugins)
+        for st, plugins, water in structures:
+            compile_vehicle(st, plugins, water)
         compile_controls(combos)
         return
 
     def run(p: Any) -> None:  # the worker that finishes first takes the rest (the first control update
         # also compiles the kernels they share)
-        futs = ([p.submit(compile_loop)] + [p.submit(compile_vehicle, st, pl) for st, pl in structures]
+        futs = ([p.submit(compile_loop)] + [p.submit(compile_vehicle, st, pl, w) for st, pl, w in structures]
                 + [p.submit(compile_controls, [c]) for c in combos])
         for f in futs:
             f.result()
@@ -129,7 +131,7 @@ def _cached(dispatcher: Any) -> bool:
         return True
 
 
-def _compile_beside(structure: str, cb: Any, ob: Any) -> None:
+def _compile_beside(structure: str, water: bool, cb: Any, ob: Any) -> None:
     """In the forked helper: the vehicle structure's kernels (the loop's largest callees), then the
     control update."""
     from ._pool import _worker_init
@@ -137,7 +139,7 @@ def _compile_beside(structure: str, cb: Any, ob: Any) -> None:
 
     _worker_init()  # Ctrl-C is the parent's; end with the parent
     try:
-        compile_vehicle(structure)
+        compile_vehicle(structure, water=water)
         control_update(cb, ob)
     except Exception:  # noqa: BLE001 - the parent compiles whatever is missing itself
         os._exit(1)
@@ -150,12 +152,13 @@ def start_beside_loop(built: Any) -> Any:
     before loading the control update), or None where the loop is cached already or processes cannot be
     forked."""
     from .loop import run_loop
+    from .simulate import _in_water
 
     if _IN_WARM_UP or _cached(run_loop) or "fork" not in multiprocessing.get_all_start_methods():
         return None
     proc = multiprocessing.get_context("fork").Process(target=_compile_beside,
-                                                       args=(built.nominal.info.structure, built.controller,
-                                                             built.observer),
+                                                       args=(built.nominal.info.structure, _in_water(built),
+                                                             built.controller, built.observer),
                                                        daemon=True)
     proc.start()
     return proc

@@ -530,6 +530,11 @@ ProgressFn = Callable[[int, int], None]
 _ENTRIES: dict[tuple, Any] = {}
 
 
+def _in_water(b: Built) -> bool:
+    """Whether a built scenario's plant is in a water velocity field (its kernels then take it)."""
+    return bool(b.env_params.shape[0] > 0 and b.env_params[0] != 0.0)
+
+
 def _kinematics(veh: Vehicle, eta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(J(eta), J(eta)^-1) of a vehicle (its structure's compiled kinematics)."""
     from .vehicles.base import MX_J, MX_JINV, N_MX
@@ -644,9 +649,10 @@ class _Runner:
                     from ._pool import end_processes
 
                     end_processes([helper])
-            st = b.nominal.structure
-            self._compiled = (entry, (control_update(b.controller, b.observer), st.rk4_step, st.model,
-                                      st.kinematics, st.truth), groups)
+            from .vehicles.base import kernels
+
+            self._compiled = (entry, (control_update(b.controller, b.observer),
+                                      *kernels(b.nominal.structure, _in_water(b))), groups)
         return self._compiled
 
     def step(self, k0: int, k1: int) -> None:

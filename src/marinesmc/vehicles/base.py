@@ -141,6 +141,9 @@ class VehicleStructure:
     body_frame: bool = True
     water: bool = False
     pitch: int = -1
+    #: ``(rk4_step, truth)`` for a run in a water velocity field (``water``): kernels of their own, so a
+    #: still-water run compiles none of the moving-water model
+    water_kernels: tuple[Any, Any] | None = None
     #: ``prepare(model, params, options, field_prefix) -> params``: checks and normalises a parameter dict
     #: before packing (matrices given as lists, diagonals as vectors); None: every parameter is one number
     prepare: Callable[[str, dict[str, Any], dict[str, Any], str], dict[str, Any]] | None = None
@@ -184,6 +187,15 @@ def model_info(name: str, field_name: str = "vehicle.model") -> ModelInfo:
     if info is None:
         raise ScenarioError(field_name, f"unknown vehicle {name!r}; allowed: {', '.join(sorted(_MODELS))}")
     return info
+
+
+def kernels(st: VehicleStructure, water: bool) -> tuple[Any, Any, Any, Any]:
+    """(rk4_step, model, kinematics, truth) of a structure for a run with or without a water field."""
+    if water:
+        if st.water_kernels is None:
+            raise ValueError(f"vehicle structure {st.name!r} has no water-field kernels")
+        return st.water_kernels[0], st.model, st.kinematics, st.water_kernels[1]
+    return st.rk4_step, st.model, st.kinematics, st.truth
 
 
 def structure(name: str) -> VehicleStructure:

@@ -571,9 +571,11 @@ def _c_mul_at(p: np.ndarray, off: int, nu: np.ndarray, v: np.ndarray, out: np.nd
 
 
 # ---- the structure's kernels (see marinesmc.vehicles.base) -----------------------------------------
-@njit(cache=True)
-def deriv(p, ep, t, x, u, d, dx, J, S):
-    """dx = d/dt [eta, nu] at time t under input u and disturbance d (body frame); J, S: scratch."""
+@njit(cache=True, inline="always")
+def _deriv(p, ep, t, x, u, d, dx, J, S, water):
+    """dx = d/dt [eta, nu] at time t under input u and disturbance d (body frame); J, S: scratch.
+    ``water``: the relative-velocity model in the water field ``ep`` (a kernel of its own, so that a
+    still-water run compiles and runs none of it)."""
     eta, nu, w1, w2 = S[S_ETA], S[S_NU], S[S_W1], S[S_W2]
     for i in range(N):
         eta[i] = x[i]
@@ -584,7 +586,7 @@ def deriv(p, ep, t, x, u, d, dx, J, S):
         for j in range(N):
             s += J[i, j] * nu[j]
         dx[i] = s
-    if ep.shape[0] > 0 and ep[0] != ENV_NONE:
+    if water:
         _n_in_water(p, ep, t, eta, nu, J, S[S_NUR], S[S_VW], S[S_AW], w1, w2)
     else:
         _n(p, nu, -J[2, 0], J[2, 1], J[2, 2], w1, nu)
@@ -599,6 +601,18 @@ def deriv(p, ep, t, x, u, d, dx, J, S):
             for j in range(N):
                 s += p[R6_MINV + i * N + j] * w2[j]
             dx[N + i] = s
+
+
+@njit(cache=True)
+def deriv(p, ep, t, x, u, d, dx, J, S):
+    """dx = d/dt [eta, nu] in still water (see _deriv)."""
+    _deriv(p, ep, t, x, u, d, dx, J, S, False)
+
+
+@njit(cache=True)
+def deriv_water(p, ep, t, x, u, d, dx, J, S):
+    """dx = d/dt [eta, nu] in the water field ep (see _deriv)."""
+    _deriv(p, ep, t, x, u, d, dx, J, S, True)
 
 
 @njit(cache=True, inline="always")
@@ -626,6 +640,11 @@ def rk4_step(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
 
 
 @njit(cache=True)
+def rk4_step_water(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
+    return rk4(deriv_water, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
+
+
+@njit(cache=True)
 def model(p, eta, nu, need, MX, VC):
     J = MX[MX_J]
     J6_into(eta, J)
@@ -648,28 +667,33 @@ def kinematics(eta, MX):
 
 @njit(cache=True)
 def truth(p, ep, t, x, tau, earth, d, S, J):
-    """The disturbance at x in the body frame: tau (earth frame where ``earth``) plus the effective wrench
-    of moving water, n_still(eta, nu) - n_water(eta, nu) (see _n_in_water): what a still-water model of
-    the same vehicle is missing."""
+    """The disturbance at x in the body frame: tau (earth frame where ``earth``)."""
     if earth:
         to_body(x, tau, J, d)
     else:
         for i in range(N):
             d[i] = tau[i]
-    if ep.shape[0] > 0 and ep[0] != 0.0:
-        eta, nu, ns, nw = S[S_ETA], S[S_NU], S[S_F], S[S_X0]
-        for i in range(N):
-            eta[i] = x[i]
-            nu[i] = x[N + i]
-        J6_into(eta, J)
-        _n(p, nu, -J[2, 0], J[2, 1], J[2, 2], ns, nu)  # what a still-water model expects at this state
-        _n_in_water(p, ep, t, eta, nu, J, S[S_NUR], S[S_VW], S[S_AW], nw, S[S_W1])
-        for i in range(N):
-            d[i] += ns[i] - nw[i]
+
+
+@njit(cache=True)
+def truth_water(p, ep, t, x, tau, earth, d, S, J):
+    """The disturbance at x in the body frame: tau (earth frame where ``earth``) plus the effective wrench
+    of moving water, n_still(eta, nu) - n_water(eta, nu) (see _n_in_water): what a still-water model of
+    the same vehicle is missing."""
+    truth(p, ep, t, x, tau, earth, d, S, J)
+    eta, nu, ns, nw = S[S_ETA], S[S_NU], S[S_F], S[S_X0]
+    for i in range(N):
+        eta[i] = x[i]
+        nu[i] = x[N + i]
+    J6_into(eta, J)
+    _n(p, nu, -J[2, 0], J[2, 1], J[2, 2], ns, nu)  # what a still-water model expects at this state
+    _n_in_water(p, ep, t, eta, nu, J, S[S_NUR], S[S_VW], S[S_AW], nw, S[S_W1])
+    for i in range(N):
+        d[i] += ns[i] - nw[i]
 
 
 STRUCTURE = register_vehicle(VehicleStructure(
     name="rigid6", n=N, module=__name__, models=MODELS, pack=pack, constants=constants, check=check_mass_matrix,
-    prepare=prepare,
+    prepare=prepare, water_kernels=(rk4_step_water, truth_water),
     rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=True, water=True, pitch=4,
 ))
