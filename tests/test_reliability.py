@@ -208,7 +208,10 @@ def _children(pid: int) -> list[int]:
 @pytest.mark.parametrize("sig, code, word", [(signal.SIGINT, 130, "interrupted"), (signal.SIGTERM, 143, "terminated")])
 def test_interrupt_ends_the_run_and_its_workers(tmp_path, sig, code, word):
     out = tmp_path / "o"
-    p = subprocess.Popen([sys.executable, "-m", "marinesmc", "reproduce", "liu2019-chi45", "tugal2022-circle",
+    study = tmp_path / "long.toml"  # runs long enough (tens of seconds) that the signal always comes first
+    study.write_text('name = "long"\nbase = "rov6-pid-station"\nset = { "timing.duration" = 3000.0 }\n'
+                     + "".join(f'[[variants]]\nname = "s{i}"\nset = {{ seed = {i} }}\n' for i in range(4)))
+    p = subprocess.Popen([sys.executable, "-m", "marinesmc", "reproduce", str(study),
                           "--jobs", "2", "--out", str(out)], stdout=subprocess.PIPE, stderr=subprocess.PIPE,
                          start_new_session=True,  # as from a terminal, even where this test runs in the
                          # background (which leaves SIGINT ignored, and a program keeps that on purpose)

@@ -200,3 +200,34 @@ def test_fossen3_general_damping_equals_the_closed_form_of_cybership2():
     S3._cd_mul_general(q, nu, nu, b)
     S3._cd_mul_cs2(p, nu, nu, a)
     np.testing.assert_allclose(b - a, [0.0, 2.0 * 0.04 * -0.2, 0.0], atol=1e-14)
+
+
+def test_standard_bluerov2_tracks_a_circle_with_roll_and_pitch_passive():
+    """Six thrusters act on surge, sway, heave, roll and yaw, not pitch (rank 5). With controller.dofs =
+    [x, y, z, psi] the allocation produces exactly the controlled channels; pitch moment follows from
+    surge (the horizontal thrusters sit 8.5 cm below the origin) and roll and pitch stay small passively."""
+    sc = marinesmc.load_scenario("bluerov2-6t-pid-circle", {"timing.duration": 20.0})
+    assert sc.controller.dofs == ["x", "y", "z", "psi"] and len(sc.actuators.thrusters.positions) == 6
+    r = marinesmc.simulate(sc)
+    assert np.all(r.tau_cmd[:, 3:5] == 0.0)  # no command on the passive DOFs
+    np.testing.assert_allclose(r.tau_applied[:, [0, 1, 2, 5]], r.tau_cmd[:, [0, 1, 2, 5]], atol=1e-9)
+    np.testing.assert_allclose(r.tau_applied[:, 4], 0.085 * r.tau_applied[:, 0], atol=1e-9)
+    assert np.degrees(np.abs(r.eta[:, 3:5]).max()) < 5.0
+    err = np.hypot(r.eta[:, 0] - r.eta_ref[:, 0], r.eta[:, 1] - r.eta_ref[:, 1])
+    assert err.max() < 0.05
+
+
+def test_a_layout_that_cannot_act_on_every_dof_is_refused_by_name():
+    d = marinesmc.load_scenario("bluerov2-6t-pid-circle").to_dict()
+    d["controller"].pop("dofs")
+    with pytest.raises(ScenarioError, match=r"actuators.thrusters: the layout cannot act on x, theta independently "
+                                            r"\(allocation rank 5 < 6 for every DOF\)"):
+        marinesmc.build(marinesmc.load_scenario(d))
+    d["controller"]["dofs"] = ["x", "y", "z", "theta", "psi"]
+    with pytest.raises(ScenarioError, match="cannot act on x, theta independently .*for controller.dofs"):
+        marinesmc.build(marinesmc.load_scenario(d))
+    d["controller"]["dofs"] = ["x", "yaw"]
+    with pytest.raises(ScenarioError, match="controller.dofs: yaw is unknown; give distinct DOF names; allowed: x, y"):
+        marinesmc.build(marinesmc.load_scenario(d))
+    with pytest.raises(ScenarioError, match="controller.dofs: needs a vehicle with one input per DOF"):
+        marinesmc.build(marinesmc.load_scenario("liu2019-chi45.csmc-nominal", {"controller.dofs": ["z"]}))

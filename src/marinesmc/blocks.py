@@ -71,7 +71,10 @@ class BlockSpec(BaseModel):
 
 
 class ControllerSpec(BlockSpec):
-    """Base of a controller's spec."""
+    """Base of a controller's spec. ``dofs``: the DOFs it controls (default: all); on the others the
+    command is zero and the vehicle is passive there (a thruster layout need only actuate ``dofs``)."""
+
+    dofs: list[str] | None = None
 
 
 class ObserverSpec(BlockSpec):

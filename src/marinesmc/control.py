@@ -49,6 +49,8 @@ def control_update(t, Tc, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, 
                     W[0], W[1], W[2], Ws)
     finite = True
     for i in range(u_cmd.shape[0]):
+        if u_lo[i] == 0.0 and u_hi[i] == 0.0:  # a passive channel (controller.dofs): no command at all
+            u_cmd[i] = 0.0
         if not math.isfinite(u_cmd[i]):
             finite = False
         v = u_cmd[i]

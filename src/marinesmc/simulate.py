@@ -247,7 +247,7 @@ def _add_waves(dist: CompiledDisturbance, sc: Scenario, veh: Vehicle) -> None:
         dist.cos(ch, amp, om, ph)
 
 
-def _build_thrusters(spec, veh: Vehicle, dt: float) -> tuple[np.ndarray, list[str]]:
+def _build_thrusters(spec, veh: Vehicle, dt: float, active: np.ndarray | None = None) -> tuple[np.ndarray, list[str]]:
     from . import thrusters as TH
 
     if not (veh.structure.body_frame and veh.n == 6):
@@ -263,14 +263,23 @@ def _build_thrusters(spec, veh: Vehicle, dt: float) -> tuple[np.ndarray, list[st
     except ValueError as exc:
         fld = "directions" if "direction" in str(exc) else "positions"
         raise ScenarioError(f"actuators.thrusters.{fld}", str(exc)) from None
-    if np.linalg.matrix_rank(T) < 6:
-        raise ScenarioError("actuators.thrusters", f"allocation matrix has rank {np.linalg.matrix_rank(T)} < 6")
+    act = np.ones(6, dtype=bool) if active is None else active
+    rank = np.linalg.matrix_rank(T[act])
+    if rank < int(np.sum(act)):
+        dof = veh.info.dof
+        # a DOF is not independently controllable where dropping it leaves the rank unchanged
+        weak = [dof[i] for i in np.flatnonzero(act)
+                if np.linalg.matrix_rank(T[act & (np.arange(6) != i)]) == rank]
+        asked = "every DOF" if active is None else "controller.dofs"
+        raise ScenarioError("actuators.thrusters", f"the layout cannot act on {', '.join(weak)} independently "
+                            f"(allocation rank {rank} < {int(np.sum(act))} for {asked}); set controller.dofs to the "
+                            f"DOFs it controls")
     for fld in ("deadband_us", "plant_deadband_us"):
         lo, hi = getattr(spec, fld)
         if not 1100 < lo <= 1500 <= hi < 1900:
             raise ScenarioError(f"actuators.thrusters.{fld}", "needs 1100 < low <= 1500 <= high < 1900 (us)")
     model = TH.MODEL_T200 if spec.model == "t200" else TH.MODEL_IDEAL
-    tp = TH.pack(T, spec.f_max, model, tuple(spec.deadband_us), tuple(spec.plant_deadband_us))
+    tp = TH.pack(T, spec.f_max, model, tuple(spec.deadband_us), tuple(spec.plant_deadband_us), active=active)
     if spec.lag == "t200":
         tp = np.concatenate([tp, TH.lag_discretised(dt=dt)])
     return tp, [f"T{i + 1}" for i in range(T.shape[1])]
@@ -443,11 +452,15 @@ def _build(sc: Scenario) -> Built:
             arr[inputs.index(k)] = val
     if np.any(u_lo >= u_hi):
         raise ScenarioError("actuators", "every lower limit must be below its upper limit")
+    active = _controlled(sc.controller.dofs, nominal)
+    if active is not None:  # a passive channel: limits [0, 0], and the control update zeroes its command
+        u_lo[~active] = 0.0
+        u_hi[~active] = 0.0
     tp = np.zeros(0)
     thruster_names: list[str] = []
     if a.thrusters is not None:
         with _numeric("actuators.thrusters"):
-            tp, thruster_names = _build_thrusters(a.thrusters, nominal, dt)
+            tp, thruster_names = _build_thrusters(a.thrusters, nominal, dt, active)
         if a.thrusters.lag != "none" and (a.time_constant > 0 or a.rate_limit):
             raise ScenarioError("actuators.thrusters.lag", "cannot be combined with actuators.time_constant or "
                                 "actuators.rate_limit (the thrusters' own lag is the actuator dynamics)")
@@ -528,6 +541,22 @@ def build_avoidance(sc: Scenario, veh: Vehicle, ref: CompiledReference) -> dict[
 ProgressFn = Callable[[int, int], None]
 
 _ENTRIES: dict[tuple, Any] = {}
+
+
+def _controlled(dofs: list[str] | None, veh: Vehicle) -> np.ndarray | None:
+    """The input channels of ``controller.dofs`` (None: all). One channel per DOF is needed (a body
+    wrench: X acts on x, ..., N on psi)."""
+    if dofs is None:
+        return None
+    names = veh.info.dof
+    if not veh.structure.body_frame or len(veh.info.inputs) != len(names):
+        raise ScenarioError("controller.dofs", f"needs a vehicle with one input per DOF (a body wrench); "
+                            f"{veh.model} has inputs {', '.join(veh.info.inputs)}")
+    bad = [d for d in dofs if d not in names]
+    if bad or not dofs or len(set(dofs)) != len(dofs):
+        raise ScenarioError("controller.dofs", f"{bad[0] + ' is unknown; ' if bad else ''}give distinct DOF "
+                            f"names; allowed: {', '.join(names)}")
+    return np.array([d in dofs for d in names])
 
 
 def _in_water(b: Built) -> bool:

@@ -3,7 +3,8 @@
 Chain (Tugal et al. 2022, spec 1 and 3.4), applied to the body wrench tau (N, N*m) each control
 step after the actuation delay:
 
-    f = T^+ tau                        thrust demand per thruster (N), T^+ = T^T (T T^T)^-1
+    f = T^+ tau                        thrust demand per thruster (N), T^+ = T^T (T T^T)^-1 (with
+                                       controller.dofs: the pseudo-inverse of the controlled rows)
     u = f / f_max, clipped to [-1, 1]  normalised command (saturation events are logged)
     v = 1500 + 400 u                   PWM command (us), range 1100-1900
     pwm = inverse dead zone(v)         b_r + (v - b0)/s_r (v > b0), b_l + (v - b0)/s_l (v < b0)
@@ -77,10 +78,16 @@ def allocation_matrix(positions, directions) -> np.ndarray:
 
 
 def pack(T: np.ndarray, f_max: float, model: int, deadband=(1475.0, 1525.0), plant_deadband=(1475.0, 1525.0),
-         thrust_max=(None, None)) -> np.ndarray:
-    """Parameters of :func:`thrusters_apply`; thrust_max = (forward, reverse) of the ideal model (N)."""
+         thrust_max=(None, None), active: np.ndarray | None = None) -> np.ndarray:
+    """Parameters of :func:`thrusters_apply`; thrust_max = (forward, reverse) of the ideal model (N).
+    ``active``: the wrench channels that are allocated (default: all six); then T+ is the pseudo-inverse
+    of those rows of T, so the thrusts produce them exactly and the passive channels get what follows."""
     m = T.shape[1]
-    Tp = T.T @ np.linalg.inv(T @ T.T)
+    if active is None or np.all(active):
+        Tp = T.T @ np.linalg.inv(T @ T.T)
+    else:
+        Tp = np.zeros((m, T.shape[0]))
+        Tp[:, active] = np.linalg.pinv(T[active, :])
     b_l, b_r = deadband
     p_l, p_r = plant_deadband
     Ff = f_max if thrust_max[0] is None else thrust_max[0]

@@ -192,7 +192,7 @@ def prepare(model: str, p: dict[str, Any], options: dict[str, Any], prefix: str)
                 raise ScenarioError(f"{prefix}.{k}", "must be a number > 0")
             out[k] = float(v)
     out.setdefault("g", 9.81)
-    if "W" in out and abs(out["W"] - out["m"] * out["g"]) > 1e-9 * out["W"]:
+    if "W" in out and abs(out["W"] - out["m"] * out["g"]) > 1e-3 * out["W"]:  # published sets round W
         raise ScenarioError(f"{prefix}.W", f"W = {out['W']:g} N is not m g = {out['m'] * out['g']:g} N")
     if options.get("buoyancy") == "neutral":
         for k in ("B", "volume", "rho"):
