@@ -1,5 +1,8 @@
 """Thruster chain (Tugal et al. 2022 spec 1 and 3.4): allocation, saturation, PWM, dead zones."""
 
+import math
+import re
+
 import numpy as np
 import pytest
 
@@ -111,3 +114,70 @@ def test_thruster_lag_cannot_be_combined_with_another_actuator_lag():
     sc = scenario("bluerov2_heavy", actuators={"time_constant": 0.1, "thrusters": {"lag": "t200"}})
     with pytest.raises(marinesmc.ScenarioError, match="actuators.thrusters.lag"):
         marinesmc.simulate(sc)
+
+
+def test_quadratic_thruster_with_a_first_order_speed_lag_follows_its_closed_form():
+    """T = k n|n|, n_dot = (n_cmd - n) / tau: after N plant steps of a held demand f, n = n_cmd (1 - a^N),
+    a = exp(-dt / tau), n_cmd = sqrt(f / k); the static map delivers the clipped demand exactly."""
+    from marinesmc import thrusters as TH
+
+    T = TH.allocation_matrix([[0.0, 0.0, 0.0]], [[1.0, 0.0, 0.0]])
+    active = np.array([True, False, False, False, False, False])
+    k, tau_c, dt = 0.02, 0.15, 1e-3
+    tp = TH.pack(T, 40.0, TH.MODEL_QUADRATIC, thrust_max=([30.0], [20.0]), active=active, k=k,
+                 lag=(TH.LAG_SPEED, TH.speed_lag(tau_c, dt)))
+    out, u_raw, f_cmd, pwm, xs = np.zeros(6), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(3)
+    assert not TH.thrusters_apply(tp, np.array([12.0, 0, 0, 0, 0, 0]), out, u_raw, f_cmd, pwm)
+    assert f_cmd[0] == pytest.approx(12.0, rel=1e-15) and u_raw[0] == pytest.approx(12.0 / 30.0)
+    n_cmd = math.sqrt(12.0 / k)
+    for step in range(1, 301):
+        TH.thruster_lag_output(tp, f_cmd, xs, out, True)
+        n = n_cmd * (1.0 - math.exp(-step * dt / tau_c))
+        assert xs[0] == pytest.approx(n, rel=1e-12)
+    TH.thruster_lag_output(tp, f_cmd, xs, out, False)
+    assert out[0] == pytest.approx(k * xs[0] * abs(xs[0]), rel=1e-14)
+    # saturation uses this thruster's own reverse maximum, and the reverse demand lags the same way
+    assert TH.thrusters_apply(tp, np.array([-50.0, 0, 0, 0, 0, 0]), out, u_raw, f_cmd, pwm)
+    assert f_cmd[0] == -20.0 and u_raw[0] == pytest.approx(-2.5)
+
+
+def test_per_thruster_limits_of_the_ideal_model(tmp_path):
+    sc = marinesmc.load_scenario("tugal2022-circle.pid", {"timing.duration": 1.0})
+    b = marinesmc.build(sc)
+    from marinesmc import thrusters as TH
+
+    d = sc.to_dict()
+    d["actuators"]["thrusters"]["forward_max"] = [10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0]
+    d["actuators"]["thrusters"]["reverse_max"] = 25.0
+    tp = marinesmc.build(marinesmc.load_scenario(d)).thruster_params
+    m = int(tp[0])
+    np.testing.assert_array_equal(tp[TH.TP_HEAD + 12 * m:TH.TP_HEAD + 13 * m], [10, 20, 30, 40, 50, 60, 70, 80])
+    np.testing.assert_array_equal(tp[TH.TP_HEAD + 13 * m:TH.TP_HEAD + 14 * m], 25.0)
+    # full PWM forward on each thruster gives its own maximum
+    for j in range(m):
+        assert TH.thrust_of_pwm(1900.0, TH.MODEL_IDEAL, tp[8], tp[9], tp[TH.TP_HEAD + 12 * m + j], 25.0) == \
+            pytest.approx(10.0 * (j + 1))
+    assert b.thruster_params[TH.TP_LAG] == 0.0
+
+
+@pytest.mark.parametrize("edit,msg", [
+    ({"model": "quadratic"}, "actuators.thrusters.k_thrust: model = quadratic needs the thrust coefficient"),
+    ({"lag": "first_order", "time_constant": 0.1}, "actuators.thrusters.lag: first_order lags the propeller speed"),
+    ({"time_constant": 0.1}, "actuators.thrusters.time_constant: only with lag = first_order"),
+    ({"forward_max": [10.0, 20.0]}, "actuators.thrusters.forward_max: needs one value per thruster (8), got 2"),
+    ({"model": "t200", "forward_max": 30.0}, "actuators.thrusters.forward_max: the t200 model has its own"),
+])
+def test_thruster_model_options_are_checked(edit, msg):
+    d = marinesmc.load_scenario("tugal2022-circle.pid", {"timing.duration": 1.0}).to_dict()
+    d["actuators"]["thrusters"].update(edit)
+    with pytest.raises(marinesmc.ScenarioError, match=re.escape(msg)):
+        marinesmc.build(marinesmc.load_scenario(d))
+
+
+def test_a_quadratic_lagged_thruster_set_runs_a_circle():
+    d = marinesmc.load_scenario("tugal2022-circle.smc-tde", {"timing.duration": 20.0}).to_dict()
+    d["actuators"]["thrusters"].update(model="quadratic", k_thrust=0.02, forward_max=50.0, reverse_max=40.0,
+                                       lag="first_order", time_constant=0.1)
+    r = marinesmc.simulate(marinesmc.load_scenario(d))
+    err = np.hypot(r.eta[:, 0] - r.eta_ref[:, 0], r.eta[:, 1] - r.eta_ref[:, 1])
+    assert np.all(np.isfinite(r.eta)) and err.max() < 0.3

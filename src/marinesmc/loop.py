@@ -42,7 +42,7 @@ from .apf import apf_apply
 from .disturbance import COS, FRAME_EARTH, dist_eval
 from .faults import actuator_faults, command_faults, fault_flags, jitter_read, sensor_faults, thrust_wrench
 from .reference import ref_eval
-from .thrusters import LAG_LEN, TP_HEAD, thruster_lag_output, thrusters_apply
+from .thrusters import TP_LAG, thruster_lag_output, thrusters_apply
 from .vehicles.base import KIN_TYPE, MODEL_TYPE, N_S, RK4_TYPE, S_XT, TRUTH_TYPE, jinv_mul
 
 _fcf.install()  # calls with function-pointer arguments look their addresses up once
@@ -193,7 +193,7 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, timing, p
     u_raw = np.zeros(max(n_thr, 1))
     f_thr = np.zeros(max(n_thr, 1))
     pwm = np.zeros(max(n_thr, 1))
-    thr_lag = n_thr > 0 and tp.shape[0] == TP_HEAD + 12 * n_thr + LAG_LEN
+    thr_lag = n_thr > 0 and tp[TP_LAG] != 0.0
     w6 = np.zeros(n_u)
     has_rate = False
     for i in range(n_u):

@@ -330,12 +330,22 @@ class ThrusterSpec(_Strict):
     positions: list[list[float]] | None = None
     directions: list[list[float]] | None = None
     f_max: PosFloat = 40.0
-    model: Literal["ideal", "t200"] = "ideal"
+    #: ideal (dead band + linear), t200 (von Benzon polynomial) or quadratic (T = k n|n| in the propeller
+    #: speed n, rad/s; needs k_thrust)
+    model: Literal["ideal", "t200", "quadratic"] = "ideal"
+    #: the largest forward and reverse thrust (N, positive; one number or one per thruster; default f_max)
+    #: of the ideal and quadratic models
+    forward_max: PosFloat | list[PosFloat] | None = None
+    reverse_max: PosFloat | list[PosFloat] | None = None
+    #: thrust coefficient k of the quadratic model (N s^2 / rad^2)
+    k_thrust: PosFloat | None = None
     deadband_us: list[float] = [1475.0, 1525.0]
     plant_deadband_us: list[float] = [1475.0, 1525.0]
-    #: thrust dynamics per thruster: none, or the T200 3rd-order lag (6136 s + 108700)/(s^3 + 89 s^2 +
-    #: 9258 s + 108700) (von Benzon eq. 19), discretised exactly at the plant step
-    lag: Literal["none", "t200"] = "none"
+    #: thrust dynamics per thruster: none, the T200 3rd-order lag (6136 s + 108700)/(s^3 + 89 s^2 + 9258 s
+    #: + 108700) (von Benzon eq. 19), or (quadratic model) a first-order lag of the propeller speed with
+    #: ``time_constant`` (s); each discretised exactly at the plant step
+    lag: Literal["none", "t200", "first_order"] = "none"
+    time_constant: PosFloat | None = None
 
 
 class ActuatorSpec(_Strict):

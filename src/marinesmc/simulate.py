@@ -278,10 +278,34 @@ def _build_thrusters(spec, veh: Vehicle, dt: float, active: np.ndarray | None = 
         lo, hi = getattr(spec, fld)
         if not 1100 < lo <= 1500 <= hi < 1900:
             raise ScenarioError(f"actuators.thrusters.{fld}", "needs 1100 < low <= 1500 <= high < 1900 (us)")
-    model = TH.MODEL_T200 if spec.model == "t200" else TH.MODEL_IDEAL
-    tp = TH.pack(T, spec.f_max, model, tuple(spec.deadband_us), tuple(spec.plant_deadband_us), active=active)
+    model = {"ideal": TH.MODEL_IDEAL, "t200": TH.MODEL_T200, "quadratic": TH.MODEL_QUADRATIC}[spec.model]
+    m = T.shape[1]
+    maxima = []
+    for fld in ("forward_max", "reverse_max"):
+        v = getattr(spec, fld)
+        if isinstance(v, list) and len(v) != m:
+            raise ScenarioError(f"actuators.thrusters.{fld}", f"needs one value per thruster ({m}), got {len(v)}")
+        if v is not None and spec.model == "t200":
+            raise ScenarioError(f"actuators.thrusters.{fld}", "the t200 model has its own thrust curve; allowed "
+                                "with model = ideal or quadratic")
+        maxima.append(v)
+    if spec.model == "quadratic" and spec.k_thrust is None:
+        raise ScenarioError("actuators.thrusters.k_thrust", "model = quadratic needs the thrust coefficient k "
+                            "(N s^2/rad^2): T = k n|n|")
+    if spec.model != "quadratic" and spec.k_thrust is not None:
+        raise ScenarioError("actuators.thrusters.k_thrust", "only with model = quadratic")
+    lag = None
     if spec.lag == "t200":
-        tp = np.concatenate([tp, TH.lag_discretised(dt=dt)])
+        lag = (TH.LAG_T200, TH.lag_discretised(dt=dt))
+    elif spec.lag == "first_order":
+        if spec.model != "quadratic" or spec.time_constant is None:
+            raise ScenarioError("actuators.thrusters.lag", "first_order lags the propeller speed: it needs model "
+                                "= quadratic and time_constant (s)")
+        lag = (TH.LAG_SPEED, TH.speed_lag(spec.time_constant, dt))
+    if spec.time_constant is not None and spec.lag != "first_order":
+        raise ScenarioError("actuators.thrusters.time_constant", "only with lag = first_order")
+    tp = TH.pack(T, spec.f_max, model, tuple(spec.deadband_us), tuple(spec.plant_deadband_us),
+                 thrust_max=tuple(maxima), active=active, k=spec.k_thrust or 0.0, lag=lag)
     return tp, [f"T{i + 1}" for i in range(T.shape[1])]
 
 

@@ -8,8 +8,11 @@ step after the actuation delay:
     u = f / f_max, clipped to [-1, 1]  normalised command (saturation events are logged)
     v = 1500 + 400 u                   PWM command (us), range 1100-1900
     pwm = inverse dead zone(v)         b_r + (v - b0)/s_r (v > b0), b_l + (v - b0)/s_l (v < b0)
-    thrust = thruster model(pwm)       ideal: dead band + linear to +-f_max at 1900/1100 us;
-                                       t200: von Benzon polynomial F(V), V = (pwm - 1500)/400
+    thrust = thruster model(pwm)       ideal: dead band + linear to the thruster's forward / reverse
+                                       maximum at 1900/1100 us; t200: von Benzon polynomial F(V),
+                                       V = (pwm - 1500)/400; quadratic: T = k n|n| in the propeller
+                                       speed n, commanded n = sgn(f) sqrt(|f|/k) with f clipped to the
+                                       thruster's [-reverse, forward] maximum (u = f / that maximum)
     tau_delivered = T thrust           what the plant receives (logged as tau_applied)
 
 T = [d_i; r_i x d_i] in R^{6 x m} from thruster positions r_i and unit directions d_i (body
@@ -25,6 +28,12 @@ from numba import njit
 
 MODEL_IDEAL = 0
 MODEL_T200 = 1
+MODEL_QUADRATIC = 2
+#: thrust dynamics (head entry TP_LAG): none, the T200 3rd-order lag on thrust, a first-order lag on the
+#: propeller speed of the quadratic model (n_dot = (n_cmd - n) / time_constant)
+LAG_NONE = 0
+LAG_T200 = 1
+LAG_SPEED = 2
 
 #: BlueROV2 Heavy (von Benzon et al. 2022 via two public ports; vehicles.md c), body frame, m
 BLUEROV2_HEAVY_POSITIONS = (
@@ -37,9 +46,13 @@ BLUEROV2_HEAVY_DIRECTIONS = (
     (0.0, 0.0, -1.0), (0.0, 0.0, -1.0), (0.0, 0.0, -1.0), (0.0, 0.0, -1.0),
 )
 
-# packed layout: [m, f_max, model, b0, b_r, b_l, s_r, s_l, p_r, p_l, F_fwd, F_rev, T (6m), T+ (6m)]
-# + optional thruster lag [Ad (3x3), Bd (3), C (3), D] (LAG_LEN values; absent: no lag)
-TP_HEAD = 12
+# packed layout: [m, f_max, model, b0, b_r, b_l, s_r, s_l, p_r, p_l, F_fwd, F_rev, lag, k, T (6m), T+ (6m),
+#                 F_fwd per thruster (m), F_rev per thruster (m)]
+# + the lag's block (LAG_LEN values) where lag != LAG_NONE: T200 [Ad (3x3), Bd (3), C (3), D]; speed lag
+#   [a = exp(-dt / time_constant), 0, ...]
+TP_HEAD = 14
+TP_LAG = 12
+TP_K = 13
 LAG_LEN = 16
 
 #: T200 thrust lag H(s) = (6136 s + 108700)/(s^3 + 89 s^2 + 9258 s + 108700) (von Benzon eq. 19 via a
@@ -78,8 +91,11 @@ def allocation_matrix(positions, directions) -> np.ndarray:
 
 
 def pack(T: np.ndarray, f_max: float, model: int, deadband=(1475.0, 1525.0), plant_deadband=(1475.0, 1525.0),
-         thrust_max=(None, None), active: np.ndarray | None = None) -> np.ndarray:
-    """Parameters of :func:`thrusters_apply`; thrust_max = (forward, reverse) of the ideal model (N).
+         thrust_max=(None, None), active: np.ndarray | None = None, k: float = 0.0,
+         lag: tuple[int, np.ndarray] | None = None) -> np.ndarray:
+    """Parameters of :func:`thrusters_apply`; thrust_max = (forward, reverse) maximum thrust (N, one number
+    or one per thruster; default f_max) of the ideal and quadratic models; ``k`` the quadratic model's
+    thrust coefficient (N s^2/rad^2); ``lag`` (kind, block) the thrust dynamics.
     ``active``: the wrench channels that are allocated (default: all six); then T+ is the pseudo-inverse
     of those rows of T, so the thrusts produce them exactly and the passive channels get what follows."""
     m = T.shape[1]
@@ -90,10 +106,19 @@ def pack(T: np.ndarray, f_max: float, model: int, deadband=(1475.0, 1525.0), pla
         Tp[:, active] = np.linalg.pinv(T[active, :])
     b_l, b_r = deadband
     p_l, p_r = plant_deadband
-    Ff = f_max if thrust_max[0] is None else thrust_max[0]
-    Fr = f_max if thrust_max[1] is None else thrust_max[1]
-    head = [m, f_max, model, 1500.0, b_r, b_l, 400.0 / (1900.0 - b_r), 400.0 / (b_l - 1100.0), p_r, p_l, Ff, Fr]
-    return np.concatenate([np.array(head, float), T.ravel(), Tp.ravel()])
+    Ff = np.broadcast_to(np.asarray(f_max if thrust_max[0] is None else thrust_max[0], float), (m,))
+    Fr = np.broadcast_to(np.asarray(f_max if thrust_max[1] is None else thrust_max[1], float), (m,))
+    kind, block = lag if lag is not None else (LAG_NONE, np.zeros(0))
+    head = [m, f_max, model, 1500.0, b_r, b_l, 400.0 / (1900.0 - b_r), 400.0 / (b_l - 1100.0), p_r, p_l, Ff[0], Fr[0],
+            kind, k]
+    return np.concatenate([np.array(head, float), T.ravel(), Tp.ravel(), Ff, Fr, block])
+
+
+def speed_lag(time_constant: float, dt: float) -> np.ndarray:
+    """The block of the first-order propeller-speed lag, exact per plant step dt (s)."""
+    out = np.zeros(LAG_LEN)
+    out[0] = math.exp(-dt / time_constant)
+    return out
 
 
 @njit(cache=True)
@@ -108,7 +133,7 @@ def inverse_dead_zone(v: float, b0: float, b_r: float, b_l: float, s_r: float, s
 
 @njit(cache=True)
 def thrust_of_pwm(pwm: float, model: int, p_r: float, p_l: float, F_fwd: float, F_rev: float) -> float:
-    """Thrust (N) of one thruster at a PWM input (us)."""
+    """Thrust (N) of one thruster at a PWM input (us) (ideal and t200 models)."""
     if model == MODEL_T200:
         V = (pwm - 1500.0) / 400.0
         V2 = V * V
@@ -129,9 +154,10 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
     m = int(tp[0])
     f_max, model = tp[1], int(tp[2])
     b0, b_r, b_l, s_r, s_l = tp[3], tp[4], tp[5], tp[6], tp[7]
-    p_r, p_l, F_fwd, F_rev = tp[8], tp[9], tp[10], tp[11]
+    p_r, p_l = tp[8], tp[9]
     oT = TP_HEAD
     oP = TP_HEAD + 6 * m
+    oF = TP_HEAD + 12 * m
     for i in range(6):
         out[i] = 0.0
     sat = False
@@ -139,7 +165,11 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
         f = 0.0
         for i in range(6):
             f += tp[oP + j * 6 + i] * tau[i]
-        u = f / f_max
+        F_fwd, F_rev = tp[oF + j], tp[oF + m + j]
+        if model == MODEL_QUADRATIC:  # normalised by this thruster's maximum in the thrust's direction
+            u = f / F_fwd if f >= 0.0 else f / F_rev
+        else:
+            u = f / f_max
         u_raw[j] = u
         if u > 1.0:
             u = 1.0
@@ -147,6 +177,14 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
         elif u < -1.0:
             u = -1.0
             sat = True
+        if model == MODEL_QUADRATIC:  # the speed command delivers the clipped thrust exactly (static)
+            pwm = 1500.0 + 400.0 * u
+            thrust = u * F_fwd if u >= 0.0 else u * F_rev
+            pwm_out[j] = pwm
+            f_cmd[j] = thrust
+            for i in range(6):
+                out[i] += tp[oT + i * m + j] * thrust
+            continue
         pwm = inverse_dead_zone(1500.0 + 400.0 * u, b0, b_r, b_l, s_r, s_l)
         pwm_out[j] = pwm
         thrust = thrust_of_pwm(pwm, model, p_r, p_l, F_fwd, F_rev)
@@ -158,13 +196,26 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
 
 @njit(cache=True)
 def thruster_lag_output(tp: np.ndarray, f_cmd: np.ndarray, xs: np.ndarray, out: np.ndarray, advance: bool) -> None:
-    """Delivered wrench out = T y with the lagged thrusts y_j = C x_j + D f_j; with ``advance`` the
-    lag states move one plant step: x_j <- Ad x_j + Bd f_j (exact for a thrust demand held over it)."""
+    """Delivered wrench out = T y with the lagged thrusts; with ``advance`` the lag states move one plant
+    step (exact for a demand held over it). T200 lag: y_j = C x_j + D f_j, x_j <- Ad x_j + Bd f_j. Speed lag
+    of the quadratic model: y_j = k n_j |n_j|, n_j <- n_cmd + (n_j - n_cmd) a with n_cmd = sgn(f) sqrt(|f|/k)."""
     m = int(tp[0])
     oT = TP_HEAD
-    oL = TP_HEAD + 12 * m
+    oL = TP_HEAD + 14 * m
     for i in range(6):
         out[i] = 0.0
+    if int(tp[TP_LAG]) == LAG_SPEED:
+        k, a = tp[TP_K], tp[oL]
+        for j in range(m):
+            n = xs[3 * j]
+            y = k * n * abs(n)
+            for i in range(6):
+                out[i] += tp[oT + i * m + j] * y
+            if advance:
+                f = f_cmd[j]
+                n_cmd = math.sqrt(abs(f) / k) if f >= 0.0 else -math.sqrt(abs(f) / k)
+                xs[3 * j] = n_cmd + (n - n_cmd) * a
+        return
     for j in range(m):
         x0, x1, x2 = xs[3 * j], xs[3 * j + 1], xs[3 * j + 2]
         f = f_cmd[j]
