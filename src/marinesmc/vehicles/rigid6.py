@@ -65,7 +65,7 @@ R6_DIAG = 128  # 1.0 if M and MC are both diagonal (then only their diagonals ar
 R6_DLM = 129  # 6x6 linear damping matrix D_l (positive definite part; row-major)
 R6_DQM = 165  # 6x6 quadratic damping matrix D_q, acting on |nu| * nu elementwise
 R6_DDIAG = 201  # 1.0 if D_l and D_q are diagonal (then R6_DL, R6_DQ are used)
-R6_MA3 = 202  # diagonal of the translational added mass (3, kg: the water's inertial force)
+R6_FREE = 202  # 3 unused values (kept so that the offsets below stay)
 R6_G = 205  # gravity (m/s^2)
 R6_MCRB = 206  # 6x6: the part of R6_MC from the rigid body (C_RB from it, at nu)
 R6_MCA = 242  # 6x6: the part from the added mass (C_A from it, at the relative velocity nu_r)
@@ -270,17 +270,11 @@ def pack(p: dict[str, Any], options: dict[str, Any]) -> np.ndarray:
     out[R6_DQM:R6_DQM + 36] = DqM.ravel()
     ddiag = not np.any(DlM - np.diag(Dl)) and not np.any(DqM - np.diag(Dq))
     out[R6_DDIAG] = 1.0 if ddiag else 0.0
-    out[R6_MA3:R6_MA3 + 3] = np.diag(M_A)[:3]
     out[R6_G] = p["g"] if "g" in p else 9.81
     out[R6_MCRB:R6_MCRB + 36] = MC_RB.ravel()
     out[R6_MCA:R6_MCA + 36] = MC_A.ravel()
     out[R6_MAM:R6_MAM + 36] = M_A.ravel()
     return out
-
-
-def added_mass(veh: Any) -> np.ndarray:
-    """M_A (6x6) of a vehicle of this structure."""
-    return _fossen6_matrices(veh.params)[4]
 
 
 def _m_rb(m: float, rg: np.ndarray, Io: np.ndarray) -> np.ndarray:
