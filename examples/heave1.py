@@ -126,5 +126,5 @@ def truth(p, ep, t, x, tau, earth, d, S, J):
 
 register_vehicle(VehicleStructure(
     name="heave1", n=N, module=__name__, models=MODELS, pack=pack, constants=constants, check=check,
-    rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=True, water=False, pitch=-1,
+    rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=True, pitch=-1,
 ))

@@ -78,10 +78,11 @@ def compile_controls(combos: list[Combo]) -> str:
 def structures_of(scenarios: Iterable) -> list[tuple[str, tuple[str, ...], bool]]:
     """The distinct (vehicle structure, plugins, in a water field) of validated scenarios (plant and
     nominal model share one structure)."""
+    from .simulate import in_water
     from .vehicles.base import model_info
 
-    return list(dict.fromkeys((model_info(sc.vehicle.model).structure, tuple(sc.plugins),
-                               sc.environment.kind != "none") for sc in scenarios))
+    return list(dict.fromkeys((model_info(sc.vehicle.model).structure, tuple(sc.plugins), in_water(sc))
+                              for sc in scenarios))
 
 
 def combos_of(scenarios: Iterable) -> list[Combo]:
@@ -152,12 +153,12 @@ def start_beside_loop(built: Any) -> Any:
     before loading the control update), or None where the loop is cached already or processes cannot be
     forked."""
     from .loop import run_loop
-    from .simulate import _in_water
+    from .simulate import in_water
 
     if _IN_WARM_UP or _cached(run_loop) or "fork" not in multiprocessing.get_all_start_methods():
         return None
     proc = multiprocessing.get_context("fork").Process(target=_compile_beside,
-                                                       args=(built.nominal.info.structure, _in_water(built),
+                                                       args=(built.nominal.info.structure, in_water(built.scenario),
                                                              built.controller, built.observer),
                                                        daemon=True)
     proc.start()

@@ -440,8 +440,7 @@ def _build(sc: Scenario) -> Built:
             raise ScenarioError("initial.from_reference", "cannot be combined with initial.eta or initial.nu")
         R, Rd, _ = ref.evaluate(np.array([0.0]))
         eta0 = R[0]
-        J = _kinematics(nominal, eta0)[0]
-        nu0 = np.linalg.solve(J, Rd[0])
+        nu0 = np.linalg.solve(_kinematics(nominal, eta0), Rd[0])
     x0 = np.concatenate([eta0, nu0])
     pitch = nominal.structure.pitch
     if pitch >= 0 and abs(math.cos(eta0[pitch])) < 1e-6:
@@ -583,19 +582,20 @@ def _controlled(dofs: list[str] | None, veh: Vehicle) -> np.ndarray | None:
     return np.array([d in dofs for d in names])
 
 
-def _in_water(b: Built) -> bool:
-    """Whether a built scenario's plant is in a water velocity field (its kernels then take it)."""
-    return bool(b.env_params.shape[0] > 0 and b.env_params[0] != 0.0)
+def in_water(sc: Scenario) -> bool:
+    """Whether a scenario's plant is in a water velocity field (its structure's water kernels then run)."""
+    return sc.environment.kind != "none"
 
 
-def _kinematics(veh: Vehicle, eta: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(J(eta), J(eta)^-1) of a vehicle (its structure's compiled kinematics)."""
-    from .vehicles.base import MX_J, MX_JINV, N_MX
+def _kinematics(veh: Vehicle, eta: np.ndarray, MX: np.ndarray | None = None) -> np.ndarray:
+    """J(eta) of a vehicle (its structure's compiled kinematics), a view into ``MX`` (N_MX x n x n; a new
+    buffer where not given)."""
+    from .vehicles.base import MX_J, N_MX
 
-    n = veh.n
-    MX = np.zeros((N_MX, n, n))
+    if MX is None:
+        MX = np.zeros((N_MX, veh.n, veh.n))
     veh.structure.kinematics(np.ascontiguousarray(eta, dtype=np.float64), MX)
-    return MX[MX_J].copy(), MX[MX_JINV].copy()
+    return MX[MX_J]
 
 
 def loop_entry(groups: tuple) -> Any:
@@ -705,7 +705,7 @@ class _Runner:
             from .vehicles.base import kernels
 
             self._compiled = (entry, (control_update(b.controller, b.observer),
-                                      *kernels(b.nominal.structure, _in_water(b))), groups)
+                                      *kernels(b.nominal.structure, in_water(b.scenario))), groups)
         return self._compiled
 
     def step(self, k0: int, k1: int) -> None:
@@ -836,15 +836,15 @@ def simulate_fleet(scenario: Scenario | str | Path | dict[str, Any], overrides: 
     Tc = builts[0].Tc
     every = 1 if fl.exchange_period is None else max(1, int(round(fl.exchange_period / Tc)))
     total = runs[0].total
-    # per vessel: kind, DOF count, indices of x and y, a J(eta) buffer
-    kin = [(r.b.nominal, r.b.nominal.n, r.b.nominal.info.dof.index("x"), r.b.nominal.info.dof.index("y"))
-           for r in runs] if share else []
+    # per vessel: its nominal vehicle, DOF count, indices of x and y, a kinematics buffer
+    kin = [(r.b.nominal, r.b.nominal.n, r.b.nominal.info.dof.index("x"), r.b.nominal.info.dof.index("y"),
+            np.zeros_like(r.MX)) for r in runs] if share else []
     for k0 in range(0, total, every):
         k1 = min(total, k0 + every)
         if share:
             states = []
-            for r, (veh, n, ix, iy) in zip(runs, kin, strict=True):
-                vel = _kinematics(veh, r.x[:n])[0] @ r.x[n:]  # earth-frame velocity
+            for r, (veh, n, ix, iy, MX) in zip(runs, kin, strict=True):
+                vel = _kinematics(veh, r.x[:n], MX) @ r.x[n:]  # earth-frame velocity
                 states.append((r.x[ix], r.x[iy], vel[ix], vel[iy]))
             for i, r in enumerate(runs):
                 row = r.n_fixed_obstacles

@@ -123,9 +123,9 @@ class VehicleStructure:
 
     ``pack(params, options) -> p``; ``constants(p) -> (M, B_u)`` as n x n arrays; ``check(vehicle,
     field_prefix)`` raises a ScenarioError for a non-physical parameter set. ``body_frame``: nu and d
-    are body-frame velocities and forces (a body wrench can be allocated to thrusters). ``water``:
-    the plant takes a water velocity field. ``pitch``: the index of theta in eta where the zyx Euler
-    singularity applies (-1: none)."""
+    are body-frame velocities and forces (a body wrench can be allocated to thrusters). ``pitch``: the
+    index of theta in eta where the zyx Euler singularity applies (-1: none). ``water``: whether the
+    plant takes a water velocity field (it has ``water_kernels``)."""
 
     name: str
     n: int
@@ -139,11 +139,15 @@ class VehicleStructure:
     kinematics: Any
     truth: Any
     body_frame: bool = True
-    water: bool = False
     pitch: int = -1
     #: ``(rk4_step, truth)`` for a run in a water velocity field (``water``): kernels of their own, so a
     #: still-water run compiles none of the moving-water model
     water_kernels: tuple[Any, Any] | None = None
+    @property
+    def water(self) -> bool:
+        """Whether the plant takes a water velocity field (it has the kernels for one)."""
+        return self.water_kernels is not None
+
     #: ``prepare(model, params, options, field_prefix) -> params``: checks and normalises a parameter dict
     #: before packing (matrices given as lists, diagonals as vectors); None: every parameter is one number
     prepare: Callable[[str, dict[str, Any], dict[str, Any], str], dict[str, Any]] | None = None
@@ -207,6 +211,34 @@ def structure(name: str) -> VehicleStructure:
         raise KeyError(f"unknown vehicle structure {name!r}; registered: {', '.join(sorted(_STRUCTURES))}") from None
 
 
+def param_array(p: dict[str, Any], k: str, shape: tuple[int, ...], prefix: str, model: str,
+                diag_ok: bool = False) -> np.ndarray:
+    """Parameter ``k`` of a generic model as a finite array of ``shape`` (a vector of its first dimension is
+    its diagonal where ``diag_ok``); anything else is a one-line ScenarioError naming the entry."""
+    v = p.get(k)
+    dims = "x".join(map(str, shape))
+    if v is None:
+        raise ScenarioError(f"{prefix}.{k}", f"required by {model} ({dims} values)")
+    try:
+        a = np.asarray(v, dtype=float)
+    except (TypeError, ValueError):
+        raise ScenarioError(f"{prefix}.{k}", f"needs {dims} numbers") from None
+    if diag_ok and a.shape == shape[:1]:
+        a = np.diag(a)
+    if a.shape != shape:
+        raise ScenarioError(f"{prefix}.{k}", f"needs shape {dims}"
+                            f"{' (or ' + str(shape[0]) + ' values for a diagonal)' if diag_ok else ''}, "
+                            f"got {'x'.join(map(str, a.shape)) or 'a scalar'}")
+    if not np.all(np.isfinite(a)):
+        raise ScenarioError(f"{prefix}.{k}", "must be finite numbers")
+    return a
+
+
+def is_symmetric(a: np.ndarray) -> bool:
+    """a = a^T to rounding."""
+    return bool(np.allclose(a, a.T, rtol=1e-9, atol=1e-12 * max(1.0, float(np.max(np.abs(a))))))
+
+
 def check_mass_matrix(veh: Any, field_prefix: str) -> None:
     """A structure's ``check`` for vehicles whose only physical condition is M = M^T > 0: a mass matrix
     (rigid body plus added mass) that is not positive definite is refused."""
@@ -228,6 +260,37 @@ def model_view(p: np.ndarray, st: VehicleStructure) -> tuple[np.ndarray, np.ndar
     diag = not np.any(M - np.diag(np.diag(M))) and not np.any(MX[MX_MINV] - np.diag(np.diag(MX[MX_MINV])))
     MX[MX_INFO, 0, 0] = (INFO_M_DIAG if diag else 0) + (INFO_B_EYE if np.array_equal(B, np.eye(n)) else 0)
     return MX, VC
+
+
+# ---- small products the structures' kernels share (inlined: n is a constant at each call site) ------
+@njit(cache=True, inline="always")
+def matvec(A: np.ndarray, x: np.ndarray, out: np.ndarray, n: int) -> None:
+    """out = A x for the leading n x n block (e.g. eta_dot = J nu)."""
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += A[i, j] * x[j]
+        out[i] = s
+
+
+@njit(cache=True, inline="always")
+def matvec_t(A: np.ndarray, x: np.ndarray, out: np.ndarray, n: int) -> None:
+    """out = A^T x (e.g. an earth-frame force in the body frame, J^T tau)."""
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += A[j, i] * x[j]
+        out[i] = s
+
+
+@njit(cache=True, inline="always")
+def packed_matvec(p: np.ndarray, off: int, x: np.ndarray, out: np.ndarray, o: int, n: int) -> None:
+    """out[o:o + n] = A x with A the row-major n x n matrix at p[off] (e.g. nu_dot = M^-1 (...))."""
+    for i in range(n):
+        s = 0.0
+        for j in range(n):
+            s += p[off + i * n + j] * x[j]
+        out[o + i] = s
 
 
 # ---- the generic RK4 step every structure's rk4_step calls with its own kernels --------------------

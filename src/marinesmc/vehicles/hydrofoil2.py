@@ -206,5 +206,5 @@ def truth(p, ep, t, x, tau, earth, d, S, J):
 
 STRUCTURE = register_vehicle(VehicleStructure(
     name="hydrofoil2", n=N, module=__name__, models=MODELS, pack=pack, constants=constants, check=check,
-    rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=False, water=False, pitch=1,
+    rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=False, pitch=1,
 ))

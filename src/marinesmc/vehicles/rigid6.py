@@ -45,6 +45,11 @@ from .base import (
     ModelInfo,
     VehicleStructure,
     check_mass_matrix,
+    is_symmetric,
+    matvec,
+    matvec_t,
+    packed_matvec,
+    param_array,
     register_vehicle,
     rk4,
 )
@@ -65,12 +70,11 @@ R6_DIAG = 128  # 1.0 if M and MC are both diagonal (then only their diagonals ar
 R6_DLM = 129  # 6x6 linear damping matrix D_l (positive definite part; row-major)
 R6_DQM = 165  # 6x6 quadratic damping matrix D_q, acting on |nu| * nu elementwise
 R6_DDIAG = 201  # 1.0 if D_l and D_q are diagonal (then R6_DL, R6_DQ are used)
-R6_FREE = 202  # 3 unused values (kept so that the offsets below stay)
-R6_G = 205  # gravity (m/s^2)
-R6_MCRB = 206  # 6x6: the part of R6_MC from the rigid body (C_RB from it, at nu)
-R6_MCA = 242  # 6x6: the part from the added mass (C_A from it, at the relative velocity nu_r)
-R6_MAM = 278  # 6x6 added mass M_A (its force on the water's acceleration)
-R6_LEN = 314
+R6_G = 202  # gravity (m/s^2)
+R6_MCRB = 203  # 6x6: the part of R6_MC from the rigid body (C_RB from it, at nu)
+R6_MCA = 239  # 6x6: the part from the added mass (C_A from it, at the relative velocity nu_r)
+R6_MAM = 275  # 6x6 added mass M_A (its force on the water's acceleration)
+R6_LEN = 311
 
 # ---- parameter sets --------------------------------------------------------------------------------
 _ZHOU2024 = {
@@ -145,29 +149,6 @@ MODELS["fossen6"] = ModelInfo(
 )
 
 
-def _matrix(p: dict[str, Any], k: str, shape: tuple[int, ...], prefix: str, diag_ok: bool = False) -> np.ndarray:
-    v = p.get(k)
-    if v is None:
-        raise ScenarioError(f"{prefix}.{k}", f"required by fossen6 ({'x'.join(map(str, shape))} values)")
-    try:
-        a = np.asarray(v, dtype=float)
-    except (TypeError, ValueError):
-        raise ScenarioError(f"{prefix}.{k}", f"needs {'x'.join(map(str, shape))} numbers") from None
-    if diag_ok and a.shape == shape[:1]:
-        a = np.diag(a)
-    if a.shape != shape:
-        raise ScenarioError(f"{prefix}.{k}", f"needs shape {'x'.join(map(str, shape))}"
-                            f"{' (or ' + str(shape[0]) + ' values for a diagonal)' if diag_ok else ''}, "
-                            f"got {'x'.join(map(str, a.shape)) or 'a scalar'}")
-    if not np.all(np.isfinite(a)):
-        raise ScenarioError(f"{prefix}.{k}", "must be finite numbers")
-    return a
-
-
-def _symmetric(a: np.ndarray) -> bool:
-    return bool(np.allclose(a, a.T, rtol=1e-9, atol=1e-12 * max(1.0, float(np.max(np.abs(a))))))
-
-
 def prepare(model: str, p: dict[str, Any], options: dict[str, Any], prefix: str) -> dict[str, Any]:
     """The parameters of a model checked and normalised: for ``fossen6`` every matrix present with its
     shape (a 6-vector is a diagonal), I_g and M symmetric positive definite, D_l and D_q dissipative
@@ -180,11 +161,11 @@ def prepare(model: str, p: dict[str, Any], options: dict[str, Any], prefix: str)
     if not isinstance(m, int | float) or not m > 0:
         raise ScenarioError(f"{prefix}.m", "required by fossen6: the mass (kg), > 0")
     out["m"] = float(m)
-    out["I_g"] = _matrix(p, "I_g", (3, 3), prefix, diag_ok=True)
-    out["r_g"] = _matrix(p, "r_g", (3,), prefix)
-    out["r_b"] = _matrix(p, "r_b", (3,), prefix)
+    out["I_g"] = param_array(p, "I_g", (3, 3), prefix, "fossen6", diag_ok=True)
+    out["r_g"] = param_array(p, "r_g", (3,), prefix, "fossen6")
+    out["r_b"] = param_array(p, "r_b", (3,), prefix, "fossen6")
     for k in ("M_A", "D_l", "D_q"):
-        out[k] = _matrix(p, k, (6, 6), prefix, diag_ok=True)
+        out[k] = param_array(p, k, (6, 6), prefix, "fossen6", diag_ok=True)
     for k in ("W", "B", "volume", "rho", "g"):
         if k in p:
             v = p[k]
@@ -203,9 +184,9 @@ def prepare(model: str, p: dict[str, Any], options: dict[str, Any], prefix: str)
             raise ScenarioError(f"{prefix}.B", "fossen6 needs the buoyancy B (N), or volume (m^3) and rho "
                                 "(kg/m^3), or options.buoyancy = \"neutral\"")
         out["B"] = out["rho"] * out["g"] * out["volume"]
-    if not _symmetric(out["I_g"]) or not np.all(np.linalg.eigvalsh(out["I_g"]) > 0):
+    if not is_symmetric(out["I_g"]) or not np.all(np.linalg.eigvalsh(out["I_g"]) > 0):
         raise ScenarioError(f"{prefix}.I_g", "the inertia tensor must be symmetric positive definite")
-    if not _symmetric(out["M_A"]):
+    if not is_symmetric(out["M_A"]):
         raise ScenarioError(f"{prefix}.M_A", "the added-mass matrix must be symmetric (M = M_RB + M_A is)")
     for k in ("D_l", "D_q"):
         d = out[k]
@@ -575,11 +556,7 @@ def _deriv(p, ep, t, x, u, d, dx, J, S, water):
         eta[i] = x[i]
         nu[i] = x[N + i]
     J6_into(eta, J)
-    for i in range(N):
-        s = 0.0
-        for j in range(N):
-            s += J[i, j] * nu[j]
-        dx[i] = s
+    matvec(J, nu, dx, N)
     if water:
         _n_in_water(p, ep, t, eta, nu, J, S[S_NUR], S[S_VW], S[S_AW], w1, w2)
     else:
@@ -590,11 +567,7 @@ def _deriv(p, ep, t, x, u, d, dx, J, S, water):
         for i in range(N):
             dx[N + i] = p[R6_MINV + 7 * i] * w2[i]
     else:
-        for i in range(N):
-            s = 0.0
-            for j in range(N):
-                s += p[R6_MINV + i * N + j] * w2[j]
-            dx[N + i] = s
+        packed_matvec(p, R6_MINV, w2, dx, N, N)
 
 
 @njit(cache=True)
@@ -613,11 +586,7 @@ def deriv_water(p, ep, t, x, u, d, dx, J, S):
 def to_body(x, tau, J, d):
     """d = J(eta)^T tau: an earth-frame force in the body frame (J: scratch)."""
     J6_into(x, J)
-    for i in range(N):
-        s = 0.0
-        for l in range(N):
-            s += J[l, i] * tau[l]
-        d[i] = s
+    matvec_t(J, tau, d, N)
 
 
 @njit(cache=True, inline="always")
@@ -689,5 +658,5 @@ def truth_water(p, ep, t, x, tau, earth, d, S, J):
 STRUCTURE = register_vehicle(VehicleStructure(
     name="rigid6", n=N, module=__name__, models=MODELS, pack=pack, constants=constants, check=check_mass_matrix,
     prepare=prepare, water_kernels=(rk4_step_water, truth_water),
-    rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=True, water=True, pitch=4,
+    rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=True, pitch=4,
 ))

@@ -38,6 +38,11 @@ from .base import (
     ModelInfo,
     VehicleStructure,
     check_mass_matrix,
+    is_symmetric,
+    matvec,
+    matvec_t,
+    packed_matvec,
+    param_array,
     register_vehicle,
     rk4,
 )
@@ -111,19 +116,17 @@ def prepare(model: str, p: dict[str, Any], options: dict[str, Any], prefix: str)
     pass."""
     if model != "fossen3":
         return p
-    from .rigid6 import _matrix, _symmetric
-
     out: dict[str, Any] = {}
     for k, cond in (("m", "> 0"), ("I_z", "> 0"), ("x_g", "")):
         v = p.get(k)
         if not isinstance(v, int | float) or (cond and not v > 0):
             raise ScenarioError(f"{prefix}.{k}", f"required by fossen3: a number{' ' + cond if cond else ''}")
         out[k] = float(v)
-    out["M_A"] = _matrix(p, "M_A", (3, 3), prefix, diag_ok=True)
-    out["D_l"] = _matrix(p, "D_l", (3, 3), prefix, diag_ok=True)
+    out["M_A"] = param_array(p, "M_A", (3, 3), prefix, "fossen3", diag_ok=True)
+    out["D_l"] = param_array(p, "D_l", (3, 3), prefix, "fossen3", diag_ok=True)
     for k in DAMPING_TERMS:
-        out[k] = _matrix(p, k, (3, 3), prefix, diag_ok=True) if k in p else np.zeros((3, 3))
-    if not _symmetric(out["M_A"]):
+        out[k] = param_array(p, k, (3, 3), prefix, "fossen3", diag_ok=True) if k in p else np.zeros((3, 3))
+    if not is_symmetric(out["M_A"]):
         raise ScenarioError(f"{prefix}.M_A", "the added-mass matrix must be symmetric (M = M_RB + M_A is)")
     # dissipative: D(nu) + D(nu)^T positive semidefinite at rest and over |u|, |v|, |r| up to DISSIPATIVE_UP_TO
     # (a single term may be negative, as Cybership II's N_vr is, where the sum stays dissipative)
@@ -221,13 +224,19 @@ def _d_entry(p: np.ndarray, k: int, u: float, v: float, r: float) -> float:
     return d
 
 
+@njit(cache=True, inline="always")
+def _m_nu(p: np.ndarray, u: float, v: float, r: float) -> tuple:
+    """(a1, a2): the first two rows of M nu, from which C(nu) is formed."""
+    return (p[S3_M + 0] * u + p[S3_M + 1] * v + p[S3_M + 2] * r,
+            p[S3_M + 3] * u + p[S3_M + 4] * v + p[S3_M + 5] * r)
+
+
 @njit(cache=True)
 def _coriolis_damping(p: np.ndarray, nu: np.ndarray, C: np.ndarray, D: np.ndarray) -> None:
     """C(nu) = [[0, 0, -a2], [0, 0, a1], [a2, -a1, 0]] with (a1, a2) the first two rows of M nu (Fossen's
     3-DOF form, skew-symmetric), and D(nu)."""
     u, v, r = nu[0], nu[1], nu[2]
-    a1 = p[S3_M + 0] * u + p[S3_M + 1] * v + p[S3_M + 2] * r
-    a2 = p[S3_M + 3] * u + p[S3_M + 4] * v + p[S3_M + 5] * r
+    a1, a2 = _m_nu(p, u, v, r)
     for i in range(3):
         for j in range(3):
             C[i, j] = 0.0
@@ -269,8 +278,7 @@ def _cd_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> No
 def _cd_mul_general(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = C(nu) v + D(nu) v, row by row (the matrices of _coriolis_damping, not stored)."""
     u, vv, r = nu[0], nu[1], nu[2]
-    a1 = p[S3_M + 0] * u + p[S3_M + 1] * vv + p[S3_M + 2] * r
-    a2 = p[S3_M + 3] * u + p[S3_M + 4] * vv + p[S3_M + 5] * r
+    a1, a2 = _m_nu(p, u, vv, r)
     for i in range(3):
         if i == 0:
             s = -a2 * v[2]
@@ -293,22 +301,14 @@ def _deriv(p, x, u, d, dx, J, S, general):
         eta[i] = x[i]
         nu[i] = x[N + i]
     R3_into(eta[2], J)
-    for i in range(N):
-        s = 0.0
-        for j in range(N):
-            s += J[i, j] * nu[j]
-        dx[i] = s
+    matvec(J, nu, dx, N)
     if general:
         _cd_mul_general(p, nu, nu, w1)
     else:
         _cd_mul_cs2(p, nu, nu, w1)
     for i in range(N):
         w2[i] = u[i] + d[i] - w1[i]
-    for i in range(N):
-        s = 0.0
-        for j in range(N):
-            s += p[S3_MINV + i * N + j] * w2[j]
-        dx[N + i] = s
+    packed_matvec(p, S3_MINV, w2, dx, N, N)
 
 
 @njit(cache=True)
@@ -327,11 +327,7 @@ def deriv_general(p, ep, t, x, u, d, dx, J, S):
 def to_body(x, tau, J, d):
     """d = R(psi)^T tau: an earth-frame force in the body frame (J: scratch)."""
     R3_into(x[2], J)
-    for i in range(N):
-        s = 0.0
-        for l in range(N):
-            s += J[l, i] * tau[l]
-        d[i] = s
+    matvec_t(J, tau, d, N)
 
 
 @njit(cache=True, inline="always")
@@ -393,5 +389,5 @@ def truth(p, ep, t, x, tau, earth, d, S, J):
 STRUCTURE = register_vehicle(VehicleStructure(
     name="surface3", n=N, module=__name__, models=MODELS, pack=pack, constants=constants, check=check_mass_matrix,
     prepare=prepare,
-    rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=True, water=False, pitch=-1,
+    rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=True, pitch=-1,
 ))
