@@ -135,7 +135,11 @@ def test_standing_wave_is_two_opposite_progressive_waves(x_a):
 
 
 def test_environment_bad_input():
-    with pytest.raises(marinesmc.ScenarioError, match="environment.kind"):
-        marinesmc.simulate(scenario("cybership2", environment={"kind": "current", "current": [0.1, 0, 0]}))
+    with pytest.raises(marinesmc.ScenarioError, match="environment.kind") as ei:  # a surface vessel: currents only
+        marinesmc.simulate(scenario("cybership2", environment={"kind": "airy_progressive", "current": [0.1, 0, 0]}))
+    assert "allowed: none, current" in ei.value.message
+    with pytest.raises(marinesmc.ScenarioError, match="environment.kind") as ei:  # no water field at all
+        marinesmc.simulate(scenario("hydrofoil_liu2019", environment={"kind": "current", "current": [0.1, 0, 0]}))
+    assert "allowed: none" in ei.value.message
     with pytest.raises(marinesmc.ScenarioError, match="environment.current"):
         marinesmc.simulate(scenario("bluerov2_heavy", environment={"kind": "current", "current": [0.1]}))

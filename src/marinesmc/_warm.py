@@ -63,6 +63,14 @@ def compile_vehicle(structure: str, plugins: tuple[str, ...] = (), water: bool =
     return structure
 
 
+def compile_guidance() -> str:
+    """Compile (or load) the path-following guidance kernel for the loop's function-pointer signature."""
+    from .guidance import GUIDE_SIG, guidance_apply
+
+    guidance_apply.compile(GUIDE_SIG)
+    return "guidance"
+
+
 def compile_controls(combos: list[Combo]) -> str:
     """Compile (or load) the control updates of (controller, observer, plugins) combinations."""
     from . import blocks
@@ -101,17 +109,20 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) 
     scenarios = list(scenarios or [])
     combos = combos_of(scenarios)
     structures = structures_of(scenarios)
+    guided = any(getattr(sc, "guidance", None) is not None for sc in scenarios)
     if jobs < 2:
         compile_loop()
         for st, plugins, water in structures:
             compile_vehicle(st, plugins, water)
+        if guided:
+            compile_guidance()
         compile_controls(combos)
         return
 
     def run(p: Any) -> None:  # the worker that finishes first takes the rest (the first control update
         # also compiles the kernels they share)
         futs = ([p.submit(compile_loop)] + [p.submit(compile_vehicle, st, pl, w) for st, pl, w in structures]
-                + [p.submit(compile_controls, [c]) for c in combos])
+                + ([p.submit(compile_guidance)] if guided else []) + [p.submit(compile_controls, [c]) for c in combos])
         for f in futs:
             f.result()
 
@@ -132,9 +143,9 @@ def _cached(dispatcher: Any) -> bool:
         return True
 
 
-def _compile_beside(structure: str, water: bool, cb: Any, ob: Any) -> None:
+def _compile_beside(structure: str, water: bool, cb: Any, ob: Any, guided: bool = False) -> None:
     """In the forked helper: the vehicle structure's kernels (the loop's largest callees), then the
-    control update."""
+    control update (and the guidance, if the run has one)."""
     from ._pool import _worker_init
     from .control import control_update
 
@@ -142,6 +153,8 @@ def _compile_beside(structure: str, water: bool, cb: Any, ob: Any) -> None:
     try:
         compile_vehicle(structure, water=water)
         control_update(cb, ob)
+        if guided:
+            compile_guidance()
     except Exception:  # noqa: BLE001 - the parent compiles whatever is missing itself
         os._exit(1)
 
@@ -159,7 +172,8 @@ def start_beside_loop(built: Any) -> Any:
         return None
     proc = multiprocessing.get_context("fork").Process(target=_compile_beside,
                                                        args=(built.nominal.info.structure, in_water(built.scenario),
-                                                             built.controller, built.observer),
+                                                             built.controller, built.observer,
+                                                             built.guidance_params.shape[0] > 0),
                                                        daemon=True)
     proc.start()
     return proc

@@ -116,6 +116,7 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
     With ``figures`` each paper's figures are drawn (in the same pool) as soon as the last of its
     scenarios has finished, overlapping with the remaining simulations."""
     from ._pool import process_pool
+    from .beyond import FIGURES
     from .simulate import build, fleet_scenarios
 
     papers: dict[str, list[str]] = {}  # paper -> names of its runs (fleet vessels expanded)
@@ -127,12 +128,13 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
             b = build(vs)
             steps += float(b.n_steps) * b.n_sub * (1.0 + len(b.internal_names) / 20.0)
         cost.append(steps)
-        if figures and sc.paper:
-            papers.setdefault(sc.paper, []).extend(vs.name for vs in vessels)
+        group = sc.paper or (sc.study if sc.study in FIGURES else None)  # whose figures it is in
+        if figures and group:
+            papers.setdefault(group, []).extend(vs.name for vs in vessels)
     _clear_reports(out)  # everything validated: from here on the old reports would describe stale runs
     datas = [sc.to_dict() for sc in scenarios]
     results: list[tuple[list[dict], dict] | None] = [None] * len(datas)
-    left = {p: sum(1 for sc in scenarios if sc.paper == p) for p in papers}
+    left = {p: sum(1 for sc in scenarios if (sc.paper or sc.study) == p) for p in papers}
     figs: list[Path] = []
     with Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
@@ -168,7 +170,7 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
                         i = futs.pop(f)
                         results[i] = f.result()
                         prog.advance(task)
-                        p = scenarios[i].paper
+                        p = scenarios[i].paper or scenarios[i].study
                         if p in left:
                             left[p] -= 1
                             if left[p] == 0:
@@ -181,15 +183,20 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
 
 
 def _figures_of(paper: str, names: list[str], out: str) -> list[str]:
-    """One paper's figures from the Parquet results just written (top level: runs in a worker)."""
+    """One paper's figures, or those of a study beyond the papers (marinesmc.beyond), from the Parquet
+    results just written (top level: runs in a worker)."""
     from collections.abc import Mapping
 
+    from .beyond import FIGURES
     from .papers import paper_module
     from .result import read_result
 
-    mod = paper_module(paper)
-    if mod is None or not hasattr(mod, "figures"):
-        return []
+    draw = FIGURES.get(paper)
+    if draw is None:
+        mod = paper_module(paper)
+        if mod is None or not hasattr(mod, "figures"):
+            return []
+        draw = mod.figures
     outp = Path(out)
 
     class _Lazy(Mapping):
@@ -214,7 +221,7 @@ def _figures_of(paper: str, names: list[str], out: str) -> list[str]:
         def __contains__(self, name) -> bool:
             return name in self.paths
 
-    return [str(p) for p in mod.figures(_Lazy(), outp / "figures")]
+    return [str(p) for p in draw(_Lazy(), outp / "figures")]
 
 
 def _write_outputs(out: Path, records: list[dict], runs: list[dict], wall: float) -> None:

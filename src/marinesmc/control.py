@@ -71,7 +71,7 @@ whenever a block changes; do not edit."""
 from numba import njit
 
 from marinesmc.apf import apf_apply
-from marinesmc.reference import ref_eval
+{guide_import}from marinesmc.reference import ref_eval
 from marinesmc.thrusters import thrusters_apply
 from {cname} import control_update
 from {vmod} import model as vehicle_model
@@ -80,11 +80,12 @@ from {vmod} import model as vehicle_model
 @njit(cache=True)
 def runtime_step(t, eta_in, nu_in, own_ref, Tc, pn, need, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo,
                  u_hi, u_cmd, u_sat, dhat, internals, MX, VC, W, Ws, ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask,
-                 heading, ix, iy, ipsi, ap, apf_obs, apf_st, tp, w6, u_raw, f_thr, pwm, out):
+                 heading, ix, iy, ipsi, ap, apf_obs, apf_st, gp, gst, eta_g, tp, w6, u_raw, f_thr, pwm, out):
     """One step of marinesmc.Controller in one call: the measurement copied in, the scenario's reference
     at t (with its potential field) unless ``own_ref``, the vehicle's nominal model at the measurement,
-    the control update, the thruster chain, and out = [tau, tau_limited, thrust, u (clipped), u_raw,
-    pwm, internals]; False where the input is not finite (then out holds tau only)."""
+    path-following guidance (where ``gp`` is not empty), the control update, the thruster chain, and out =
+    [tau, tau_limited, thrust, u (clipped), u_raw, pwm, internals]; False where the input is not finite
+    (then out holds tau only)."""
     n = eta.shape[0]
     for i in range(n):
         eta[i] = eta_in[i]
@@ -94,8 +95,10 @@ def runtime_step(t, eta_in, nu_in, own_ref, Tc, pn, need, ang, eta, nu, r, rd, r
         if ap.shape[0] > 0:
             apf_apply(t, Tc, ap, apf_obs, apf_st, heading, ix, iy, ipsi, r, rd, rdd)
     vehicle_model(pn, eta, nu, need, MX, VC)
-    finite = control_update(t, Tc, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat, dhat,
-                            internals, MX, VC, W, Ws)
+    eta_ctl = eta
+{guide_call}    finite = control_update(t, Tc, ang, eta_ctl, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat,
+                            dhat, internals, MX, VC, W, Ws)
+{guide_ref}
     n_u = u_cmd.shape[0]
     for i in range(n_u):
         out[i] = u_cmd[i]
@@ -119,7 +122,7 @@ def runtime_step(t, eta_in, nu_in, own_ref, Tc, pn, need, ang, eta, nu, r, rd, r
 '''
 
 _LOADED: dict[tuple[str, str], Any] = {}
-_RUNTIME: dict[tuple[str, str, str], Any] = {}
+_RUNTIME: dict[tuple[str, str, str, bool], Any] = {}
 
 
 def _generated_dir() -> Path:
@@ -177,20 +180,30 @@ def control_update(cb: ControllerBlock, ob: ObserverBlock) -> Any:
     return fn
 
 
-def runtime_step(cb: ControllerBlock, ob: ObserverBlock, structure: Any) -> Any:
+_GUIDE_IMPORT = "from marinesmc.guidance import guidance_apply, guidance_log_ref\n"
+_GUIDE_CALL = """    guidance_apply(Tc, gp, gst, eta, nu, eta_g, r, rd, rdd, MX, VC)
+    eta_ctl = eta_g
+"""
+_GUIDE_REF = """    guidance_log_ref(gp, gst, r)
+"""
+
+
+def runtime_step(cb: ControllerBlock, ob: ObserverBlock, structure: Any, guided: bool = False) -> Any:
     """The compiled one-call step of :class:`marinesmc.Controller` for ``cb`` with ``ob`` on a vehicle
     structure (the nominal model and the control update, the reference before them and the thruster chain
-    after; compiled on first use). It imports the structure's model by name: no function pointer is
-    converted per call."""
-    key = (cb.module + ":" + cb.kind, ob.module + ":" + ob.kind, structure.module)
+    after, path-following guidance with ``guided``; compiled on first use). It imports the structure's model
+    by name: no function pointer is converted per call."""
+    key = (cb.module + ":" + cb.kind, ob.module + ":" + ob.kind, structure.module, guided)
     fn = _RUNTIME.get(key)
     if fn is not None:
         return fn
     cname = control_update(cb, ob).py_func.__module__
     _, vhash = module_source(structure.module)
     text = _RUNTIME_TEMPLATE.format(ckind=cb.kind, okind=ob.kind, vname=structure.name, vmod=structure.module,
-                                    vhash=vhash, cname=cname)
+                                    vhash=vhash, cname=cname, guide_import=_GUIDE_IMPORT if guided else "",
+                                    guide_call=_GUIDE_CALL if guided else "", guide_ref=_GUIDE_REF if guided else "")
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
-    fn = _generated_module(f"marinesmc_runtime_{cb.kind}_{ob.kind}_{structure.name}_{digest}", text).runtime_step
+    g = "_guided" if guided else ""
+    fn = _generated_module(f"marinesmc_runtime_{cb.kind}_{ob.kind}_{structure.name}{g}_{digest}", text).runtime_step
     _RUNTIME[key] = fn
     return fn

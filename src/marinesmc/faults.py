@@ -64,7 +64,7 @@ from numba import njit
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from .errors import ScenarioError
-from .thrusters import TP_HEAD
+from .thrusters import TP_HEAD, TP_NR
 
 # ------------------------------------------------------------------------------ schema
 Targets = int | str | list[int | str]
@@ -572,9 +572,10 @@ def thrust_wrench(tp, f, out):
     """out = T f: the body wrench (N, N m) of the thrusts f (N), summed in the order of
     :func:`marinesmc.thrusters.thrusters_apply` (so an unchanged f gives the same bits)."""
     m = int(tp[0])
+    nr = int(tp[TP_NR])
     oT = TP_HEAD
-    for i in range(6):
+    for i in range(nr):
         out[i] = 0.0
     for j in range(m):
-        for i in range(6):
+        for i in range(nr):
             out[i] += tp[oT + i * m + j] * f[j]

@@ -6,8 +6,9 @@ A digital controller meets a continuous plant: at every control instant t_k = k*
 2. measures eta, nu (plus seeded noise; a lost sample repeats the previous one), passes them
    through per-signal delay lines (or, with
    ``vel_st`` non-empty, replaces nu by J^-1 times the difference of the delayed poses),
-3. evaluates the reference (shifted by the potential field, if any), asks the observer for its
-   estimate, runs the controller,
+3. evaluates the reference (shifted by the potential field, if any), or with path-following guidance
+   (see :mod:`marinesmc.guidance`) the LOS references and the controller's path coordinates, asks the
+   observer for its estimate, runs the controller,
 4. saturates the input per channel, passes it through the actuation delay line, the optional
    first-order actuator lag (exact exponential update per plant step) and rate limit,
 5. updates the observer with the input that was sent,
@@ -41,6 +42,7 @@ from . import _fcf
 from .apf import apf_apply
 from .disturbance import COS, FRAME_EARTH, dist_eval
 from .faults import actuator_faults, command_faults, fault_flags, jitter_read, sensor_faults, thrust_wrench
+from .guidance import G_IX, G_IY, GS_PX, GS_PY, GUIDE_TYPE, LOG_STATE
 from .reference import ref_eval
 from .thrusters import TP_LAG, thruster_lag_output, thrusters_apply
 from .vehicles.base import KIN_TYPE, MODEL_TYPE, N_S, RK4_TYPE, S_XT, TRUTH_TYPE, jinv_mul
@@ -56,9 +58,9 @@ _f8_3 = types.float64[:, :, ::1]
 CONTROL_SIG = types.boolean(types.float64, types.float64, types.int64[::1], _f8, _f8, _f8, _f8, _f8, _f8, _f8,
                             _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8_3, _f8_2, _f8_2, _f8_2)
 CONTROL_TYPE = types.FunctionType(CONTROL_SIG)
-#: the function-pointer types of the loop's arguments, in order after k_start, k_stop: the control update
-#: and the vehicle structure's four kernels (see marinesmc.vehicles.base)
-FUNCTION_TYPES = (CONTROL_TYPE, RK4_TYPE, MODEL_TYPE, KIN_TYPE, TRUTH_TYPE)
+#: the function-pointer types of the loop's arguments, in order after k_start, k_stop: the control update,
+#: the vehicle structure's four kernels (see marinesmc.vehicles.base) and the guidance (marinesmc.guidance)
+FUNCTION_TYPES = (CONTROL_TYPE, RK4_TYPE, MODEL_TYPE, KIN_TYPE, TRUTH_TYPE, GUIDE_TYPE)
 
 # The loop's inputs, grouped by what they describe (plain named tuples of arrays and scalars).
 #: n_steps control steps of n_sub RK4 plant steps of dt (s); every log_every-th instant logged
@@ -66,8 +68,10 @@ Timing = namedtuple("Timing", "n_steps dt n_sub log_every max_abs_state")
 #: true and nominal packed parameters, state x = [eta, nu], angle flags, environment, the nominal model's
 #: matrices and vectors (constant rows filled; see marinesmc.vehicles.base)
 Plant = namedtuple("Plant", "p p_nom x ang env MX VC")
-#: reference terms and table (see marinesmc.reference), heading mode, x/y/psi indices, potential field
-Reference = namedtuple("Reference", "terms tab_t tab_c tab_mask heading ix iy ipsi apf apf_obstacles apf_state")
+#: reference terms and table (see marinesmc.reference), heading mode, x/y/psi indices, potential field,
+#: path-following guidance parameters and state (empty: none; see marinesmc.guidance)
+Reference = namedtuple("Reference", "terms tab_t tab_c tab_mask heading ix iy ipsi apf apf_obstacles apf_state "
+                       "guidance guidance_state")
 #: disturbance frame, terms and table (see marinesmc.disturbance)
 Disturbance = namedtuple("Disturbance", "frame terms tab_t tab_y")
 #: delay lines, seeded noise and dropouts; previous pose for a differenced velocity (empty: measured)
@@ -97,17 +101,19 @@ FAIL_REASONS = {
 
 
 def log_layout(n: int, n_u: int, n_int: int, log_meas: bool = True, log_dhat: bool = True, n_thr: int = 0,
-               n_thrust: int = 0) -> dict[str, tuple[int, int]]:
+               n_thrust: int = 0, n_guid: int = 0) -> dict[str, tuple[int, int]]:
     """Column ranges of the log array: name -> (start, stop). Without delay or noise the
     measurement equals the state and is not logged; without an observer neither is the estimate.
-    ``n_thrust``: with thruster faults, the commanded and delivered thrust per thruster (N)."""
+    ``n_thrust``: with thruster faults, the commanded and delivered thrust per thruster (N); ``n_guid``:
+    with guidance, its logged signals (marinesmc.guidance.LOG_NAMES)."""
     names = [("t", 1), ("eta", n), ("nu", n), ("eta_ref", n)]
     if log_meas:
         names += [("eta_meas", n), ("nu_meas", n)]
     names += [("tau_cmd", n_u), ("tau_applied", n_u), ("disturbance", n)]
     if log_dhat:
         names += [("disturbance_estimate", n)]
-    names += [("internals", n_int), ("thrusters", n_thr), ("thrust_cmd", n_thrust), ("thrust", n_thrust)]
+    names += [("internals", n_int), ("thrusters", n_thr), ("thrust_cmd", n_thrust), ("thrust", n_thrust),
+              ("guidance", n_guid)]
     out = {}
     c = 0
     for name, w in names:
@@ -156,15 +162,17 @@ def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot
 
 
 @njit(cache=True)
-def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, timing, plant, ref, dist, sens, act, blocks,
-             faults, lg):
+def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, timing, plant, ref, dist, sens, act,
+             blocks, faults, lg):
     """Run control steps k_start .. k_stop-1 (k = n_steps logs the final state only). ``control`` is
     the control update of the scenario's controller and observer (a compiled function of signature
     :data:`CONTROL_SIG`); ``rk4_step``, ``vmodel``, ``vkin``, ``vtruth`` are the vehicle structure's
-    kernels (see :mod:`marinesmc.vehicles.base`); the other arguments are the named groups above."""
+    kernels (see :mod:`marinesmc.vehicles.base`); ``guide`` the path-following guidance (called where
+    the reference group's guidance parameters are not empty); the other arguments are the named groups
+    above."""
     n_steps, dt, n_sub, log_every, max_abs_state = timing
     p_plant, p_nom, x, ang, ep, MX, VC = plant
-    ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, ap, apf_obs, apf_st = ref
+    ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, ap, apf_obs, apf_st, gp, gst = ref
     d_frame, d_terms, d_tab_t, d_tab_y = dist
     buf_eta, buf_nu, noise_eta, noise_nu, drop, vel_st = sens
     u_lo, u_hi, buf_u, lag_a, u_lag, du_max, u_rl, tp, thr_x = act
@@ -204,6 +212,9 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, timing, p
     rdd = np.zeros(n)
     eta_m = np.zeros(n)
     nu_m = np.zeros(n)
+    eta_g = np.zeros(n)  # with guidance: the controller's pose (x, y replaced by the body distances)
+    has_guid = gp.shape[0] > 0
+    n_gl = len(LOG_STATE) if has_guid else 0
     dhat = np.zeros(n)
     u_cmd = np.zeros(n_u)
     u_sat = np.zeros(n_u)
@@ -222,6 +233,7 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, timing, p
 
     for k in range(k_start, k_stop):
         t = k * Tc
+        status[1] = k  # the step under way (a kernel that raises leaves it here)
         # ---- measurement with delay lines (ring buffers prefilled with the first sample)
         for i in range(n):
             eta_m[i] = x[i]
@@ -275,13 +287,20 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, timing, p
                 jinv_mul(MX, tmp, nu_m)
         # the nominal model at the measurement; observer estimate, controller, saturation, observer update
         vmodel(p_nom, eta_m, nu_m, need, MX, VC)
-        if not control(t, Tc, ang, eta_m, nu_m, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat, dhat,
+        eta_ctl = eta_m
+        if has_guid:  # LOS references; the controller sees its path coordinates
+            guide(Tc, gp, gst, eta_m, nu_m, eta_g, r, rd, rdd, MX, VC)
+            eta_ctl = eta_g
+        if not control(t, Tc, ang, eta_ctl, nu_m, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat, dhat,
                        internals, MX, VC, W, J):  # J: free scratch here
             status[0] = 4
             status[1] = k
             fail[0] = t
             fail[1:1 + nx] = x
             return
+        if has_guid:  # logged: the nearest path point as the x, y reference
+            r[int(gp[G_IX])] = gst[GS_PX]
+            r[int(gp[G_IY])] = gst[GS_PY]
         if k == 0:
             for j in range(D_u):
                 for i in range(n_u):
@@ -354,6 +373,9 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, timing, p
             for i in range(n_tl):
                 log[row, c + i] = f_thr0[i]
                 log[row, c + n_tl + i] = f_thr[i]
+            c += 2 * n_tl
+            for i in range(n_gl):
+                log[row, c + i] = gst[LOG_STATE[i]]
             status[2] = row + 1
         if k >= n_steps:
             break

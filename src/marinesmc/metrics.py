@@ -39,6 +39,10 @@ recovery_time  with avoidance, per avoidance event (an interval in which the pot
                max_deviation (m), the largest ||p - p_d|| during the event and its recovery.
 saturation_fraction  with thrusters: fraction of samples in which any thruster's normalised
                command exceeded 1 (channel "all").
+cross_track_rmse, ss_cross_track_rmse, max_abs_cross_track, ss_max_abs_cross_track
+               with guidance: RMS and peak |y_e| of the cross-track error (m) over all samples and over
+               the steady-state window (channel "path"); surge_speed_rmse the RMS of u - u_d (m/s,
+               channel "u").
 
 With ``metrics.angle_unit = "deg"`` angle-valued quantities (errors of angle DOFs, inputs in rad)
 are reported in degrees; inside the package everything stays in radians.
@@ -167,7 +171,23 @@ def _compute_metrics(res: Result, controller: str | None = None) -> list[dict[st
     thr = [v for k, v in res.internals.items() if k.startswith("thruster.u.")]
     if thr:
         add("saturation_fraction", "all", float(np.mean(np.max(np.abs(np.column_stack(thr)), axis=1) > 1.0)), "1")
+    if "guidance.cross_track" in res.internals:
+        _guidance_metrics(res, wmask, add)
     return recs
+
+
+def _guidance_metrics(res: Result, wmask: np.ndarray, add) -> None:
+    """Path following (see marinesmc.guidance): cross-track error y_e over the run and the steady-state
+    window, its peak there, and the surge speed error u - u_d."""
+    ye = res.internals["guidance.cross_track"]
+    add("cross_track_rmse", "path", float(np.sqrt(np.mean(ye * ye))), "m")
+    add("max_abs_cross_track", "path", float(np.max(np.abs(ye))), "m")
+    if np.any(wmask):
+        add("ss_cross_track_rmse", "path", float(np.sqrt(np.mean(ye[wmask] ** 2))), "m")
+        add("ss_max_abs_cross_track", "path", float(np.max(np.abs(ye[wmask]))), "m")
+    iu = res.dof.index("x")  # the surge speed is the body velocity of x's index
+    du = res.nu[:, iu] - res.internals["guidance.speed_ref"]
+    add("surge_speed_rmse", res.vel[iu] if res.vel else "u", float(np.sqrt(np.mean(du * du))), "m/s")
 
 
 def _avoidance_metrics(res: Result, sc: dict[str, Any], add) -> None:

@@ -520,18 +520,30 @@ def _akey(k: str) -> tuple:
     return (1, 0, k)
 
 
-#: comparisons that no paper makes, each a shipped study: (study, what it compares). Their table is
-#: measurement only (no verdict); the controllers keep the gains their study gives them.
-COMPARISONS = (
-    ("super-twisting-zhou2024-case2", "Super-twisting SMC (Levant 1993, k1 = 3, k2 = 4.4, no observer) against "
-     "FSMC-FDO and CSMC on Zhou & Mu's case 2 (6-DOF ROV, sinusoidal disturbance)"),
-)
 #: (metric, channel, header) of a comparison's table; channel "sum" adds the metric over every DOF
 _CMP_HEADLINE = (("error_norm", "all", "error norm"), ("ss_position_rmse", "xy", "steady-state xy RMSE (m)"),
                  ("chattering", "sum", "chattering, sum over DOFs"), ("control_effort", "all", "effort"))
+#: the headline of a path-following comparison (see marinesmc.guidance and the metrics it adds)
+_PATH_HEADLINE = (("cross_track_rmse", "path", "cross-track RMSE (m)"),
+                  ("ss_cross_track_rmse", "path", "last-leg cross-track RMSE (m)"),
+                  ("rmse", "psi", "heading error RMSE (rad)"), ("surge_speed_rmse", "u", "surge speed RMSE (m/s)"),
+                  ("control_energy", "N", "yaw effort ∫N² dt (N² m² s)"), ("chattering", "N", "yaw chattering (N m/s)"),
+                  ("saturation_fraction", "all", "propellers saturated (fraction of samples)"))
+#: comparisons that no paper makes, each a shipped study: (study, what it compares, its table's columns).
+#: Their table is measurement only (no verdict); the controllers keep the gains their study gives them.
+#: A study's figures (marinesmc.beyond) are shown with its table.
+COMPARISONS = (
+    ("super-twisting-zhou2024-case2", "Super-twisting SMC (Levant 1993, k1 = 3, k2 = 4.4, no observer) against "
+     "FSMC-FDO and CSMC on Zhou & Mu's case 2 (6-DOF ROV, sinusoidal disturbance)", _CMP_HEADLINE),
+    ("otter-los", "Path following with an underactuated USV: Fossen's Otter (two propellers, vehicle file otter) on "
+     "a lawn-mower path (three 150 m legs, 20 m apart) in a 0.3 m/s cross current, 1.5 m/s; integral LOS (ILOS, "
+     "Delta = 10 m, kappa = 0.2 m/s) or plain LOS guidance, the heading and surge speed driven by a PID or by Zhou "
+     "& Mu's fast-reaching-law SMC (still-water nominal model, k = 2 rad/s² on the heading)", _PATH_HEADLINE),
+)
 
 
-def _comparison_rows(records: list[dict[str, Any]], study: str) -> list[tuple[str, list[float | None]]]:
+def _comparison_rows(records: list[dict[str, Any]], study: str, headline: tuple = _CMP_HEADLINE
+                     ) -> list[tuple[str, list[float | None]]]:
     """(variant label, headline values) of a comparison study's runs, in run order."""
     ix = _Index(records)
     rows = []
@@ -539,35 +551,42 @@ def _comparison_rows(records: list[dict[str, Any]], study: str) -> list[tuple[st
     for r in records:
         if r["scenario"].startswith(study + "."):
             labels.setdefault(r["scenario"], r.get("controller") or r["scenario"].rsplit(".", 1)[-1])
+    if len(set(labels.values())) < len(labels):  # labels that repeat (one controller, two conditions): variants
+        labels = {sc: sc.rsplit(".", 1)[-1] for sc in labels}
     for sc, label in labels.items():
-        rows.append((label, [ix.value(sc, m, c) for m, c, _ in _CMP_HEADLINE]))
+        rows.append((label, [ix.value(sc, m, c) for m, c, _ in headline]))
     return rows
 
 
-def _comparison_parts(records: list[dict[str, Any]]) -> tuple[list[str], list[str]]:
-    """(summary rows, section) of the comparisons beyond the papers whose runs are in ``records``."""
+def _comparison_parts(records: list[dict[str, Any]], figs: list[Path] | None = None
+                      ) -> tuple[list[str], list[str]]:
+    """(summary rows, section) of the comparisons beyond the papers whose runs are in ``records``; a study's
+    figures (``beyond_<study>_*.png`` among ``figs``) follow its table."""
     summary: list[str] = []
     section: list[str] = []
-    for study, what in COMPARISONS:
-        rows = _comparison_rows(records, study)
+    for study, what, headline in COMPARISONS:
+        rows = _comparison_rows(records, study, headline)
         if not rows:
             continue
         best = []
-        for j in range(len(_CMP_HEADLINE)):
+        for j in range(len(headline)):
             have = [(v[j], lab) for lab, v in rows if v[j] is not None]
             best.append(min(have)[1] if have else None)
         summary.append(f"<tr><td>{_e(study)}</td><td>{_e(what)}</td><td>" + "; ".join(
             f"{_e(head)}: lowest {_e(b)} (" + ", ".join(f"{_e(lab)} {_f(v[j])}" for lab, v in rows) + ")"
-            for j, ((_, _, head), b) in enumerate(zip(_CMP_HEADLINE, best, strict=True)) if b is not None)
+            for j, ((_, _, head), b) in enumerate(zip(headline, best, strict=True)) if b is not None)
             + "</td></tr>")
         section.append(f'<h3 id="cmp-{_e(study)}">{_e(study)}</h3><p>{_e(what)}. Lowest value of each column in '
                        "bold.</p><table><tr><th>controller</th>"
-                       + "".join(f"<th>{_e(h)}</th>" for _, _, h in _CMP_HEADLINE) + "</tr>")
+                       + "".join(f"<th>{_e(h)}</th>" for _, _, h in headline) + "</tr>")
         for lab, v in rows:
             section.append(f"<tr><td>{_e(lab)}</td>" + "".join(
                 f"<td class=num>{'<b>' if best[j] == lab else ''}{_f(x)}{'</b>' if best[j] == lab else ''}</td>"
                 for j, x in enumerate(v)) + "</tr>")
         section.append("</table>")
+        for f in (f for f in figs or [] if f.name.startswith(f"beyond_{study}_")):
+            section.append(f'<figure><img src="figures/{_e(f.name)}" alt="{_e(f.stem)}" loading="eager">'
+                           f"<figcaption>{_e(f.stem)}</figcaption></figure>")
     if section:
         section.insert(0, '<h2 id="beyond">Comparisons beyond the papers</h2><p class=small>Studies that no paper '
                           "publishes; measured values only, no verdict.</p>")
@@ -896,7 +915,7 @@ def render(out: Path) -> Path:
                      f"<td>{_status(c.holds, c.verdict)}</td><td>{_robust_cell(c)}</td><td>{_e(c.evidence)}</td></tr>")
     parts.append("</table>")
     parts.extend(_findings_table(findings(records, runs)))
-    cmp_summary, cmp_section = _comparison_parts(records)
+    cmp_summary, cmp_section = _comparison_parts(records, figs)
     if cmp_summary:
         parts.append('<table id="beyond-summary"><tr><th>study</th><th>what it compares</th><th>measured</th></tr>'
                      + "".join(cmp_summary) + "</table>")
@@ -1073,9 +1092,9 @@ def write_claims(out: Path, cl: list[Claim], records: list[dict[str, Any]],
                         for f in findings(records, runs)],
            "comparisons": [{"study": st, "what": what,
                             "rows": [{"controller": lab, **{f"{m}.{c}": v for (m, c, _), v in
-                                                            zip(_CMP_HEADLINE, vals, strict=True)}}
-                                     for lab, vals in _comparison_rows(records, st)]}
-                           for st, what in COMPARISONS if _comparison_rows(records, st)]}
+                                                            zip(head, vals, strict=True)}}
+                                     for lab, vals in _comparison_rows(records, st, head)]}
+                           for st, what, head in COMPARISONS if _comparison_rows(records, st, head)]}
     return write_text_atomic(out / "claims.json", json.dumps(doc, indent=1, allow_nan=False))
 
 

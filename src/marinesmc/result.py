@@ -148,8 +148,11 @@ class Result:
                 us = list(self.dof_units)
             for nm, u in zip(names, us, strict=False):
                 out[f"{k}.{nm}"] = u
+        from .guidance import LOG_NAMES, LOG_UNITS
+
+        guid = {f"guidance.{nm}": u for nm, u in zip(LOG_NAMES, LOG_UNITS, strict=True)}
         for nm in self.internals:
-            out[f"internals.{nm}"] = "1" if nm.startswith("thruster.u.") else ""
+            out[f"internals.{nm}"] = "1" if nm.startswith("thruster.u.") else guid.get(nm, "")
         return out
 
 

@@ -66,7 +66,7 @@ class Controller:
                                 "or give Controller.from_scenario(..., duration=T) for a run of at most T s")
         self._capacity = pk.capacity
         self._rebase = pk.rebase
-        self._fn = runtime_step(b.controller, b.observer, nom.structure)
+        self._fn = runtime_step(b.controller, b.observer, nom.structure, guided=b.guidance_params.shape[0] > 0)
         self._need = int(b.controller.need_mask | b.observer.need_mask)
         self._pn = nom.pack()
         self._ang = np.asarray(nom.info.angles, dtype=np.int64)
@@ -84,6 +84,8 @@ class Controller:
         self._W, self._Ws = np.zeros((5, n)), np.zeros((n, n))
         self._ref = b.reference.arrays()
         self._apf = b.apf_params
+        self._gp = b.guidance_params
+        self._eta_g = np.zeros(n)
         self._tp = b.thruster_params
         m = len(b.thruster_names)
         self.thrusters = tuple(b.thruster_names)
@@ -126,6 +128,9 @@ class Controller:
         self._os = b.obs_state.copy()
         self._apf_state = np.zeros(AS_LEN)
         self._obstacles = np.ascontiguousarray(b.apf_obstacles.copy())
+        from .guidance import GS_LEN
+
+        self._gst = np.zeros(GS_LEN if self._gp.shape[0] else 0)
         self._t0 = float(t0)
         self._last_t = -math.inf
         self._steps = 0
@@ -134,7 +139,8 @@ class Controller:
         self._head = (self.Tc, self._pn, self._need, self._ang, self._eta, self._nu, self._r, self._rd,
                       self._rdd, b.ctrl_params, self._cs, b.obs_params, self._os, self._u_lo, self._u_hi, self._u_cmd,
                       self._u_sat, self._dhat, self._internals, self._MX, self._VC, self._W, self._Ws, terms, tab_t,
-                      tab_c, tab_mask, heading, ix, iy, ipsi, self._apf, self._obstacles, self._apf_state, self._tp,
+                      tab_c, tab_mask, heading, ix, iy, ipsi, self._apf, self._obstacles, self._apf_state, self._gp,
+                      self._gst, self._eta_g, self._tp,
                       self._w6, u_raw, f_thr, pwm, self._out)
 
 
@@ -168,6 +174,8 @@ class Controller:
         v = np.ascontiguousarray(nu, dtype=np.float64)
         if e.shape != (n,) or v.shape != (n,):
             raise ValueError(f"eta and nu need {n} values each ({', '.join(self.dof)}); got {e.shape}, {v.shape}")
+        if ref is not None and self._gp.shape[0]:
+            raise ValueError("this scenario's guidance makes the reference from the path: step() takes no ref")
         if ref is not None:
             if isinstance(ref, tuple):
                 self._r[:], self._rd[:], self._rdd[:] = (np.asarray(x, dtype=np.float64) for x in ref)
@@ -195,6 +203,16 @@ class Controller:
             c += 4 * m
         return Command(t, out[:n_u], out[n_u:2 * n_u], thrust, u, u_raw, pwm,
                        dict(zip(self._names, out[c:].tolist(), strict=True)))
+
+    @property
+    def guidance(self) -> dict[str, float]:
+        """The path-following signals of the last step (see marinesmc.guidance.LOG_NAMES; empty without
+        guidance): cross_track (m), along_track (m), segment, los_angle (rad), speed_ref (m/s), integral."""
+        from .guidance import LOG_NAMES, LOG_STATE
+
+        if not self._gp.shape[0]:
+            return {}
+        return {nm: float(self._gst[i]) for nm, i in zip(LOG_NAMES, LOG_STATE, strict=True)}
 
     @property
     def disturbance_estimate(self) -> np.ndarray:

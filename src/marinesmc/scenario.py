@@ -322,7 +322,8 @@ class SensorSpec(_Strict):
 
 class ThrusterSpec(_Strict):
     """Thruster allocation chain (see :mod:`marinesmc.thrusters`): ``layout`` bluerov2_heavy or
-    custom ``positions``/``directions`` (body frame, m); ``f_max`` normalisation thrust (N);
+    custom ``positions``/``directions`` (body frame, m; x, y, z each, also on a surface vessel, whose
+    inputs X, Y, N take those rows of the wrench); ``f_max`` normalisation thrust (N);
     ``model`` ideal (dead band + linear) or t200 (von Benzon polynomial); ``deadband_us`` the
     compensator's dead band, ``plant_deadband_us`` the thrusters' own (a mismatch option)."""
 
@@ -337,8 +338,9 @@ class ThrusterSpec(_Strict):
     #: of the ideal and quadratic models
     forward_max: PosFloat | list[PosFloat] | None = None
     reverse_max: PosFloat | list[PosFloat] | None = None
-    #: thrust coefficient k of the quadratic model (N s^2 / rad^2)
+    #: thrust coefficient k of the quadratic model (N s^2 / rad^2), and in reverse (default: k_thrust)
     k_thrust: PosFloat | None = None
+    k_thrust_reverse: PosFloat | None = None
     deadband_us: list[float] = [1475.0, 1525.0]
     plant_deadband_us: list[float] = [1475.0, 1525.0]
     #: thrust dynamics per thruster: none, the T200 3rd-order lag (6136 s + 108700)/(s^3 + 89 s^2 + 9258 s
@@ -425,6 +427,38 @@ class AvoidanceSpec(_Strict):
     obstacles: list[Obstacle] = []
 
 
+class GuidanceSpec(_Strict):
+    """Path following by line of sight (see :mod:`marinesmc.guidance`): a straight-line path through
+    ``waypoints`` ([x, y] each, NED, m), a heading law (los, ilos, alos) with lookahead distance
+    ``lookahead`` (Delta, m), the ILOS integral gain ``kappa`` (m/s) or the ALOS adaptation gain ``gamma``
+    (rad/(m s)), the next segment once within ``switch_distance`` (m) of a segment's end, the surge speed
+    ``speed`` (m/s) reached through a first-order filter of ``speed_time_constant`` (s; 0: at once), and
+    the heading through Fossen's 3rd-order reference model (``heading_omega`` rad/s, ``heading_zeta``,
+    yaw rate clipped to ``max_yaw_rate`` rad/s). The controller then tracks the surge speed and the
+    heading: name its DOFs by velocity for x and y, e.g. ``controller.dofs = ["u", "psi"]``."""
+
+    law: Literal["los", "ilos", "alos"] = "ilos"
+    waypoints: Annotated[list[Annotated[list[float], Field(min_length=2, max_length=2)]], Field(min_length=2)]
+    speed: PosFloat
+    lookahead: PosFloat = 10.0
+    kappa: Annotated[float, Field(ge=0)] = 0.0
+    gamma: Annotated[float, Field(ge=0)] = 0.0
+    switch_distance: Annotated[float, Field(ge=0)] = 5.0
+    speed_time_constant: Annotated[float, Field(ge=0)] = 5.0
+    heading_omega: PosFloat = 0.5
+    heading_zeta: PosFloat = 1.0
+    max_yaw_rate: PosFloat | None = None
+
+    @model_validator(mode="after")
+    def _gains(self) -> GuidanceSpec:
+        other = {"ilos": "kappa", "alos": "gamma", "los": "none"}[self.law]
+        if self.law != "ilos" and self.kappa != 0.0:
+            raise ValueError(f"kappa is the ILOS gain; law = {self.law} takes {other}")
+        if self.law != "alos" and self.gamma != 0.0:
+            raise ValueError(f"gamma is the ALOS gain; law = {self.law} takes {other}")
+        return self
+
+
 class Vessel(_Strict):
     """One vessel of a fleet: its name and the dotted overrides that make its scenario from the base
     (e.g. ``{"reference.start" = 30.0, "initial.eta" = [34, -1, 0]}``)."""
@@ -485,6 +519,8 @@ class Scenario(_Strict):
     #: plugin files (.py) that register blocks, relative to the scenario file; stored absolute once loaded
     plugins: list[str] = []
     avoidance: AvoidanceSpec | None = None
+    #: path-following guidance (line of sight); it replaces the reference of x, y and psi
+    guidance: GuidanceSpec | None = None
     fleet: FleetSpec | None = None
     sensors: SensorSpec = SensorSpec()
     actuators: ActuatorSpec = ActuatorSpec()

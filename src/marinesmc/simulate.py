@@ -28,7 +28,7 @@ from .loop import FAIL_REASONS, log_layout
 from .reference import HEADING_TANGENT, CompiledReference
 from .result import Result
 from .scenario import Scenario, load_scenario
-from .vehicles import Vehicle, build_vehicle, hydrofoil2, perturbed, rigid6
+from .vehicles import Vehicle, build_vehicle, hydrofoil2, perturbed
 from .vehicles.base import model_view
 
 _BIG = 1e300
@@ -80,6 +80,8 @@ class Built:
     apf_params: np.ndarray
     apf_obstacles: np.ndarray
     obstacle_names: list[str]
+    #: path-following guidance parameters (empty: none; see marinesmc.guidance)
+    guidance_params: np.ndarray
     #: the fault events resolved into the loop's arrays (see marinesmc.faults)
     faults: CompiledFaults
 
@@ -247,29 +249,37 @@ def _add_waves(dist: CompiledDisturbance, sc: Scenario, veh: Vehicle) -> None:
         dist.cos(ch, amp, om, ph)
 
 
-def _build_thrusters(spec, veh: Vehicle, dt: float, active: np.ndarray | None = None) -> tuple[np.ndarray, list[str]]:
+def _build_thrusters(spec, veh: Vehicle, dt: float, active: np.ndarray | None = None,
+                     names: list[str] | None = None) -> tuple[np.ndarray, list[str]]:
     from . import thrusters as TH
 
-    if not (veh.structure.body_frame and veh.n == 6):
-        raise ScenarioError("actuators.thrusters", f"thruster allocation needs a 6-DOF vehicle, not {veh.model}")
+    inputs = veh.info.inputs
+    if not (veh.structure.body_frame and inputs and all(c in TH.WRENCH for c in inputs)
+            and len(set(inputs)) == len(inputs)):
+        raise ScenarioError("actuators.thrusters", f"thruster allocation needs a vehicle whose inputs are body-wrench "
+                            f"channels ({', '.join(TH.WRENCH)}); {veh.model} has {', '.join(inputs)}")
     if spec.layout == "bluerov2_heavy":
+        if len(inputs) != 6:
+            raise ScenarioError("actuators.thrusters.layout", f"bluerov2_heavy is a 6-DOF layout; {veh.model} takes "
+                                f"{', '.join(inputs)}: give layout = custom with positions and directions")
         pos, dirs = TH.BLUEROV2_HEAVY_POSITIONS, TH.BLUEROV2_HEAVY_DIRECTIONS
     else:
         if not spec.positions or not spec.directions:
             raise ScenarioError("actuators.thrusters.positions", "a custom layout needs positions and directions")
         pos, dirs = spec.positions, spec.directions
     try:
-        T = TH.allocation_matrix(pos, dirs)
+        T = TH.allocation_matrix(pos, dirs)[[TH.WRENCH.index(c) for c in inputs]]
     except ValueError as exc:
         fld = "directions" if "direction" in str(exc) else "positions"
         raise ScenarioError(f"actuators.thrusters.{fld}", str(exc)) from None
-    act = np.ones(6, dtype=bool) if active is None else active
+    nr = T.shape[0]
+    act = np.ones(nr, dtype=bool) if active is None else active
     rank = np.linalg.matrix_rank(T[act])
     if rank < int(np.sum(act)):
-        dof = veh.info.dof
+        dof = names or veh.info.dof
         # a DOF is not independently controllable where dropping it leaves the rank unchanged
         weak = [dof[i] for i in np.flatnonzero(act)
-                if np.linalg.matrix_rank(T[act & (np.arange(6) != i)]) == rank]
+                if np.linalg.matrix_rank(T[act & (np.arange(nr) != i)]) == rank]
         asked = "every DOF" if active is None else "controller.dofs"
         raise ScenarioError("actuators.thrusters", f"the layout cannot act on {', '.join(weak)} independently "
                             f"(allocation rank {rank} < {int(np.sum(act))} for {asked}); set controller.dofs to the "
@@ -292,8 +302,9 @@ def _build_thrusters(spec, veh: Vehicle, dt: float, active: np.ndarray | None = 
     if spec.model == "quadratic" and spec.k_thrust is None:
         raise ScenarioError("actuators.thrusters.k_thrust", "model = quadratic needs the thrust coefficient k "
                             "(N s^2/rad^2): T = k n|n|")
-    if spec.model != "quadratic" and spec.k_thrust is not None:
-        raise ScenarioError("actuators.thrusters.k_thrust", "only with model = quadratic")
+    for fld in ("k_thrust", "k_thrust_reverse"):
+        if spec.model != "quadratic" and getattr(spec, fld) is not None:
+            raise ScenarioError(f"actuators.thrusters.{fld}", "only with model = quadratic")
     lag = None
     if spec.lag == "t200":
         lag = (TH.LAG_T200, TH.lag_discretised(dt=dt))
@@ -305,28 +316,21 @@ def _build_thrusters(spec, veh: Vehicle, dt: float, active: np.ndarray | None = 
     if spec.time_constant is not None and spec.lag != "first_order":
         raise ScenarioError("actuators.thrusters.time_constant", "only with lag = first_order")
     tp = TH.pack(T, spec.f_max, model, tuple(spec.deadband_us), tuple(spec.plant_deadband_us),
-                 thrust_max=tuple(maxima), active=active, k=spec.k_thrust or 0.0, lag=lag)
+                 thrust_max=tuple(maxima), active=active, k=spec.k_thrust or 0.0, lag=lag,
+                 k_reverse=spec.k_thrust_reverse)
     return tp, [f"T{i + 1}" for i in range(T.shape[1])]
 
 
 def _build_environment(spec, plant: Vehicle) -> np.ndarray:
     if spec.kind == "none":
         return np.zeros(0)
-    if not plant.structure.water:
-        raise ScenarioError("environment.kind", f"a water velocity field needs a 6-DOF vehicle, not {plant.model}")
+    st = plant.structure
+    if not st.water or st.environment is None:
+        raise ScenarioError("environment.kind", f"{plant.model} ({st.name}) takes no water velocity field; "
+                            "allowed: none")
     if len(spec.current) != 3:
         raise ScenarioError("environment.current", f"needs 3 values (north, east, down), got {len(spec.current)}")
-    kind = {"current": rigid6.ENV_CURRENT, "airy_progressive": rigid6.ENV_AIRY_PROGRESSIVE,
-            "airy_standing": rigid6.ENV_AIRY_STANDING}[spec.kind]
-    w = 2 * math.pi / spec.period
-    p = plant.pack()
-    rho_vol = p[rigid6.R6_B] / p[rigid6.R6_G]  # displaced mass rho * volume (kg): the Froude-Krylov mass
-    ep = np.zeros(rigid6.ENV_LEN)
-    ep[:5] = [kind, spec.height / 2, w, w * w / spec.g, spec.ramp]
-    ep[5:8] = spec.current
-    ep[8:11] = rho_vol
-    ep[11] = spec.antinode_x
-    return ep
+    return st.environment(spec, plant.pack())
 
 
 #: default memory budget of one run (GiB): the log, noise, dropouts and delay lines it allocates
@@ -446,8 +450,10 @@ def _build(sc: Scenario) -> Built:
     if pitch >= 0 and abs(math.cos(eta0[pitch])) < 1e-6:
         raise ScenarioError(f"initial.eta.{names[pitch]}", "pitch at the Euler singularity (|cos(theta)| < 1e-6)")
 
+    active = _controlled(sc.controller.dofs, nominal, guided=sc.guidance is not None)  # before the gains by name
     # controller and observer: the registered blocks pack their specs (see marinesmc.blocks)
-    ctx = BlockContext(vehicle=nominal, dof=names, vel=info.vel, inputs=info.inputs, Tc=dt * n_sub,
+    ctx = BlockContext(vehicle=nominal, dof=controlled_names(nominal, sc.guidance is not None), vel=info.vel,
+                       inputs=info.inputs, Tc=dt * n_sub,
                        control_rate_hz=tm.control_rate_hz, n_steps=n_steps, observer=sc.observer)
     cblock = blocks.controller(sc.controller.kind)
     oblock = blocks.observer(sc.observer.kind)
@@ -475,7 +481,6 @@ def _build(sc: Scenario) -> Built:
             arr[inputs.index(k)] = val
     if np.any(u_lo >= u_hi):
         raise ScenarioError("actuators", "every lower limit must be below its upper limit")
-    active = _controlled(sc.controller.dofs, nominal)
     if active is not None:  # a passive channel: limits [0, 0], and the control update zeroes its command
         u_lo[~active] = 0.0
         u_hi[~active] = 0.0
@@ -483,7 +488,8 @@ def _build(sc: Scenario) -> Built:
     thruster_names: list[str] = []
     if a.thrusters is not None:
         with _numeric("actuators.thrusters"):
-            tp, thruster_names = _build_thrusters(a.thrusters, nominal, dt, active)
+            tp, thruster_names = _build_thrusters(a.thrusters, nominal, dt, active,
+                                                  controlled_names(nominal, sc.guidance is not None))
         if a.thrusters.lag != "none" and (a.time_constant > 0 or a.rate_limit):
             raise ScenarioError("actuators.thrusters.lag", "cannot be combined with actuators.time_constant or "
                                 "actuators.rate_limit (the thrusters' own lag is the actuator dynamics)")
@@ -530,6 +536,7 @@ def _build(sc: Scenario) -> Built:
         rate=rate, thruster_params=tp, thruster_names=thruster_names,
         env_params=_env(sc, plant),
         noise_eta=noise_eta, noise_nu=noise_nu, dropout=drop, faults=faults,
+        guidance_params=build_guidance(sc, nominal),
         **build_avoidance(sc, nominal, ref),
     )
 
@@ -561,24 +568,85 @@ def build_avoidance(sc: Scenario, veh: Vehicle, ref: CompiledReference) -> dict[
             "obstacle_names": [ob.name or f"obstacle{j + 1}" for j, ob in enumerate(a.obstacles)]}
 
 
+def build_guidance(sc: Scenario, veh: Vehicle) -> np.ndarray:
+    """The packed guidance of a scenario (empty without one); checks that the vehicle has x, y and psi with
+    kinematics that keep translation and rotation apart (the controller's path coordinates need it)."""
+    from . import guidance as G
+    from .vehicles.base import N_MX
+
+    g = sc.guidance
+    if g is None:
+        return np.zeros(0)
+    names = veh.info.dof
+    if not all(d in names for d in ("x", "y", "psi")) or not veh.structure.body_frame:
+        raise ScenarioError("guidance", f"path following needs a vehicle with DOF x, y and psi and body-frame "
+                            f"velocities; {veh.model} has {', '.join(names)}")
+    if sc.avoidance is not None:
+        raise ScenarioError("guidance", "cannot be combined with avoidance (both move the x, y reference)")
+    ix, iy, ipsi = names.index("x"), names.index("y"), names.index("psi")
+    iz = names.index("z") if "z" in names else -1
+    trans = [i for i in (ix, iy, iz) if i >= 0]
+    rot = [i for i in range(veh.n) if i not in trans]
+    MX = np.zeros((N_MX, veh.n, veh.n))
+    for eta in np.random.default_rng(0).uniform(-1.0, 1.0, (3, veh.n)):
+        J = _kinematics(veh, eta, MX)
+        if np.any(J[np.ix_(trans, rot)]) or np.any(J[np.ix_(rot, trans)]):
+            raise ScenarioError("guidance", f"path following needs kinematics that keep translation and rotation "
+                                f"apart; {veh.model}'s J couples them")
+    wp = np.asarray(g.waypoints, dtype=np.float64)
+    if not np.all(np.isfinite(wp)):
+        raise ScenarioError("guidance.waypoints", "must be finite numbers (m)")
+    for j in range(len(wp) - 1):
+        if not np.hypot(*(wp[j + 1] - wp[j])) > 1e-9:
+            raise ScenarioError(f"guidance.waypoints.{j + 1}", "repeats the waypoint before it (a segment needs a "
+                                "length)")
+    if g.law == "ilos" and g.kappa == 0.0:
+        raise ScenarioError("guidance.kappa", "law = ilos needs its integral gain kappa > 0 (m/s; 0 is plain los)")
+    if g.law == "alos" and g.gamma == 0.0:
+        raise ScenarioError("guidance.gamma", "law = alos needs its adaptation gain gamma > 0 (rad/(m s))")
+    gain = g.kappa if g.law == "ilos" else g.gamma
+    rmax = math.inf if g.max_yaw_rate is None else g.max_yaw_rate
+    return G.pack(g.law, wp, g.lookahead, gain, g.switch_distance, g.speed, g.speed_time_constant, g.heading_omega,
+                  g.heading_zeta, rmax, ix, iy, iz, ipsi)
+
+
 ProgressFn = Callable[[int, int], None]
 
 _ENTRIES: dict[tuple, Any] = {}
 
 
-def _controlled(dofs: list[str] | None, veh: Vehicle) -> np.ndarray | None:
+def controlled_names(veh: Vehicle, guided: bool) -> list[str]:
+    """The names of the DOFs as the controller sees them: the vehicle's, with x and y named by their speeds
+    (u, v) under guidance, whose controller tracks the speeds along the path (see marinesmc.guidance)."""
+    names = list(veh.info.dof)
+    if guided:
+        for d in ("x", "y"):
+            if d in names:
+                names[names.index(d)] = veh.info.vel[veh.info.dof.index(d)]
+    return names
+
+
+def _controlled(dofs: list[str] | None, veh: Vehicle, guided: bool = False) -> np.ndarray | None:
     """The input channels of ``controller.dofs`` (None: all). One channel per DOF is needed (a body
-    wrench: X acts on x, ..., N on psi)."""
+    wrench: X acts on x, ..., N on psi). With guidance the controller tracks the surge and sway speeds,
+    not x and y: they are named u and v (the velocity names of the vehicle)."""
     if dofs is None:
         return None
-    names = veh.info.dof
+    names = controlled_names(veh, guided)
     if not veh.structure.body_frame or len(veh.info.inputs) != len(names):
         raise ScenarioError("controller.dofs", f"needs a vehicle with one input per DOF (a body wrench); "
                             f"{veh.model} has inputs {', '.join(veh.info.inputs)}")
     bad = [d for d in dofs if d not in names]
     if bad or not dofs or len(set(dofs)) != len(dofs):
-        raise ScenarioError("controller.dofs", f"{bad[0] + ' is unknown; ' if bad else ''}give distinct DOF "
-                            f"names; allowed: {', '.join(names)}")
+        hint = ""
+        if bad and guided and bad[0] in ("x", "y"):
+            hint = f"with guidance the controller tracks the speed {names[veh.info.dof.index(bad[0])]}, not " \
+                   f"{bad[0]}; "
+        elif bad and not guided and bad[0] in veh.info.vel and bad[0] not in veh.info.dof:
+            hint = f"{bad[0]} (a speed) is controlled only with a [guidance] section; "
+        elif bad:
+            hint = f"{bad[0]} is unknown; "
+        raise ScenarioError("controller.dofs", f"{hint}give distinct DOF names; allowed: {', '.join(names)}")
     return np.array([d in dofs for d in names])
 
 
@@ -618,6 +686,7 @@ class _Runner:
 
     def __init__(self, b: Built, extra_obstacles: int = 0):
         from .apf import AS_LEN, OBSTACLE_COLS
+        from .guidance import GS_LEN, LOG_NAMES
 
         self.b = b
         sc = b.scenario
@@ -631,8 +700,9 @@ class _Runner:
                              or sc.sensors.velocity == "differenced" or b.dropout.shape[0] or b.faults.sensors)
         self.log_dhat = b.observer.estimates
         self.n_thrust = len(b.thruster_names) if b.faults.log_thrust else 0
+        self.n_guid = len(LOG_NAMES) if b.guidance_params.shape[0] else 0
         self.layout = log_layout(n, n_u, self.n_int, self.log_meas, self.log_dhat, len(b.thruster_names),
-                                 self.n_thrust)
+                                 self.n_thrust, self.n_guid)
         width = max(stop for _, stop in self.layout.values())
         self.log = np.zeros((n_rows, width))
         self.x = b.x0.astype(np.float64).copy()
@@ -659,6 +729,7 @@ class _Runner:
         # (simulate_fleet fills the extra rows before the first step)
         self.obstacles = np.ascontiguousarray(np.vstack([obs, np.zeros((extra_obstacles, OBSTACLE_COLS))]))
         self.apf_state = np.zeros(AS_LEN)
+        self.guidance_state = np.zeros(GS_LEN if self.n_guid else 0)
         n_thr = len(b.thruster_names)
         self.thr_x = np.zeros(3 * n_thr)  # thruster lag states (used only with a lag)
         # previous measured pose, for a velocity differenced from it (empty: velocity measured)
@@ -682,7 +753,7 @@ class _Runner:
                          float(sc.timing.max_abs_state)),
                 L.Plant(self.p_plant, self.p_nom, self.x, self.ang, b.env_params, self.MX, self.VC),
                 L.Reference(terms, tab_t, tab_c, tab_mask, int(heading), int(ix), int(iy), int(ipsi), b.apf_params,
-                            self.obstacles, self.apf_state),
+                            self.obstacles, self.apf_state, b.guidance_params, self.guidance_state),
                 L.Disturbance(*self.dist_args),
                 L.Sensors(self.buf_eta, self.buf_nu, b.noise_eta, b.noise_nu, b.dropout, self.vel_st),
                 L.Actuators(b.u_lo, b.u_hi, self.buf_u, float(b.lag_a), self.u_lag, self.du_max, self.u_rl,
@@ -702,10 +773,13 @@ class _Runner:
                     from ._pool import end_processes
 
                     end_processes([helper])
+            from .guidance import GUIDE_SIG, guidance_apply, guidance_none
             from .vehicles.base import kernels
 
+            guide = guidance_apply if b.guidance_params.shape[0] else guidance_none
+            guide.compile(GUIDE_SIG)
             self._compiled = (entry, (control_update(b.controller, b.observer),
-                                      *kernels(b.nominal.structure, in_water(b.scenario))), groups)
+                                      *kernels(b.nominal.structure, in_water(b.scenario)), guide), groups)
         return self._compiled
 
     def step(self, k0: int, k1: int) -> None:
@@ -713,13 +787,21 @@ class _Runner:
         b = self.b
         t0 = time.perf_counter()
         entry, kernels, groups = self._loop()
-        entry(int(k0), int(k1), *kernels, *groups)
+        try:
+            entry(int(k0), int(k1), *kernels, *groups)
+        except ArithmeticError as exc:  # a compiled kernel divided by zero (numba raises, never writes NaN)
+            self.status[0] = -1
+            self.fail[0] = int(self.status[1]) * b.Tc
+            self.fail[1:] = self.x
+            reason = f"{type(exc).__name__} in a compiled block (controller, observer, guidance or vehicle): {exc}"
+        else:
+            reason = FAIL_REASONS.get(int(self.status[0]), "")
         self.wall += time.perf_counter() - t0
         if self.status[0] != 0:
             nom = b.nominal
             names = [f"eta.{d}" for d in nom.info.dof] + [f"nu.{d}" for d in nom.info.vel]
             state = {nm: float(v) for nm, v in zip(names, self.fail[1:], strict=True)}
-            raise NumericalError(FAIL_REASONS[int(self.status[0])], float(self.fail[0]), state, b.scenario.name)
+            raise NumericalError(reason, float(self.fail[0]), state, b.scenario.name)
 
     def result(self) -> Result:
         b = self.b
@@ -727,7 +809,7 @@ class _Runner:
         layout = self.layout
         log = self.log[:int(self.status[2])]
         arrays = {name: log[:, a:b_] for name, (a, b_) in layout.items()
-                  if name not in ("internals", "thrusters", "thrust_cmd", "thrust")}
+                  if name not in ("internals", "thrusters", "thrust_cmd", "thrust", "guidance")}
         arrays["t"] = arrays["t"][:, 0].copy()
         internals = {nm: log[:, layout["internals"][0] + i].copy() for i, nm in enumerate(b.internal_names)}
         for i, nm in enumerate(b.thruster_names):  # unclipped normalised command per thruster
@@ -736,6 +818,11 @@ class _Runner:
             for i, nm in enumerate(b.thruster_names):
                 internals[f"thruster.thrust_cmd.{nm}"] = log[:, layout["thrust_cmd"][0] + i].copy()
                 internals[f"thruster.thrust.{nm}"] = log[:, layout["thrust"][0] + i].copy()
+        if self.n_guid:  # the path-following signals (see marinesmc.guidance)
+            from .guidance import LOG_NAMES
+
+            for i, nm in enumerate(LOG_NAMES):
+                internals[f"guidance.{nm}"] = log[:, layout["guidance"][0] + i].copy()
         if not self.log_dhat:
             arrays["disturbance_estimate"] = None
         if not self.log_meas:  # the controller saw the true state: measurement = state, exactly

@@ -16,7 +16,8 @@ step after the actuation delay:
     tau_delivered = T thrust           what the plant receives (logged as tau_applied)
 
 T = [d_i; r_i x d_i] in R^{6 x m} from thruster positions r_i and unit directions d_i (body
-frame, NED: x forward, y starboard, z down).
+frame, NED: x forward, y starboard, z down). A vehicle whose inputs are some of the body wrench's six
+channels (a surface vessel's X, Y, N) takes those rows of T: its wrench has ``nr`` rows.
 """
 
 from __future__ import annotations
@@ -46,13 +47,19 @@ BLUEROV2_HEAVY_DIRECTIONS = (
     (0.0, 0.0, -1.0), (0.0, 0.0, -1.0), (0.0, 0.0, -1.0), (0.0, 0.0, -1.0),
 )
 
-# packed layout: [m, f_max, model, b0, b_r, b_l, s_r, s_l, p_r, p_l, F_fwd, F_rev, lag, k, T (6m), T+ (6m),
-#                 F_fwd per thruster (m), F_rev per thruster (m)]
+# packed layout: [m, f_max, model, b0, b_r, b_l, s_r, s_l, p_r, p_l, F_fwd, F_rev, lag, k, nr, k_rev,
+#                 T (nr m), T+ (m nr), F_fwd per thruster (m), F_rev per thruster (m)]
 # + the lag's block (LAG_LEN values) where lag != LAG_NONE: T200 [Ad (3x3), Bd (3), C (3), D]; speed lag
 #   [a = exp(-dt / time_constant), 0, ...]
-TP_HEAD = 14
+TP_HEAD = 16
 TP_LAG = 12
 TP_K = 13
+#: rows of the wrench (6 for a 6-DOF body; 3 for a surface vessel's X, Y, N)
+TP_NR = 14
+#: the quadratic model's thrust coefficient in reverse (N s^2/rad^2)
+TP_KREV = 15
+#: the six channels of a body wrench, in the order of the rows of T
+WRENCH = ("X", "Y", "Z", "K", "M", "N")
 LAG_LEN = 16
 
 #: T200 thrust lag H(s) = (6136 s + 108700)/(s^3 + 89 s^2 + 9258 s + 108700) (von Benzon eq. 19 via a
@@ -92,13 +99,14 @@ def allocation_matrix(positions, directions) -> np.ndarray:
 
 def pack(T: np.ndarray, f_max: float, model: int, deadband=(1475.0, 1525.0), plant_deadband=(1475.0, 1525.0),
          thrust_max=(None, None), active: np.ndarray | None = None, k: float = 0.0,
-         lag: tuple[int, np.ndarray] | None = None) -> np.ndarray:
+         lag: tuple[int, np.ndarray] | None = None, k_reverse: float | None = None) -> np.ndarray:
     """Parameters of :func:`thrusters_apply`; thrust_max = (forward, reverse) maximum thrust (N, one number
     or one per thruster; default f_max) of the ideal and quadratic models; ``k`` the quadratic model's
-    thrust coefficient (N s^2/rad^2); ``lag`` (kind, block) the thrust dynamics.
+    thrust coefficient (N s^2/rad^2), ``k_reverse`` in reverse (default k); ``lag`` (kind, block) the thrust
+    dynamics. T has one row per wrench channel of the vehicle (6, or fewer: see :data:`WRENCH`).
     ``active``: the wrench channels that are allocated (default: all six); then T+ is the pseudo-inverse
     of those rows of T, so the thrusts produce them exactly and the passive channels get what follows."""
-    m = T.shape[1]
+    nr, m = T.shape
     if active is None or np.all(active):
         Tp = T.T @ np.linalg.inv(T @ T.T)
     else:
@@ -110,7 +118,7 @@ def pack(T: np.ndarray, f_max: float, model: int, deadband=(1475.0, 1525.0), pla
     Fr = np.broadcast_to(np.asarray(f_max if thrust_max[1] is None else thrust_max[1], float), (m,))
     kind, block = lag if lag is not None else (LAG_NONE, np.zeros(0))
     head = [m, f_max, model, 1500.0, b_r, b_l, 400.0 / (1900.0 - b_r), 400.0 / (b_l - 1100.0), p_r, p_l, Ff[0], Fr[0],
-            kind, k]
+            kind, k, nr, k if k_reverse is None else k_reverse]
     return np.concatenate([np.array(head, float), T.ravel(), Tp.ravel(), Ff, Fr, block])
 
 
@@ -152,19 +160,20 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
     unclipped normalised commands, f_cmd = static thrust per thruster (N), pwm_out = the PWM command
     sent to each thruster (us, after the inverse dead zone). Returns True if any thruster saturated."""
     m = int(tp[0])
+    nr = int(tp[TP_NR])
     f_max, model = tp[1], int(tp[2])
     b0, b_r, b_l, s_r, s_l = tp[3], tp[4], tp[5], tp[6], tp[7]
     p_r, p_l = tp[8], tp[9]
     oT = TP_HEAD
-    oP = TP_HEAD + 6 * m
-    oF = TP_HEAD + 12 * m
-    for i in range(6):
+    oP = TP_HEAD + nr * m
+    oF = TP_HEAD + 2 * nr * m
+    for i in range(nr):
         out[i] = 0.0
     sat = False
     for j in range(m):
         f = 0.0
-        for i in range(6):
-            f += tp[oP + j * 6 + i] * tau[i]
+        for i in range(nr):
+            f += tp[oP + j * nr + i] * tau[i]
         F_fwd, F_rev = tp[oF + j], tp[oF + m + j]
         if model == MODEL_QUADRATIC:  # normalised by this thruster's maximum in the thrust's direction
             u = f / F_fwd if f >= 0.0 else f / F_rev
@@ -182,14 +191,14 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
             thrust = u * F_fwd if u >= 0.0 else u * F_rev
             pwm_out[j] = pwm
             f_cmd[j] = thrust
-            for i in range(6):
+            for i in range(nr):
                 out[i] += tp[oT + i * m + j] * thrust
             continue
         pwm = inverse_dead_zone(1500.0 + 400.0 * u, b0, b_r, b_l, s_r, s_l)
         pwm_out[j] = pwm
         thrust = thrust_of_pwm(pwm, model, p_r, p_l, F_fwd, F_rev)
         f_cmd[j] = thrust
-        for i in range(6):
+        for i in range(nr):
             out[i] += tp[oT + i * m + j] * thrust
     return sat
 
@@ -198,29 +207,31 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
 def thruster_lag_output(tp: np.ndarray, f_cmd: np.ndarray, xs: np.ndarray, out: np.ndarray, advance: bool) -> None:
     """Delivered wrench out = T y with the lagged thrusts; with ``advance`` the lag states move one plant
     step (exact for a demand held over it). T200 lag: y_j = C x_j + D f_j, x_j <- Ad x_j + Bd f_j. Speed lag
-    of the quadratic model: y_j = k n_j |n_j|, n_j <- n_cmd + (n_j - n_cmd) a with n_cmd = sgn(f) sqrt(|f|/k)."""
+    of the quadratic model: y_j = k n_j |n_j|, n_j <- n_cmd + (n_j - n_cmd) a with n_cmd = sgn(f) sqrt(|f|/k)
+    (k the reverse coefficient where the thrust or the speed is negative)."""
     m = int(tp[0])
+    nr = int(tp[TP_NR])
     oT = TP_HEAD
-    oL = TP_HEAD + 14 * m
-    for i in range(6):
+    oL = TP_HEAD + 2 * nr * m + 2 * m
+    for i in range(nr):
         out[i] = 0.0
     if int(tp[TP_LAG]) == LAG_SPEED:
-        k, a = tp[TP_K], tp[oL]
+        k, k_rev, a = tp[TP_K], tp[TP_KREV], tp[oL]
         for j in range(m):
             n = xs[3 * j]
-            y = k * n * abs(n)
-            for i in range(6):
+            y = (k if n >= 0.0 else k_rev) * n * abs(n)
+            for i in range(nr):
                 out[i] += tp[oT + i * m + j] * y
             if advance:
                 f = f_cmd[j]
-                n_cmd = math.sqrt(abs(f) / k) if f >= 0.0 else -math.sqrt(abs(f) / k)
+                n_cmd = math.sqrt(f / k) if f >= 0.0 else -math.sqrt(-f / k_rev)
                 xs[3 * j] = n_cmd + (n - n_cmd) * a
         return
     for j in range(m):
         x0, x1, x2 = xs[3 * j], xs[3 * j + 1], xs[3 * j + 2]
         f = f_cmd[j]
         y = tp[oL + 12] * x0 + tp[oL + 13] * x1 + tp[oL + 14] * x2 + tp[oL + 15] * f
-        for i in range(6):
+        for i in range(nr):
             out[i] += tp[oT + i * m + j] * y
         if advance:
             for r in range(3):

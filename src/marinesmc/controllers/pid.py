@@ -4,8 +4,8 @@ by B_u^-1. The shortest block of the package, and the one to copy for your own (
 
     e = eta_d - eta (angles wrapped),  tau_eta = kp e + ki int(e) + kd e_dot,  u = B_u^-1 J^T tau_eta
 
-Anti-windup: conditional integration (the integral of a DOF is frozen while any input channel
-saturates and the error would grow the integral further) plus a clamp |integral| <= i_max.
+Anti-windup: conditional integration (the integral of a DOF is frozen while any controlled input
+channel saturates and the error would grow the integral further) plus a clamp |integral| <= i_max.
 
 Parameters ``cp = [kp(n), ki(n), kd(n), i_max(n)]``; state ``cs = integral(n)``; internals
 ``integral.<dof>``.
@@ -59,7 +59,8 @@ def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, i
     earth_to_input(MX, ed, w3, u)
     saturated = False
     for i in range(u.shape[0]):
-        if u[i] > u_hi[i] or u[i] < u_lo[i]:
+        passive = u_lo[i] == 0.0 and u_hi[i] == 0.0  # a channel outside controller.dofs (never sent)
+        if not passive and (u[i] > u_hi[i] or u[i] < u_lo[i]):
             saturated = True
     for i in range(n):
         grow = e[i] * cs[i] > 0.0 or cs[i] == 0.0

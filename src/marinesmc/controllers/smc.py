@@ -82,7 +82,8 @@ def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, i
         s = gam * e + ed
         if first:
             cs[i] = max(abs(s), s0_floor)
-        f = fast_gain(s, cs[i], cp[2 * n + i], cp[3 * n + i], cp[4 * n + i]) if law == LAW_FAST else 0.0
+        # (k = 0: no reaching term, and the fast law's alpha, beta, mu may be unset)
+        f = fast_gain(s, cs[i], cp[2 * n + i], cp[3 * n + i], cp[4 * n + i]) if law == LAW_FAST and k != 0.0 else 0.0
         rho = reaching_f(law, use_tanh, s, f, k, cp[5 * n + i], cp[6 * n + i])
         w1[i] = gam * ed + rdd[i] - w3[i] + rho
         internals[i] = s

@@ -143,6 +143,10 @@ class VehicleStructure:
     #: ``(rk4_step, truth)`` for a run in a water velocity field (``water``): kernels of their own, so a
     #: still-water run compiles none of the moving-water model
     water_kernels: tuple[Any, Any] | None = None
+    #: ``environment(spec, p) -> ep``: the packed water field of an ``environment`` section for the packed
+    #: plant ``p``; it raises a ScenarioError for a field the structure does not model (with water_kernels)
+    environment: Callable[[Any, np.ndarray], np.ndarray] | None = None
+
     @property
     def water(self) -> bool:
         """Whether the plant takes a water velocity field (it has the kernels for one)."""

@@ -655,8 +655,22 @@ def truth_water(p, ep, t, x, tau, earth, d, S, J):
         d[i] += ns[i] - nw[i]
 
 
+def environment(spec: Any, p: np.ndarray) -> np.ndarray:
+    """The packed water field (layout ENV_* above) of an ``environment`` section for the packed plant p."""
+    kind = {"current": ENV_CURRENT, "airy_progressive": ENV_AIRY_PROGRESSIVE,
+            "airy_standing": ENV_AIRY_STANDING}[spec.kind]
+    w = 2 * math.pi / spec.period
+    rho_vol = p[R6_B] / p[R6_G]  # displaced mass rho * volume (kg): the Froude-Krylov mass
+    ep = np.zeros(ENV_LEN)
+    ep[:5] = [kind, spec.height / 2, w, w * w / spec.g, spec.ramp]
+    ep[5:8] = spec.current
+    ep[8:11] = rho_vol
+    ep[11] = spec.antinode_x
+    return ep
+
+
 STRUCTURE = register_vehicle(VehicleStructure(
     name="rigid6", n=N, module=__name__, models=MODELS, pack=pack, constants=constants, check=check_mass_matrix,
-    prepare=prepare, water_kernels=(rk4_step_water, truth_water),
+    prepare=prepare, water_kernels=(rk4_step_water, truth_water), environment=environment,
     rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=True, pitch=4,
 ))

@@ -3,7 +3,16 @@
 eta = [x, y, psi] (NED; m, rad), nu = [u, v, r] (body; m/s, rad/s), u = tau = [X, Y, N] (N, N*m), so
 B_u = I. M is the 3x3 rigid-body plus added mass with the x_g coupling, C(nu) Fossen's 3-DOF form from
 M, and D(nu) the nonlinear damping of Skjetne, Smogeli & Fossen 2004 (linear, |.|-quadratic and cubic
-surge terms, Fossen 2021 eq. 6.110). No restoring forces: the vessel floats in the plane.
+surge terms, Fossen 2021 eq. 6.110), plus (``fossen3``, optional) the cross-flow drag of strip theory
+(Fossen 2021 section 6.7): Y = -1/2 rho T C_d int |v + x r| (v + x r) dx over the hull length L,
+N = -1/2 rho T C_d int x |v + x r| (v + x r) dx, by the midpoint rule on ``cf_strips`` strips. No
+restoring forces: the vessel floats in the plane.
+
+In a uniform current V_c (``environment.kind = "current"``, NED) the plant is Fossen's relative-velocity
+model (2021, section 10.3): M nu_r_dot + C(nu_r) nu_r + D(nu_r) nu_r = tau with nu_r = nu - R(psi)^T V_c,
+so nu_dot = nu_c_dot + M^-1 (tau - (C + D)(nu_r) nu_r), nu_c_dot = [r v_c, -r u_c, 0]. This is exact for the
+3-DOF rigid body (its Coriolis terms in relative velocities are the absolute ones), and a body at rest in
+the water drifts with it.
 
 Sign convention (SNAME): X_u < 0, X_udot < 0, ...; X_uu is X_{|u|u}, Y_rv is Y_{|r|v}.
 Sources: ``shared/spec/vehicles.md`` (section b).
@@ -29,9 +38,12 @@ from .base import (
     NEED_G,
     NEED_JDOT,
     S_ETA,
+    S_F,
     S_NU,
+    S_NUR,
     S_W1,
     S_W2,
+    S_X0,
     VC_G,
     VC_JDOT_NU,
     VC_N,
@@ -57,11 +69,14 @@ S3_DT = 27  # six 3x3 matrices multiplying |u|, |v|, |r|, u^2, v^2, r^2 in D(nu)
 S3_DON = 81  # 7 flags: D_l and each term matrix nonzero (a zero term is skipped)
 S3_FAST = 88  # 1.0 where M and D(nu) have Cybership II's pattern: then the 15 coefficients below are used
 S3_C = 89  # X_u, X_uu, X_uuu, Y_v, Y_vv, Y_rv, Y_r, Y_vr, Y_rr, N_v, N_vv, N_rv, N_r, N_vr, N_rr (SNAME signs)
-S3_LEN = 104
+S3_CF = 104  # cross-flow drag: [on, 1/2 rho T C_d dx (kg/m^2 * m), strips, L (m)]
+S3_LEN = 108
 #: the terms of the nonlinear damping D(nu) = D_l + sum_k D_k phi_k(nu), in the order of S3_DT
 DAMPING_TERMS = ("D_abs_u", "D_abs_v", "D_abs_r", "D_sq_u", "D_sq_v", "D_sq_r")
 #: fossen3's damping must be dissipative for speeds up to this (m/s, rad/s)
 DISSIPATIVE_UP_TO = 1.0
+#: fossen3's cross-flow drag: hull length L (m), draft T (m), 2-D drag coefficient C_d, all or none
+CROSS_FLOW = ("L_cf", "T_cf", "Cd_cf")
 
 # ---- parameter sets --------------------------------------------------------------------------------
 _CS2_TAN2025 = {
@@ -101,19 +116,22 @@ FOSSEN3_MATRICES = ("M_A", "D_l") + DAMPING_TERMS
 MODELS["fossen3"] = ModelInfo(
     name="fossen3", structure="surface3",
     description="any 3-DOF surface vessel from data: m, I_z (about the body origin), x_g, M_A and D_l (3x3, or 3 "
-                "for a diagonal), nonlinear damping D_abs_u/v/r (times |u|, |v|, |r|), D_sq_u/v/r (times u^2, ...)",
+                "for a diagonal), nonlinear damping D_abs_u/v/r (times |u|, |v|, |r|), D_sq_u/v/r (times u^2, ...), "
+                "optional cross-flow drag L_cf, T_cf, Cd_cf (rho, cf_strips)",
     variants={"data": {}}, default_variant="data",
     dof=("x", "y", "psi"), dof_units=("m", "m", "rad"), vel=("u", "v", "r"), vel_units=("m/s", "m/s", "rad/s"),
     inputs=("X", "Y", "N"), input_units=("N", "N", "N*m"), angles=(False, False, True),
-    scalable=("m", "I_z", "M_A", "D_l") + DAMPING_TERMS, extra_params=("m", "I_z", "x_g") + FOSSEN3_MATRICES,
+    scalable=("m", "I_z", "M_A", "D_l") + DAMPING_TERMS + ("Cd_cf",),
+    extra_params=("m", "I_z", "x_g") + FOSSEN3_MATRICES + CROSS_FLOW + ("rho", "cf_strips"),
     matrix_params=FOSSEN3_MATRICES,
 )
 
 
 def prepare(model: str, p: dict[str, Any], options: dict[str, Any], prefix: str) -> dict[str, Any]:
     """For ``fossen3``: m > 0, I_z > 0 and x_g given, M_A and D_l 3x3 (or a diagonal), M_A symmetric, the
-    damping matrices 3x3 (absent terms are zero) with positive semidefinite symmetric parts. Named models
-    pass."""
+    damping matrices 3x3 (absent terms are zero) with positive semidefinite symmetric parts; the cross-flow
+    drag's L_cf, T_cf > 0 and Cd_cf >= 0 all or none (rho > 0, default 1025 kg/m^3; cf_strips an integer
+    >= 2, default 20). Named models pass."""
     if model != "fossen3":
         return p
     out: dict[str, Any] = {}
@@ -126,6 +144,24 @@ def prepare(model: str, p: dict[str, Any], options: dict[str, Any], prefix: str)
     out["D_l"] = param_array(p, "D_l", (3, 3), prefix, "fossen3", diag_ok=True)
     for k in DAMPING_TERMS:
         out[k] = param_array(p, k, (3, 3), prefix, "fossen3", diag_ok=True) if k in p else np.zeros((3, 3))
+    given = [k for k in CROSS_FLOW if k in p]
+    if given and len(given) != len(CROSS_FLOW):
+        missing = next(k for k in CROSS_FLOW if k not in p)
+        raise ScenarioError(f"{prefix}.{missing}", f"the cross-flow drag needs all of {', '.join(CROSS_FLOW)}")
+    for k in ([k for k in p if k in ("rho", "cf_strips")] if not given else []):
+        raise ScenarioError(f"{prefix}.{k}", f"only with the cross-flow drag ({', '.join(CROSS_FLOW)})")
+    if given:
+        for k, lo in (("L_cf", 0.0), ("T_cf", 0.0), ("Cd_cf", None), ("rho", 0.0)):
+            v = p.get(k, 1025.0)
+            if not isinstance(v, int | float) or not (v > lo if lo is not None else v >= 0):
+                raise ScenarioError(f"{prefix}.{k}", f"a number {'> 0' if lo is not None else '>= 0'}")
+            out[k] = float(v)
+        ns = p.get("cf_strips", 20)
+        if isinstance(ns, float) and ns.is_integer():
+            ns = int(ns)
+        if isinstance(ns, bool) or not isinstance(ns, int) or not 2 <= ns <= 1000:
+            raise ScenarioError(f"{prefix}.cf_strips", "an integer from 2 to 1000 (strips along the hull)")
+        out["cf_strips"] = float(ns)
     if not is_symmetric(out["M_A"]):
         raise ScenarioError(f"{prefix}.M_A", "the added-mass matrix must be symmetric (M = M_RB + M_A is)")
     # dissipative: D(nu) + D(nu)^T positive semidefinite at rest and over |u|, |v|, |r| up to DISSIPATIVE_UP_TO
@@ -195,6 +231,10 @@ def pack(p: dict[str, Any], options: dict[str, Any]) -> np.ndarray:
     out[S3_FAST] = 1.0 if fast else 0.0
     out[S3_C:S3_C + 15] = [-Dl[0, 0], -au[0, 0], -su[0, 0], -Dl[1, 1], -av[1, 1], -ar[1, 1], -Dl[1, 2], -av[1, 2],
                            -ar[1, 2], -Dl[2, 1], -av[2, 1], -ar[2, 1], -Dl[2, 2], -av[2, 2], -ar[2, 2]]
+    if "L_cf" in p and p["Cd_cf"] > 0.0:
+        n_s, L = int(p["cf_strips"]), p["L_cf"]
+        out[S3_CF:S3_CF + 4] = [1.0, 0.5 * p["rho"] * p["T_cf"] * p["Cd_cf"] * L / n_s, n_s, L]
+        out[S3_FAST] = 0.0  # the closed form has no cross-flow term
     return out
 
 
@@ -225,6 +265,25 @@ def _d_entry(p: np.ndarray, k: int, u: float, v: float, r: float) -> float:
 
 
 @njit(cache=True, inline="always")
+def _cross_flow(p: np.ndarray, v: float, r: float) -> tuple:
+    """(a, b, c) = 1/2 rho T C_d dx sum_i |v + x_i r| (1, x_i, x_i^2) over the strips' midpoints x_i: the
+    cross-flow drag is D_cf(nu) nu with D_cf = [[0, 0, 0], [0, a, b], [0, b, c]] (so Y = -(a v + b r),
+    N = -(b v + c r))."""
+    kdx, n_s, L = p[S3_CF + 1], int(p[S3_CF + 2]), p[S3_CF + 3]
+    dx = L / n_s
+    a = 0.0
+    b = 0.0
+    c = 0.0
+    for i in range(n_s):
+        x = (i + 0.5) * dx - 0.5 * L
+        w = abs(v + x * r)
+        a += w
+        b += w * x
+        c += w * x * x
+    return kdx * a, kdx * b, kdx * c
+
+
+@njit(cache=True, inline="always")
 def _m_nu(p: np.ndarray, u: float, v: float, r: float) -> tuple:
     """(a1, a2): the first two rows of M nu, from which C(nu) is formed."""
     return (p[S3_M + 0] * u + p[S3_M + 1] * v + p[S3_M + 2] * r,
@@ -246,6 +305,12 @@ def _coriolis_damping(p: np.ndarray, nu: np.ndarray, C: np.ndarray, D: np.ndarra
     C[2, 1] = -a1
     for k in range(9):
         D[k // 3, k % 3] = _d_entry(p, k, u, v, r)
+    if p[S3_CF] != 0.0:
+        a, b, c = _cross_flow(p, v, r)
+        D[1, 1] += a
+        D[1, 2] += b
+        D[2, 1] += b
+        D[2, 2] += c
 
 
 @njit(cache=True, inline="always")
@@ -289,38 +354,67 @@ def _cd_mul_general(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarra
         for j in range(3):
             s += _d_entry(p, 3 * i + j, u, vv, r) * v[j]
         out[i] = s
+    if p[S3_CF] != 0.0:
+        a, b, c = _cross_flow(p, vv, r)
+        out[1] += a * v[1] + b * v[2]
+        out[2] += b * v[1] + c * v[2]
 
 
 # ---- the structure's kernels (see marinesmc.vehicles.base) -----------------------------------------
 @njit(cache=True, inline="always")
-def _deriv(p, x, u, d, dx, J, S, general):
+def _deriv(p, ep, x, u, d, dx, J, S, general, water):
     """dx = d/dt [eta, nu] under input u and disturbance d (body frame); J, S: scratch. ``general``: D(nu)
-    from its matrices, else Cybership II's closed form (two kernels, so the common case stays small)."""
-    eta, nu, w1, w2 = S[S_ETA], S[S_NU], S[S_W1], S[S_W2]
+    from its matrices, else Cybership II's closed form (two kernels, so the common case stays small).
+    ``water``: in the uniform current ep[5:7] (north, east; m/s), the relative-velocity model of the module
+    docstring (kernels of their own: a run without a current compiles none of it)."""
+    eta, nu, nur, w1, w2 = S[S_ETA], S[S_NU], S[S_NUR], S[S_W1], S[S_W2]
     for i in range(N):
         eta[i] = x[i]
         nu[i] = x[N + i]
     R3_into(eta[2], J)
     matvec(J, nu, dx, N)
+    uc = 0.0
+    vc = 0.0
+    if water:  # the current's body-frame components R^T V_c
+        uc = J[0, 0] * ep[5] + J[1, 0] * ep[6]
+        vc = J[0, 1] * ep[5] + J[1, 1] * ep[6]
+    nur[0] = nu[0] - uc
+    nur[1] = nu[1] - vc
+    nur[2] = nu[2]
     if general:
-        _cd_mul_general(p, nu, nu, w1)
+        _cd_mul_general(p, nur, nur, w1)
     else:
-        _cd_mul_cs2(p, nu, nu, w1)
+        _cd_mul_cs2(p, nur, nur, w1)
     for i in range(N):
         w2[i] = u[i] + d[i] - w1[i]
     packed_matvec(p, S3_MINV, w2, dx, N, N)
+    if water:  # nu_c_dot = [r v_c, -r u_c, 0]: the rotating body sees the current turn
+        dx[N] += nu[2] * vc
+        dx[N + 1] -= nu[2] * uc
 
 
 @njit(cache=True)
 def deriv(p, ep, t, x, u, d, dx, J, S):
     """dx = d/dt [eta, nu] at time t (Cybership II's closed form of D; see _deriv)."""
-    _deriv(p, x, u, d, dx, J, S, False)
+    _deriv(p, ep, x, u, d, dx, J, S, False, False)
 
 
 @njit(cache=True)
 def deriv_general(p, ep, t, x, u, d, dx, J, S):
     """dx = d/dt [eta, nu] at time t with D(nu) from its matrices (see _deriv)."""
-    _deriv(p, x, u, d, dx, J, S, True)
+    _deriv(p, ep, x, u, d, dx, J, S, True, False)
+
+
+@njit(cache=True)
+def deriv_water(p, ep, t, x, u, d, dx, J, S):
+    """dx = d/dt [eta, nu] in the current ep (closed form of D; see _deriv)."""
+    _deriv(p, ep, x, u, d, dx, J, S, False, True)
+
+
+@njit(cache=True)
+def deriv_water_general(p, ep, t, x, u, d, dx, J, S):
+    """dx = d/dt [eta, nu] in the current ep with D(nu) from its matrices (see _deriv)."""
+    _deriv(p, ep, x, u, d, dx, J, S, True, True)
 
 
 @njit(cache=True, inline="always")
@@ -341,6 +435,13 @@ def rk4_step(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
     if p[S3_FAST] != 0.0:
         return rk4(deriv, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
     return rk4(deriv_general, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
+
+
+@njit(cache=True)
+def rk4_step_water(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
+    if p[S3_FAST] != 0.0:
+        return rk4(deriv_water, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
+    return rk4(deriv_water_general, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
 
 
 @njit(cache=True, inline="always")
@@ -386,8 +487,47 @@ def truth(p, ep, t, x, tau, earth, d, S, J):
             d[i] = tau[i]
 
 
+@njit(cache=True)
+def truth_water(p, ep, t, x, tau, earth, d, S, J):
+    """The disturbance at x in the body frame plus the effective wrench of the current, n(nu) - n(nu_r) +
+    M nu_c_dot with n = (C + D)(.) (.): what a still-water model of the same vessel is missing."""
+    truth(p, ep, t, x, tau, earth, d, S, J)
+    nu, nur, ns, nw = S[S_NU], S[S_NUR], S[S_F], S[S_X0]
+    for i in range(N):
+        nu[i] = x[N + i]
+    R3_into(x[2], J)
+    uc = J[0, 0] * ep[5] + J[1, 0] * ep[6]
+    vc = J[0, 1] * ep[5] + J[1, 1] * ep[6]
+    nur[0] = nu[0] - uc
+    nur[1] = nu[1] - vc
+    nur[2] = nu[2]
+    _cd_mul(p, nu, nu, ns)
+    _cd_mul(p, nur, nur, nw)
+    c0, c1 = nu[2] * vc, -nu[2] * uc
+    for i in range(N):
+        d[i] += ns[i] - nw[i] + p[S3_M + 3 * i] * c0 + p[S3_M + 3 * i + 1] * c1
+
+
+ENV_CURRENT = 1
+ENV_LEN = 12  # the layout of rigid6's water field; a surface vessel reads the current at ep[5:7]
+
+
+def environment(spec: Any, p: np.ndarray) -> np.ndarray:
+    """The packed current of an ``environment`` section: kind current only, horizontal (north, east)."""
+    if spec.kind != "current":
+        raise ScenarioError("environment.kind", f"a 3-DOF surface vessel takes a uniform current; allowed: none, "
+                            f"current (not {spec.kind})")
+    if spec.current[2] != 0.0:
+        raise ScenarioError("environment.current", "a surface vessel's current is horizontal: the down component "
+                            "must be 0")
+    ep = np.zeros(ENV_LEN)
+    ep[0] = ENV_CURRENT
+    ep[5:7] = spec.current[:2]
+    return ep
+
+
 STRUCTURE = register_vehicle(VehicleStructure(
     name="surface3", n=N, module=__name__, models=MODELS, pack=pack, constants=constants, check=check_mass_matrix,
-    prepare=prepare,
+    prepare=prepare, water_kernels=(rk4_step_water, truth_water), environment=environment,
     rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=True, pitch=-1,
 ))
