@@ -255,3 +255,45 @@ def test_an_unexpected_failure_in_reproduce_exits_1(tmp_path, capsys):
     err = capsys.readouterr().err
     assert rc == 1, err  # main() passes the command's exit code on (it returned 0 before)
     assert "UNEXPECTED failure" in err and "Traceback" not in err
+
+
+_DIV0 = '''
+from typing import Literal
+
+import numpy as np
+from numba import njit
+
+from marinesmc.blocks import ControllerSpec, Packed, register_controller
+
+
+class Div0Spec(ControllerSpec):
+    kind: Literal["div0_test"]
+
+
+def pack(spec, ctx):
+    return Packed(params=np.zeros(1), state=np.zeros(0), internals=[])
+
+
+@njit(cache=True)
+def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    for i in range(u.shape[0]):
+        u[i] = 0.0
+    if t >= 0.5:
+        u[0] = 1.0 / cp[0]  # a plugin's bug: numba raises ZeroDivisionError (never writes inf)
+
+
+register_controller("div0_test", Div0Spec, pack, step)
+'''
+
+
+def test_a_division_by_zero_in_a_plugin_is_a_numerical_failure_with_time_and_state(tmp_path, capsys):
+    """Exit 1 and one line with the step's time and the state, never a traceback."""
+    (tmp_path / "div0.py").write_text(_DIV0)
+    sc = GOOD.replace('kind = "pid"', 'kind = "div0_test"').replace('name = "cli-test"',
+                                                                  'name = "cli-test"\nplugins = ["div0.py"]')
+    sc = "\n".join(ln for ln in sc.splitlines() if not ln.startswith(("kp =", "ki =", "kd =", "i_max =")))
+    (tmp_path / "s.toml").write_text(sc)
+    rc = main(["run", str(tmp_path / "s.toml"), "--out", str(tmp_path / "out")])
+    err = capsys.readouterr().err
+    assert rc == 1 and "Traceback" not in err
+    assert "ZeroDivisionError" in err and "t=0.5000 s" in err and "eta.x=" in err
