@@ -19,9 +19,10 @@ from .result import Result, read_result  # noqa: E402
 from .runtime import Command, Controller  # noqa: E402
 from .scenario import Scenario, load_scenario, load_study  # noqa: E402
 from .simulate import build, simulate  # noqa: E402
+from .tune import tune  # noqa: E402  (Optuna itself is imported only when tuning)
 
 __all__ = [
     "Batch", "Command", "Controller", "Linearization",
     "NumericalError", "Result", "Scenario", "ScenarioError", "__version__", "build", "compute_metrics",
-    "linearize", "load_scenario", "load_study", "read_result", "run_many", "simulate", "summarize",
+    "linearize", "load_scenario", "load_study", "read_result", "run_many", "simulate", "summarize", "tune",
 ]

@@ -48,24 +48,28 @@ def _one(data: dict[str, Any], keep: bool) -> tuple[list[dict[str, Any]], list[R
 
 
 def run_many(scenarios: Iterable[Scenario | str | Path | dict[str, Any]], jobs: int = 0,
-             keep_results: bool = False) -> Batch:
+             keep_results: bool = False, scheduler: Any = None) -> Batch:
     """Simulate every scenario (built-in id, file, plain data or Scenario) in ``jobs`` processes
-    (0: one per CPU, at most 8; 1: in this process) and compute their metrics.
+    (0: one per CPU, at most 8; 1: in this process), or on ``scheduler`` (``"local:N"``, a Dask scheduler's
+    address or a ``distributed.Client``: see :mod:`marinesmc.executors`), and compute their metrics. The
+    records are the same bits wherever the runs execute.
 
     All scenarios are validated before any runs, so bad input fails fast with a
     :class:`~marinesmc.errors.ScenarioError`. Pass the records to :func:`~marinesmc.metrics.summarize`
     for Monte Carlo statistics."""
+    from .executors import check_scheduler, executor
+
+    check_scheduler(scheduler, "scheduler")
     scs = [s if isinstance(s, Scenario) else load_scenario(s) for s in scenarios]
     datas = [sc.to_dict() for sc in scs]
     jobs = jobs or min(os.cpu_count() or 1, 8)
-    if jobs <= 1 or len(datas) <= 1:
+    if scheduler in (None, "processes") and (jobs <= 1 or len(datas) <= 1):
         outs = [_one(d, keep_results) for d in datas]
     else:
-        from ._pool import process_pool
         from ._warm import warm_up
 
-        with process_pool(min(jobs, len(datas))) as pool:
-            warm_up(jobs, scs, pool)  # compiled once, side by side, not in every worker at once
+        with executor(scheduler, min(jobs, max(1, len(datas)))) as pool:
+            warm_up(max(2, pool.workers), scs, pool)  # compiled once, side by side, not in every worker at once
             outs = list(pool.map(_one, datas, [keep_results] * len(datas)))
     failures = {sc.name: msg for sc, (_, _, msg) in zip(scs, outs, strict=True) if msg is not None}
     return Batch(records=[r for recs, _, _ in outs for r in recs],

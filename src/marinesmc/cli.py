@@ -1,4 +1,4 @@
-"""Command line: ``marinesmc list | run | reproduce | bench``.
+"""Command line: ``marinesmc list | vehicles | run | reproduce | tune | report | bench``.
 
 Exit codes: 0 success, 2 bad input (one line naming the field), 1 numerical failure (one line
 with the time and state where it happened). No traceback is printed for either.
@@ -61,14 +61,56 @@ def _out_dir(out: Path) -> Path:
     return out
 
 
-def _run_one(scenario: dict, out: str, record_failure: bool = False, series: bool = True
+#: the folder of an output directory that holds one file per finished run (for --resume)
+DONE_DIR = ".done"
+
+
+def run_key(sc, series: bool) -> str:
+    """What makes a finished run reusable: the SHA-256 of its resolved scenario, the package version, the
+    contents of its plugin files and whether its time series is stored."""
+    import hashlib
+
+    from .blocks import file_sha256
+
+    doc = {"scenario": sc.to_dict(), "version": __version__, "series": bool(series),
+           "plugins": [file_sha256(p) for p in sc.plugins]}
+    return hashlib.sha256(json.dumps(doc, sort_keys=True, allow_nan=False).encode()).hexdigest()
+
+
+def _finished(out: Path, name: str, key: str, series: bool) -> tuple[list[dict], list[dict]] | None:
+    """The records and run infos of a run that a previous command finished with the same key (None: run it)."""
+    path = out / DONE_DIR / f"{_safe_name(name)}.json"
+    try:
+        doc = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(doc, dict) or doc.get("key") != key:
+        return None
+    runs = doc.get("runs")
+    if not isinstance(runs, list) or not isinstance(doc.get("records"), list):
+        return None
+    if series and any(r.get("file") and not (out / r["file"]).is_file() for r in runs):
+        return None  # its time series is gone: run it again
+    return doc["records"], runs
+
+
+def _run_one(scenario: dict, out: str, record_failure: bool = False, series: bool = True, key: str | None = None
              ) -> tuple[list[dict], list[dict]]:
     """Simulate one scenario (every vessel of a fleet), write its Parquet file(s) (unless not
     ``series``) and resolved scenario, return (records, run infos). With ``record_failure`` a
     numerical failure becomes a ``failed_at`` record (the time, s) and a run info with the message
-    instead of an exception.
+    instead of an exception. With ``key`` (see :func:`run_key`) the run's records and infos go to
+    ``out/.done/<name>.json`` last, atomically: a run found there is finished (``--resume``).
 
     Top level so that a process pool can run it; the scenario travels as plain data."""
+    records, infos = _simulate_one(scenario, out, record_failure, series)
+    if key is not None:
+        write_text_atomic(Path(out) / DONE_DIR / f"{_safe_name(scenario['name'])}.json",
+                          json.dumps({"key": key, "records": records, "runs": infos}, allow_nan=False))
+    return records, infos
+
+
+def _simulate_one(scenario: dict, out: str, record_failure: bool, series: bool) -> tuple[list[dict], list[dict]]:
     from .metrics import compute_metrics, failure_record, fleet_metrics
     from .scenario import load_scenario
     from .simulate import build, run_built, simulate_fleet
@@ -87,7 +129,8 @@ def _run_one(scenario: dict, out: str, record_failure: bool = False, series: boo
         rec = failure_record(sc, exc.t)
         info = {"scenario": sc.name, "study": sc.study, "file": None, "wall_time_s": time.perf_counter() - t0,
                 "description": sc.description, "paper": sc.paper, "failed": str(exc),
-                "expected_failure": bool(sc.options.get("expected_failure", False))}
+                "expected_failure": bool(sc.options.get("expected_failure", False)),
+                **({"sweep": sc.options["sweep"]} if "sweep" in sc.options else {})}
         return [rec], [info]
     wall = time.perf_counter() - t0
     outp = Path(out)
@@ -102,7 +145,8 @@ def _run_one(scenario: dict, out: str, record_failure: bool = False, series: boo
         infos.append({"scenario": rsc["name"], "study": sc.study, "file": path.name if path else None,
                       "wall_time_s": wall / len(results), "description": sc.description, "paper": sc.paper,
                       "stored_every": sc.output.every, "fleet": sc.name if sc.fleet is not None else None,
-                      "controller_option": sc.options.get("controller") if sc.options.get("preset") else None})
+                      "controller_option": sc.options.get("controller") if sc.options.get("preset") else None,
+                      **({"sweep": sc.options["sweep"]} if "sweep" in sc.options else {})})
     if sc.fleet is not None:
         records.extend(fleet_metrics(results))
     write_text_atomic(outp / f"{_safe_name(sc.name)}.scenario.json", json.dumps(sc.to_dict(), indent=1))
@@ -110,14 +154,25 @@ def _run_one(scenario: dict, out: str, record_failure: bool = False, series: boo
 
 
 def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record_failures: bool = False,
-                   figures: bool = False, series: bool = True) -> tuple[list[dict], list[dict], list[Path]]:
-    """Simulate scenarios (in ``jobs`` processes) with a progress bar; records in scenario order.
+                   figures: bool = False, series: bool = True, scheduler=None, resume: bool = False
+                   ) -> tuple[list[dict], list[dict], list[Path]]:
+    """Simulate scenarios (in ``jobs`` processes, or on ``scheduler``: see :mod:`marinesmc.executors`) with a
+    progress bar; records in scenario order. Each finished run is written as it completes; with ``resume``
+    a run that an earlier command finished with the same key (:func:`run_key`) is not run again.
 
     With ``figures`` each paper's figures are drawn (in the same pool) as soon as the last of its
     scenarios has finished, overlapping with the remaining simulations."""
-    from ._pool import process_pool
     from .beyond import FIGURES
+    from .executors import check_scheduler, executor
     from .simulate import build, fleet_scenarios
+
+    check_scheduler(scheduler)
+    seen: dict[str, str] = {}
+    for sc in scenarios:  # one file name per run: two names that write the same file are refused
+        f = _safe_name(sc.name)
+        if f in seen and seen[f] != sc.name:
+            raise ScenarioError("name", f"runs {seen[f]!r} and {sc.name!r} would write the same files ({f}.*)")
+        seen[f] = sc.name
 
     papers: dict[str, list[str]] = {}  # paper -> names of its runs (fleet vessels expanded)
     cost: list[float] = []  # plant steps: the longest runs go to the pool first, so no long one is last
@@ -133,45 +188,52 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
             papers.setdefault(group, []).extend(vs.name for vs in vessels)
     _clear_reports(out)  # everything validated: from here on the old reports would describe stale runs
     datas = [sc.to_dict() for sc in scenarios]
+    keys = [run_key(sc, series) for sc in scenarios]
     results: list[tuple[list[dict], dict] | None] = [None] * len(datas)
-    left = {p: sum(1 for sc in scenarios if (sc.paper or sc.study) == p) for p in papers}
+    if resume:
+        for i, sc in enumerate(scenarios):
+            results[i] = _finished(out, sc.name, keys[i], series)
+    todo = [i for i in range(len(datas)) if results[i] is None]
+    left = {p: sum(1 for i in todo if (scenarios[i].paper or scenarios[i].study) == p) for p in papers}
     figs: list[Path] = []
     with Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
         TimeElapsedColumn(), console=err_console, transient=False, disable=not err_console.is_terminal,
     ) as prog:
-        task = prog.add_task(title, total=len(datas))
-        if jobs <= 1 or len(datas) <= 1:
-            for i, d in enumerate(datas):
+        task = prog.add_task(title, total=len(datas), completed=len(datas) - len(todo))
+        if scheduler in (None, "processes") and (jobs <= 1 or len(todo) <= 1):
+            for i in todo:
+                d = datas[i]
                 prog.update(task, description=f"{title}: {d['name']}")
-                results[i] = _run_one(d, str(out), record_failures, series)
+                results[i] = _run_one(d, str(out), record_failures, series, keys[i])
                 prog.advance(task)
             for p, names in papers.items():
                 figs.extend(Path(f) for f in _figures_of(p, names, str(out)))
         else:
-            from concurrent.futures import FIRST_COMPLETED, wait
-
             from ._warm import warm_up
 
-            with process_pool(jobs) as pool:
-                warm_up(jobs, scenarios, pool)  # compiled once, side by side, not in every worker at once
+            with executor(scheduler, jobs) as pool:
+                n_workers = pool.workers
+                if todo:  # compiled once, side by side, not in every worker at once
+                    warm_up(max(2, n_workers) if scheduler not in (None, "processes") else n_workers,
+                            [scenarios[i] for i in todo], pool)
                 # a few tasks in flight at a time, so that a paper's figures start as soon as its runs are done
-                order = sorted(range(len(datas)), key=lambda i: -cost[i])
+                order = sorted(todo, key=lambda i: -cost[i])
                 nxt = 0
                 futs: dict = {}
-                fig_futs = []
-                while nxt < len(datas) or futs:
-                    while nxt < len(datas) and len(futs) < jobs + 1:
+                fig_futs = [pool.submit(_figures_of, p, papers[p], str(out)) for p in papers if left.get(p) == 0]
+                while nxt < len(order) or futs:
+                    while nxt < len(order) and len(futs) < n_workers + 1:
                         i = order[nxt]
-                        futs[pool.submit(_run_one, datas[i], str(out), record_failures, series)] = i
+                        futs[pool.submit(_run_one, datas[i], str(out), record_failures, series, keys[i])] = i
                         nxt += 1
-                    done, _ = wait(list(futs), return_when=FIRST_COMPLETED)
+                    done = pool.wait_first(list(futs))
                     for f in done:
                         i = futs.pop(f)
                         results[i] = f.result()
                         prog.advance(task)
                         p = scenarios[i].paper or scenarios[i].study
-                        if p in left:
+                        if p in left and left[p] > 0:
                             left[p] -= 1
                             if left[p] == 0:
                                 fig_futs.append(pool.submit(_figures_of, p, papers[p], str(out)))
@@ -310,9 +372,16 @@ def reproduce_cmd(
                                          "(--no-series: metrics, summary and report only, no figures; for "
                                          "large Monte Carlo studies)")] = True,
     max_memory: _MaxMemory = None,
+    scheduler: Annotated[str | None, typer.Option(
+        "--scheduler", help="where the runs execute: processes (default: a local pool of --jobs), local:N (a Dask "
+                            "LocalCluster of N workers) or tcp://HOST:PORT (a running Dask scheduler); Dask needs "
+                            "pip install 'marinesmc[dask]'")] = None,
+    resume: Annotated[bool, typer.Option("--resume", help="skip the runs that an earlier command finished in --out "
+                                         "with the same resolved scenario, package version and plugins")] = False,
 ) -> None:
     """Run built-in studies and scenarios (all by default) or study/scenario files; write metrics.json,
-    Parquet files, the papers' figures, summary.json for Monte Carlo studies, and index.html."""
+    Parquet files, the papers' figures, summary.json for Monte Carlo studies, and index.html. Each run is
+    written as it finishes, so an interrupted command can be resumed (--resume)."""
     from .registry import builtin_path, builtin_scenarios, builtin_studies, builtin_study_path
     from .scenario import _read_file, load_scenario, load_study
 
@@ -336,10 +405,13 @@ def reproduce_cmd(
         else:
             raise ScenarioError("ID", f"{sid!r} is not a built-in study or scenario (see 'marinesmc list') "
                                       "nor a study or scenario file")
+    from .executors import check_scheduler
+
+    check_scheduler(scheduler)
     out = _out_dir(out)
     jobs = jobs or min(os.cpu_count() or 1, 8)
     records, runs, figs = _run_scenarios(scenarios, out, "reproduce", jobs, record_failures=True, figures=series,
-                                         series=series)
+                                         series=series, scheduler=scheduler, resume=resume)
     wall = time.perf_counter() - t0
     _write_outputs(out, records, runs, wall)
     from .report import render
@@ -354,6 +426,41 @@ def reproduce_cmd(
     console.print(f"wall time {wall:.2f} s")
     if any(not r["expected_failure"] for r in failed):
         raise typer.Exit(1)
+
+
+@app.command("tune")
+def tune_cmd(
+    target: Annotated[str, typer.Argument(help="built-in scenario or study id, or a scenario or study file")],
+    param: Annotated[list[str], typer.Option("--param", help="PATH=LO:HI[:log|:int], e.g. controller.kp.x=10:300:log "
+                                             "(repeat for each parameter)")],
+    objective: Annotated[str, typer.Option("--objective", help="expression over metric.channel records, e.g. "
+                                           "'ss_rmse.x + ss_rmse.y + 1e-6 * control_energy.X'")],
+    trials: Annotated[int, typer.Option("--trials", min=1, help="finished trials to reach")] = 20,
+    seed: Annotated[int, typer.Option("--seed", min=0, help="seed of Optuna's TPE sampler")] = 0,
+    statistic: Annotated[str, typer.Option("--statistic", help="over a study's runs: mean, or a percentile pNN "
+                                           "(robust tuning over Monte Carlo draws)")] = "mean",
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override a field of the target: key=value")] = None,
+    jobs: Annotated[int, typer.Option("--jobs", min=0, help="worker processes (0: one per CPU)")] = 0,
+    scheduler: Annotated[str | None, typer.Option("--scheduler", help="processes, local:N or tcp://HOST:PORT "
+                                                  "(see reproduce)")] = None,
+    storage: Annotated[str | None, typer.Option("--storage", help="Optuna storage URL, e.g. sqlite:///tune.db: "
+                                                "the search goes on from its trials")] = None,
+    study_name: Annotated[str | None, typer.Option("--study-name", help="the Optuna study's name in --storage "
+                                                   "(default: marinesmc-TARGET)")] = None,
+    out: Annotated[Path, typer.Option("--out", help="output directory")] = Path("marinesmc-tune"),
+) -> None:
+    """Tune parameters of a scenario or study with Optuna (pip install 'marinesmc[tune]'); write DIR/tune.json
+    (best parameters, best value, the default's value, every trial) and DIR/tune.html."""
+    from .scenario import parse_set
+    from .tune import tune
+
+    t0 = time.perf_counter()
+    res = tune(target, list(param), objective, trials=trials, seed=seed, statistic=statistic, scheduler=scheduler,
+               jobs=jobs, storage=storage, study_name=study_name, out=_out_dir(out),
+               overrides=parse_set(set_ or []) or None)
+    best = ", ".join(f"{k} = {v:.6g}" for k, v in res.best_params.items())
+    console.print(f"best {res.best_value:.6g} (the target's own gains: {res.baseline:.6g}) with {best}")
+    console.print(f"wrote {out / 'tune.json'} and {out / 'tune.html'} ({time.perf_counter() - t0:.1f} s)")
 
 
 @app.command("report")

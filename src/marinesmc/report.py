@@ -830,6 +830,135 @@ _MC_HEADLINE = ("error_norm", "ss_position_rmse", "ss_rmse", "ss_mae", "control_
                 "min_clearance")
 
 
+#: the metric a sweep section plots where its study names none: the first of these its runs have
+_SWEEP_METRICS = (("ss_position_rmse", "xy"), ("error_norm", "all"), ("position_rmse", "xy"))
+
+
+def _sweep_metric(records: list[dict[str, Any]], names: set[str], asked: str | None) -> tuple[str, str] | None:
+    have = {(r["metric"], r["channel"]) for r in records if r["scenario"] in names and r["value"] is not None}
+    if asked:
+        m, _, c = asked.partition(".")
+        return (m, c) if (m, c) in have else None
+    for mc in _SWEEP_METRICS:
+        if mc in have:
+            return mc
+    ss = sorted(c for m, c in have if m == "ss_rmse")
+    return ("ss_rmse", ss[0]) if ss else None
+
+
+def sweep_table(records: list[dict[str, Any]], runs: list[dict[str, Any]], study: str
+                ) -> tuple[list[str], tuple[str, str] | None, list[dict[str, Any]]]:
+    """A sweep study's points: (axis keys, (metric, channel), rows). Each row holds the variant, the point
+    (axis key -> value), the metric's mean over the point's runs (its Monte Carlo draws, or the one run),
+    the number of runs with a value, and the number that failed."""
+    mine = [r for r in runs if r.get("study") == study and r.get("sweep")]
+    if not mine:
+        return [], None, []
+    sw = mine[0]["sweep"]
+    keys = list(sw["axes"])
+    mc = _sweep_metric(records, {r["scenario"] for r in mine}, sw.get("metric"))
+    vals: dict[str, float | None] = {}
+    if mc is not None:
+        for r in records:
+            if (r["metric"], r["channel"]) == mc:
+                vals[r["scenario"]] = r["value"]
+    rows: dict[tuple, dict[str, Any]] = {}
+    for r in mine:
+        p = r["sweep"]
+        key = (p.get("variant"), p["index"])
+        row = rows.setdefault(key, {"variant": p.get("variant"), "point": p["point"], "sum": 0.0, "n": 0,
+                                    "failed": 0})
+        v = vals.get(r["scenario"])
+        if r.get("failed"):
+            row["failed"] += 1
+        elif v is not None:
+            row["sum"] += v
+            row["n"] += 1
+    out = []
+    for row in rows.values():
+        out.append({"variant": row["variant"], "point": row["point"], "n": row["n"], "failed": row["failed"],
+                    "value": row["sum"] / row["n"] if row["n"] else None})
+    return keys, mc, out
+
+
+def _sweep_figure(out: Path, study: str, keys: list[str], mc: tuple[str, str], rows: list[dict[str, Any]],
+                  log_axes: list[str]) -> Path | None:
+    """A metric against one swept value (a line per variant), or a heat map per variant for two."""
+    from .plotting import color, pyplot, save
+
+    if len(keys) not in (1, 2) or not any(r["value"] is not None for r in rows):
+        return None
+    plt = pyplot()
+    variants = list(dict.fromkeys(r["variant"] for r in rows))
+    label = f"{mc[0]}.{mc[1]}"
+    if len(keys) == 1:
+        k = keys[0]
+        fig, ax = plt.subplots(figsize=(7, 4.5))
+        for var in variants:
+            pts = sorted((r["point"][k], r["value"]) for r in rows if r["variant"] == var and r["value"] is not None
+                         and isinstance(r["point"][k], int | float))
+            if pts:
+                ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", color=color(str(var)), label=str(var))
+        if k in log_axes:
+            ax.set_xscale("log")
+        ax.set_xlabel(k)
+        ax.set_ylabel(label)
+        ax.legend(loc="best")
+    else:
+        kx, ky = keys
+        xs = list(dict.fromkeys(r["point"][kx] for r in rows))
+        ys = list(dict.fromkeys(r["point"][ky] for r in rows))
+        fig, axes = plt.subplots(1, len(variants), figsize=(5.5 * len(variants), 4.5), squeeze=False)
+        import numpy as np
+
+        for ax, var in zip(axes[0], variants, strict=True):
+            z = np.full((len(ys), len(xs)), np.nan)
+            for r in rows:
+                if r["variant"] == var and r["value"] is not None:
+                    z[ys.index(r["point"][ky]), xs.index(r["point"][kx])] = r["value"]
+            im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis")
+            ax.grid(False)
+            ax.set_xticks(range(len(xs)), [f"{v:.3g}" if isinstance(v, float) else str(v) for v in xs], rotation=45)
+            ax.set_yticks(range(len(ys)), [f"{v:.3g}" if isinstance(v, float) else str(v) for v in ys])
+            ax.set_xlabel(kx)
+            ax.set_ylabel(ky)
+            ax.set_title(str(var))
+            fig.colorbar(im, ax=ax, label=label)
+    fig.suptitle(f"{study}: {label} over the sweep (mean over each point's runs)")
+    return save(fig, out / "figures" / f"sweep_{_safe(study)}.png")
+
+
+def _sweep_sections(out: Path, records: list[dict[str, Any]], runs: list[dict[str, Any]]) -> list[str]:
+    """One section per sweep study: the metric at every point (table) and its figure."""
+    studies = list(dict.fromkeys(r["study"] for r in runs if r.get("sweep") and r.get("study")))
+    parts: list[str] = []
+    for st in studies:
+        keys, mc, rows = sweep_table(records, runs, st)
+        if not rows:
+            continue
+        if not parts:
+            parts.append('<h2 id="sweeps">Sweeps</h2><p class=small>Grid sweeps of a study\'s <code>[sweep]</code> '
+                         "table: the metric at every point, the mean over the point's runs (its Monte Carlo draws, "
+                         "if any).</p>")
+        label = f"{mc[0]}.{mc[1]}" if mc else "no metric"
+        parts.append(f'<h3 id="sweep-{_e(st)}">{_e(st)}</h3><table><tr><th>variant</th>'
+                     + "".join(f"<th>{_e(k)}</th>" for k in keys)
+                     + f"<th>{_e(label)}</th><th>runs</th><th>failed</th></tr>")
+        for r in rows:
+            parts.append(f"<tr><td>{_e(r['variant'])}</td>" + "".join(
+                f"<td class=num>{_e(_f(r['point'][k]) if isinstance(r['point'][k], int | float) else r['point'][k])}"
+                "</td>" for k in keys)
+                + f"<td class=num>{_f(r['value'])}</td><td class=num>{r['n']}</td>"
+                f"<td class=num>{r['failed']}</td></tr>")
+        parts.append("</table>")
+        log_axes = next(r["sweep"].get("log_axes", []) for r in runs if r.get("study") == st and r.get("sweep"))
+        fig = _sweep_figure(out, st, keys, mc, rows, log_axes) if mc else None
+        if fig is not None:
+            parts.append(f'<figure><img src="figures/{_e(fig.name)}" alt="{_e(fig.stem)}" loading="eager">'
+                         f"<figcaption>{_e(fig.stem)}</figcaption></figure>")
+    return parts
+
+
 def _monte_carlo_section(records: list[dict[str, Any]]) -> list[str]:
     """Statistics of each Monte Carlo study and, per pair of its variants, in how many runs (the same
     draw) the first is below the second."""
@@ -984,6 +1113,7 @@ def render(out: Path) -> Path:
             parts.append("</table>")
         parts.append("</section>")
     parts.extend(cmp_section)
+    parts.extend(_sweep_sections(out, records, runs))
     parts.extend(fault_parts)
     parts.extend(_monte_carlo_section(records))
     parts.append('<h2 id="runs">Runs</h2><details><summary>wall time per scenario</summary><table><tr><th>scenario'

@@ -14,6 +14,7 @@ from __future__ import annotations
 import copy
 import csv
 import io
+import itertools
 import json
 import math
 import re
@@ -621,6 +622,40 @@ class MonteCarloSpec(_Strict):
     vary: dict[str, Distribution] = {}
 
 
+class SweepRange(_Strict):
+    """One axis of a grid sweep as a range: ``linspace = [lo, hi, n]`` (n evenly spaced values) or
+    ``logspace = [lo, hi, n]`` (n values spaced evenly in log, 0 < lo; the values themselves, not their
+    exponents)."""
+
+    linspace: Annotated[list[float], Field(min_length=3, max_length=3)] | None = None
+    logspace: Annotated[list[float], Field(min_length=3, max_length=3)] | None = None
+
+    @model_validator(mode="after")
+    def _one_range(self) -> SweepRange:
+        given = [k for k in ("linspace", "logspace") if getattr(self, k) is not None]
+        if len(given) != 1:
+            raise ValueError("give a list of values, or exactly one of linspace = [lo, hi, n], logspace = [lo, hi, n]")
+        lo, hi, n = getattr(self, given[0])
+        if not (float(n).is_integer() and 1 <= n <= 10000):
+            raise ValueError(f"n must be a whole number from 1 to 10000, got {n:g}")
+        if given[0] == "logspace" and not (lo > 0 and hi > 0):
+            raise ValueError("logspace needs lo > 0 and hi > 0 (the values, spaced evenly in log)")
+        return self
+
+    def values(self) -> list[float]:
+        import numpy as np
+
+        if self.linspace is not None:
+            lo, hi, n = self.linspace
+            return [float(v) for v in np.linspace(lo, hi, int(n))]
+        lo, hi, n = self.logspace
+        return [float(v) for v in np.geomspace(lo, hi, int(n))]
+
+
+#: the largest number of runs a study may expand to (variants x sweep points x Monte Carlo draws)
+MAX_STUDY_RUNS = 1_000_000
+
+
 class Study(_Strict):
     name: str
     description: str = ""
@@ -639,6 +674,12 @@ class Study(_Strict):
     #: by the same names or as ``<variant>-<condition>``, Monte Carlo draws included): the report marks
     #: each claim robust or fragile over them
     sensitivity_of: str | None = None
+    #: a grid sweep: dotted paths (as in ``set``) to a list of values or a range; every variant runs at every
+    #: point of their cartesian product (and, with ``monte_carlo``, every draw at every point)
+    sweep: dict[str, Annotated[list[Any], Field(min_length=1)] | SweepRange] = {}
+    #: the metric the report's sweep section plots against the swept values ("metric.channel"; default: the
+    #: first the runs have of ss_position_rmse.xy, error_norm.all, position_rmse.xy, ss_rmse of the first DOF)
+    sweep_metric: str | None = None
 
 
 def monte_carlo_draws(mc: MonteCarloSpec) -> list[dict[str, Any]]:
@@ -1104,6 +1145,11 @@ def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None
     else:
         base = st.base
     mc = st.monte_carlo
+    points = sweep_points(st)
+    n_runs = len(st.variants) * len(points) * (mc.runs if mc is not None else 1)
+    if n_runs > MAX_STUDY_RUNS:
+        raise ScenarioError("sweep", f"the study expands to {n_runs} runs (variants x sweep points x Monte Carlo "
+                            f"runs); at most {MAX_STUDY_RUNS}")
     draws = monte_carlo_draws(mc) if mc is not None else [None]
     width = len(str(len(draws) - 1))
     out = []
@@ -1112,13 +1158,13 @@ def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None
         if v.name in names:
             raise ScenarioError("variants.name", f"duplicate variant name {v.name!r}")
         names.add(v.name)
-        for i, draw in enumerate(draws):
-            vname = v.name if draw is None else f"{v.name}-mc{i:0{width}d}"
+        for (p_i, (tag, point)), (i, draw) in itertools.product(enumerate(points), enumerate(draws)):
+            vname = v.name + (f"-{tag}" if tag else "") + ("" if draw is None else f"-mc{i:0{width}d}")
             if variant is not None and vname != variant:
                 continue
             user = dict(overrides or {})
             name = user.pop("name", None)
-            d = resolve(base, {**st.set, **v.set, **(draw or {}), **user})
+            d = resolve(base, {**st.set, **v.set, **point, **(draw or {}), **user})
             d["name"] = f"{st.name}.{vname}" if name is None else name
             d["study"] = st.name
             d["variant"] = vname
@@ -1126,11 +1172,59 @@ def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None
                 d["description"] = v.description
             if st.paper and not d.get("paper"):
                 d["paper"] = st.paper
+            if tag:
+                d["options"] = {**(d.get("options") or {}), "sweep": {
+                    "variant": v.name, "point": point, "index": p_i, "points": len(points), "tag": tag,
+                    "axes": {k: sweep_values(st, k) for k in st.sweep}, "metric": st.sweep_metric,
+                    "log_axes": [k for k, ax in st.sweep.items() if isinstance(ax, SweepRange) and ax.logspace]}}
             if draw is not None:
                 d["options"] = {**(d.get("options") or {}), "monte_carlo": {
                     "variant": v.name, "run": i, "runs": len(draws), "seed": mc.seed, "reseed": mc.reseed,
                     "draw": draw, "vary": {k: dist.model_dump(exclude_none=True) for k, dist in mc.vary.items()}}}
             out.append(scenario_from_dict(d, base_dir))
+    return out
+
+
+def sweep_values(st: Study, key: str) -> list[Any]:
+    """The values of one sweep axis of a study."""
+    ax = st.sweep[key]
+    return list(ax) if isinstance(ax, list) else ax.values()
+
+
+def _sweep_label(v: Any) -> str:
+    """A swept value as it appears in a run name (letters, digits and . _ + - only)."""
+    if isinstance(v, bool):
+        return str(v).lower()
+    if isinstance(v, int | float):
+        return f"{v:.6g}"
+    text = v if isinstance(v, str) else json.dumps(v, sort_keys=True, separators=(",", ":"))
+    return "".join(c if c.isalnum() or c in "._+-" else "_" for c in text)[:40] or "_"
+
+
+def sweep_points(st: Study) -> list[tuple[str, dict[str, Any]]]:
+    """The points of a study's grid sweep in order (the last axis fastest): (name tag, dotted overrides).
+    Without a sweep: one point, ("", {}). The tag names each axis by its last parts, as few as tell the axes
+    apart (``kp.x=20,kd.x=5``); values that would print alike are numbered instead."""
+    if not st.sweep:
+        return [("", {})]
+    keys = list(st.sweep)
+    depth = max(len(k.split(".")) for k in keys)
+    for n in range(min(2, depth), depth + 1):  # the same number of trailing parts (at least 2) for every axis,
+        # the fewest that tell the axes apart
+        short = {k: ".".join(k.split(".")[-n:]) for k in keys}
+        if len(set(short.values())) == len(keys):
+            break
+    axes = []
+    for k in keys:
+        vals = sweep_values(st, k)
+        labels = [_sweep_label(v) for v in vals]
+        if len(set(labels)) < len(labels):  # e.g. 0.1000001 and 0.1000002: name them by index
+            labels = [f"i{j}" for j in range(len(vals))]
+        axes.append(list(zip(labels, vals, strict=True)))
+    out = []
+    for combo in itertools.product(*axes):
+        tag = ",".join(f"{short[k]}={lab}" for k, (lab, _) in zip(keys, combo, strict=True))
+        out.append((tag, {k: v for k, (_, v) in zip(keys, combo, strict=True)}))
     return out
 
 
