@@ -91,3 +91,20 @@ def test_the_tune_command(tmp_path, capsys):
         assert main(argv) == 2
         err = capsys.readouterr().err
         assert field in err and "Traceback" not in err
+
+
+def test_shared_parameters_and_a_studys_variant_as_target():
+    from marinesmc.tune import _target_scenarios
+
+    scs = _target_scenarios("tugal2022-circle.pid")
+    assert [sc.name for sc in scs] == ["tugal2022-circle.pid"]
+    with pytest.raises(ScenarioError, match="no variant 'pdi'"):
+        _target_scenarios("tugal2022-circle.pdi")
+    r = tune("bluerov2-pid-circle", ["controller.kp.x,controller.kp.y=30:31"], "ss_rmse.x", trials=1, jobs=1,
+             overrides=SHORT)
+    assert list(r.best_params) == ["controller.kp.x,controller.kp.y"]
+    v = r.best_params["controller.kp.x,controller.kp.y"]
+    # the shared value reached both paths: the same run as setting each of them to it
+    both = tune("bluerov2-pid-circle", ["controller.kd.z=99:101"], "ss_rmse.x", trials=1, jobs=1,
+                overrides={**SHORT, "controller.kp.x": v, "controller.kp.y": v})
+    assert both.baseline == r.best_value

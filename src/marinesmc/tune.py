@@ -39,8 +39,8 @@ _BINOPS = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b, ast.Mult: l
 
 @dataclass(frozen=True)
 class Param:
-    """One searched parameter: a dotted path of the scenario, its range, log-uniform or not, and integer
-    or not."""
+    """One searched parameter: a dotted path of the scenario (or several, comma-separated, that take the
+    same value: ``controller.kp.x,controller.kp.y``), its range, log-uniform or not, and integer or not."""
 
     path: str
     low: float
@@ -50,7 +50,8 @@ class Param:
 
 
 def parse_param(text: str) -> Param:
-    """``PATH=LO:HI``, ``PATH=LO:HI:log`` or ``PATH=LO:HI:int`` (one line errors name the field)."""
+    """``PATH=LO:HI``, ``PATH=LO:HI:log`` or ``PATH=LO:HI:int``; PATH may be several comma-separated paths
+    that share the value (one line errors name the field)."""
     path, eq, rng = text.partition("=")
     parts = rng.split(":")
     if not eq or not path or len(parts) not in (2, 3) or (len(parts) == 3 and parts[2] not in ("log", "int")):
@@ -166,6 +167,14 @@ def _target_scenarios(target: str | Path, overrides: dict[str, Any] | None = Non
     t = str(target)
     if builtin_study_path(t) is not None:
         return load_study(t, overrides)
+    for i in [i for i, c in enumerate(t) if c == "."]:  # STUDY.VARIANT of a built-in study: that variant only
+        if builtin_study_path(t[:i]) is not None:
+            runs = load_study(t[:i], overrides)
+            mine = [sc for sc in runs if sc.variant == t[i + 1:] or (sc.variant or "").startswith(t[i + 1:] + "-mc")]
+            if not mine:
+                raise ScenarioError("TARGET", f"study {t[:i]} has no variant {t[i + 1:]!r}; it has "
+                                    f"{', '.join(dict.fromkeys(sc.variant or '' for sc in runs))}")
+            return mine
     if builtin_path(t) is not None:
         return [load_scenario(t, overrides)]
     p = Path(t)
@@ -202,6 +211,10 @@ def tune(target: str | Path, params: list[Param | str], objective: str, trials: 
     ps = [p if isinstance(p, Param) else parse_param(p) for p in params]
     if not ps:
         raise ScenarioError("--param", "give at least one parameter to tune")
+
+    def expand(values: dict[str, float]) -> dict[str, float]:  # a shared value goes to each of its paths
+        return {path.strip(): v for key, v in values.items() for path in key.split(",")}
+
     obj = Objective(objective)
     base = _target_scenarios(target, overrides)
     datas = [sc.to_dict() for sc in base]
@@ -210,7 +223,7 @@ def tune(target: str | Path, params: list[Param | str], objective: str, trials: 
         out_ = []
         for d in datas:
             try:
-                out_.append(scenario_from_dict(apply_overrides(d, values)))
+                out_.append(scenario_from_dict(apply_overrides(d, expand(values))))
             except ScenarioError as exc:
                 raise ScenarioError(f"--param ({exc.field})", exc.message) from None
         return out_
@@ -238,7 +251,7 @@ def tune(target: str | Path, params: list[Param | str], objective: str, trials: 
 
         baseline = evaluate([{}])[0]
         study = _run_study(optuna, evaluate, ps, trials, seed, storage,
-                           study_name or f"marinesmc-{Path(str(target)).stem}", width)
+                           study_name or f"marinesmc-{Path(str(target)).stem}", width, _defaults(datas[0], ps))
     fin = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     best = min(fin, key=lambda t: t.value)
     res = TuneResult(target=str(target), objective=objective, statistic=statistic, best_params=dict(best.params),
@@ -249,9 +262,36 @@ def tune(target: str | Path, params: list[Param | str], objective: str, trials: 
     return res
 
 
+def _get(data: Any, path: str) -> Any:
+    for part in path.split("."):
+        if isinstance(data, dict) and part in data:
+            data = data[part]
+        elif isinstance(data, list) and part.isdigit() and int(part) < len(data):
+            data = data[int(part)]
+        else:
+            return None
+    return data
+
+
+def _defaults(data: dict[str, Any], ps: list[Param]) -> dict[str, float] | None:
+    """The target's own values of the parameters, where every one is a number inside its range (and a
+    shared parameter's paths agree): the first trial, so that tuning never ends worse than the default."""
+    out = {}
+    for p in ps:
+        vals = {_get(data, q.strip()) for q in p.path.split(",")}
+        if len(vals) != 1:
+            return None
+        v = vals.pop()
+        if isinstance(v, bool) or not isinstance(v, int | float) or not p.low <= v <= p.high:
+            return None
+        out[p.path] = int(v) if p.integer else float(v)
+    return out
+
+
 def _run_study(optuna: Any, evaluate: Callable, ps: list[Param], trials: int, seed: int, storage: str | None,
-               name: str, width: int) -> Any:
-    """Ask and tell up to ``trials`` finished trials in batches of ``width`` (a stored study goes on)."""
+               name: str, width: int, first: dict[str, float] | None = None) -> Any:
+    """Ask and tell up to ``trials`` finished trials in batches of ``width`` (a stored study goes on); a new
+    study starts with the trial ``first`` (the target's own values) where given."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     sampler = optuna.samplers.TPESampler(seed=seed)
     try:
@@ -260,6 +300,8 @@ def _run_study(optuna: Any, evaluate: Callable, ps: list[Param], trials: int, se
     except (ValueError, ImportError) as exc:  # a malformed storage URL, or its driver missing
         raise ScenarioError("--storage", f"{storage!r}: {exc}") from None
     done = len([t for t in study.trials if t.state.is_finished()])
+    if first is not None and not study.trials:
+        study.enqueue_trial(first)
     while done < trials:
         k = min(width, trials - done)
         asked = [study.ask() for _ in range(k)]

@@ -1,0 +1,61 @@
+"""Tuned comparisons (README, "Tuning with Optuna"): each controller tuned under the same budget, objective and
+effort limit, and the papers' rankings checked again.
+
+    python examples/tuned_comparisons.py [--trials 60] [--seeds 0 1 2] [--out tuned]
+
+For each pair, both controllers search the same gain groups. Each search has the same number of trials
+and the same seeds. The objective is the paper's error norm, plus a penalty for an effort above the larger
+of the two defaults: error_norm.all + 100 * max(0, control_effort.all / E - 1). Writes OUT/<target>-seed<S>/
+(tune.json, tune.html) and OUT/summary.json.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+from pathlib import Path
+
+from marinesmc.tune import tune
+
+#: Tugal et al.'s PID and SMC-TDE share the gain names kp, ki, kd (lists in DOF order x y z phi theta psi)
+TUGAL = ["controller.kp.0,controller.kp.1=10:600:log", "controller.kd.0,controller.kd.1=10:2000:log",
+         "controller.ki.0,controller.ki.1=0.1:50:log", "controller.kp.2=10:1000:log", "controller.kd.2=10:3000:log",
+         "controller.ki.2=0.1:50:log", "controller.kp.5=0.01:50:log", "controller.kd.5=0.01:100:log"]
+#: Zhou & Mu's FSMC-FDO and CSMC share the surface slope gamma and the reaching gain k
+ZHOU = ["controller.gamma.0,controller.gamma.1,controller.gamma.2=0.5:50:log",
+        "controller.gamma.3,controller.gamma.4,controller.gamma.5=0.5:50:log",
+        "controller.k.0,controller.k.1,controller.k.2=0.1:20:log",
+        "controller.k.3,controller.k.4,controller.k.5=0.1:20:log"]
+#: (study, the two variants, gain groups, effort limit E = the larger default control_effort.all)
+CASES = [
+    ("tugal2022-circle", ("pid", "smc-tde"), TUGAL, 2038645.4742827117),
+    ("tugal2022-vertical", ("pid", "smc-tde"), TUGAL, 827598.8469437652),
+    ("zhou2024-case3", ("fsmc-fdo", "csmc"), ZHOU, 554686788.3481078),
+]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--trials", type=int, default=60)
+    ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
+    ap.add_argument("--jobs", type=int, default=0)
+    ap.add_argument("--out", type=Path, default=Path("tuned"))
+    a = ap.parse_args()
+    summary = []
+    for study, variants, params, emax in CASES:
+        objective = f"error_norm.all + 100 * max(0, control_effort.all / {emax:.10g} - 1)"
+        for seed in a.seeds:
+            row = {"study": study, "seed": seed, "objective": objective}
+            for v in variants:
+                r = tune(f"{study}.{v}", params, objective, trials=a.trials, seed=seed, jobs=a.jobs,
+                         out=a.out / f"{study}.{v}-seed{seed}")
+                row[v] = {"default": r.baseline, "tuned": r.best_value, "best_params": r.best_params}
+            summary.append(row)
+            print(study, "seed", seed, {v: (round(row[v]["default"], 4), round(row[v]["tuned"], 4))
+                                        for v in variants}, flush=True)
+    a.out.mkdir(parents=True, exist_ok=True)
+    (a.out / "summary.json").write_text(json.dumps(summary, indent=1))
+
+
+if __name__ == "__main__":
+    main()
