@@ -203,3 +203,44 @@ def test_a_killed_dask_worker_loses_no_run(tmp_path, client):
     os.kill(pids[victim], signal.SIGKILL)  # the worker process dies at once, mid-run
     outs = client.gather(futs)
     assert [r for recs, _, _ in outs for r in recs] == serial.records
+
+
+@pytest.mark.parametrize("extra,where", [
+    ('[monte_carlo]\nruns = 2\n[monte_carlo.vary]\n"controller.kp.x" = { uniform = [30.0, 31.0] }', "monte_carlo.vary"),
+    ('set = { "controller.kp" = { x = 5.0 } }', "set"),
+])
+def test_a_swept_path_that_something_else_sets_is_refused(tmp_path, extra, where):
+    with pytest.raises(ScenarioError) as ei:
+        marinesmc.load_study(_study(tmp_path, '"controller.kp.x" = [10, 80]', extra))
+    assert ei.value.field == "sweep.controller.kp.x" and where in ei.value.message
+
+
+def test_a_two_axis_sweep_over_list_values_is_drawn(tmp_path):
+    p = _study(tmp_path, '"initial.eta" = [[0, 0, 0], [0.5, 0, 0]]\n"controller.kp.x" = [10, 80]', name="la")
+    out = tmp_path / "out"
+    assert main(["reproduce", str(p), "--out", str(out), "--jobs", "1"]) == 0
+    assert (out / "figures" / "sweep_la.png").is_file()
+
+
+def test_a_rerun_removes_the_old_finished_entry_before_it_writes(tmp_path):
+    """A run killed between its Parquet file and its .done entry leaves no entry of an older scenario."""
+    from marinesmc.cli import _run_one, run_key
+
+    sc = marinesmc.load_study(_study(tmp_path, '"controller.kp.x" = [10]', name="st"))[0]
+    out = tmp_path / "out"
+    _run_one(sc.to_dict(), str(out), False, True, run_key(sc, True))
+    entry = out / DONE_DIR / "st.a-kp.x_10.json"
+    assert entry.is_file()
+    changed = marinesmc.load_scenario(sc.to_dict(), {"controller.kd.x": 1.0})
+    import marinesmc.cli as cli
+
+    orig = cli._simulate_one
+    try:
+        def killed(*a, **k):
+            raise KeyboardInterrupt
+        cli._simulate_one = killed
+        with pytest.raises(KeyboardInterrupt):
+            _run_one(changed.to_dict(), str(out), False, True, run_key(changed, True))
+    finally:
+        cli._simulate_one = orig
+    assert not entry.exists()

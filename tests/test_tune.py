@@ -108,3 +108,12 @@ def test_shared_parameters_and_a_studys_variant_as_target():
     both = tune("bluerov2-pid-circle", ["controller.kd.z=99:101"], "ss_rmse.x", trials=1, jobs=1,
                 overrides={**SHORT, "controller.kp.x": v, "controller.kp.y": v})
     assert both.baseline == r.best_value
+
+
+def test_objectives_with_wrong_arguments_or_complex_values():
+    for bad in ("min(ss_rmse.x)", "sqrt(ss_rmse.x, 2)", "log(ss_rmse.x, 2, 3)"):
+        with pytest.raises(ScenarioError, match="takes"):
+            Objective(bad)
+    assert Objective("(ss_rmse.x - 1) ** 0.5").value([_rec("ss_rmse", "x", 0.5)]) == math.inf
+    with pytest.raises(ScenarioError, match="no whole number"):
+        parse_param("controller.kp.x=0.2:0.8:int")

@@ -103,6 +103,8 @@ def _run_one(scenario: dict, out: str, record_failure: bool = False, series: boo
     ``out/.done/<name>.json`` last, atomically: a run found there is finished (``--resume``).
 
     Top level so that a process pool can run it; the scenario travels as plain data."""
+    if key is not None:  # an older finished run of this name no longer describes what is written now
+        (Path(out) / DONE_DIR / f"{_safe_name(scenario['name'])}.json").unlink(missing_ok=True)
     records, infos = _simulate_one(scenario, out, record_failure, series)
     if key is not None:
         write_text_atomic(Path(out) / DONE_DIR / f"{_safe_name(scenario['name'])}.json",
@@ -154,11 +156,13 @@ def _simulate_one(scenario: dict, out: str, record_failure: bool, series: bool) 
 
 
 def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record_failures: bool = False,
-                   figures: bool = False, series: bool = True, scheduler=None, resume: bool = False
-                   ) -> tuple[list[dict], list[dict], list[Path]]:
+                   figures: bool = False, series: bool = True, scheduler=None, resume: bool = False,
+                   consume: bool = False) -> tuple[list[dict], list[dict], list[Path]]:
     """Simulate scenarios (in ``jobs`` processes, or on ``scheduler``: see :mod:`marinesmc.executors`) with a
     progress bar; records in scenario order. Each finished run is written as it completes; with ``resume``
-    a run that an earlier command finished with the same key (:func:`run_key`) is not run again.
+    a run that an earlier command finished with the same key (:func:`run_key`) is not run again. With
+    ``consume`` the list is emptied and each scenario dropped once it is handed to a worker, so that a large
+    study does not hold every scenario until the end.
 
     With ``figures`` each paper's figures are drawn (in the same pool) as soon as the last of its
     scenarios has finished, overlapping with the remaining simulations."""
@@ -167,6 +171,7 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
     from .simulate import build, fleet_scenarios
 
     check_scheduler(scheduler)
+    out = Path(out).resolve()  # workers (Dask ones elsewhere included) write here, whatever their directory
     seen: dict[str, str] = {}
     for sc in scenarios:  # one file name per run: two names that write the same file are refused
         f = _safe_name(sc.name)
@@ -187,25 +192,30 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
         if figures and group:
             papers.setdefault(group, []).extend(vs.name for vs in vessels)
     _clear_reports(out)  # everything validated: from here on the old reports would describe stale runs
-    datas = [sc.to_dict() for sc in scenarios]
+    if consume:  # this function holds the only list from here on
+        given, scenarios = scenarios, list(scenarios)
+        given.clear()
+    groups = [sc.paper or sc.study for sc in scenarios]
+    n_all = len(scenarios)
     keys = [run_key(sc, series) for sc in scenarios]
-    results: list[tuple[list[dict], dict] | None] = [None] * len(datas)
+    results: list[tuple[list[dict], dict] | None] = [None] * n_all
     if resume:
         for i, sc in enumerate(scenarios):
             results[i] = _finished(out, sc.name, keys[i], series)
-    todo = [i for i in range(len(datas)) if results[i] is None]
-    left = {p: sum(1 for i in todo if (scenarios[i].paper or scenarios[i].study) == p) for p in papers}
+    todo = [i for i in range(n_all) if results[i] is None]
+    left = {p: sum(1 for i in todo if groups[i] == p) for p in papers}
     figs: list[Path] = []
     with Progress(
         TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
         TimeElapsedColumn(), console=err_console, transient=False, disable=not err_console.is_terminal,
     ) as prog:
-        task = prog.add_task(title, total=len(datas), completed=len(datas) - len(todo))
+        task = prog.add_task(title, total=n_all, completed=n_all - len(todo))
         if scheduler in (None, "processes") and (jobs <= 1 or len(todo) <= 1):
             for i in todo:
-                d = datas[i]
-                prog.update(task, description=f"{title}: {d['name']}")
-                results[i] = _run_one(d, str(out), record_failures, series, keys[i])
+                prog.update(task, description=f"{title}: {scenarios[i].name}")
+                results[i] = _run_one(scenarios[i].to_dict(), str(out), record_failures, series, keys[i])
+                if consume:
+                    scenarios[i] = None
                 prog.advance(task)
             for p, names in papers.items():
                 figs.extend(Path(f) for f in _figures_of(p, names, str(out)))
@@ -225,14 +235,17 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
                 while nxt < len(order) or futs:
                     while nxt < len(order) and len(futs) < n_workers + 1:
                         i = order[nxt]
-                        futs[pool.submit(_run_one, datas[i], str(out), record_failures, series, keys[i])] = i
+                        futs[pool.submit(_run_one, scenarios[i].to_dict(), str(out), record_failures, series,
+                                         keys[i])] = i
+                        if consume:  # the submitted task holds its own copy
+                            scenarios[i] = None
                         nxt += 1
                     done = pool.wait_first(list(futs))
                     for f in done:
                         i = futs.pop(f)
                         results[i] = f.result()
                         prog.advance(task)
-                        p = scenarios[i].paper or scenarios[i].study
+                        p = groups[i]
                         if p in left and left[p] > 0:
                             left[p] -= 1
                             if left[p] == 0:
@@ -411,9 +424,10 @@ def reproduce_cmd(
     out = _out_dir(out)
     jobs = jobs or min(os.cpu_count() or 1, 8)
     records, runs, figs = _run_scenarios(scenarios, out, "reproduce", jobs, record_failures=True, figures=series,
-                                         series=series, scheduler=scheduler, resume=resume)
+                                         series=series, scheduler=scheduler, resume=resume, consume=True)
     wall = time.perf_counter() - t0
     _write_outputs(out, records, runs, wall)
+    del records  # the report reads them back from disk: not two copies of a large study at once
     from .report import render
 
     page = render(out)

@@ -56,11 +56,12 @@ G_LAW, G_DELTA, G_GAIN, G_R, G_U, G_TU, G_WN, G_ZETA, G_RMAX, G_IX, G_IY, G_IZ, 
 G_HEAD = 14
 # state
 (GS_INIT, GS_K, GS_INT, GS_XI, GS_ZETA, GS_PSI, GS_R, GS_A, GS_U, GS_XID, GS_UP, GS_VP, GS_YE, GS_XE, GS_CHI,
- GS_PX, GS_PY) = range(17)
-GS_LEN = 17
-#: the logged guidance signals (internals ``guidance.<name>``), the state entries they come from, their units
+ GS_PX, GS_PY, GS_UD, GS_INTD) = range(19)
+GS_LEN = 19
+#: the logged guidance signals (internals ``guidance.<name>``), the state entries they come from, their units;
+#: u_d and the integral state as the controller used them at this instant (before their update)
 LOG_NAMES = ("cross_track", "along_track", "segment", "los_angle", "speed_ref", "integral")
-LOG_STATE = (GS_YE, GS_XE, GS_K, GS_CHI, GS_U, GS_INT)
+LOG_STATE = (GS_YE, GS_XE, GS_K, GS_CHI, GS_UD, GS_INTD)
 LOG_UNITS = ("m", "m", "", "rad", "m/s", "")
 
 
@@ -133,6 +134,7 @@ def guidance_apply(Tc, gp, gs, eta, nu, eta_c, r, rd, rdd, MX, VC):
     pi_p = math.atan2(dy, dx)
     law = int(gp[G_LAW])
     delta, gain = gp[G_DELTA], gp[G_GAIN]
+    gs[GS_INTD] = gs[GS_INT]
     if law == LAW_ILOS:
         q = ye + gain * gs[GS_INT]
         chi = pi_p - math.atan(q / delta)
@@ -150,6 +152,7 @@ def guidance_apply(Tc, gp, gs, eta, nu, eta_c, r, rd, rdd, MX, VC):
     # ---- references (the reference model's and the speed filter's current values), then their update
     psi_d, r_d, a_d = gs[GS_PSI], gs[GS_R], gs[GS_A]
     u_d = gs[GS_U]
+    gs[GS_UD] = u_d
     tu = gp[G_TU]
     du = (gp[G_U] - u_d) / tu if tu > 0.0 else 0.0
     r[ix] = gs[GS_XID]

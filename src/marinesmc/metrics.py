@@ -322,9 +322,11 @@ def write_metrics(path: str | Path, records: list[dict[str, Any]], extra: dict[s
     path.parent.mkdir(parents=True, exist_ok=True)
     doc = {"records": records, "package_version": __version__}
     doc.update(extra or {})
-    from ._io import write_text_atomic
+    from ._io import atomic_path
 
-    return write_text_atomic(path, json.dumps(doc, indent=1, allow_nan=False))
+    with atomic_path(path) as tmp, open(tmp, "w", encoding="utf-8") as f:
+        json.dump(doc, f, indent=1, allow_nan=False)  # in chunks: no second copy of a large study as one string
+    return path
 
 
 def read_metrics(path: str | Path) -> list[dict[str, Any]]:

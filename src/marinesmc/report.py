@@ -906,8 +906,12 @@ def _sweep_figure(out: Path, study: str, keys: list[str], mc: tuple[str, str], r
         ax.legend(loc="best")
     else:
         kx, ky = keys
-        xs = list(dict.fromkeys(r["point"][kx] for r in rows))
-        ys = list(dict.fromkeys(r["point"][ky] for r in rows))
+
+        def tag(v: Any) -> str:  # a hashable, readable label of any swept value (lists included)
+            return f"{v:.3g}" if isinstance(v, float) else json.dumps(v) if isinstance(v, list | dict) else str(v)
+
+        xs = list(dict.fromkeys(tag(r["point"][kx]) for r in rows))
+        ys = list(dict.fromkeys(tag(r["point"][ky]) for r in rows))
         fig, axes = plt.subplots(1, len(variants), figsize=(5.5 * len(variants), 4.5), squeeze=False)
         import numpy as np
 
@@ -915,11 +919,11 @@ def _sweep_figure(out: Path, study: str, keys: list[str], mc: tuple[str, str], r
             z = np.full((len(ys), len(xs)), np.nan)
             for r in rows:
                 if r["variant"] == var and r["value"] is not None:
-                    z[ys.index(r["point"][ky]), xs.index(r["point"][kx])] = r["value"]
+                    z[ys.index(tag(r["point"][ky])), xs.index(tag(r["point"][kx]))] = r["value"]
             im = ax.imshow(z, origin="lower", aspect="auto", cmap="viridis")
             ax.grid(False)
-            ax.set_xticks(range(len(xs)), [f"{v:.3g}" if isinstance(v, float) else str(v) for v in xs], rotation=45)
-            ax.set_yticks(range(len(ys)), [f"{v:.3g}" if isinstance(v, float) else str(v) for v in ys])
+            ax.set_xticks(range(len(xs)), xs, rotation=45)
+            ax.set_yticks(range(len(ys)), ys)
             ax.set_xlabel(kx)
             ax.set_ylabel(ky)
             ax.set_title(str(var))
@@ -940,7 +944,9 @@ def _sweep_sections(out: Path, records: list[dict[str, Any]], runs: list[dict[st
             parts.append('<h2 id="sweeps">Sweeps</h2><p class=small>Grid sweeps of a study\'s <code>[sweep]</code> '
                          "table: the metric at every point, the mean over the point's runs (its Monte Carlo draws, "
                          "if any).</p>")
-        label = f"{mc[0]}.{mc[1]}" if mc else "no metric"
+        asked = next((r["sweep"].get("metric") for r in runs if r.get("study") == st and r.get("sweep")), None)
+        label = f"{mc[0]}.{mc[1]}" if mc else (f"sweep_metric {asked}: no such record in these runs" if asked
+                                               else "no metric")
         parts.append(f'<h3 id="sweep-{_e(st)}">{_e(st)}</h3><table><tr><th>variant</th>'
                      + "".join(f"<th>{_e(k)}</th>" for k in keys)
                      + f"<th>{_e(label)}</th><th>runs</th><th>failed</th></tr>")

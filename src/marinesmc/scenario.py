@@ -1152,6 +1152,17 @@ def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None
                             f"runs); at most {MAX_STUDY_RUNS}")
     draws = monte_carlo_draws(mc) if mc is not None else [None]
     width = len(str(len(draws) - 1))
+
+    def overlaps(a: str, b: str) -> bool:  # one path sets (part of) the other
+        return a == b or a.startswith(b + ".") or b.startswith(a + ".")
+
+    for k in st.sweep:  # a swept value that something else overrides would be a wrong label
+        for where, keys in (("monte_carlo.vary", mc.vary if mc is not None else {}), ("set", st.set),
+                            *((f"variants.{v.name}.set", v.set) for v in st.variants), ("overrides", overrides or {})):
+            hit = next((o for o in keys if overlaps(k, o)), None)
+            if hit is not None:
+                raise ScenarioError(f"sweep.{k}", f"is also set by {where} ({hit}): a run would not have the "
+                                    "value its name and options.sweep give")
     out = []
     names = set()
     for v in st.variants:

@@ -33,6 +33,8 @@ import numpy as np
 from .errors import ScenarioError
 
 _FUNCS: dict[str, Callable[..., float]] = {"abs": abs, "min": min, "max": max, "sqrt": math.sqrt, "log": math.log}
+#: how many arguments each function takes: (fewest, most)
+_ARITY = {"abs": (1, 1), "sqrt": (1, 1), "log": (1, 2), "min": (2, 64), "max": (2, 64)}
 _BINOPS = {ast.Add: lambda a, b: a + b, ast.Sub: lambda a, b: a - b, ast.Mult: lambda a, b: a * b,
            ast.Div: lambda a, b: a / b, ast.Pow: lambda a, b: a ** b}
 
@@ -63,6 +65,8 @@ def parse_param(text: str) -> Param:
     log = len(parts) == 3 and parts[2] == "log"
     if not (math.isfinite(lo) and math.isfinite(hi) and lo < hi) or (log and lo <= 0):
         raise ScenarioError("--param", f"{text!r}: needs finite LO < HI{' and LO > 0 (log)' if log else ''}")
+    if len(parts) == 3 and parts[2] == "int" and math.ceil(lo) > math.floor(hi):
+        raise ScenarioError("--param", f"{text!r}: no whole number lies in [LO, HI]")
     return Param(path.strip(), lo, hi, log, len(parts) == 3 and parts[2] == "int")
 
 
@@ -92,7 +96,11 @@ class Objective:
             self._check(node.operand)
             return
         if isinstance(node, ast.Call) and isinstance(node.func, ast.Name) and node.func.id in _FUNCS \
-                and node.args and not node.keywords:
+                and node.args and not node.keywords and not any(isinstance(a, ast.Starred) for a in node.args):
+            lo, hi = _ARITY[node.func.id]
+            if not lo <= len(node.args) <= hi:
+                raise ScenarioError("--objective", f"{self.text!r}: {node.func.id} takes {lo}"
+                                    f"{'' if lo == hi else f' to {hi}'} argument{'s' if hi > 1 else ''}")
             for a in node.args:
                 self._check(a)
             return
@@ -125,9 +133,9 @@ class Objective:
 
         try:
             v = ev(self.tree)
-        except (ZeroDivisionError, OverflowError, ValueError):
+        except (ZeroDivisionError, OverflowError, ValueError, TypeError):  # e.g. log(0), a complex power
             return math.inf
-        return v if math.isfinite(v) else math.inf
+        return v if isinstance(v, float) and math.isfinite(v) else math.inf
 
 
 def _statistic(values: list[float], statistic: str) -> float:
@@ -217,6 +225,8 @@ def tune(target: str | Path, params: list[Param | str], objective: str, trials: 
 
     obj = Objective(objective)
     base = _target_scenarios(target, overrides)
+    if any(sc.fleet is not None for sc in base):
+        raise ScenarioError("TARGET", "a fleet gives one result per vessel; tune one vessel's scenario instead")
     datas = [sc.to_dict() for sc in base]
 
     def scenarios_for(values: dict[str, float]) -> list[Any]:
@@ -251,7 +261,7 @@ def tune(target: str | Path, params: list[Param | str], objective: str, trials: 
 
         baseline = evaluate([{}])[0]
         study = _run_study(optuna, evaluate, ps, trials, seed, storage,
-                           study_name or f"marinesmc-{Path(str(target)).stem}", width, _defaults(datas[0], ps))
+                           study_name or f"marinesmc-{Path(str(target)).stem}", width, _defaults(datas, ps))
     fin = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
     best = min(fin, key=lambda t: t.value)
     res = TuneResult(target=str(target), objective=objective, statistic=statistic, best_params=dict(best.params),
@@ -273,15 +283,16 @@ def _get(data: Any, path: str) -> Any:
     return data
 
 
-def _defaults(data: dict[str, Any], ps: list[Param]) -> dict[str, float] | None:
-    """The target's own values of the parameters, where every one is a number inside its range (and a
-    shared parameter's paths agree): the first trial, so that tuning never ends worse than the default."""
+def _defaults(datas: list[dict[str, Any]], ps: list[Param]) -> dict[str, float] | None:
+    """The target's own values of the parameters, where every one is a number inside its range (and every
+    run of the target and every path of a shared parameter agree): the first trial, so that tuning never
+    ends worse than the default."""
     out = {}
     for p in ps:
-        vals = {_get(data, q.strip()) for q in p.path.split(",")}
+        vals = {json.dumps(_get(d, q.strip())) for d in datas for q in p.path.split(",")}
         if len(vals) != 1:
             return None
-        v = vals.pop()
+        v = _get(datas[0], p.path.split(",")[0].strip())
         if isinstance(v, bool) or not isinstance(v, int | float) or not p.low <= v <= p.high:
             return None
         out[p.path] = int(v) if p.integer else float(v)
