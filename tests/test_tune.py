@@ -117,3 +117,11 @@ def test_objectives_with_wrong_arguments_or_complex_values():
     assert Objective("(ss_rmse.x - 1) ** 0.5").value([_rec("ss_rmse", "x", 0.5)]) == math.inf
     with pytest.raises(ScenarioError, match="no whole number"):
         parse_param("controller.kp.x=0.2:0.8:int")
+
+
+def test_a_swept_path_cannot_be_tuned(tmp_path):
+    study = tmp_path / "sw.toml"
+    study.write_text('name = "sw"\nbase = "bluerov2-pid-circle"\n[sweep]\n"controller.kp.x" = [40.0, 60.0]\n'
+                     '[[variants]]\nname = "a"\n')
+    with pytest.raises(ScenarioError, match="is swept by the target"):
+        tune(study, ["controller.kp.x=10:100"], "ss_rmse.x", trials=1, jobs=1, overrides=SHORT)

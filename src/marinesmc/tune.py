@@ -227,6 +227,14 @@ def tune(target: str | Path, params: list[Param | str], objective: str, trials: 
     base = _target_scenarios(target, overrides)
     if any(sc.fleet is not None for sc in base):
         raise ScenarioError("TARGET", "a fleet gives one result per vessel; tune one vessel's scenario instead")
+    swept = {k for sc in base for k in (sc.options.get("sweep") or {}).get("point", {})}
+    for p in ps:
+        for q in p.path.split(","):
+            q = q.strip()
+            hit = next((k for k in swept if k == q or k.startswith(q + ".") or q.startswith(k + ".")), None)
+            if hit is not None:
+                raise ScenarioError("--param", f"{q} is swept by the target ({hit}): its runs would not have the "
+                                    "values their names give")
     datas = [sc.to_dict() for sc in base]
 
     def scenarios_for(values: dict[str, float]) -> list[Any]:
