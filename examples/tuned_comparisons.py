@@ -1,12 +1,15 @@
 """Tuned comparisons (README, "Tuning with Optuna"): each controller tuned under the same budget, objective and
 effort limit, and the papers' rankings checked again.
 
-    python examples/tuned_comparisons.py [--trials 60] [--seeds 0 1 2] [--out tuned]
+    python examples/tuned_comparisons.py [--trials 60] [--seeds 0 1 2] [--jobs 2] [--out tuned] [--studies DIR]
 
 For each pair, both controllers search the same gain groups. Each search has the same number of trials
 and the same seeds. The objective is the paper's error norm, plus a penalty for an effort above the larger
 of the two defaults: error_norm.all + 100 * max(0, control_effort.all / E - 1). Writes OUT/<target>-seed<S>/
-(tune.json, tune.html) and OUT/summary.json.
+(tune.json, tune.html) and OUT/summary.json. With ``--studies DIR`` it also writes one study file per comparison,
+``tuned-<study>.toml``: both controllers with the paper's gains and with each search's best gains. These are the
+shipped studies of the report's "Tuned comparisons" section (written with the defaults above and --jobs 2; a
+search's batches are as wide as its workers, so --jobs changes the search).
 """
 
 from __future__ import annotations
@@ -15,7 +18,7 @@ import argparse
 import json
 from pathlib import Path
 
-from marinesmc.tune import tune
+from marinesmc.tune import _target_scenarios, tune
 
 #: Tugal et al.'s PID and SMC-TDE share the gain names kp, ki, kd (lists in DOF order x y z phi theta psi)
 TUGAL = ["controller.kp.0,controller.kp.1=10:600:log", "controller.kd.0,controller.kd.1=10:2000:log",
@@ -34,12 +37,67 @@ CASES = [
 ]
 
 
+def _toml(v) -> str:
+    """A value as TOML (inline tables; None fields are left out)."""
+    if isinstance(v, bool):
+        return "true" if v else "false"
+    if isinstance(v, int | float):
+        return repr(float(v)) if isinstance(v, float) else str(v)
+    if isinstance(v, str):
+        return json.dumps(v)
+    if isinstance(v, list):
+        return "[" + ", ".join(_toml(x) for x in v) + "]"
+    return "{ " + ", ".join(f"{json.dumps(k)} = {_toml(x)}" for k, x in v.items() if x is not None) + " }"
+
+
+def _controller_with(study: str, variant: str, best: dict[str, float]) -> dict:
+    """The variant's resolved controller table with a search's best values set (paths controller.<field>.<i>)."""
+    ctrl = _target_scenarios(f"{study}.{variant}")[0].to_dict()["controller"]
+    for key, val in best.items():
+        for path in key.split(","):
+            _, field, idx = path.strip().split(".")
+            ctrl[field][int(idx)] = val
+    return ctrl
+
+
+def _base_of(study: str) -> dict:
+    """The [base] table of a built-in study (its preset)."""
+    import tomllib
+
+    from marinesmc.registry import builtin_study_path
+
+    return tomllib.loads(builtin_study_path(study).read_text())["base"]
+
+
+def write_study(path: Path, study: str, variants: tuple[str, str], rows: list[dict], trials: int) -> None:
+    """tuned-<study>.toml: each controller with the paper's gains (<v>-default) and each seed's best (<v>-tuned-sN)."""
+    objective = rows[0]["objective"]
+    lines = [f'name = "tuned-{study}"',
+             f'description = "Beyond the papers: {study} with each controller tuned under the same budget '
+             f'({trials} trials per search, seeds {", ".join(str(r["seed"]) for r in rows)}), objective '
+             f'{objective}; written by examples/tuned_comparisons.py"',
+             f'paper = "{study.split("-")[0]}"', f"base = {_toml(_base_of(study))}", ""]
+    for v in variants:
+        lines += ["[[variants]]", f'name = "{v}-default"', f'description = "{v}, the paper\'s gains"',
+                  f'set = {{ "paper_values" = {{}}, "preset.controller" = "{v}", "options.tuned" = "default" }}', ""]
+        for r in rows:
+            ctrl = _controller_with(study, v, r[v]["best_params"])
+            lines += ["[[variants]]", f'name = "{v}-tuned-s{r["seed"]}"',
+                      f'description = "{v}, the best gains of the search with seed {r["seed"]}"',
+                      # the whole controller table: it replaces the preset's (the file's own section wins)
+                      f'set = {{ "paper_values" = {{}}, "preset.controller" = "{v}", "options.tuned" = '
+                      f'{_toml({"seed": r["seed"], "trials": trials, "objective": objective, "value": r[v]["tuned"]})}'
+                      f', "controller" = {_toml(ctrl)} }}', ""]
+    path.write_text("\n".join(lines))
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--trials", type=int, default=60)
     ap.add_argument("--seeds", type=int, nargs="+", default=[0, 1, 2])
     ap.add_argument("--jobs", type=int, default=0)
     ap.add_argument("--out", type=Path, default=Path("tuned"))
+    ap.add_argument("--studies", type=Path, default=None, help="write the tuned-<study>.toml study files here")
     a = ap.parse_args()
     summary = []
     for study, variants, params, emax in CASES:
@@ -55,6 +113,10 @@ def main() -> None:
                                         for v in variants}, flush=True)
     a.out.mkdir(parents=True, exist_ok=True)
     (a.out / "summary.json").write_text(json.dumps(summary, indent=1))
+    if a.studies is not None:
+        for study, variants, _, _ in CASES:
+            write_study(a.studies / f"tuned-{study}.toml", study, variants,
+                        [r for r in summary if r["study"] == study], a.trials)
 
 
 if __name__ == "__main__":

@@ -125,3 +125,35 @@ def test_a_swept_path_cannot_be_tuned(tmp_path):
                      '[[variants]]\nname = "a"\n')
     with pytest.raises(ScenarioError, match="is swept by the target"):
         tune(study, ["controller.kp.x=10:100"], "ss_rmse.x", trials=1, jobs=1, overrides=SHORT)
+
+
+def test_tuned_verdicts_from_the_records():
+    from marinesmc.report import tuned_verdicts
+
+    def rec(v, tag, x):
+        return {"scenario": f"tuned-zhou2024-case3.{v}-{tag}", "controller": "", "metric": "error_norm",
+                "channel": "all", "value": x, "unit": "", "paper_value": None}
+
+    base = [rec("fsmc-fdo", "default", 4.0), rec("csmc", "default", 9.0)]
+    for tuned, other, verdict in (((1, 2, 3), (4, 5, 6), "survives"), ((5, 6, 7), (4, 5, 6), "reversed"),
+                                  ((1, 6, 3), (4, 5, 6), "undecided")):
+        recs = base + [rec("fsmc-fdo", f"tuned-s{i}", a) for i, a in enumerate(tuned)] + \
+            [rec("csmc", f"tuned-s{i}", b) for i, b in enumerate(other)]
+        (row,) = tuned_verdicts(recs)
+        assert row["verdict"] == verdict and row["seeds"] == [0, 1, 2] and row["paper_gains"] == "proposed lower"
+    recs = base + [rec("fsmc-fdo", "tuned-s0", 1.0)]  # the other controller's search is missing: no verdict
+    assert tuned_verdicts(recs)[0]["verdict"] == "not run"
+
+
+def test_the_shipped_tuned_gains_give_the_value_their_search_recorded():
+    """Each tuned variant of tuned-tugal2022-vertical, simulated afresh, gives the objective value that its
+    search recorded (options.tuned.value): the study ships what the search found. Rerunning the searches
+    (examples/tuned_comparisons.py --jobs 2) reproduces the gains on this machine bit for bit."""
+    import marinesmc
+
+    for sc in marinesmc.load_study("tuned-tugal2022-vertical"):
+        info = sc.options["tuned"]
+        if info == "default":
+            continue
+        value = Objective(info["objective"]).value(marinesmc.compute_metrics(marinesmc.simulate(sc)))
+        assert value == pytest.approx(info["value"], rel=1e-9), sc.name

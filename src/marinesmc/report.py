@@ -18,6 +18,7 @@ from __future__ import annotations
 import html
 import json
 import math
+import re
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -830,6 +831,74 @@ _MC_HEADLINE = ("error_norm", "ss_position_rmse", "ss_rmse", "ss_mae", "control_
                 "min_clearance")
 
 
+#: tuned comparisons (issue 15): (study, what, proposed variant, its label, other variant, its label). Each study
+#: holds both controllers with the paper's gains (<v>-default) and each search's best gains (<v>-tuned-sN), written
+#: by examples/tuned_comparisons.py under one budget, objective and effort limit.
+TUNED = (
+    ("tuned-tugal2022-circle", "Tugal et al. Exp. 1 (circle, progressive wave, 200 ms delay)", "smc-tde", "SMC-TDE",
+     "pid", "PID"),
+    ("tuned-tugal2022-vertical", "Tugal et al. Exp. 2 (vertical, standing wave)", "smc-tde", "SMC-TDE", "pid", "PID"),
+    ("tuned-zhou2024-case3", "Zhou & Mu case 3 (6-DOF ROV, helix)", "fsmc-fdo", "FSMC-FDO", "csmc", "CSMC"),
+)
+
+
+def tuned_verdicts(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """Per tuned comparison: the error norm of each controller with the paper's gains and after each search, and
+    whether the paper's ranking (the proposed controller lower) holds with the paper's gains and after tuning:
+    "survives" (lower after every search), "reversed" (higher after every search) or "undecided"."""
+    ix = _Index(records)
+    out = []
+    for study, what, prop, plab, other, olab in TUNED:
+        names = {r["scenario"] for r in records if r["scenario"].startswith(study + ".")}
+        seeds = sorted({int(m.group(1)) for n in names for m in [re.match(rf"{re.escape(study)}\.{re.escape(prop)}"
+                                                                      r"-tuned-s(\d+)$", n)] if m})
+        if not names:
+            continue
+
+        def val(v: str, tag: str, study: str = study) -> float | None:
+            return ix.value(f"{study}.{v}-{tag}", "error_norm", "all")
+
+        row = {"study": study, "what": what, "proposed": plab, "other": olab, "seeds": seeds,
+               "default": {plab: val(prop, "default"), olab: val(other, "default")},
+               "tuned": {plab: [val(prop, f"tuned-s{s_}") for s_ in seeds],
+                         olab: [val(other, f"tuned-s{s_}") for s_ in seeds]}}
+        pairs = list(zip(row["tuned"][plab], row["tuned"][olab], strict=True))
+        if not pairs or any(a is None or b is None for a, b in pairs):
+            row["verdict"] = "not run"
+        elif all(a < b for a, b in pairs):
+            row["verdict"] = "survives"
+        elif all(a > b for a, b in pairs):
+            row["verdict"] = "reversed"
+        else:
+            row["verdict"] = "undecided"
+        d = row["default"]
+        row["paper_gains"] = None if None in d.values() else ("proposed lower" if d[plab] < d[olab]
+                                                               else "proposed not lower")
+        out.append(row)
+    return out
+
+
+def _tuned_section(records: list[dict[str, Any]]) -> list[str]:
+    rows = tuned_verdicts(records)
+    if not rows:
+        return []
+    parts = ['<h2 id="tuned">Tuned comparisons</h2><p class=small>Each controller tuned under the same budget, '
+             "objective and effort limit (examples/tuned_comparisons.py: Optuna TPE, the same gain groups, 60 trials "
+             "per search, seeds 0-2; objective error_norm.all + 100 max(0, control_effort.all / E - 1), E the larger "
+             "default effort). Values: the error norm. <b>survives</b>: the paper's proposed controller is lower "
+             "after every search; <b>reversed</b>: higher after every search; otherwise <b>undecided</b>.</p>"
+             "<table><tr><th>comparison</th><th>controller</th><th>paper's gains</th><th>tuned, by seed</th>"
+             "<th>paper's ranking after tuning</th></tr>"]
+    for r in rows:
+        for j, lab in enumerate((r["proposed"], r["other"])):
+            parts.append(f"<tr><td>{_e(r['what']) if j == 0 else ''}</td><td>{_e(lab)}</td>"
+                         f"<td class=num>{_f(r['default'][lab])}</td><td class=num>"
+                         + " / ".join(_f(v) for v in r["tuned"][lab]) + "</td>"
+                         + (f"<td rowspan=2><b>{_e(r['verdict'])}</b></td>" if j == 0 else "") + "</tr>")
+    parts.append("</table>")
+    return parts
+
+
 #: the metric a sweep section plots where its study names none: the first of these its runs have
 _SWEEP_METRICS = (("ss_position_rmse", "xy"), ("error_norm", "all"), ("position_rmse", "xy"))
 
@@ -1119,6 +1188,7 @@ def render(out: Path) -> Path:
             parts.append("</table>")
         parts.append("</section>")
     parts.extend(cmp_section)
+    parts.extend(_tuned_section(records))
     parts.extend(_sweep_sections(out, records, runs))
     parts.extend(fault_parts)
     parts.extend(_monte_carlo_section(records))
@@ -1230,7 +1300,8 @@ def write_claims(out: Path, cl: list[Claim], records: list[dict[str, Any]],
                             "rows": [{"controller": lab, **{f"{m}.{c}": v for (m, c, _), v in
                                                             zip(head, vals, strict=True)}}
                                      for lab, vals in _comparison_rows(records, st, head)]}
-                           for st, what, head in COMPARISONS if _comparison_rows(records, st, head)]}
+                           for st, what, head in COMPARISONS if _comparison_rows(records, st, head)],
+           "tuned_comparisons": tuned_verdicts(records)}
     return write_text_atomic(out / "claims.json", json.dumps(doc, indent=1, allow_nan=False))
 
 
