@@ -18,6 +18,7 @@ import argparse
 import json
 from pathlib import Path
 
+from marinesmc.scenario import apply_overrides
 from marinesmc.tune import _target_scenarios, tune
 
 #: Tugal et al.'s PID and SMC-TDE share the gain names kp, ki, kd (lists in DOF order x y z phi theta psi)
@@ -52,12 +53,8 @@ def _toml(v) -> str:
 
 def _controller_with(study: str, variant: str, best: dict[str, float]) -> dict:
     """The variant's resolved controller table with a search's best values set (paths controller.<field>.<i>)."""
-    ctrl = _target_scenarios(f"{study}.{variant}")[0].to_dict()["controller"]
-    for key, val in best.items():
-        for path in key.split(","):
-            _, field, idx = path.strip().split(".")
-            ctrl[field][int(idx)] = val
-    return ctrl
+    data = _target_scenarios(f"{study}.{variant}")[0].to_dict()
+    return apply_overrides(data, {p.strip(): v for key, v in best.items() for p in key.split(",")})["controller"]
 
 
 def _base_of(study: str) -> dict:

@@ -395,8 +395,8 @@ def reproduce_cmd(
     """Run built-in studies and scenarios (all by default) or study/scenario files; write metrics.json,
     Parquet files, the papers' figures, summary.json for Monte Carlo studies, and index.html. Each run is
     written as it finishes, so an interrupted command can be resumed (--resume)."""
-    from .registry import builtin_path, builtin_scenarios, builtin_studies, builtin_study_path
-    from .scenario import _read_file, load_scenario, load_study
+    from .registry import builtin_scenarios, builtin_studies
+    from .scenario import load_runs
 
     _set_memory(max_memory)
     t0 = time.perf_counter()
@@ -405,19 +405,11 @@ def reproduce_cmd(
         ids = builtin_studies(default_only=True) + builtin_scenarios()
     scenarios = []
     for sid in ids:
-        if builtin_study_path(sid) is not None:
-            scenarios.extend(load_study(sid))
-        elif builtin_path(sid) is not None:
-            scenarios.append(load_scenario(sid))
-        elif Path(sid).is_file():  # a study or scenario file of the user's
-            data = _read_file(Path(sid))
-            if isinstance(data, dict) and "variants" in data:
-                scenarios.extend(load_study(sid))
-            else:
-                scenarios.append(load_scenario(sid))
-        else:
+        runs = load_runs(sid)
+        if runs is None:
             raise ScenarioError("ID", f"{sid!r} is not a built-in study or scenario (see 'marinesmc list') "
                                       "nor a study or scenario file")
+        scenarios.extend(runs)
     from .executors import check_scheduler
 
     check_scheduler(scheduler)

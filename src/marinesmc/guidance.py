@@ -44,6 +44,7 @@ import math
 import numpy as np
 from numba import njit, types
 
+from .kinematics import wrap_pi
 from .vehicles.base import MX_J, MX_JDOT, MX_JINV, VC_JDOT_NU
 
 LAW_LOS = 0
@@ -82,11 +83,6 @@ def pack(law: str, waypoints: np.ndarray, lookahead: float, gain: float, switch_
     head = [LAWS[law], lookahead, gain, switch_distance, speed, speed_time_constant, omega, zeta, max_yaw_rate,
             ix, iy, iz, ipsi, wp.shape[0]]
     return np.concatenate([np.array(head, dtype=np.float64), wp.ravel()])
-
-
-@njit(cache=True)
-def _wrap(a: float) -> float:
-    return (a + math.pi) % (2.0 * math.pi) - math.pi
 
 
 @njit(cache=True)
@@ -146,7 +142,7 @@ def guidance_apply(Tc, gp, gs, eta, nu, eta_c, r, rd, rdd, MX, VC):
         chi = pi_p - math.atan(ye / delta)
     gs[GS_YE] = ye
     gs[GS_XE] = xe
-    gs[GS_CHI] = _wrap(chi)
+    gs[GS_CHI] = wrap_pi(chi)
     gs[GS_PX] = x0 + xe * c
     gs[GS_PY] = y0 + xe * s
     # ---- references (the reference model's and the speed filter's current values), then their update
@@ -165,7 +161,7 @@ def guidance_apply(Tc, gp, gs, eta, nu, eta_c, r, rd, rdd, MX, VC):
     rd[ipsi] = r_d
     rdd[ipsi] = a_d
     w, z = gp[G_WN], gp[G_ZETA]
-    target = psi_d + _wrap(chi - psi_d)
+    target = psi_d + wrap_pi(chi - psi_d)
     jerk = w * w * w * (target - psi_d) - (2.0 * z + 1.0) * w * w * r_d - (2.0 * z + 1.0) * w * a_d
     gs[GS_PSI] = psi_d + Tc * r_d
     rn = r_d + Tc * a_d

@@ -42,7 +42,7 @@ from . import _fcf
 from .apf import apf_apply
 from .disturbance import COS, FRAME_EARTH, dist_eval
 from .faults import actuator_faults, command_faults, fault_flags, jitter_read, sensor_faults, thrust_wrench
-from .guidance import G_IX, G_IY, GS_PX, GS_PY, GUIDE_TYPE, LOG_STATE
+from .guidance import GUIDE_TYPE, LOG_STATE, guidance_log_ref
 from .reference import ref_eval
 from .thrusters import TP_LAG, thruster_lag_output, thrusters_apply
 from .vehicles.base import KIN_TYPE, MODEL_TYPE, N_S, RK4_TYPE, S_XT, TRUTH_TYPE, jinv_mul
@@ -299,8 +299,7 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, ti
             fail[1:1 + nx] = x
             return
         if has_guid:  # logged: the nearest path point as the x, y reference
-            r[int(gp[G_IX])] = gst[GS_PX]
-            r[int(gp[G_IY])] = gst[GS_PY]
+            guidance_log_ref(gp, gst, r)
         if k == 0:
             for j in range(D_u):
                 for i in range(n_u):

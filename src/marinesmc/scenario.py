@@ -1196,6 +1196,23 @@ def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None
     return out
 
 
+def load_runs(ident: str | Path, overrides: dict[str, Any] | None = None) -> list[Scenario] | None:
+    """The scenarios an id names: every run of a built-in study, a built-in scenario, or a study or scenario
+    file of the user's (a file with ``variants`` is a study); None where it names none of them."""
+
+    t = str(ident)
+    if builtin_study_path(t) is not None:
+        return load_study(t, overrides)
+    if builtin_path(t) is not None:
+        return [load_scenario(t, overrides)]
+    p = Path(t)
+    if p.is_file():
+        data = _read_file(p)
+        return load_study(p, overrides) if isinstance(data, dict) and "variants" in data else \
+            [load_scenario(p, overrides)]
+    return None
+
+
 def sweep_values(st: Study, key: str) -> list[Any]:
     """The values of one sweep axis of a study."""
     ax = st.sweep[key]

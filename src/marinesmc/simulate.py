@@ -450,10 +450,11 @@ def _build(sc: Scenario) -> Built:
     if pitch >= 0 and abs(math.cos(eta0[pitch])) < 1e-6:
         raise ScenarioError(f"initial.eta.{names[pitch]}", "pitch at the Euler singularity (|cos(theta)| < 1e-6)")
 
-    active = _controlled(sc.controller.dofs, nominal, guided=sc.guidance is not None)  # before the gains by name
+    guided = sc.guidance is not None
+    ctl_names = controlled_names(nominal, guided)
+    active = _controlled(sc.controller.dofs, nominal, ctl_names, guided)  # before the gains (keyed by these names)
     # controller and observer: the registered blocks pack their specs (see marinesmc.blocks)
-    ctx = BlockContext(vehicle=nominal, dof=controlled_names(nominal, sc.guidance is not None), vel=info.vel,
-                       inputs=info.inputs, Tc=dt * n_sub,
+    ctx = BlockContext(vehicle=nominal, dof=ctl_names, vel=info.vel, inputs=info.inputs, Tc=dt * n_sub,
                        control_rate_hz=tm.control_rate_hz, n_steps=n_steps, observer=sc.observer)
     cblock = blocks.controller(sc.controller.kind)
     oblock = blocks.observer(sc.observer.kind)
@@ -488,8 +489,7 @@ def _build(sc: Scenario) -> Built:
     thruster_names: list[str] = []
     if a.thrusters is not None:
         with _numeric("actuators.thrusters"):
-            tp, thruster_names = _build_thrusters(a.thrusters, nominal, dt, active,
-                                                  controlled_names(nominal, sc.guidance is not None))
+            tp, thruster_names = _build_thrusters(a.thrusters, nominal, dt, active, ctl_names)
         if a.thrusters.lag != "none" and (a.time_constant > 0 or a.rate_limit):
             raise ScenarioError("actuators.thrusters.lag", "cannot be combined with actuators.time_constant or "
                                 "actuators.rate_limit (the thrusters' own lag is the actuator dynamics)")
@@ -626,13 +626,12 @@ def controlled_names(veh: Vehicle, guided: bool) -> list[str]:
     return names
 
 
-def _controlled(dofs: list[str] | None, veh: Vehicle, guided: bool = False) -> np.ndarray | None:
-    """The input channels of ``controller.dofs`` (None: all). One channel per DOF is needed (a body
-    wrench: X acts on x, ..., N on psi). With guidance the controller tracks the surge and sway speeds,
-    not x and y: they are named u and v (the velocity names of the vehicle)."""
+def _controlled(dofs: list[str] | None, veh: Vehicle, names: list[str], guided: bool) -> np.ndarray | None:
+    """The input channels of ``controller.dofs`` (None: all), given the DOF names the controller sees
+    (:func:`controlled_names`). One channel per DOF is needed (a body wrench: X acts on x, ..., N on psi).
+    With guidance the controller tracks the surge and sway speeds, not x and y: they are named u and v."""
     if dofs is None:
         return None
-    names = controlled_names(veh, guided)
     if not veh.structure.body_frame or len(veh.info.inputs) != len(names):
         raise ScenarioError("controller.dofs", f"needs a vehicle with one input per DOF (a body wrench); "
                             f"{veh.model} has inputs {', '.join(veh.info.inputs)}")

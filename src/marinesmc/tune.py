@@ -169,12 +169,15 @@ class TuneResult:
 
 
 def _target_scenarios(target: str | Path, overrides: dict[str, Any] | None = None) -> list[Any]:
-    from .registry import builtin_path, builtin_study_path
-    from .scenario import _read_file, load_scenario, load_study
+    """The runs of a tuning target: what :func:`marinesmc.scenario.load_runs` gives, or for STUDY.VARIANT of a
+    built-in study that variant's runs (all its Monte Carlo draws)."""
+    from .registry import builtin_study_path
+    from .scenario import load_runs, load_study
 
     t = str(target)
-    if builtin_study_path(t) is not None:
-        return load_study(t, overrides)
+    runs = load_runs(t, overrides)
+    if runs is not None:
+        return runs
     for i in [i for i, c in enumerate(t) if c == "."]:  # STUDY.VARIANT of a built-in study: that variant only
         if builtin_study_path(t[:i]) is not None:
             runs = load_study(t[:i], overrides)
@@ -183,13 +186,6 @@ def _target_scenarios(target: str | Path, overrides: dict[str, Any] | None = Non
                 raise ScenarioError("TARGET", f"study {t[:i]} has no variant {t[i + 1:]!r}; it has "
                                     f"{', '.join(dict.fromkeys(sc.variant or '' for sc in runs))}")
             return mine
-    if builtin_path(t) is not None:
-        return [load_scenario(t, overrides)]
-    p = Path(t)
-    if p.is_file():
-        data = _read_file(p)
-        return load_study(p, overrides) if isinstance(data, dict) and "variants" in data else \
-            [load_scenario(p, overrides)]
     raise ScenarioError("TARGET", f"{t!r} is not a built-in study or scenario nor a study or scenario file")
 
 

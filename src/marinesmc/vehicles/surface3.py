@@ -148,8 +148,9 @@ def prepare(model: str, p: dict[str, Any], options: dict[str, Any], prefix: str)
     if given and len(given) != len(CROSS_FLOW):
         missing = next(k for k in CROSS_FLOW if k not in p)
         raise ScenarioError(f"{prefix}.{missing}", f"the cross-flow drag needs all of {', '.join(CROSS_FLOW)}")
-    for k in ([k for k in p if k in ("rho", "cf_strips")] if not given else []):
-        raise ScenarioError(f"{prefix}.{k}", f"only with the cross-flow drag ({', '.join(CROSS_FLOW)})")
+    extra = [k for k in ("rho", "cf_strips") if k in p]
+    if extra and not given:
+        raise ScenarioError(f"{prefix}.{extra[0]}", f"only with the cross-flow drag ({', '.join(CROSS_FLOW)})")
     if given:
         for k, lo in (("L_cf", 0.0), ("T_cf", 0.0), ("Cd_cf", None), ("rho", 0.0)):
             v = p.get(k, 1025.0)
@@ -360,6 +361,18 @@ def _cd_mul_general(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarra
         out[2] += b * v[1] + c * v[2]
 
 
+@njit(cache=True, inline="always")
+def _relative(J, ep, nu, nur):
+    """nur = nu - R^T V_c, the velocity relative to the uniform current ep[5:7] (north, east; m/s) with J =
+    R(psi) filled; returns the current's body-frame components (u_c, v_c)."""
+    uc = J[0, 0] * ep[5] + J[1, 0] * ep[6]
+    vc = J[0, 1] * ep[5] + J[1, 1] * ep[6]
+    nur[0] = nu[0] - uc
+    nur[1] = nu[1] - vc
+    nur[2] = nu[2]
+    return uc, vc
+
+
 # ---- the structure's kernels (see marinesmc.vehicles.base) -----------------------------------------
 @njit(cache=True, inline="always")
 def _deriv(p, ep, x, u, d, dx, J, S, general, water):
@@ -367,20 +380,18 @@ def _deriv(p, ep, x, u, d, dx, J, S, general, water):
     from its matrices, else Cybership II's closed form (two kernels, so the common case stays small).
     ``water``: in the uniform current ep[5:7] (north, east; m/s), the relative-velocity model of the module
     docstring (kernels of their own: a run without a current compiles none of it)."""
-    eta, nu, nur, w1, w2 = S[S_ETA], S[S_NU], S[S_NUR], S[S_W1], S[S_W2]
+    eta, nu, w1, w2 = S[S_ETA], S[S_NU], S[S_W1], S[S_W2]
     for i in range(N):
         eta[i] = x[i]
         nu[i] = x[N + i]
     R3_into(eta[2], J)
     matvec(J, nu, dx, N)
+    nur = nu  # still water: the velocity relative to the water is nu itself
     uc = 0.0
     vc = 0.0
-    if water:  # the current's body-frame components R^T V_c
-        uc = J[0, 0] * ep[5] + J[1, 0] * ep[6]
-        vc = J[0, 1] * ep[5] + J[1, 1] * ep[6]
-    nur[0] = nu[0] - uc
-    nur[1] = nu[1] - vc
-    nur[2] = nu[2]
+    if water:
+        nur = S[S_NUR]
+        uc, vc = _relative(J, ep, nu, nur)
     if general:
         _cd_mul_general(p, nur, nur, w1)
     else:
@@ -496,11 +507,7 @@ def truth_water(p, ep, t, x, tau, earth, d, S, J):
     for i in range(N):
         nu[i] = x[N + i]
     R3_into(x[2], J)
-    uc = J[0, 0] * ep[5] + J[1, 0] * ep[6]
-    vc = J[0, 1] * ep[5] + J[1, 1] * ep[6]
-    nur[0] = nu[0] - uc
-    nur[1] = nu[1] - vc
-    nur[2] = nu[2]
+    uc, vc = _relative(J, ep, nu, nur)
     _cd_mul(p, nu, nu, ns)
     _cd_mul(p, nur, nur, nw)
     c0, c1 = nu[2] * vc, -nu[2] * uc
