@@ -17,8 +17,15 @@ _MEMO: dict[tuple[str, int, Any], tuple[Any, int]] = {}
 _INSTALLED = False
 
 
+#: by the identities of the dispatcher and the signature object: hashing a long signature costs ~35 us
+_BY_ID: dict[tuple[str, int, int], tuple[Any, Any, int]] = {}
+
+
 def _memoised(kind: str, fn: Any) -> Any:
     def lookup(func: Any, sig: Any) -> int:
+        fast = _BY_ID.get((kind, id(func), id(sig)))
+        if fast is not None and fast[0] is func and fast[1] is sig:
+            return fast[2]
         key = (kind, id(func), sig)
         hit = _MEMO.get(key)
         if hit is None or hit[0] is not func:
@@ -26,6 +33,8 @@ def _memoised(kind: str, fn: Any) -> Any:
             if addr > 0:  # -1: no implementation (an unused argument); not worth keeping
                 _MEMO[key] = (func, addr)  # the object is kept alive, so its id is not reused
             return addr
+        if len(_BY_ID) < 4096:  # both objects kept alive in the entry, so their ids are not reused
+            _BY_ID[(kind, id(func), id(sig))] = (func, sig, hit[1])
         return hit[1]
 
     lookup.__wrapped__ = fn  # type: ignore[attr-defined]

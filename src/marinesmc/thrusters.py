@@ -237,3 +237,29 @@ def thruster_lag_output(tp: np.ndarray, f_cmd: np.ndarray, xs: np.ndarray, out: 
             for r in range(3):
                 xs[3 * j + r] = tp[oL + 3 * r] * x0 + tp[oL + 3 * r + 1] * x1 + tp[oL + 3 * r + 2] * x2 \
                     + tp[oL + 9 + r] * f
+
+
+@njit(cache=True)
+def thrust_wrench_of_pwm(tp: np.ndarray, pwm: np.ndarray, f_out: np.ndarray, out: np.ndarray) -> None:
+    """The second half of the chain, from outside it: the static thrust of each thruster at the PWM pulse
+    width it is given (us; f_out, N) and the wrench T f they deliver (out). The quadratic model takes
+    the normalised command u = (pwm - 1500)/400, clipped to [-1, 1], as the chain sends it; the others
+    a pulse width clipped to the ESC's 1100-1900 us."""
+    m = int(tp[0])
+    nr = int(tp[TP_NR])
+    model = int(tp[2])
+    p_r, p_l = tp[8], tp[9]
+    oT = TP_HEAD
+    oF = TP_HEAD + 2 * nr * m
+    for i in range(nr):
+        out[i] = 0.0
+    for j in range(m):
+        F_fwd, F_rev = tp[oF + j], tp[oF + m + j]
+        if model == MODEL_QUADRATIC:
+            u = min(max((pwm[j] - 1500.0) / 400.0, -1.0), 1.0)
+            thrust = u * F_fwd if u >= 0.0 else u * F_rev
+        else:
+            thrust = thrust_of_pwm(min(max(pwm[j], 1100.0), 1900.0), model, p_r, p_l, F_fwd, F_rev)
+        f_out[j] = thrust
+        for i in range(nr):
+            out[i] += tp[oT + i * m + j] * thrust

@@ -5,6 +5,7 @@ from . import (  # noqa: F401  (each module registers its block)
     afonftsmc,
     backstepping,
     complementary_smc,
+    external,
     none,
     ntsmc,
     open_loop,

@@ -1,0 +1,48 @@
+"""External input: the plant input is set from outside the loop each control period.
+
+This is the block behind :class:`marinesmc.plant.Plant` (the simulated vehicle that a MAVLink bridge,
+a Gymnasium environment or your own code drives one control period at a time): before each period the
+caller writes the command into the block's state, and the block hands it to the loop unchanged. It
+also copies out the measurement the loop made at that control instant (after the sensors' delay,
+noise, dropout and faults), so the caller sees exactly what a controller in the loop would have seen.
+
+A scenario does not name it itself (``Plant`` puts it in place of the scenario's controller), but it
+is an ordinary block: ``controller = { kind = "external" }`` holds the plant input at zero.
+
+State ``cs = [u (n_u) | eta_m (n) | nu_m (n)]``: the command in the plant-input units (N, N m, or the
+vehicle's input channels), then the measured pose (earth frame, m, rad) and body velocity (m/s, rad/s)
+of the last control instant. No parameters, no internals.
+"""
+
+from __future__ import annotations
+
+from typing import Literal
+
+import numpy as np
+from numba import njit
+
+from ..blocks import BlockContext, ControllerSpec, Packed, register_controller
+
+
+class ExternalSpec(ControllerSpec):
+    """The plant input comes from outside the loop (see :class:`marinesmc.plant.Plant`)."""
+
+    kind: Literal["external"]
+
+
+def pack(c: ExternalSpec, ctx: BlockContext) -> Packed:
+    return Packed(np.zeros(0), np.zeros(len(ctx.inputs) + 2 * ctx.n))
+
+
+@njit(cache=True)
+def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    n_u = u.shape[0]
+    n = eta.shape[0]
+    for i in range(n_u):
+        u[i] = cs[i]
+    for i in range(n):
+        cs[n_u + i] = eta[i]
+        cs[n_u + n + i] = nu[i]
+
+
+register_controller("external", ExternalSpec, pack, step)
