@@ -1,4 +1,5 @@
-"""Command line: ``marinesmc list | vehicles | run | reproduce | tune | report | bench``.
+"""Command line: ``marinesmc list | vehicles | run | reproduce | tune | report | export | mavlink-control |
+mavlink-sim | bench``.
 
 Exit codes: 0 success, 2 bad input (one line naming the field), 1 numerical failure (one line
 with the time and state where it happened). No traceback is printed for either.
@@ -19,7 +20,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from . import __version__
 from ._io import write_text_atomic
-from .errors import NumericalError, ScenarioError
+from .errors import LinkError, NumericalError, ScenarioError
 
 # typer >= 0.2x vendors click; find its usage-error class without importing click itself
 _UsageError = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
@@ -323,6 +324,23 @@ _MaxMemory = Annotated[float | None, typer.Option(
                                     "$MARINESMC_MAX_MEMORY_GIB)")]
 
 
+#: --export of the commands that run scenarios
+_Export = Annotated[str | None, typer.Option(
+    "--export", help="also export each Parquet result beside it: mcap (<name>.mcap), ros2bag (<name>_ros2bag/) or "
+                     "csv (<name>.csv); see 'marinesmc export'")]
+
+
+def _exported(out: Path, runs: list[dict], to: str, skip_unmappable: bool = False) -> None:
+    """--export: export every written result in ``out`` and say so (and which could not map onto ROS messages)."""
+    from .export import export_runs
+
+    written, skipped = export_runs(out, runs, to, skip_unmappable)
+    console.print(f"exported {len(written)} result{'' if len(written) == 1 else 's'} ({to}) beside the Parquet files")
+    if skipped:
+        err_console.print(f"not exported to {to} (their dofs do not map onto nav_msgs/Odometry; use --export csv): "
+                          f"{', '.join(skipped)}", markup=False)
+
+
 def _set_memory(gib: float | None) -> None:
     """--max-memory: the budget of every run of this command, worker processes included (environment)."""
     if gib is not None:
@@ -360,18 +378,24 @@ def run_cmd(
     set_: Annotated[list[str] | None, typer.Option("--set", help="override a field: key=value (TOML literal)")] = None,
     out: Annotated[Path, typer.Option("--out", help="output directory")] = Path("marinesmc-run"),
     max_memory: _MaxMemory = None,
+    export_: _Export = None,
 ) -> None:
     """Run one scenario; write DIR/metrics.json and DIR/<scenario>.parquet."""
+    from .export import check_format, check_scenarios
     from .scenario import load_scenario, parse_set
 
     _set_memory(max_memory)
     t0 = time.perf_counter()
     sc = load_scenario(file, parse_set(set_ or []))
+    if export_ is not None:  # refused before anything runs
+        check_scenarios([sc], check_format(export_, "--export"))
     out = _out_dir(out)
     records, runs, _ = _run_scenarios([sc], out, "run")
     wall = time.perf_counter() - t0
     _write_outputs(out, records, runs, wall)
     console.print(f"wrote {out / 'metrics.json'} and {', '.join(r['file'] for r in runs)} ({wall:.2f} s)")
+    if export_ is not None:
+        _exported(out, runs, export_)
 
 
 @app.command("reproduce")
@@ -391,6 +415,7 @@ def reproduce_cmd(
                             "pip install 'marinesmc[dask]'")] = None,
     resume: Annotated[bool, typer.Option("--resume", help="skip the runs that an earlier command finished in --out "
                                          "with the same resolved scenario, package version and plugins")] = False,
+    export_: _Export = None,
 ) -> None:
     """Run built-in studies and scenarios (all by default) or study/scenario files; write metrics.json,
     Parquet files, the papers' figures, summary.json for Monte Carlo studies, and index.html. Each run is
@@ -398,6 +423,12 @@ def reproduce_cmd(
     from .registry import builtin_scenarios, builtin_studies
     from .scenario import load_runs
 
+    if export_ is not None:
+        from .export import check_format
+
+        check_format(export_, "--export")
+        if not series:
+            raise ScenarioError("--export", "exports the Parquet time series, which --no-series does not write")
     _set_memory(max_memory)
     t0 = time.perf_counter()
     ids = list(ids or [])
@@ -425,6 +456,8 @@ def reproduce_cmd(
     page = render(out)
     console.print(f"{len(runs)} scenarios -> {out / 'metrics.json'}; {len(figs)} figures in {out / 'figures'}")
     console.print(f"report: {page}")
+    if export_ is not None:  # results that do not map onto ROS messages (the hydrofoil's) are skipped, named
+        _exported(out, runs, export_, skip_unmappable=True)
     failed = [r for r in runs if r.get("failed")]
     for r in failed:
         tag = "expected" if r["expected_failure"] else "UNEXPECTED"
@@ -482,6 +515,27 @@ def report_cmd(
     console.print(f"report: {page} ({time.perf_counter() - t0:.2f} s)")
 
 
+@app.command("export")
+def export_cmd(
+    result: Annotated[Path, typer.Argument(help="a result Parquet file written by run or reproduce")],
+    to: Annotated[str, typer.Option("--to", help="mcap (one file: Foxglove, PlotJuggler), ros2bag (a rosbag2 "
+                                    "directory: MCAP + metadata.yaml) or csv (units in the header; provenance "
+                                    "JSON beside it)")],
+    out: Annotated[Path | None, typer.Option("--out", help="output file (mcap, csv) or bag directory (ros2bag); "
+                                             "default: beside RESULT")] = None,
+    frame: Annotated[str, typer.Option("--frame", help="enu: REP 103 world ENU / body FLU, frame ids map and "
+                                       "base_link (default); ned: the package's NED / FRD values, map_ned and "
+                                       "base_link_frd")] = "enu",
+) -> None:
+    """Export a result to MCAP or a ROS 2 bag (nav_msgs/Odometry, wrenches, thruster commands, provenance) or
+    to CSV with units in the header."""
+    from .export import export
+
+    t0 = time.perf_counter()
+    path = export(result, to, out, frame=frame)
+    console.print(f"wrote {path} ({time.perf_counter() - t0:.2f} s)")
+
+
 @app.command("bench")
 def bench_cmd(
     c_ref: Annotated[Path | None, typer.Option("--c-ref", help="path of shared/bench/rov6_ref.c")] = None,
@@ -491,6 +545,79 @@ def bench_cmd(
     from .bench import run_bench
 
     run_bench(c_ref=c_ref, repeats=repeats, console=console)
+
+
+@app.command("mavlink-control")
+def mavlink_control_cmd(
+    scenario: Annotated[str, typer.Argument(help="scenario file or built-in id whose controller and observer run")],
+    connect: Annotated[str, typer.Option("--connect", help="the vehicle's MAVLink link: udpin:HOST:PORT (listen, as "
+                                         "for ArduSub/BlueOS's default stream to 14550), udpout:HOST:PORT, "
+                                         "tcp:HOST:PORT or a serial device")] = "udpin:0.0.0.0:14550",
+    rate: Annotated[float | None, typer.Option("--rate", help="control rate in Hz (default: the scenario's; the "
+                                               "controller is built for it)")] = None,
+    duration: Annotated[float | None, typer.Option("--duration", help="seconds of control after arming (default: "
+                                                   "the scenario's duration)")] = None,
+    timeout: Annotated[float, typer.Option("--timeout", help="neutral commands while the newest measurement is "
+                                           "older than this (s)")] = 0.5,
+    pwm_min: Annotated[float, typer.Option("--pwm-min", help="lowest PWM sent (us)")] = 1100.0,
+    pwm_max: Annotated[float, typer.Option("--pwm-max", help="highest PWM sent (us)")] = 1900.0,
+    channels: Annotated[str | None, typer.Option("--channels", help="RC channel of each thruster in the scenario's "
+                                                 "order, e.g. 1,2,3,4,5,6,7,8 (the default)")] = None,
+    reverse: Annotated[list[str] | None, typer.Option("--reverse", help="a thruster whose PWM is mirrored about "
+                                                      "1500 us (a reversed propeller; repeat)")] = None,
+    mode: Annotated[str, typer.Option("--mode", help="ArduSub flight mode set before arming")] = "MANUAL",
+    skip_param_check: Annotated[bool, typer.Option("--skip-param-check", help="arm without checking that a motor "
+                                                   "output passes each RC channel through (SERVOn_FUNCTION)")] = False,
+    lockstep: Annotated[bool, typer.Option("--lockstep", help="answer each measurement instead of ticking on the "
+                                           "clock (with 'marinesmc mavlink-sim --lockstep')")] = False,
+    system: Annotated[int, typer.Option("--system", min=1, max=255, help="the vehicle's MAVLink system id")] = 1,
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override a field: key=value")] = None,
+    out: Annotated[Path, typer.Option("--out", help="output directory (mavlink.tlog, mavlink-control.parquet)")] = Path(
+        "marinesmc-mavlink"),
+) -> None:
+    """Run a scenario's controller on a MAVLink vehicle (ArduSub, ArduSub SITL or 'marinesmc mavlink-sim'):
+    set the mode, arm, send each thruster's PWM (RC_CHANNELS_OVERRIDE) or the wrench (MANUAL_CONTROL) at the
+    control rate, then neutral commands and disarm. pip install 'marinesmc[mavlink]'."""
+    from .mavlink import run_control
+    from .scenario import parse_set
+
+    rep = run_control(scenario, connect, overrides=parse_set(set_ or []) or None, rate=rate, duration=duration,
+                      timeout=timeout, pwm_range=(pwm_min, pwm_max), channels=channels, reverse=tuple(reverse or ()),
+                      mode=mode, check_params=not skip_param_check, lockstep=lockstep, out=_out_dir(out),
+                      system=system, echo=lambda s: err_console.print(s, markup=False))
+    console.print(f"{rep.ticks} control periods ({rep.reason}); latest tick {rep.max_late_s * 1e3:.1f} ms late, "
+                  f"{rep.missed} later than a period, {rep.timeouts} with stale telemetry (neutral)")
+    console.print(f"wrote {', '.join(str(f) for f in rep.files)}")
+
+
+@app.command("mavlink-sim")
+def mavlink_sim_cmd(
+    scenario: Annotated[str, typer.Argument(help="scenario file or built-in id whose vehicle is simulated")],
+    connect: Annotated[str, typer.Option(
+        "--connect", help="where the controller listens: udpout:HOST:PORT, or udpin:HOST:PORT / tcpin:HOST:PORT to "
+                          "wait for it")] = "udpout:127.0.0.1:14550",
+    lockstep: Annotated[bool, typer.Option("--lockstep", help="step the plant once per command received instead "
+                                           "of in real time")] = False,
+    odometry: Annotated[bool, typer.Option("--odometry/--no-odometry", help="send ODOMETRY besides ATTITUDE and "
+                                           "LOCAL_POSITION_NED (ArduSub itself sends only those two)")] = True,
+    system: Annotated[int, typer.Option("--system", min=1, max=255, help="this vehicle's MAVLink system id")] = 1,
+    idle_timeout: Annotated[float, typer.Option("--idle-timeout", help="end when nothing arrives for this long "
+                                                "after arming (s)")] = 30.0,
+    set_: Annotated[list[str] | None, typer.Option("--set", help="override a field: key=value")] = None,
+    out: Annotated[Path, typer.Option("--out", help="output directory (mavlink-sim.parquet)")] = Path(
+        "marinesmc-mavlink-sim"),
+) -> None:
+    """Expose a scenario's simulated vehicle (its waves, sensors and thrusters) as a MAVLink vehicle that
+    sends HEARTBEAT, ATTITUDE, LOCAL_POSITION_NED and ODOMETRY and obeys arming, mode, RC_CHANNELS_OVERRIDE
+    and MANUAL_CONTROL, until it is disarmed or the scenario ends; write the run as DIR/mavlink-sim.parquet."""
+    from .mavlink import run_sim
+    from .scenario import parse_set
+
+    out = _out_dir(out)
+    res = run_sim(scenario, connect, overrides=parse_set(set_ or []) or None, lockstep=lockstep, odometry=odometry,
+                  out=out, system=system, idle_timeout=idle_timeout,
+                  echo=lambda s: err_console.print(s, markup=False))
+    console.print(f"{res.t.shape[0]} control periods simulated; wrote {out / 'mavlink-sim.parquet'}")
 
 
 @app.command("version")
@@ -530,6 +657,9 @@ def main(argv: list[str] | None = None) -> int:
         err_console.print(f"error: {exc}", markup=False)
         return 2
     except NumericalError as exc:
+        err_console.print(f"error: {exc}", markup=False)
+        return 1
+    except LinkError as exc:
         err_console.print(f"error: {exc}", markup=False)
         return 1
     except _ClickException as exc:

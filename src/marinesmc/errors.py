@@ -32,3 +32,7 @@ class NumericalError(RuntimeError):
 
     def __reduce__(self):
         return (type(self), (self.reason, self.t, self.state, self.scenario))
+
+
+class LinkError(RuntimeError):
+    """A vehicle link failed: no answer, a refused command, or a vehicle not set up for the bridge (exit code 1)."""

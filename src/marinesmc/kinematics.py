@@ -208,3 +208,30 @@ def wrap_pi(a: float) -> float:
     if w <= 0.0:
         w += two_pi
     return w - math.pi
+
+
+def quaternion_zyx(roll: np.ndarray, pitch: np.ndarray, yaw: np.ndarray) -> np.ndarray:
+    """(n, 4) unit quaternions (x, y, z, w) of Rz(yaw) Ry(pitch) Rx(roll), angles in rad (arrays or
+    numbers; plain numpy, for I/O: MAVLink's ODOMETRY, ROS messages)."""
+    roll, pitch, yaw = (np.atleast_1d(np.asarray(a, dtype=float)) for a in (roll, pitch, yaw))
+    cr, sr = np.cos(roll / 2), np.sin(roll / 2)
+    cp, sp = np.cos(pitch / 2), np.sin(pitch / 2)
+    cy, sy = np.cos(yaw / 2), np.sin(yaw / 2)
+    return np.column_stack([
+        sr * cp * cy - cr * sp * sy,
+        cr * sp * cy + sr * cp * sy,
+        cr * cp * sy - sr * sp * cy,
+        cr * cp * cy + sr * sp * sy,
+    ])
+
+
+def euler_zyx(q: np.ndarray) -> np.ndarray:
+    """(n, 3) roll, pitch, yaw (rad) of (n, 4) quaternions (x, y, z, w), normalised first: the inverse of
+    :func:`quaternion_zyx`."""
+    q = np.atleast_2d(np.asarray(q, dtype=float))
+    q = q / np.linalg.norm(q, axis=1, keepdims=True)
+    x, y, z, w = q.T
+    roll = np.arctan2(2 * (w * x + y * z), 1 - 2 * (x * x + y * y))
+    pitch = np.arcsin(np.clip(2 * (w * y - z * x), -1.0, 1.0))
+    yaw = np.arctan2(2 * (w * z + x * y), 1 - 2 * (y * y + z * z))
+    return np.column_stack([roll, pitch, yaw])

@@ -159,7 +159,7 @@ def _compute_metrics(res: Result, controller: str | None = None) -> list[dict[st
         if np.any(wmask):
             add("ss_position_rmse", "xy", float(np.sqrt(np.mean(ep[wmask] ** 2))), "m")
         add("position_settling_time", "xy", settling_time(t, ep, mspec.get("position_tolerance", 0.1)), "s")
-    if res.disturbance_estimate is not None:
+    if res.disturbance_estimate is not None and res.disturbance is not None:  # no truth: nothing to compare
         t_from = mspec.get("observer_from")
         om = t >= (t[0] if t_from is None else t_from)
         if np.any(om):

@@ -75,7 +75,16 @@ class Plant:
         self.input = input
         d = sc.to_dict()
         de, dn = sc.sensors.delay.eta, sc.sensors.delay.nu
-        d["controller"] = {"kind": "external"}
+        # the controller's DOFs decide the thruster allocation (an underactuated vehicle allocates only those);
+        # under guidance they are named by the speeds along the path (u, v for x, y): the same channels
+        dofs = sc.controller.dofs
+        if dofs is not None and sc.guidance is not None:
+            from .vehicles import model_info
+
+            info = model_info(sc.vehicle.model)
+            speed = {v: p for p, v in zip(info.dof, info.vel, strict=True) if p in ("x", "y")}
+            dofs = [speed.get(x, x) for x in dofs]
+        d["controller"] = {"kind": "external", "dofs": dofs}
         d["observer"] = {"kind": "none"}
         d["guidance"] = None  # path following belongs to the controller
         d["sensors"]["delay"] = {"eta": max(de - 1, 0), "nu": max(dn - 1, 0)}
@@ -117,6 +126,11 @@ class Plant:
         self.n = b.nominal.n
         self._n_u = n_u
         self.reset()
+        self._run._loop()  # compiled (or loaded) now, not at the first step
+        if input == "pwm":
+            from .thrusters import thrust_wrench_of_pwm
+
+            thrust_wrench_of_pwm(self._tp, np.full(len(self.thrusters), 1500.0), self._f, self._w)
 
     @property
     def command_size(self) -> int:

@@ -5,7 +5,8 @@ Array shapes: ``t`` (n_samples,), pose-like arrays (n_samples, n_dof), input arr
 ``nu_meas`` body frame (hydrofoil: earth rates); ``tau_cmd`` is what the controller asked for,
 ``tau_applied`` what reached the plant (after saturation and actuation delay), both in the
 plant-input units; ``disturbance`` is the ground truth that entered the dynamics (body frame),
-``disturbance_estimate`` the observer's estimate (None without an observer). ``faults`` maps each
+``disturbance_estimate`` the observer's estimate (None without an observer). A record of a real vehicle
+(e.g. :mod:`marinesmc.mavlink`) has no ground truth: ``disturbance`` is None there. ``faults`` maps each
 fault event's name to a 0/1 (uint8) series, 1 where the fault was active (see :mod:`marinesmc.faults`;
 Parquet columns ``faults.<name>``); the schedule is in ``provenance["faults"]``.
 """
@@ -40,7 +41,7 @@ class Result:
     nu_meas: np.ndarray
     tau_cmd: np.ndarray
     tau_applied: np.ndarray
-    disturbance: np.ndarray
+    disturbance: np.ndarray | None
     disturbance_estimate: np.ndarray | None
     internals: dict[str, np.ndarray] = field(default_factory=dict)
     provenance: dict[str, Any] = field(default_factory=dict)
@@ -106,6 +107,7 @@ class Result:
             "dof_units": list(self.dof_units),
             "input_units": list(self.input_units), "angles": list(self.angles),
             "internals": list(self.internals), "has_estimate": self.disturbance_estimate is not None,
+            "has_disturbance": self.disturbance is not None,
             "provenance": self.provenance,
         }
         if self.faults:
@@ -167,7 +169,8 @@ def read_result(path: str | Path) -> Result:
     kw: dict[str, Any] = {}
     for k in _ARRAYS:
         names = inputs if k in _INPUT_ARRAYS else (vel if k in _VEL_ARRAYS and vel else dof)
-        if k == "disturbance_estimate" and not meta["has_estimate"]:
+        if (k == "disturbance_estimate" and not meta["has_estimate"]) or (
+                k == "disturbance" and not meta.get("has_disturbance", True)):
             kw[k] = None
             continue
         kw[k] = np.column_stack([cols[f"{k}.{nm}"] for nm in names]) if names else np.zeros((len(cols["t"]), 0))

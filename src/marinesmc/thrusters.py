@@ -263,3 +263,17 @@ def thrust_wrench_of_pwm(tp: np.ndarray, pwm: np.ndarray, f_out: np.ndarray, out
         f_out[j] = thrust
         for i in range(nr):
             out[i] += tp[oT + i * m + j] * thrust
+
+
+def pwm_of_commands(u: np.ndarray, spec: dict) -> np.ndarray:
+    """The PWM pulse widths (us) the chain sends for normalised thruster commands ``u`` as the loop logs
+    them (``thruster.u.<name>``, before clipping), from a scenario's ``actuators.thrusters`` table (plain
+    data): u clipped to [-1, 1], v = 1500 + 400 u, then the inverse dead zone with the compensator's dead
+    band ``deadband_us`` (the quadratic model sends v itself). The same arithmetic as
+    :func:`thrusters_apply`, vectorised for I/O."""
+    v = 1500.0 + 400.0 * np.clip(np.asarray(u, dtype=float), -1.0, 1.0)
+    if spec.get("model") == "quadratic":
+        return v
+    b_l, b_r = (float(x) for x in spec.get("deadband_us", (1475.0, 1525.0)))
+    s_r, s_l = 400.0 / (1900.0 - b_r), 400.0 / (b_l - 1100.0)
+    return np.where(v > 1500.0, b_r + (v - 1500.0) / s_r, np.where(v < 1500.0, b_l + (v - 1500.0) / s_l, 1500.0))

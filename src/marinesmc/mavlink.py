@@ -1,0 +1,751 @@
+"""A MAVLink 2 bridge between :class:`marinesmc.Controller` and a vehicle that speaks ArduSub's MAVLink.
+
+Two ends (pymavlink; ``pip install 'marinesmc[mavlink]'``):
+
+- :func:`run_control` (``marinesmc mavlink-control``) runs a scenario's controller and observer against a
+  vehicle: it reads ``HEARTBEAT``, ``ATTITUDE`` and ``LOCAL_POSITION_NED`` (or ``ODOMETRY`` where the
+  vehicle sends it), sets the flight mode, arms, and sends the commands at the control rate;
+- :func:`run_sim` (``marinesmc mavlink-sim``) is the other end: the scenario's simulated vehicle
+  (:class:`marinesmc.plant.Plant`: the same vehicle, waves, sensors and actuators as the offline run)
+  exposed as a MAVLink vehicle that sends those messages and obeys those commands, in real time or in
+  lockstep.
+
+**Commands.** With a thruster chain (``actuators.thrusters``) the controller sends the PWM pulse width of
+every thruster (us) in ``RC_CHANNELS_OVERRIDE``, thruster i on RC channel ``channels[i]`` (default 1, 2,
+...). This is the path of Tugal et al. (2022): our allocation, normalisation and inverse dead zone decide
+each motor's PWM, as on their vehicle, instead of ArduSub's mixer. On ArduSub it needs each motor output
+set to pass its RC input through: ``SERVOn_FUNCTION = 50 + c`` (``RCIN<c>``) for the output n that drives
+the thruster on channel c. The controller reads those parameters before arming and refuses to arm where
+they are not set (``check_params``), because in ArduSub's default set-up RC channels 1-6 are the pilot's
+pitch, roll, throttle, yaw, forward and lateral inputs, not motors. Without a thruster chain it sends
+``MANUAL_CONTROL``: the wrench as ArduSub's pilot input, each channel normalised by the scenario's
+actuator limit (x = X, y = Y, z = Z with 500 neutral, r = N, and the extensions s = M, t = K), which
+ArduSub's own mixer and pilot gain turn into motor commands: not a calibrated wrench.
+
+**Frames.** MAVLink's local frame is NED and its body frame FRD, as ours: no conversion. ``ATTITUDE``
+gives the zyx Euler angles and the body rates p, q, r; ``LOCAL_POSITION_NED`` the position and the
+earth-frame velocity, turned into the body velocity by R(Theta)^T; ``ODOMETRY`` (frame ``LOCAL_NED``,
+child ``BODY_FRD``) the body velocity directly. A 3-DOF surface vessel (x, y, psi) reads x, y, yaw and
+u, v, r and sends z = roll = pitch = 0.
+
+**Timing.** The simulator steps its plant every control period with the newest command (zero-order
+hold) and sends the measurement of the next control instant, stamped with that instant
+(``time_boot_ms`` of the scenario clock since arming). It steps half a period after each control
+instant of its clock, which starts with the first command after arming (the controller's first
+tick; a second after arming without one): a controller on that clock finds the measurement of its
+tick waiting and its command arrives before the next step, so the exchange adds no delay to the
+scenario's own (a controller off that phase by more than half a period adds one period). The
+controller ticks on its own clock at the control rate, each tick with the newest measurement; it
+records each tick's lateness and the age of the measurement it used. In lockstep the simulator waits
+for a command before each step and the controller answers each measurement: the run then equals the
+offline run but for MAVLink's rounding (float32 measurements, whole-microsecond PWM: about 0.1 N of
+thrust per thruster).
+
+**Safety (controller).** Neutral commands (1500 us; a zero wrench) whenever the newest measurement is
+older than ``timeout``; each PWM clamped to ``pwm_range``; on the end of the run, Ctrl-C or SIGTERM:
+neutral commands, disarm, RC overrides released. Everything sent and received is logged to
+``mavlink.tlog`` (pymavlink's timestamped log, both directions) and each tick to a
+:class:`~marinesmc.result.Result` (``mavlink-control.parquet``): the received pose and velocity (the
+vehicle's navigation, no ground truth: ``disturbance`` is absent), the reference, the commands, the
+estimate d_hat, and internals ``mavlink.late_s``, ``mavlink.age_s``, ``mavlink.timeout`` and
+``mavlink.pwm.<thruster>`` (what was sent).
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import struct
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from .errors import LinkError, ScenarioError
+
+#: ArduSub's flight modes (custom_mode numbers)
+ARDUSUB_MODES = {"STABILIZE": 0, "ACRO": 1, "ALT_HOLD": 2, "AUTO": 3, "GUIDED": 4, "CIRCLE": 7, "SURFACE": 9,
+                 "POSHOLD": 16, "MANUAL": 19}
+#: ArduPilot's SERVOn_FUNCTION value that passes RC input channel c through: 50 + c (RCIN1 = 51 ... RCIN16 = 66)
+RCIN_FUNCTION_BASE = 50
+NEUTRAL_PWM = 1500
+#: the messages the controller asks the vehicle to stream at the control rate
+TELEMETRY = {"ATTITUDE": 30, "LOCAL_POSITION_NED": 32, "ODOMETRY": 331}
+
+
+def mavutil() -> Any:
+    """pymavlink's mavutil with MAVLink 2 (a clear error where pymavlink is missing)."""
+    os.environ.setdefault("MAVLINK20", "1")
+    try:
+        from pymavlink import mavutil as mu
+    except ImportError:
+        raise ScenarioError("mavlink", "needs pymavlink: pip install 'marinesmc[mavlink]'") from None
+    return mu
+
+
+def connect(url: str, source_system: int, source_component: int = 0, tlog: Path | None = None) -> Any:
+    """A pymavlink connection (``udpin:HOST:PORT``, ``udpout:HOST:PORT``, ``tcp:HOST:PORT``, a serial device)
+    speaking MAVLink 2; with ``tlog`` every message received and sent is logged there with its time."""
+    mu = mavutil()
+    if not isinstance(url, str) or ":" not in url and not url.startswith("/dev/"):
+        raise ScenarioError("--connect", f"must be udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT or a serial "
+                                         f"device, got {url!r}")
+    try:
+        conn = mu.mavlink_connection(url, source_system=source_system, source_component=source_component,
+                                     dialect="ardupilotmega")
+    except (OSError, ValueError) as exc:
+        raise ScenarioError("--connect", f"cannot open {url}: {exc}") from None
+    conn.mav.WIRE_PROTOCOL_VERSION = "2.0"
+    conn.tlog = None
+    if tlog is not None:  # pymavlink's own log misses what a UDP link receives, and everything sent
+        f = open(tlog, "wb")  # noqa: SIM115  (closed with the connection by close())
+        conn.tlog = f
+
+        def write(msg: Any) -> None:
+            f.write(struct.pack(">Q", int(time.time() * 1.0e6)) + msg.get_msgbuf())
+
+        receive = conn.recv_msg
+
+        def recv_msg() -> Any:
+            msg = receive()
+            if msg is not None and msg.get_type() != "BAD_DATA":
+                write(msg)
+            return msg
+
+        conn.recv_msg = recv_msg
+        conn.mav.set_send_callback(write)
+    return conn
+
+
+def close(conn: Any) -> None:
+    """Close a connection of :func:`connect` and its log."""
+    if getattr(conn, "tlog", None) is not None:
+        conn.tlog.close()
+        conn.tlog = None
+    conn.close()
+
+
+# ---------------------------------------------------------------- the state in MAVLink's messages
+
+
+def _layout(dof: tuple[str, ...]) -> int:
+    """6 for a 6-DOF rigid body (x, y, z, phi, theta, psi), 3 for a surface vessel (x, y, psi)."""
+    if tuple(dof) == ("x", "y", "z", "phi", "theta", "psi"):
+        return 6
+    if tuple(dof) == ("x", "y", "psi"):
+        return 3
+    raise ScenarioError("vehicle", f"the MAVLink bridge carries a 6-DOF (x, y, z, phi, theta, psi) or a surface "
+                                   f"(x, y, psi) pose; this vehicle's is ({', '.join(dof)})")
+
+
+def _rot(phi: float, theta: float, psi: float) -> np.ndarray:
+    from .kinematics import Rzyx
+
+    return Rzyx(float(phi), float(theta), float(psi))
+
+
+def _quat(phi: float, theta: float, psi: float) -> list[float]:
+    """Unit quaternion (w, x, y, z), MAVLink's order, of zyx Euler angles (body FRD to NED)."""
+    from .kinematics import quaternion_zyx
+
+    x, y, z, w = quaternion_zyx(phi, theta, psi)[0]
+    return [float(w), float(x), float(y), float(z)]
+
+
+def _euler(q: Any) -> tuple[float, float, float]:
+    """zyx Euler angles (rad) of a quaternion (w, x, y, z)."""
+    from .kinematics import euler_zyx
+
+    w, x, y, z = (float(v) for v in q)
+    if not w * w + x * x + y * y + z * z > 0:
+        raise ValueError("zero quaternion")
+    phi, theta, psi = euler_zyx([x, y, z, w])[0]
+    return float(phi), float(theta), float(psi)
+
+
+def _full(eta: np.ndarray, nu: np.ndarray, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """The pose and body velocity as six values each (a surface vessel: z = phi = theta = 0, w = p = q = 0)."""
+    if n == 6:
+        return np.asarray(eta, float), np.asarray(nu, float)
+    e = np.zeros(6)
+    v = np.zeros(6)
+    e[[0, 1, 5]] = eta
+    v[[0, 1, 5]] = nu
+    return e, v
+
+
+def send_state(conn: Any, t: float, eta: np.ndarray, nu: np.ndarray, n: int, odometry: bool = True) -> None:
+    """ATTITUDE, LOCAL_POSITION_NED and (with ``odometry``) ODOMETRY of a pose and body velocity at time t (s)."""
+    e, v = _full(eta, nu, n)
+    ms = int(round(t * 1000.0)) & 0xFFFFFFFF
+    vned = _rot(e[3], e[4], e[5]) @ v[:3]
+    conn.mav.attitude_send(ms, e[3], e[4], e[5], v[3], v[4], v[5])
+    conn.mav.local_position_ned_send(ms, e[0], e[1], e[2], vned[0], vned[1], vned[2])
+    if odometry:
+        mu = mavutil()
+        nan = [math.nan] + [0.0] * 20  # MAVLink: NaN first element = covariance unknown
+        conn.mav.odometry_send(int(round(t * 1e6)), mu.mavlink.MAV_FRAME_LOCAL_NED, mu.mavlink.MAV_FRAME_BODY_FRD,
+                               e[0], e[1], e[2], _quat(e[3], e[4], e[5]), v[0], v[1], v[2], v[3], v[4], v[5],
+                               nan, nan, 0, mu.mavlink.MAV_ESTIMATOR_TYPE_UNKNOWN, 100)
+
+
+def state_of(att: Any, lpos: Any, odom: Any, n: int) -> tuple[float, np.ndarray, np.ndarray]:
+    """(time s, eta, nu) from ODOMETRY (where given: pose and body velocity) or from ATTITUDE and
+    LOCAL_POSITION_NED (the earth-frame velocity rotated into the body by R^T); time from the message."""
+    mu = mavutil()
+    if odom is not None:
+        phi, theta, psi = _euler(odom.q)
+        e = np.array([odom.x, odom.y, odom.z, phi, theta, psi], float)
+        lin = np.array([odom.vx, odom.vy, odom.vz], float)
+        if odom.child_frame_id != mu.mavlink.MAV_FRAME_BODY_FRD:  # velocity in the local NED frame
+            lin = _rot(phi, theta, psi).T @ lin
+        v = np.concatenate([lin, [odom.rollspeed, odom.pitchspeed, odom.yawspeed]])
+        t = odom.time_usec * 1e-6
+    else:
+        e = np.array([lpos.x, lpos.y, lpos.z, att.roll, att.pitch, att.yaw], float)
+        lin = _rot(att.roll, att.pitch, att.yaw).T @ np.array([lpos.vx, lpos.vy, lpos.vz], float)
+        v = np.concatenate([lin, [att.rollspeed, att.pitchspeed, att.yawspeed]])
+        t = att.time_boot_ms * 1e-3
+    if n == 3:
+        return t, e[[0, 1, 5]], v[[0, 1, 5]]
+    return t, e, v
+
+
+class _Telemetry:
+    """The newest ATTITUDE, LOCAL_POSITION_NED and ODOMETRY of the target system, with their arrival times."""
+
+    def __init__(self, n: int, system: int):
+        self.n = n
+        self.system = system
+        self.att = self.lpos = self.odom = None
+        self.t_att = self.t_lpos = self.t_odom = -math.inf
+        self.received = 0
+        self.heartbeat: Any = None
+        self.armed = False
+        self.acks: list[Any] = []
+        self.params: dict[str, float] = {}
+
+    def take(self, msg: Any) -> None:
+        if msg.get_srcSystem() != self.system:
+            return
+        kind = msg.get_type()
+        now = time.monotonic()
+        if kind == "ATTITUDE":
+            self.att, self.t_att = msg, now
+        elif kind == "LOCAL_POSITION_NED":
+            self.lpos, self.t_lpos = msg, now
+        elif kind == "ODOMETRY":
+            self.odom, self.t_odom = msg, now
+        elif kind == "HEARTBEAT":
+            mu = mavutil()
+            armed = bool(msg.base_mode & mu.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            if armed and not self.armed:  # what came before arming describes the vehicle at rest
+                self.att = self.lpos = self.odom = None
+            self.armed = armed
+            self.heartbeat = msg
+        elif kind == "COMMAND_ACK":
+            self.acks.append(msg)
+        elif kind == "PARAM_VALUE":
+            pid = msg.param_id
+            self.params[pid.decode() if isinstance(pid, bytes) else str(pid)] = float(msg.param_value)
+        else:
+            return
+        self.received += 1
+
+    def sample(self) -> tuple[float, float, np.ndarray, np.ndarray] | None:
+        """(age s, message time s, eta, nu) of the newest complete measurement, or None."""
+        if self.odom is not None:
+            t, e, v = state_of(None, None, self.odom, self.n)
+            return time.monotonic() - self.t_odom, t, e, v
+        if self.att is None or self.lpos is None:
+            return None
+        t, e, v = state_of(self.att, self.lpos, None, self.n)
+        return time.monotonic() - min(self.t_att, self.t_lpos), t, e, v
+
+    def stamp(self) -> int | None:
+        """The time of the newest complete measurement (us; both messages of one instant where without ODOMETRY)."""
+        if self.odom is not None:
+            return int(self.odom.time_usec)
+        if self.att is None or self.lpos is None or self.att.time_boot_ms != self.lpos.time_boot_ms:
+            return None
+        return int(self.att.time_boot_ms) * 1000
+
+
+def _pump(conn: Any, tel: _Telemetry, timeout: float = 0.0) -> bool:
+    """Read every message waiting (blocking up to ``timeout`` s for the first); True if any came."""
+    got = False
+    deadline = time.monotonic() + timeout
+    while True:
+        left = deadline - time.monotonic()
+        msg = conn.recv_match(blocking=left > 0 and not got, timeout=max(left, 0.0) if not got else None)
+        if msg is None:
+            return got
+        got = True
+        tel.take(msg)
+
+
+# ---------------------------------------------------------------- the controller's end
+
+
+@dataclass
+class ControlReport:
+    """What :func:`run_control` did: ``result`` (one row per tick), the files written, tick statistics."""
+
+    result: Any
+    files: list[Path] = field(default_factory=list)
+    ticks: int = 0
+    max_late_s: float = 0.0
+    missed: int = 0
+    timeouts: int = 0
+    stale: int = 0
+    reason: str = ""
+
+
+def _wait(conn: Any, tel: _Telemetry, cond: Any, timeout: float, what: str) -> Any:
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        _pump(conn, tel, min(0.1, max(deadline - time.monotonic(), 0.0)))
+        hit = cond()
+        if hit:
+            return hit
+    raise LinkError(f"no {what} within {timeout:g} s")
+
+
+def _command(conn: Any, tel: _Telemetry, target: tuple[int, int], cmd: int, params: list[float], what: str,
+             timeout: float = 3.0) -> None:
+    mu = mavutil()
+    tel.acks.clear()
+    conn.mav.command_long_send(target[0], target[1], cmd, 0, *(list(params) + [0.0] * (7 - len(params))))
+    ack = _wait(conn, tel, lambda: next((a for a in tel.acks if a.command == cmd), None), timeout,
+                f"answer to {what}")
+    if ack.result != mu.mavlink.MAV_RESULT_ACCEPTED:
+        raise LinkError(f"the vehicle refused to {what} (MAV_RESULT {ack.result})")
+
+
+def parse_channels(text: str | None, m: int, names: tuple[str, ...]) -> list[int]:
+    """RC channel per thruster: ``1,2,...`` (default) or a comma list of m channel numbers (1-18, distinct)."""
+    if not text:
+        return list(range(1, m + 1))
+    try:
+        ch = [int(v) for v in text.split(",")]
+    except ValueError:
+        raise ScenarioError("--channels", f"must be {m} comma-separated RC channel numbers (1-18), got {text!r}")\
+            from None
+    if len(ch) != m or len(set(ch)) != m or any(not 1 <= c <= 18 for c in ch):
+        raise ScenarioError("--channels", f"must be {m} distinct RC channel numbers 1-18, one per thruster "
+                                          f"({', '.join(names)}); got {text!r}")
+    if m > 18:
+        raise ScenarioError("--channels", "RC_CHANNELS_OVERRIDE carries 18 channels at most")
+    return ch
+
+
+def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None, rate: float | None = None,
+                duration: float | None = None, timeout: float = 0.5, pwm_range: tuple[float, float] = (1100, 1900),
+                channels: str | None = None, reverse: tuple[str, ...] = (), mode: str = "MANUAL",
+                check_params: bool = True, lockstep: bool = False, out: Path | None = None,
+                system: int = 1, heartbeat_timeout: float = 15.0, stop: threading.Event | None = None,
+                echo: Any = None) -> ControlReport:
+    """Run a scenario's controller against a MAVLink vehicle (see the module's docstring) for ``duration``
+    s (default: the scenario's) or until ``stop`` is set; write mavlink.tlog and mavlink-control.parquet in
+    ``out``. ``rate`` (Hz) sets the scenario's control rate (the controller is built for it)."""
+    from .runtime import Controller
+    from .scenario import load_scenario
+
+    over = dict(overrides or {})
+    if rate is not None:
+        if not (math.isfinite(rate) and rate > 0):
+            raise ScenarioError("--rate", f"must be a positive rate in Hz, got {rate}")
+        over["timing.control_rate_hz"] = float(rate)
+    sc = load_scenario(scenario, over or None)
+    lo, hi = float(pwm_range[0]), float(pwm_range[1])
+    if not (1000 <= lo < NEUTRAL_PWM < hi <= 2000):
+        raise ScenarioError("--pwm-range", f"must satisfy 1000 <= low < 1500 < high <= 2000 us, got {lo}, {hi}")
+    if not (math.isfinite(timeout) and timeout > 0):
+        raise ScenarioError("--timeout", f"must be a positive time in s, got {timeout}")
+    if mode.upper() not in ARDUSUB_MODES:
+        raise ScenarioError("--mode", f"must be one of {', '.join(ARDUSUB_MODES)}, got {mode!r}")
+    ctrl = Controller.from_scenario(sc)
+    n = _layout(ctrl.dof)
+    ctrl.step(0.0, *ctrl.reference(0.0)[:1], np.zeros(ctrl.n))  # compiled now, not at the first tick
+    ctrl.reset()
+    thr = ctrl.thrusters
+    m = len(thr)
+    pwm_out = m > 0
+    chans = parse_channels(channels, m, thr) if pwm_out else []
+    unknown = [r for r in reverse if r not in thr]
+    if unknown:
+        raise ScenarioError("--reverse", f"unknown thruster {unknown[0]!r}; the thrusters are {', '.join(thr)}")
+    rev = np.array([nm in reverse for nm in thr], bool)
+    limits = _manual_limits(ctrl) if not pwm_out else None
+    T = duration if duration is not None else sc.timing.duration
+    if not (math.isfinite(T) and T > 0):
+        raise ScenarioError("--duration", f"must be a positive time in s, got {T}")
+    Tc = ctrl.Tc
+    n_ticks = int(round(T / Tc))
+    out = Path(out) if out is not None else None
+    files: list[Path] = []
+    if out is not None:
+        out.mkdir(parents=True, exist_ok=True)
+    tlog = out / "mavlink.tlog" if out is not None else None
+    conn = connect(url, source_system=255, source_component=190, tlog=tlog)  # 255/190: a ground station
+    if tlog is not None:
+        files.append(tlog)
+    tel = _Telemetry(n, system)
+    mu = mavutil()
+    say = echo or (lambda s: None)
+    rows: list[tuple] = []
+    rep = ControlReport(result=None, files=files)
+    armed = False
+    target = (system, 1)
+
+    def neutral() -> None:
+        if pwm_out:
+            _send_pwm(conn, target, chans, np.full(m, float(NEUTRAL_PWM)))
+        else:
+            conn.mav.manual_control_send(system, 0, 0, 500, 0, 0, 0, 0b11, 0, 0)
+
+    try:
+        _wait(conn, tel, lambda: tel.heartbeat, heartbeat_timeout, f"HEARTBEAT from system {system} on {url}")
+        target = (system, tel.heartbeat.get_srcComponent())
+        say(f"vehicle {system}: type {tel.heartbeat.type}, autopilot {tel.heartbeat.autopilot}")
+        for msg_id in TELEMETRY.values():  # stream the navigation at the control rate
+            conn.mav.command_long_send(target[0], target[1], mu.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id,
+                                       Tc * 1e6, 0, 0, 0, 0, 0)
+        if pwm_out and check_params:
+            _check_passthrough(conn, tel, target, chans)
+        _command(conn, tel, target, mu.mavlink.MAV_CMD_DO_SET_MODE,
+                 [mu.mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, ARDUSUB_MODES[mode.upper()]], f"set mode {mode}")
+        _wait(conn, tel, lambda: tel.sample() is not None, heartbeat_timeout, "ATTITUDE and LOCAL_POSITION_NED")
+        neutral()
+        _command(conn, tel, target, mu.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, [1.0], "arm")
+        armed = True
+        say(f"armed; controlling at {1 / Tc:g} Hz for {T:g} s")
+        _wait(conn, tel, lambda: tel.armed and tel.sample() is not None, max(timeout, 5.0),
+              "the first measurement after arming")
+        ctrl.reset()
+        t_start = time.monotonic()
+        last_stamp = None
+        for k in range(n_ticks):
+            if stop is not None and stop.is_set():
+                rep.reason = "stopped"
+                break
+            t = k * Tc  # the scenario's clock since arming
+            if lockstep:  # answer each new measurement
+                _wait(conn, tel, lambda ls=last_stamp: tel.stamp() is not None and tel.stamp() != ls,
+                      max(timeout, 30.0), "the next measurement (lockstep)")
+            else:  # our own clock
+                wake = t_start + t
+                while True:
+                    left = wake - time.monotonic()
+                    if left <= 0:
+                        break
+                    _pump(conn, tel, min(left, 0.005))
+                _pump(conn, tel, 0.0)
+            age, _, eta, nu = tel.sample()
+            stamp = tel.stamp()
+            if stamp is not None and stamp == last_stamp:
+                rep.stale += 1
+            last_stamp = stamp if stamp is not None else last_stamp
+            timed_out = age > timeout and not lockstep
+            if timed_out:
+                rep.timeouts += 1
+                neutral()
+                cmd = None
+                ref = ctrl.reference(t)[0].copy() if not ctrl._apf.shape[0] else ctrl._r.copy()
+            else:
+                cmd = ctrl.step(t, eta, nu)
+                ref = ctrl._r.copy()
+                if pwm_out:
+                    p = np.clip(cmd.pwm, lo, hi)
+                    p = np.where(rev, 2 * NEUTRAL_PWM - p, p)
+                    _send_pwm(conn, target, chans, p)
+                else:
+                    _send_manual(conn, system, cmd.tau_limited, limits, ctrl.inputs)
+            late_s = 0.0 if lockstep else time.monotonic() - (t_start + t)
+            rep.max_late_s = max(rep.max_late_s, late_s)
+            if late_s > Tc:
+                rep.missed += 1
+            rows.append((t, eta.copy(), nu.copy(), cmd, late_s, age, timed_out, ref, ctrl.disturbance_estimate,
+                         None if cmd is None or not pwm_out else p))
+            rep.ticks += 1
+        else:
+            rep.reason = "duration reached"
+    except KeyboardInterrupt:
+        rep.reason = "interrupted"
+        raise
+    finally:
+        try:
+            for _ in range(3):
+                neutral()
+            if armed:
+                conn.mav.command_long_send(target[0], target[1], mu.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0,
+                                           0, 0, 0, 0, 0, 0, 0)
+                _pump(conn, tel, 0.2)
+            if pwm_out:  # hand the channels back to the pilot's inputs
+                conn.mav.rc_channels_override_send(target[0], target[1], *([0] * 18))
+        except OSError:
+            pass
+        rep.result = _control_result(ctrl, rows, rep, url, lockstep, chans)
+        if out is not None and rows:
+            files.append(rep.result.to_parquet(out / "mavlink-control.parquet"))
+        close(conn)
+    return rep
+
+
+def _manual_limits(ctrl: Any) -> np.ndarray:
+    """Per-input scale of MANUAL_CONTROL (the scenario's actuator limits; each channel sent needs one)."""
+    hi = np.asarray(ctrl._u_hi, float)
+    lo = np.asarray(ctrl._u_lo, float)
+    lim = np.minimum(np.abs(hi), np.abs(lo))
+    names = ctrl.inputs
+    for nm, v in zip(names, lim, strict=True):
+        if nm in _MANUAL and not (np.isfinite(v) and v > 0):
+            raise ScenarioError("actuators.limit", f"MANUAL_CONTROL scales each channel by its limit: give one for "
+                                                   f"{nm} (or use a thruster chain and RC_CHANNELS_OVERRIDE)")
+    return lim
+
+
+#: MANUAL_CONTROL field of each wrench channel (ArduSub: x forward, y lateral, z throttle, r yaw, s pitch, t roll)
+_MANUAL = {"X": "x", "Y": "y", "Z": "z", "N": "r", "M": "s", "K": "t"}
+
+
+def _send_manual(conn: Any, system: int, tau: np.ndarray, limits: np.ndarray, inputs: tuple[str, ...]) -> None:
+    f = {"x": 0, "y": 0, "z": 500, "r": 0, "s": 0, "t": 0}
+    for i, nm in enumerate(inputs):
+        key = _MANUAL.get(nm)
+        if key is None:
+            continue
+        v = max(-1.0, min(1.0, float(tau[i]) / limits[i]))
+        f[key] = int(round(500 + 500 * v)) if key == "z" else int(round(1000 * v))
+    conn.mav.manual_control_send(system, f["x"], f["y"], f["z"], f["r"], 0, 0, 0b11, f["s"], f["t"])
+
+
+def _send_pwm(conn: Any, target: tuple[int, int], chans: list[int], pwm: np.ndarray) -> None:
+    raw = [65535] * 18  # UINT16_MAX: leave the channel as it is
+    for c, p in zip(chans, pwm, strict=True):
+        raw[c - 1] = int(round(float(p)))
+    conn.mav.rc_channels_override_send(target[0], target[1], *raw)
+
+
+def _check_passthrough(conn: Any, tel: _Telemetry, target: tuple[int, int], chans: list[int]) -> None:
+    """Refuse to arm unless some motor output n passes each RC channel c used through (SERVOn_FUNCTION = 50 + c)."""
+    names = [f"SERVO{i}_FUNCTION" for i in range(1, 17)]
+    for nm in names:
+        conn.mav.param_request_read_send(target[0], target[1], nm.encode(), -1)
+    try:
+        _wait(conn, tel, lambda: all(nm in tel.params for nm in names), 5.0, "SERVOn_FUNCTION parameters")
+    except LinkError:
+        pass  # a vehicle with fewer outputs: judge by those that answered
+    passed = {int(v) - RCIN_FUNCTION_BASE for nm, v in tel.params.items() if nm in names}
+    missing = [c for c in chans if c not in passed]
+    if missing:
+        raise LinkError(f"no motor output passes RC channel(s) {', '.join(map(str, missing))} through: set "
+                        f"SERVOn_FUNCTION = {RCIN_FUNCTION_BASE} + channel (RCIN<channel>) for the output of each "
+                        "thruster, or use --skip-param-check where the vehicle is set up otherwise")
+
+
+def _control_result(ctrl: Any, rows: list[tuple], rep: ControlReport, url: str, lockstep: bool,
+                    chans: list[int]) -> Any:
+    from .result import Result
+    from .simulate import provenance
+
+    b = ctrl._b
+    nom = b.nominal
+    n_u = len(ctrl.inputs)
+    k = len(rows)
+    t = np.array([r[0] for r in rows], float)
+    eta = np.array([r[1] for r in rows], float).reshape(k, ctrl.n)
+    nu = np.array([r[2] for r in rows], float).reshape(k, ctrl.n)
+    ref = np.array([r[7] for r in rows], float).reshape(k, ctrl.n)
+    zero = np.zeros(n_u)
+    tau = np.array([r[3].tau if r[3] is not None else zero for r in rows], float).reshape(k, n_u)
+    tau_l = np.array([r[3].tau_limited if r[3] is not None else zero for r in rows], float).reshape(k, n_u)
+    internals = {"mavlink.late_s": np.array([r[4] for r in rows], float),
+                 "mavlink.age_s": np.array([min(r[5], 1e9) for r in rows], float),
+                 "mavlink.timeout": np.array([float(r[6]) for r in rows])}
+    for j, nm in enumerate(ctrl.thrusters):
+        internals[f"mavlink.pwm.{nm}"] = np.array([r[9][j] if r[9] is not None else NEUTRAL_PWM for r in rows])
+    prov = provenance(b, 0.0)
+    prov["mavlink"] = {"end": "control", "connect": url, "lockstep": lockstep, "rc_channels": chans,
+                       "ticks": rep.ticks, "max_late_s": rep.max_late_s, "missed_periods": rep.missed,
+                       "timeouts": rep.timeouts, "stale_measurements": rep.stale, "stop": rep.reason,
+                       "note": "eta and nu are the vehicle's reported navigation (no ground truth); tau_applied "
+                               "is the limited command sent (zero while timed out)"}
+    return Result(dof=nom.info.dof, inputs=nom.info.inputs, vel=nom.info.vel, dof_units=nom.info.dof_units,
+                  input_units=nom.info.input_units, angles=nom.info.angles, t=t, eta=eta, nu=nu, eta_ref=ref,
+                  eta_meas=eta.copy(), nu_meas=nu.copy(), tau_cmd=tau, tau_applied=tau_l, disturbance=None,
+                  disturbance_estimate=np.array([r[8] for r in rows], float).reshape(k, ctrl.n)
+                  if b.observer.estimates else None,
+                  internals=internals, provenance=prov)
+
+
+# ---------------------------------------------------------------- the vehicle's end
+
+
+def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None, lockstep: bool = False,
+            odometry: bool = True, out: Path | None = None, system: int = 1, stop: threading.Event | None = None,
+            ready: threading.Event | None = None, idle_timeout: float = 30.0, echo: Any = None) -> Any:
+    """The scenario's simulated vehicle as a MAVLink vehicle (see the module's docstring) until it is
+    disarmed after arming, the scenario ends, ``stop`` is set, or nothing arrives for ``idle_timeout`` s;
+    returns the Plant's Result (written to ``out/mavlink-sim.parquet``)."""
+    from .plant import Plant
+    from .scenario import load_scenario
+
+    sc = load_scenario(scenario, overrides)
+    has_thr = sc.actuators.thrusters is not None
+    plant = Plant(sc, input="pwm" if has_thr else "wrench")
+    n = _layout(plant.dof)
+    m = len(plant.thrusters)
+    lim = None
+    if not has_thr:  # MANUAL_CONTROL's scale: the actuator limits
+        b = plant._built
+        lim = np.minimum(np.abs(b.u_hi), np.abs(b.u_lo))
+    mu = mavutil()
+    ml = mu.mavlink
+    conn = connect(url, source_system=system, source_component=1)
+    Tc = plant.Tc
+    meas = plant.reset()
+    cmd = np.full(m, float(NEUTRAL_PWM)) if has_thr else np.zeros(len(plant.inputs))
+    armed = False
+    was_armed = False
+    mode = ARDUSUB_MODES["MANUAL"]
+    boot = time.monotonic()
+    t_arm = 0.0
+    next_hb = 0.0
+    next_tel = 0.0
+    last_rx = time.monotonic()
+    fresh = False  # a command arrived that no step has used yet
+    say = echo or (lambda s: None)
+    if ready is not None:
+        ready.set()
+
+    def heartbeat() -> None:
+        base = ml.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (ml.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
+        conn.mav.heartbeat_send(ml.MAV_TYPE_SUBMARINE, ml.MAV_AUTOPILOT_ARDUPILOTMEGA, base, mode,
+                                ml.MAV_STATE_ACTIVE if armed else ml.MAV_STATE_STANDBY)
+
+    def stamp() -> float:  # boot clock; after arming: scenario time since arming
+        return t_arm + meas.t if armed or was_armed else time.monotonic() - boot
+
+    run_t0: float | None = None  # the wall time of the scenario's t = 0 (set by the first command)
+    arm_wall = cmd_rx = 0.0
+    try:
+        while True:
+            if stop is not None and stop.is_set():
+                break
+            now = time.monotonic()
+            if now >= next_hb:
+                heartbeat()
+                next_hb = now + 1.0
+            if not armed and now >= next_tel:  # disarmed: the vehicle at rest, telemetry at the control rate
+                send_state(conn, stamp(), meas.eta, meas.nu, n, odometry)
+                next_tel = now + Tc
+            wait = 0.005
+            if armed and not lockstep and run_t0 is not None:
+                wait = min(wait, max(run_t0 + (plant.k + 0.5) * Tc - now, 0.0))
+            msg = conn.recv_match(blocking=wait > 0, timeout=wait) if wait > 0 else conn.recv_match(blocking=False)
+            while msg is not None:
+                last_rx = time.monotonic()
+                kind = msg.get_type()
+                if kind == "COMMAND_LONG" and msg.target_system in (0, system):
+                    res = ml.MAV_RESULT_ACCEPTED
+                    arm_now = False
+                    if msg.command == ml.MAV_CMD_COMPONENT_ARM_DISARM:
+                        if msg.param1 >= 0.5 and not armed:
+                            if was_armed:  # one run per simulator
+                                res = ml.MAV_RESULT_DENIED
+                            else:
+                                armed = was_armed = arm_now = True
+                                fresh = False  # commands before arming do not answer the first measurement
+                        elif msg.param1 < 0.5 and armed:
+                            armed = False
+                            say("disarmed")
+                    elif msg.command == ml.MAV_CMD_DO_SET_MODE:
+                        mode = int(msg.param2)
+                    elif msg.command != ml.MAV_CMD_SET_MESSAGE_INTERVAL:
+                        res = ml.MAV_RESULT_UNSUPPORTED
+                    conn.mav.command_ack_send(msg.command, res)
+                    if msg.command == ml.MAV_CMD_COMPONENT_ARM_DISARM:
+                        heartbeat()
+                    if arm_now:  # the scenario starts: its first measurement at once
+                        t_arm = time.monotonic() - boot
+                        arm_wall = time.monotonic()
+                        run_t0 = None
+                        send_state(conn, stamp(), meas.eta, meas.nu, n, odometry)
+                        say("armed")
+                elif kind == "PARAM_REQUEST_READ" and msg.target_system in (0, system):
+                    pid = msg.param_id.decode() if isinstance(msg.param_id, bytes) else str(msg.param_id)
+                    if pid.startswith("SERVO") and pid.endswith("_FUNCTION"):
+                        try:
+                            out_n = int(pid[5:-9])
+                        except ValueError:
+                            out_n = 0
+                        if 1 <= out_n <= 16:  # the simulator's outputs pass RC channel n through
+                            conn.mav.param_value_send(pid.encode(), RCIN_FUNCTION_BASE + out_n,
+                                                      ml.MAV_PARAM_TYPE_INT16, 16, out_n - 1)
+                elif kind == "RC_CHANNELS_OVERRIDE" and has_thr and msg.target_system in (0, system):
+                    for j in range(m):
+                        v = getattr(msg, f"chan{j + 1}_raw")
+                        if v == 0:  # released: neutral
+                            cmd[j] = NEUTRAL_PWM
+                        elif v != 65535:
+                            cmd[j] = float(v)
+                    fresh = True
+                    cmd_rx = last_rx
+                elif kind == "MANUAL_CONTROL" and not has_thr and msg.target in (0, system):
+                    _manual_to_wrench(msg, plant.inputs, lim, cmd)
+                    fresh = True
+                    cmd_rx = last_rx
+                if lockstep and fresh and armed and not plant.done:  # one step per command, in order
+                    fresh = False
+                    meas = plant.step(cmd)
+                    send_state(conn, stamp(), meas.eta, meas.nu, n, odometry)
+                msg = conn.recv_match(blocking=False)
+            if was_armed and not armed:
+                break  # disarmed after the run: done
+            if not armed:
+                continue
+            if plant.done:
+                break
+            if lockstep:  # stepped as each command arrived
+                if time.monotonic() - last_rx > idle_timeout:
+                    break
+                continue
+            if run_t0 is None:  # the clock starts with the first command (or neutral after a second)
+                if fresh:
+                    run_t0 = cmd_rx
+                elif time.monotonic() - arm_wall > 1.0:
+                    run_t0 = time.monotonic()
+                continue
+            elif time.monotonic() < run_t0 + (plant.k + 0.5) * Tc:  # half a period after the control instant
+                continue
+            elif time.monotonic() - last_rx > idle_timeout:
+                break
+            meas = plant.step(cmd)
+            send_state(conn, stamp(), meas.eta, meas.nu, n, odometry)
+    finally:
+        close(conn)
+    res = plant.result()
+    res.provenance["mavlink"] = {"end": "sim", "connect": url, "lockstep": lockstep, "odometry": odometry,
+                                 "steps": plant.k}
+    if out is not None and plant.k > 0:
+        Path(out).mkdir(parents=True, exist_ok=True)
+        res.to_parquet(Path(out) / "mavlink-sim.parquet")
+    return res
+
+
+def _manual_to_wrench(msg: Any, inputs: tuple[str, ...], lim: np.ndarray, cmd: np.ndarray) -> None:
+    """The wrench of a MANUAL_CONTROL message under the convention :func:`_send_manual` uses."""
+    for i, nm in enumerate(inputs):
+        key = _MANUAL.get(nm)
+        if key is None:
+            continue
+        if key in ("s", "t") and not msg.enabled_extensions & (1 if key == "s" else 2):
+            cmd[i] = 0.0
+            continue
+        raw = float(getattr(msg, key))
+        v = (raw - 500.0) / 500.0 if key == "z" else raw / 1000.0
+        cmd[i] = max(-1.0, min(1.0, v)) * lim[i]
