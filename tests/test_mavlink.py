@@ -93,10 +93,11 @@ def test_realtime_loopback_matches_offline(warm, tmp_path):
     # what the controller logged is what the simulator applied (PWM rounded to whole microseconds)
     ctl = m.read_result(tmp_path / "ctl" / "mavlink-control.parquet")
     k = res.t.shape[0]
+    kc = min(k, ctl.t.shape[0])
     for nm in ctl.internals:
-        if nm.startswith("mavlink.pwm."):
-            sent = np.round(ctl.internals[nm][:k])
-            applied = res.internals["thruster.pwm." + nm.split(".")[-1]]
+        if nm.startswith("thruster.pwm."):
+            sent = np.round(ctl.internals[nm][:kc])
+            applied = res.internals[nm][:kc]
             assert np.mean(sent == applied) > 0.95  # the same command at (nearly) every step
     assert ctl.disturbance is None and ctl.provenance["mavlink"]["missed_periods"] == 0
 
@@ -163,6 +164,7 @@ class _ScriptedVehicle:
         self.rc: list[list[int]] = []
         self.disarmed = False
         self.armed_ever = False
+        self.disarm_sent = False
         self.th = threading.Thread(target=self.run, daemon=True)
         self.th.start()
 
@@ -187,6 +189,7 @@ class _ScriptedVehicle:
                     if msg.command == ml.MAV_CMD_COMPONENT_ARM_DISARM:
                         armed = msg.param1 > 0.5
                         self.armed_ever = self.armed_ever or armed
+                        self.disarm_sent = self.disarm_sent or not armed
                         self.disarmed = self.disarmed or not armed
                     self.conn.mav.command_ack_send(msg.command, ml.MAV_RESULT_ACCEPTED)
                 elif kind == "PARAM_REQUEST_READ" and self.servo_function is not None:
@@ -209,16 +212,17 @@ def test_telemetry_timeout_sends_neutral_and_disarms(warm, tmp_path):
     veh = _ScriptedVehicle(port, n_meas=12)
     try:
         rep = mv.run_control(_tugal(1.0), f"udpin:127.0.0.1:{port}", timeout=0.2, out=tmp_path,
-                             check_params=False, pwm_range=(1300, 1700))
+                             check_params=False, pwm_range=(1300, 1650), reverse=("T1", "T6"))
     finally:
         veh.close()
     assert rep.ticks == 30
     assert rep.timeouts >= 15
     res = m.read_result(tmp_path / "mavlink-control.parquet")
     flags = res.internals["mavlink.timeout"] > 0
-    pwm = np.array([v for k, v in res.internals.items() if k.startswith("mavlink.pwm.")]).T
+    pwm = np.array([v for k, v in res.internals.items() if k.startswith("thruster.pwm.")]).T
     assert np.all(pwm[flags] == 1500)
-    assert np.all((pwm >= 1300) & (pwm <= 1700))  # the clamp
+    assert np.all((pwm >= 1300) & (pwm <= 1650))  # the clamp, after mirroring the reversed thruster
+    assert np.any(pwm[~flags] != 1500)
     assert np.all(np.asarray(veh.rc[-1]) == 0)  # overrides released at the end
     assert veh.disarmed
 
@@ -235,7 +239,7 @@ def test_refuses_to_arm_without_rc_passthrough(warm, tmp_path):
     finally:
         veh.close()
     assert rc == 1
-    assert not veh.armed_ever
+    assert not veh.armed_ever and not veh.disarm_sent
     assert all(v in (1500, 0, 65535) for r in veh.rc for v in r)  # nothing but neutral or released
 
 
@@ -288,3 +292,26 @@ def test_ctrl_c_disarms_and_writes_the_log(warm, tmp_path):
     assert res.provenance["mavlink"]["stop"] == "interrupted" and res.t.shape[0] > 0
     simres = m.read_result(tmp_path / "sim" / "mavlink-sim.parquet")
     assert 0 < simres.t.shape[0] < 62.8 * 30 - 10  # ended at the disarm, long before the scenario's end
+
+
+def test_manual_control_heave_is_throttle_up_for_a_negative_z():
+    """ArduSub's z is throttle (above 500: up); FRD's Z is down: a downward force sends z below 500."""
+
+    class Capture:
+        def __init__(self):
+            self.sent = None
+
+        def manual_control_send(self, *a):
+            self.sent = a
+
+    conn = type("C", (), {"mav": Capture()})()
+    inputs = ("X", "Y", "Z", "K", "M", "N")
+    lim = np.array([100.0, 100, 100, 10, 10, 10])
+    back = mv._send_manual(conn, 1, np.array([50.0, -20, 40, 0, 0, 5]), lim, inputs)
+    _, x, y, z, r = conn.mav.sent[:5]
+    assert (x, y, z, r) == (500, -200, 300, 500)
+    np.testing.assert_allclose(back, [50, -20, 40, 0, 0, 5])
+    msg = type("M", (), {"x": x, "y": y, "z": z, "r": r, "s": 0, "t": 0, "enabled_extensions": 3})()
+    out = np.zeros(6)
+    mv._manual_to_wrench(msg, inputs, lim, out)
+    np.testing.assert_allclose(out, [50, -20, 40, 0, 0, 5])

@@ -91,3 +91,24 @@ def test_pwm_thrust_matches_the_chain():
         thrust_wrench_of_pwm(tp, pwm, f2, w2)
         np.testing.assert_allclose(f2, f, rtol=0, atol=1e-12)
         np.testing.assert_allclose(w2, w, rtol=0, atol=1e-10)
+
+
+def test_a_sensor_fault_from_t0_is_in_the_first_measurement():
+    """A sensor bias active from t = 0 (with a pose delay): the Plant's measurements, the first included, are
+    the loop's, and so is the run."""
+    sc = m.load_scenario("bluerov2-pid-circle", {"timing.duration": 1.0, "sensors.delay.eta": 2, "faults": [
+        {"kind": "sensor_bias", "channels": ["eta.x"], "bias": 0.5, "start": 0.0}]})
+    off = m.simulate(sc)
+    res = _drive(m.Plant(sc), sc)
+    np.testing.assert_array_equal(res.eta_meas, off.eta_meas[:res.t.shape[0]])
+    np.testing.assert_array_equal(res.eta, off.eta[:res.t.shape[0]])
+
+
+def test_delay_jitter_is_flagged_inexact():
+    sc = m.load_scenario("bluerov2-pid-circle", {"timing.duration": 1.0, "sensors.delay.eta": 3, "faults": [
+        {"kind": "delay_jitter", "signals": ["eta"], "max_delay": 0.1, "start": 0.0}]})
+    p = m.Plant(sc)
+    assert p.inexact and "delay_jitter" in p.inexact[0]
+    p.reset()
+    p.step(np.zeros(6))
+    assert p.result().provenance["plant"]["inexact"] == p.inexact

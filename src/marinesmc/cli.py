@@ -601,6 +601,8 @@ def mavlink_sim_cmd(
     odometry: Annotated[bool, typer.Option("--odometry/--no-odometry", help="send ODOMETRY besides ATTITUDE and "
                                            "LOCAL_POSITION_NED (ArduSub itself sends only those two)")] = True,
     system: Annotated[int, typer.Option("--system", min=1, max=255, help="this vehicle's MAVLink system id")] = 1,
+    channels: Annotated[str | None, typer.Option("--channels", help="RC channel of each thruster, as given to "
+                                                 "mavlink-control (default 1,2,...)")] = None,
     idle_timeout: Annotated[float, typer.Option("--idle-timeout", help="end when nothing arrives for this long "
                                                 "after arming (s)")] = 30.0,
     set_: Annotated[list[str] | None, typer.Option("--set", help="override a field: key=value")] = None,
@@ -615,9 +617,11 @@ def mavlink_sim_cmd(
 
     out = _out_dir(out)
     res = run_sim(scenario, connect, overrides=parse_set(set_ or []) or None, lockstep=lockstep, odometry=odometry,
-                  out=out, system=system, idle_timeout=idle_timeout,
+                  out=out, system=system, idle_timeout=idle_timeout, channels=channels,
                   echo=lambda s: err_console.print(s, markup=False))
-    console.print(f"{res.t.shape[0]} control periods simulated; wrote {out / 'mavlink-sim.parquet'}")
+    steps = int(res.provenance["mavlink"]["steps"])
+    console.print(f"{steps} control periods simulated" + (f"; wrote {out / 'mavlink-sim.parquet'}" if steps else
+                                                          " (never armed: nothing written)"))
 
 
 @app.command("version")
@@ -659,7 +663,7 @@ def main(argv: list[str] | None = None) -> int:
     except NumericalError as exc:
         err_console.print(f"error: {exc}", markup=False)
         return 1
-    except LinkError as exc:
+    except (LinkError, FloatingPointError) as exc:  # a vehicle link failed; a controller's input not finite
         err_console.print(f"error: {exc}", markup=False)
         return 1
     except _ClickException as exc:

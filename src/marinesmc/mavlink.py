@@ -196,11 +196,20 @@ def state_of(att: Any, lpos: Any, odom: Any, n: int) -> tuple[float, np.ndarray,
     """(time s, eta, nu) from ODOMETRY (where given: pose and body velocity) or from ATTITUDE and
     LOCAL_POSITION_NED (the earth-frame velocity rotated into the body by R^T); time from the message."""
     mu = mavutil()
+    ml = mu.mavlink
     if odom is not None:
-        phi, theta, psi = _euler(odom.q)
+        if odom.frame_id != ml.MAV_FRAME_LOCAL_NED or odom.child_frame_id not in (ml.MAV_FRAME_BODY_FRD,
+                                                                                  ml.MAV_FRAME_LOCAL_NED):
+            raise LinkError(f"ODOMETRY in frame {odom.frame_id} / child frame {odom.child_frame_id}: the bridge reads "
+                            f"frame LOCAL_NED ({ml.MAV_FRAME_LOCAL_NED}) with the velocity in BODY_FRD "
+                            f"({ml.MAV_FRAME_BODY_FRD}) or LOCAL_NED")
+        q = [float(v) for v in odom.q]
+        if not all(math.isfinite(v) for v in q) or not sum(v * v for v in q) > 0:
+            raise LinkError(f"ODOMETRY carries no attitude (quaternion {q})")
+        phi, theta, psi = _euler(q)
         e = np.array([odom.x, odom.y, odom.z, phi, theta, psi], float)
         lin = np.array([odom.vx, odom.vy, odom.vz], float)
-        if odom.child_frame_id != mu.mavlink.MAV_FRAME_BODY_FRD:  # velocity in the local NED frame
+        if odom.child_frame_id != ml.MAV_FRAME_BODY_FRD:  # velocity in the local NED frame
             lin = _rot(phi, theta, psi).T @ lin
         v = np.concatenate([lin, [odom.rollspeed, odom.pitchspeed, odom.yawspeed]])
         t = odom.time_usec * 1e-6
@@ -227,6 +236,8 @@ class _Telemetry:
         self.armed = False
         self.acks: list[Any] = []
         self.params: dict[str, float] = {}
+        self.component: int | None = None  # the autopilot's, once its first heartbeat came
+        self.beat: Any = None  # called on every pump: our own heartbeat
 
     def take(self, msg: Any) -> None:
         if msg.get_srcSystem() != self.system:
@@ -240,8 +251,12 @@ class _Telemetry:
         elif kind == "ODOMETRY":
             self.odom, self.t_odom = msg, now
         elif kind == "HEARTBEAT":
-            mu = mavutil()
-            armed = bool(msg.base_mode & mu.mavlink.MAV_MODE_FLAG_SAFETY_ARMED)
+            ml = mavutil().mavlink
+            if msg.autopilot == ml.MAV_AUTOPILOT_INVALID or msg.type == ml.MAV_TYPE_GCS:
+                return  # a camera, gimbal or ground station of the same system, not the vehicle
+            if self.component is not None and msg.get_srcComponent() != self.component:
+                return
+            armed = bool(msg.base_mode & ml.MAV_MODE_FLAG_SAFETY_ARMED)
             if armed and not self.armed:  # what came before arming describes the vehicle at rest
                 self.att = self.lpos = self.odom = None
             self.armed = armed
@@ -265,19 +280,22 @@ class _Telemetry:
         t, e, v = state_of(self.att, self.lpos, None, self.n)
         return time.monotonic() - min(self.t_att, self.t_lpos), t, e, v
 
-    def stamp(self) -> int | None:
-        """The time of the newest complete measurement (us; both messages of one instant where without ODOMETRY)."""
+    def stamp(self) -> tuple[int, ...] | None:
+        """The times of the newest measurement's messages (ODOMETRY's us, or ATTITUDE's and
+        LOCAL_POSITION_NED's ms, which a vehicle may stamp differently); None before both came."""
         if self.odom is not None:
-            return int(self.odom.time_usec)
-        if self.att is None or self.lpos is None or self.att.time_boot_ms != self.lpos.time_boot_ms:
+            return (int(self.odom.time_usec),)
+        if self.att is None or self.lpos is None:
             return None
-        return int(self.att.time_boot_ms) * 1000
+        return int(self.att.time_boot_ms), int(self.lpos.time_boot_ms)
 
 
 def _pump(conn: Any, tel: _Telemetry, timeout: float = 0.0) -> bool:
     """Read every message waiting (blocking up to ``timeout`` s for the first); True if any came."""
     got = False
     deadline = time.monotonic() + timeout
+    if tel.beat is not None:
+        tel.beat()
     while True:
         left = deadline - time.monotonic()
         msg = conn.recv_match(blocking=left > 0 and not got, timeout=max(left, 0.0) if not got else None)
@@ -299,6 +317,7 @@ class ControlReport:
     ticks: int = 0
     max_late_s: float = 0.0
     missed: int = 0
+    skipped: int = 0
     timeouts: int = 0
     stale: int = 0
     reason: str = ""
@@ -326,19 +345,21 @@ def _command(conn: Any, tel: _Telemetry, target: tuple[int, int], cmd: int, para
 
 
 def parse_channels(text: str | None, m: int, names: tuple[str, ...]) -> list[int]:
-    """RC channel per thruster: ``1,2,...`` (default) or a comma list of m channel numbers (1-18, distinct)."""
+    """RC channel per thruster: ``1,2,...`` (default) or a comma list of m distinct channel numbers 1-16 (an
+    ArduPilot output passes RC inputs 1-16 through: RCIN1-RCIN16)."""
+    if m > 16:
+        raise ScenarioError("--channels", f"an ArduPilot vehicle passes 16 RC channels through; this scenario has "
+                                          f"{m} thrusters")
     if not text:
         return list(range(1, m + 1))
     try:
         ch = [int(v) for v in text.split(",")]
     except ValueError:
-        raise ScenarioError("--channels", f"must be {m} comma-separated RC channel numbers (1-18), got {text!r}")\
+        raise ScenarioError("--channels", f"must be {m} comma-separated RC channel numbers (1-16), got {text!r}")\
             from None
-    if len(ch) != m or len(set(ch)) != m or any(not 1 <= c <= 18 for c in ch):
-        raise ScenarioError("--channels", f"must be {m} distinct RC channel numbers 1-18, one per thruster "
+    if len(ch) != m or len(set(ch)) != m or any(not 1 <= c <= 16 for c in ch):
+        raise ScenarioError("--channels", f"must be {m} distinct RC channel numbers 1-16, one per thruster "
                                           f"({', '.join(names)}); got {text!r}")
-    if m > 18:
-        raise ScenarioError("--channels", "RC_CHANNELS_OVERRIDE carries 18 channels at most")
     return ch
 
 
@@ -349,8 +370,9 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
                 system: int = 1, heartbeat_timeout: float = 15.0, stop: threading.Event | None = None,
                 echo: Any = None) -> ControlReport:
     """Run a scenario's controller against a MAVLink vehicle (see the module's docstring) for ``duration``
-    s (default: the scenario's) or until ``stop`` is set; write mavlink.tlog and mavlink-control.parquet in
-    ``out``. ``rate`` (Hz) sets the scenario's control rate (the controller is built for it)."""
+    s (default: the scenario's; the controller is built for it) or until ``stop`` is set; write mavlink.tlog
+    and mavlink-control.parquet in ``out``. ``rate`` (Hz) sets the scenario's control rate (the controller is
+    built for it). A tick later than one period skips the periods it missed (counted in ``skipped``)."""
     from .runtime import Controller
     from .scenario import load_scenario
 
@@ -359,6 +381,10 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
         if not (math.isfinite(rate) and rate > 0):
             raise ScenarioError("--rate", f"must be a positive rate in Hz, got {rate}")
         over["timing.control_rate_hz"] = float(rate)
+    if duration is not None:
+        if not (math.isfinite(duration) and duration > 0):
+            raise ScenarioError("--duration", f"must be a positive time in s, got {duration}")
+        over["timing.duration"] = float(duration)
     sc = load_scenario(scenario, over or None)
     lo, hi = float(pwm_range[0]), float(pwm_range[1])
     if not (1000 <= lo < NEUTRAL_PWM < hi <= 2000):
@@ -367,22 +393,23 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
         raise ScenarioError("--timeout", f"must be a positive time in s, got {timeout}")
     if mode.upper() not in ARDUSUB_MODES:
         raise ScenarioError("--mode", f"must be one of {', '.join(ARDUSUB_MODES)}, got {mode!r}")
-    ctrl = Controller.from_scenario(sc)
+    ctrl = Controller.from_scenario(sc, duration=sc.timing.duration)
     n = _layout(ctrl.dof)
     ctrl.step(0.0, *ctrl.reference(0.0)[:1], np.zeros(ctrl.n))  # compiled now, not at the first tick
     ctrl.reset()
     thr = ctrl.thrusters
     m = len(thr)
     pwm_out = m > 0
+    if not pwm_out and (channels or reverse):
+        raise ScenarioError("--channels" if channels else "--reverse", "this scenario has no thruster chain: its "
+                            "wrench goes as MANUAL_CONTROL, which has no RC channels or thrusters to map")
     chans = parse_channels(channels, m, thr) if pwm_out else []
     unknown = [r for r in reverse if r not in thr]
     if unknown:
         raise ScenarioError("--reverse", f"unknown thruster {unknown[0]!r}; the thrusters are {', '.join(thr)}")
     rev = np.array([nm in reverse for nm in thr], bool)
     limits = _manual_limits(ctrl) if not pwm_out else None
-    T = duration if duration is not None else sc.timing.duration
-    if not (math.isfinite(T) and T > 0):
-        raise ScenarioError("--duration", f"must be a positive time in s, got {T}")
+    T = sc.timing.duration
     Tc = ctrl.Tc
     n_ticks = int(round(T / Tc))
     out = Path(out) if out is not None else None
@@ -395,132 +422,187 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
         files.append(tlog)
     tel = _Telemetry(n, system)
     mu = mavutil()
+    ml = mu.mavlink
     say = echo or (lambda s: None)
     rows: list[tuple] = []
     rep = ControlReport(result=None, files=files)
-    armed = False
+    arming = False  # an arm command went out: disarm at the end whatever its answer
     target = (system, 1)
+    next_beat = [0.0]
 
-    def neutral() -> None:
+    def beat() -> None:  # a ground station's heartbeat at 1 Hz: ArduSub's GCS failsafe sees us go
+        now = time.monotonic()
+        if now >= next_beat[0]:
+            conn.mav.heartbeat_send(ml.MAV_TYPE_GCS, ml.MAV_AUTOPILOT_INVALID, 0, 0, ml.MAV_STATE_ACTIVE)
+            next_beat[0] = now + 1.0
+
+    tel.beat = beat
+
+    def neutral() -> np.ndarray:
         if pwm_out:
             _send_pwm(conn, target, chans, np.full(m, float(NEUTRAL_PWM)))
-        else:
-            conn.mav.manual_control_send(system, 0, 0, 500, 0, 0, 0, 0b11, 0, 0)
+            return np.full(m, float(NEUTRAL_PWM))
+        return _send_manual(conn, system, np.zeros(len(ctrl.inputs)), limits, ctrl.inputs)
 
+    params = {"duration_s": T, "rate_hz": 1 / Tc, "timeout_s": timeout, "pwm_range_us": [lo, hi],
+              "rc_channels": chans, "reverse": list(reverse), "mode": mode.upper(), "check_params": check_params,
+              "system": system, "output": "RC_CHANNELS_OVERRIDE" if pwm_out else "MANUAL_CONTROL"}
     try:
-        _wait(conn, tel, lambda: tel.heartbeat, heartbeat_timeout, f"HEARTBEAT from system {system} on {url}")
-        target = (system, tel.heartbeat.get_srcComponent())
-        say(f"vehicle {system}: type {tel.heartbeat.type}, autopilot {tel.heartbeat.autopilot}")
-        for msg_id in TELEMETRY.values():  # stream the navigation at the control rate
-            conn.mav.command_long_send(target[0], target[1], mu.mavlink.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id,
-                                       Tc * 1e6, 0, 0, 0, 0, 0)
-        if pwm_out and check_params:
-            _check_passthrough(conn, tel, target, chans)
-        _command(conn, tel, target, mu.mavlink.MAV_CMD_DO_SET_MODE,
-                 [mu.mavlink.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, ARDUSUB_MODES[mode.upper()]], f"set mode {mode}")
-        _wait(conn, tel, lambda: tel.sample() is not None, heartbeat_timeout, "ATTITUDE and LOCAL_POSITION_NED")
-        neutral()
-        _command(conn, tel, target, mu.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, [1.0], "arm")
-        armed = True
-        say(f"armed; controlling at {1 / Tc:g} Hz for {T:g} s")
-        _wait(conn, tel, lambda: tel.armed and tel.sample() is not None, max(timeout, 5.0),
-              "the first measurement after arming")
-        ctrl.reset()
-        t_start = time.monotonic()
-        last_stamp = None
-        for k in range(n_ticks):
-            if stop is not None and stop.is_set():
-                rep.reason = "stopped"
-                break
-            t = k * Tc  # the scenario's clock since arming
-            if lockstep:  # answer each new measurement
-                _wait(conn, tel, lambda ls=last_stamp: tel.stamp() is not None and tel.stamp() != ls,
-                      max(timeout, 30.0), "the next measurement (lockstep)")
-            else:  # our own clock
-                wake = t_start + t
-                while True:
-                    left = wake - time.monotonic()
-                    if left <= 0:
-                        break
-                    _pump(conn, tel, min(left, 0.005))
-                _pump(conn, tel, 0.0)
-            age, _, eta, nu = tel.sample()
-            stamp = tel.stamp()
-            if stamp is not None and stamp == last_stamp:
-                rep.stale += 1
-            last_stamp = stamp if stamp is not None else last_stamp
-            timed_out = age > timeout and not lockstep
-            if timed_out:
-                rep.timeouts += 1
-                neutral()
-                cmd = None
-                ref = ctrl.reference(t)[0].copy() if not ctrl._apf.shape[0] else ctrl._r.copy()
-            else:
-                cmd = ctrl.step(t, eta, nu)
-                ref = ctrl._r.copy()
-                if pwm_out:
-                    p = np.clip(cmd.pwm, lo, hi)
-                    p = np.where(rev, 2 * NEUTRAL_PWM - p, p)
-                    _send_pwm(conn, target, chans, p)
-                else:
-                    _send_manual(conn, system, cmd.tau_limited, limits, ctrl.inputs)
-            late_s = 0.0 if lockstep else time.monotonic() - (t_start + t)
-            rep.max_late_s = max(rep.max_late_s, late_s)
-            if late_s > Tc:
-                rep.missed += 1
-            rows.append((t, eta.copy(), nu.copy(), cmd, late_s, age, timed_out, ref, ctrl.disturbance_estimate,
-                         None if cmd is None or not pwm_out else p))
-            rep.ticks += 1
-        else:
-            rep.reason = "duration reached"
-    except KeyboardInterrupt:
-        rep.reason = "interrupted"
-        raise
-    finally:
         try:
-            for _ in range(3):
-                neutral()
-            if armed:
-                conn.mav.command_long_send(target[0], target[1], mu.mavlink.MAV_CMD_COMPONENT_ARM_DISARM, 0,
-                                           0, 0, 0, 0, 0, 0, 0)
-                _pump(conn, tel, 0.2)
-            if pwm_out:  # hand the channels back to the pilot's inputs
-                conn.mav.rc_channels_override_send(target[0], target[1], *([0] * 18))
-        except OSError:
-            pass
-        rep.result = _control_result(ctrl, rows, rep, url, lockstep, chans)
-        if out is not None and rows:
-            files.append(rep.result.to_parquet(out / "mavlink-control.parquet"))
+            _wait(conn, tel, lambda: tel.heartbeat, heartbeat_timeout, f"HEARTBEAT from system {system}'s autopilot "
+                                                                       f"on {url}")
+            target = (system, tel.heartbeat.get_srcComponent())
+            tel.component = target[1]
+            say(f"vehicle {system}: type {tel.heartbeat.type}, autopilot {tel.heartbeat.autopilot}")
+            for msg_id in TELEMETRY.values():  # stream the navigation at the control rate
+                conn.mav.command_long_send(target[0], target[1], ml.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id,
+                                           Tc * 1e6, 0, 0, 0, 0, 0)
+            if pwm_out and check_params:
+                _check_passthrough(conn, tel, target, chans)
+            _command(conn, tel, target, ml.MAV_CMD_DO_SET_MODE,
+                     [ml.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, ARDUSUB_MODES[mode.upper()]], f"set mode {mode}")
+            _wait(conn, tel, lambda: tel.sample() is not None, heartbeat_timeout, "ATTITUDE and LOCAL_POSITION_NED")
+            neutral()
+            arming = True
+            _command(conn, tel, target, ml.MAV_CMD_COMPONENT_ARM_DISARM, [1.0], "arm")
+            _wait(conn, tel, lambda: tel.armed and tel.sample() is not None, max(timeout, 5.0),
+                  "the first measurement after arming")
+            say(f"armed; controlling at {1 / Tc:g} Hz for {T:g} s")
+            ctrl.reset()
+            t_start = time.monotonic()
+            last_stamp = None
+            k = 0
+            while k < n_ticks:
+                if stop is not None and stop.is_set():
+                    rep.reason = "stopped"
+                    break
+                t = k * Tc  # the scenario's clock since arming
+                if lockstep:  # answer each new measurement (every message of it new)
+                    _wait(conn, tel, lambda ls=last_stamp: tel.stamp() is not None and (
+                        ls is None or all(a != b for a, b in zip(tel.stamp(), ls, strict=True))),
+                        max(timeout, 30.0), "the next measurement (lockstep)")
+                else:  # our own clock
+                    wake = t_start + t
+                    while True:
+                        left = wake - time.monotonic()
+                        if left <= 0:
+                            break
+                        _pump(conn, tel, min(left, 0.005))
+                    _pump(conn, tel, 0.0)
+                smp = tel.sample()
+                stamp = tel.stamp()
+                if stamp is not None and stamp == last_stamp:
+                    rep.stale += 1
+                last_stamp = stamp
+                age = math.inf if smp is None else smp[0]
+                timed_out = age > timeout and not lockstep
+                if timed_out or smp is None:
+                    rep.timeouts += 1
+                    sent = neutral()
+                    cmd = None
+                    eta, nu = (rows[-1][1], rows[-1][2]) if rows else (np.zeros(ctrl.n), np.zeros(ctrl.n))
+                    ref = ctrl.reference(t)[0].copy() if not ctrl._apf.shape[0] else ctrl._r.copy()
+                else:
+                    _, _, eta, nu = smp
+                    cmd = ctrl.step(t, eta, nu)
+                    ref = ctrl._r.copy()
+                    if pwm_out:
+                        p = np.where(rev, 2 * NEUTRAL_PWM - cmd.pwm, cmd.pwm)  # mirrored, then clamped
+                        sent = np.clip(p, lo, hi)
+                        _send_pwm(conn, target, chans, sent)
+                    else:
+                        sent = _send_manual(conn, system, cmd.tau_limited, limits, ctrl.inputs)
+                late_s = 0.0 if lockstep else time.monotonic() - (t_start + t)
+                rep.max_late_s = max(rep.max_late_s, late_s)
+                if late_s > Tc:
+                    rep.missed += 1
+                rows.append((t, np.array(eta, float), np.array(nu, float), cmd, late_s, age, timed_out or smp is None,
+                             ref, ctrl.disturbance_estimate, sent))
+                rep.ticks += 1
+                k += 1
+                if not lockstep:  # late by more than a period: go on at the period that is due now
+                    due = int((time.monotonic() - t_start) / Tc)
+                    if due > k:
+                        rep.skipped += min(due, n_ticks) - k
+                        k = due
+            else:
+                rep.reason = "duration reached"
+        except BaseException as exc:
+            rep.reason = {"KeyboardInterrupt": "interrupted", "Terminated": "terminated"}.get(
+                type(exc).__name__, f"{type(exc).__name__}: {exc}")
+            raise
+        finally:
+            try:
+                for _ in range(3):
+                    neutral()
+                if arming:
+                    _disarm(conn, tel, target, say)
+                if pwm_out:  # hand the channels back to the pilot's inputs (0: release on 1-8, 65534 on 9-18)
+                    conn.mav.rc_channels_override_send(target[0], target[1], *([0] * 8 + [65534] * 10))
+            except OSError:
+                pass
+            rep.result = _control_result(ctrl, rows, rep, url, lockstep, params)
+            if out is not None and rows:
+                files.append(rep.result.to_parquet(out / "mavlink-control.parquet"))
+    finally:
         close(conn)
     return rep
 
 
+def _disarm(conn: Any, tel: _Telemetry, target: tuple[int, int], say: Any, timeout: float = 3.0) -> None:
+    """Send the disarm command until a heartbeat says disarmed (or ``timeout`` s: then say so)."""
+    ml = mavutil().mavlink
+    deadline = time.monotonic() + timeout
+    seen_armed = True
+    while time.monotonic() < deadline:
+        conn.mav.command_long_send(target[0], target[1], ml.MAV_CMD_COMPONENT_ARM_DISARM, 0, 0, 0, 0, 0, 0, 0, 0)
+        hb = tel.heartbeat
+        _pump(conn, tel, 0.25)
+        if tel.heartbeat is not hb and not tel.armed:
+            return
+        seen_armed = tel.armed
+    if seen_armed:
+        say(f"WARNING: no heartbeat showed the vehicle disarmed within {timeout:g} s: disarm it by hand")
+
+
 def _manual_limits(ctrl: Any) -> np.ndarray:
-    """Per-input scale of MANUAL_CONTROL (the scenario's actuator limits; each channel sent needs one)."""
+    """Per-input scale of MANUAL_CONTROL (the scenario's actuator limits, symmetric: each channel sent needs one)."""
     hi = np.asarray(ctrl._u_hi, float)
     lo = np.asarray(ctrl._u_lo, float)
-    lim = np.minimum(np.abs(hi), np.abs(lo))
     names = ctrl.inputs
-    for nm, v in zip(names, lim, strict=True):
-        if nm in _MANUAL and not (np.isfinite(v) and v > 0):
-            raise ScenarioError("actuators.limit", f"MANUAL_CONTROL scales each channel by its limit: give one for "
-                                                   f"{nm} (or use a thruster chain and RC_CHANNELS_OVERRIDE)")
-    return lim
+    for nm, a, b in zip(names, lo, hi, strict=True):
+        if nm not in _MANUAL:
+            continue
+        if not (np.isfinite(b) and b > 0 and a == -b):
+            raise ScenarioError("actuators.limit", f"MANUAL_CONTROL scales each channel by its limit: give a "
+                                                   f"symmetric one for {nm} (or use a thruster chain and "
+                                                   "RC_CHANNELS_OVERRIDE)")
+    return hi
 
 
-#: MANUAL_CONTROL field of each wrench channel (ArduSub: x forward, y lateral, z throttle, r yaw, s pitch, t roll)
+#: MANUAL_CONTROL field of each wrench channel (ArduSub: x forward, y lateral (right), z throttle (500 neutral,
+#: above it up), r yaw (clockwise), s pitch, t roll)
 _MANUAL = {"X": "x", "Y": "y", "Z": "z", "N": "r", "M": "s", "K": "t"}
 
 
-def _send_manual(conn: Any, system: int, tau: np.ndarray, limits: np.ndarray, inputs: tuple[str, ...]) -> None:
+def _send_manual(conn: Any, system: int, tau: np.ndarray, limits: np.ndarray, inputs: tuple[str, ...]) -> np.ndarray:
+    """Send a wrench as MANUAL_CONTROL; return the wrench those integers stand for (what was sent). Z is
+    positive down (FRD) and ArduSub's throttle z positive up: z = 500 - 500 Z / limit."""
     f = {"x": 0, "y": 0, "z": 500, "r": 0, "s": 0, "t": 0}
+    sent = np.zeros(len(inputs))
     for i, nm in enumerate(inputs):
         key = _MANUAL.get(nm)
         if key is None:
             continue
         v = max(-1.0, min(1.0, float(tau[i]) / limits[i]))
-        f[key] = int(round(500 + 500 * v)) if key == "z" else int(round(1000 * v))
+        if key == "z":
+            f[key] = int(round(500 - 500 * v))
+            sent[i] = (500 - f[key]) / 500 * limits[i]
+        else:
+            f[key] = int(round(1000 * v))
+            sent[i] = f[key] / 1000 * limits[i]
     conn.mav.manual_control_send(system, f["x"], f["y"], f["z"], f["r"], 0, 0, 0b11, f["s"], f["t"])
+    return sent
 
 
 def _send_pwm(conn: Any, target: tuple[int, int], chans: list[int], pwm: np.ndarray) -> None:
@@ -530,8 +612,13 @@ def _send_pwm(conn: Any, target: tuple[int, int], chans: list[int], pwm: np.ndar
     conn.mav.rc_channels_override_send(target[0], target[1], *raw)
 
 
+#: ArduPilot's motor output functions (Motor1-8: 33-40, Motor9-12: 82-85): an output set so takes ArduSub's mixer
+_MOTOR_FUNCTIONS = set(range(33, 41)) | set(range(82, 86))
+
+
 def _check_passthrough(conn: Any, tel: _Telemetry, target: tuple[int, int], chans: list[int]) -> None:
-    """Refuse to arm unless some motor output n passes each RC channel c used through (SERVOn_FUNCTION = 50 + c)."""
+    """Refuse to arm unless some motor output n passes each RC channel c used through (SERVOn_FUNCTION = 50 + c)
+    and no output is still a motor of ArduSub's mixer (which would read our PWMs as the pilot's sticks)."""
     names = [f"SERVO{i}_FUNCTION" for i in range(1, 17)]
     for nm in names:
         conn.mav.param_request_read_send(target[0], target[1], nm.encode(), -1)
@@ -539,16 +626,22 @@ def _check_passthrough(conn: Any, tel: _Telemetry, target: tuple[int, int], chan
         _wait(conn, tel, lambda: all(nm in tel.params for nm in names), 5.0, "SERVOn_FUNCTION parameters")
     except LinkError:
         pass  # a vehicle with fewer outputs: judge by those that answered
-    passed = {int(v) - RCIN_FUNCTION_BASE for nm, v in tel.params.items() if nm in names}
+    got = {nm: int(v) for nm, v in tel.params.items() if nm in names}
+    passed = {v - RCIN_FUNCTION_BASE for v in got.values()}
     missing = [c for c in chans if c not in passed]
     if missing:
         raise LinkError(f"no motor output passes RC channel(s) {', '.join(map(str, missing))} through: set "
                         f"SERVOn_FUNCTION = {RCIN_FUNCTION_BASE} + channel (RCIN<channel>) for the output of each "
                         "thruster, or use --skip-param-check where the vehicle is set up otherwise")
+    motors = sorted(nm for nm, v in got.items() if v in _MOTOR_FUNCTIONS)
+    if motors:
+        raise LinkError(f"{', '.join(motors)} still drive motors through ArduSub's mixer, which would read the PWMs "
+                        "sent as the pilot's inputs: set them to RCIN passthrough or disable them (0), or use "
+                        "--skip-param-check")
 
 
 def _control_result(ctrl: Any, rows: list[tuple], rep: ControlReport, url: str, lockstep: bool,
-                    chans: list[int]) -> Any:
+                    params: dict[str, Any]) -> Any:
     from .result import Result
     from .simulate import provenance
 
@@ -562,21 +655,27 @@ def _control_result(ctrl: Any, rows: list[tuple], rep: ControlReport, url: str, 
     ref = np.array([r[7] for r in rows], float).reshape(k, ctrl.n)
     zero = np.zeros(n_u)
     tau = np.array([r[3].tau if r[3] is not None else zero for r in rows], float).reshape(k, n_u)
-    tau_l = np.array([r[3].tau_limited if r[3] is not None else zero for r in rows], float).reshape(k, n_u)
+    m = len(ctrl.thrusters)
+    if m:  # what was sent: the limited wrench (zero while timed out), each thruster's PWM
+        tau_sent = np.array([r[3].tau_limited if r[3] is not None else zero for r in rows], float).reshape(k, n_u)
+    else:  # the wrench the MANUAL_CONTROL integers stand for
+        tau_sent = np.array([r[9] for r in rows], float).reshape(k, n_u)
     internals = {"mavlink.late_s": np.array([r[4] for r in rows], float),
                  "mavlink.age_s": np.array([min(r[5], 1e9) for r in rows], float),
                  "mavlink.timeout": np.array([float(r[6]) for r in rows])}
     for j, nm in enumerate(ctrl.thrusters):
-        internals[f"mavlink.pwm.{nm}"] = np.array([r[9][j] if r[9] is not None else NEUTRAL_PWM for r in rows])
+        internals[f"thruster.pwm.{nm}"] = np.array([r[9][j] for r in rows], float)
     prov = provenance(b, 0.0)
-    prov["mavlink"] = {"end": "control", "connect": url, "lockstep": lockstep, "rc_channels": chans,
+    prov["mavlink"] = {"end": "control", "connect": url, "lockstep": lockstep, **params,
                        "ticks": rep.ticks, "max_late_s": rep.max_late_s, "missed_periods": rep.missed,
-                       "timeouts": rep.timeouts, "stale_measurements": rep.stale, "stop": rep.reason,
-                       "note": "eta and nu are the vehicle's reported navigation (no ground truth); tau_applied "
-                               "is the limited command sent (zero while timed out)"}
+                       "skipped_periods": rep.skipped, "timeouts": rep.timeouts, "stale_measurements": rep.stale,
+                       "stop": rep.reason,
+                       "note": "eta and nu are the vehicle's reported navigation (no ground truth); tau_applied is "
+                               "the wrench sent (zero while timed out); thruster.pwm the PWM sent (clamped, "
+                               "mirrored where reversed)"}
     return Result(dof=nom.info.dof, inputs=nom.info.inputs, vel=nom.info.vel, dof_units=nom.info.dof_units,
                   input_units=nom.info.input_units, angles=nom.info.angles, t=t, eta=eta, nu=nu, eta_ref=ref,
-                  eta_meas=eta.copy(), nu_meas=nu.copy(), tau_cmd=tau, tau_applied=tau_l, disturbance=None,
+                  eta_meas=eta.copy(), nu_meas=nu.copy(), tau_cmd=tau, tau_applied=tau_sent, disturbance=None,
                   disturbance_estimate=np.array([r[8] for r in rows], float).reshape(k, ctrl.n)
                   if b.observer.estimates else None,
                   internals=internals, provenance=prov)
@@ -587,7 +686,8 @@ def _control_result(ctrl: Any, rows: list[tuple], rep: ControlReport, url: str, 
 
 def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None, lockstep: bool = False,
             odometry: bool = True, out: Path | None = None, system: int = 1, stop: threading.Event | None = None,
-            ready: threading.Event | None = None, idle_timeout: float = 30.0, echo: Any = None) -> Any:
+            ready: threading.Event | None = None, idle_timeout: float = 30.0, channels: str | None = None,
+            echo: Any = None) -> Any:
     """The scenario's simulated vehicle as a MAVLink vehicle (see the module's docstring) until it is
     disarmed after arming, the scenario ends, ``stop`` is set, or nothing arrives for ``idle_timeout`` s;
     returns the Plant's Result (written to ``out/mavlink-sim.parquet``)."""
@@ -599,15 +699,18 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
     plant = Plant(sc, input="pwm" if has_thr else "wrench")
     n = _layout(plant.dof)
     m = len(plant.thrusters)
+    if channels and not has_thr:
+        raise ScenarioError("--channels", "this scenario has no thruster chain: it takes MANUAL_CONTROL")
+    chans = parse_channels(channels, m, plant.thrusters) if has_thr else []
     lim = None
     if not has_thr:  # MANUAL_CONTROL's scale: the actuator limits
         b = plant._built
         lim = np.minimum(np.abs(b.u_hi), np.abs(b.u_lo))
     mu = mavutil()
     ml = mu.mavlink
-    conn = connect(url, source_system=system, source_component=1)
     Tc = plant.Tc
     meas = plant.reset()
+    conn = connect(url, source_system=system, source_component=1)
     cmd = np.full(m, float(NEUTRAL_PWM)) if has_thr else np.zeros(len(plant.inputs))
     armed = False
     was_armed = False
@@ -683,15 +786,15 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
                             out_n = int(pid[5:-9])
                         except ValueError:
                             out_n = 0
-                        if 1 <= out_n <= 16:  # the simulator's outputs pass RC channel n through
-                            conn.mav.param_value_send(pid.encode(), RCIN_FUNCTION_BASE + out_n,
-                                                      ml.MAV_PARAM_TYPE_INT16, 16, out_n - 1)
+                        if 1 <= out_n <= 16:  # output n drives thruster j where --channels gives it channel c_j
+                            fn = RCIN_FUNCTION_BASE + chans[out_n - 1] if out_n <= len(chans) else 0
+                            conn.mav.param_value_send(pid.encode(), fn, ml.MAV_PARAM_TYPE_INT16, 16, out_n - 1)
                 elif kind == "RC_CHANNELS_OVERRIDE" and has_thr and msg.target_system in (0, system):
-                    for j in range(m):
-                        v = getattr(msg, f"chan{j + 1}_raw")
-                        if v == 0:  # released: neutral
+                    for j, c in enumerate(chans):
+                        v = getattr(msg, f"chan{c}_raw")
+                        if v == (0 if c <= 8 else 65534):  # released: neutral
                             cmd[j] = NEUTRAL_PWM
-                        elif v != 65535:
+                        elif v not in (0, 65535):  # (0 on channels 9-18 and UINT16_MAX: ignore)
                             cmd[j] = float(v)
                     fresh = True
                     cmd_rx = last_rx
@@ -747,5 +850,5 @@ def _manual_to_wrench(msg: Any, inputs: tuple[str, ...], lim: np.ndarray, cmd: n
             cmd[i] = 0.0
             continue
         raw = float(getattr(msg, key))
-        v = (raw - 500.0) / 500.0 if key == "z" else raw / 1000.0
+        v = (500.0 - raw) / 500.0 if key == "z" else raw / 1000.0  # throttle up: Z negative (FRD)
         cmd[i] = max(-1.0, min(1.0, v)) * lim[i]

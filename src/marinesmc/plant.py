@@ -23,7 +23,12 @@ measurement that the controller has at the next control instant. Fed the command
 - a measurement without delay, noise, dropout or faults (and a measured, not differenced, velocity)
   is the true state now;
 - any other measurement (no delay but noise, dropout, faults or differencing) is one period late:
-  ``Plant.latency`` says so per signal and the provenance records it.
+  ``Plant.latency`` says so per signal and the provenance records it;
+- with delay jitter (a ``delay_jitter`` fault) the jitter is drawn at the loop's own reads, one period
+  early: ``Plant.inexact`` and the provenance say so.
+
+Under path-following guidance the logged ``eta_ref`` is the scenario's reference, not the guidance's
+(which the controller computes); the provenance says so.
 
 **Inputs.** ``input="wrench"`` (default): the command is the plant input (body wrench in N, N m, or
 the vehicle's input channels) and goes through the scenario's actuators as a controller's would.
@@ -90,10 +95,24 @@ class Plant:
         d["sensors"]["delay"] = {"eta": max(de - 1, 0), "nu": max(dn - 1, 0)}
         inner = load_scenario(d)
         b = build(inner)
-        sens_faults = any(f.kind.startswith("sensor_") or f.kind == "delay_jitter" for f in sc.faults)
+        #: where the measurements are not those of the scenario's own loop, and why (empty: they are)
+        self.inexact: list[str] = []
+        if any(f.kind == "delay_jitter" for f in sc.faults):
+            self.inexact.append("delay_jitter: the loop draws the jitter at its own (one period earlier) reads")
         s = sc.sensors
-        ideal_eta = not (s.noise.eta or s.dropout.eta or sens_faults)
-        ideal_nu = not (s.noise.nu or s.dropout.nu or sens_faults or s.velocity == "differenced")
+
+        def faulted(sig: str) -> bool:  # a sensor fault or a delay jitter on this signal
+            for f in sc.faults:
+                if f.kind == "delay_jitter" and sig in f.signals:
+                    return True
+                if f.kind.startswith("sensor_"):
+                    chans = [f.channels] if isinstance(f.channels, str) else f.channels
+                    if any(c.split(".")[0] == sig for c in chans):
+                        return True
+            return False
+
+        ideal_eta = not (s.noise.eta or s.dropout.eta or faulted("eta"))
+        ideal_nu = not (s.noise.nu or s.dropout.nu or faulted("nu") or s.velocity == "differenced")
         #: how late each measurement is compared with the scenario's own loop (control periods)
         self.latency = {"eta": 0 if de >= 1 or ideal_eta else 1, "nu": 0 if dn >= 1 or ideal_nu else 1}
         self._truth = (de == 0 and ideal_eta, dn == 0 and ideal_nu)
@@ -167,6 +186,10 @@ class Plant:
             eta += b.noise_eta[0]
         if b.noise_nu.shape[0]:
             nu += b.noise_nu[0]
+        if b.faults.sensors:  # faults active at t = 0 (on a copy of their state: the loop starts its own)
+            from .faults import sensor_faults
+
+            sensor_faults(0, 0.0, b.faults.fp, b.faults.fs.copy(), b.faults.rnd, eta, nu)
         self._commands: list[np.ndarray] = []
         self._meas: list[tuple[np.ndarray, np.ndarray]] = [(eta, nu)]
         return Measurement(0.0, eta.copy(), nu.copy())
@@ -225,7 +248,10 @@ class Plant:
                 internals[f"thruster.pwm.{nm}"] = cmds[idx, j].copy()
         prov = dict(res.provenance)
         prov["scenario"] = self.scenario.to_dict()
-        prov["plant"] = {"input": self.input, "latency_periods": dict(self.latency),
+        prov["plant"] = {"input": self.input, "latency_periods": dict(self.latency), "inexact": list(self.inexact),
+                         "eta_ref": "the scenario's reference" + (
+                             " (not the path-following guidance's: that belongs to the controller)"
+                             if self.scenario.guidance is not None else ""),
                          "loop_scenario": self._built.scenario.to_dict(), "steps": self.k}
         return dataclasses.replace(res, eta_meas=eta_m, nu_meas=nu_m, internals=internals, provenance=prov)
 
