@@ -127,7 +127,7 @@ def test_mcap_every_topic_once_per_sample_with_the_result_values_in_enu(six_obs,
     assert schemas["/marinesmc/wrench/applied"].name == "geometry_msgs/msg/WrenchStamped"
     # the ros2 profile's channel metadata (offered QoS: empty, ros2 bag play's defaults)
     assert {c.topic for c in summary.channels.values()} == set(msgs)
-    assert all(c.metadata == {"offered_qos_profiles": ""} for c in summary.channels.values())
+    assert all(c.metadata == {"offered_qos_profiles": "[]"} for c in summary.channels.values())
 
     # the true and measured state: position NED -> ENU, body FRD -> FLU, orientation round trip
     for topic, eta, nu in (("/marinesmc/odometry/true", "eta", "nu"),
@@ -298,7 +298,7 @@ def test_ros2bag_directory_with_rosbag2_metadata(six, tmp_path):
     assert info["message_count"] == summary.statistics.message_count == sum(counts.values())
     for t in info["topics_with_message_count"]:
         md = t["topic_metadata"]
-        assert md["serialization_format"] == "cdr" and md["offered_qos_profiles"] == ""
+        assert md["serialization_format"] == "cdr" and md["offered_qos_profiles"] == "[]"
         assert md["type_description_hash"] == "" and md["type"].count("/msg/") == 1
         assert md["type"] == next(s.name for s in summary.schemas.values()
                                   if any(c.schema_id == s.id and c.topic == md["name"]

@@ -68,7 +68,7 @@ message, so that it carries the ``offered_qos_profiles`` metadata the MCAP ``ros
 decoder.
 
 ``ros2bag`` writes a directory ``<dir>/<dir name>_0.mcap`` + ``metadata.yaml`` in the rosbag2 format,
-metadata version 8 (offered QoS profiles as a string, here empty: ``ros2 bag play`` uses its
+metadata version 8 (offered QoS profiles as a string, here the empty list ``[]``: ``ros2 bag play`` uses its
 defaults; version 9 would write them as a list, which Humble and Iron cannot read), readable by
 ``ros2 bag info`` / ``play`` from Humble on; plus ``qos_overrides.yaml`` that makes the once-at-start
 topics transient-local (``ros2 bag play DIR --qos-profile-overrides-path DIR/qos_overrides.yaml``).
@@ -106,6 +106,9 @@ WRENCH_INPUTS = ("X", "Y", "Z", "K", "M", "N")
 FRAME_IDS = {"enu": ("map", "base_link"), "ned": ("map_ned", "base_link_frd")}
 #: rosbag2 metadata version written (8: Iron/Jazzy layout with QoS as a string; Humble reads it too)
 BAG_VERSION = 8
+#: offered_qos_profiles of every topic: an empty YAML list. rosbag2 parses the string as YAML and converts it
+#: to a list of profiles; "" parses to null, which that conversion refuses ("bad conversion") on playback
+QOS_NONE = "[]"
 #: at most this many poses in a nav_msgs/Path message
 PATH_MAX_POSES = 5000
 
@@ -478,8 +481,8 @@ def _export_meta(res: Result, to: str, frame: str, ns: np.ndarray) -> dict[str, 
 
 def _ros2_writer(writer_cls: type, f: Any, compression: Any) -> Any:
     """mcap_ros2's Writer (``writer_cls``) on ``f``, plus ``channel(topic, schema)``: register a topic's channel
-    with the ``offered_qos_profiles`` metadata the MCAP ``ros2`` profile requires (empty: ``ros2 bag play``'s
-    defaults). ``write_message`` registers a channel on its topic's first message, without metadata and with
+    with the ``offered_qos_profiles`` metadata the MCAP ``ros2`` profile requires (:data:`QOS_NONE`: ``ros2 bag
+    play``'s defaults). ``write_message`` registers a channel on its topic's first message, without metadata and with
     no way to pass any; so the channel is registered before, on the Writer's own MCAP writer and in its topic
     table (``_writer``, ``_channel_ids``, as in mcap-ros2-support 0.6), and ``write_message`` then uses it."""
 
@@ -487,7 +490,8 @@ def _ros2_writer(writer_cls: type, f: Any, compression: Any) -> Any:
         def channel(self, topic: str, schema: Any) -> None:
             if topic not in self._channel_ids:
                 self._channel_ids[topic] = self._writer.register_channel(
-                    topic=topic, message_encoding="cdr", schema_id=schema.id, metadata={"offered_qos_profiles": ""})
+                    topic=topic, message_encoding="cdr", schema_id=schema.id,
+                    metadata={"offered_qos_profiles": QOS_NONE})
 
     return _Writer(f, compression=compression)
 
@@ -563,7 +567,7 @@ def bag_metadata(info: dict, mcap_name: str) -> dict:
         "message_count": total,
         "topics_with_message_count": [
             {"topic_metadata": {"name": topic, "type": typ, "serialization_format": "cdr",
-                                "offered_qos_profiles": "", "type_description_hash": ""},
+                                "offered_qos_profiles": QOS_NONE, "type_description_hash": ""},
              "message_count": count}
             for topic, (typ, count) in info["topics"].items()],
         "compression_format": "",
