@@ -468,6 +468,7 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
             _wait(conn, tel, lambda: tel.armed and tel.sample() is not None, max(timeout, 5.0),
                   "the first measurement after arming")
             say(f"armed; controlling at {1 / Tc:g} Hz for {T:g} s")
+            _freeze()  # no full garbage collection over numba's objects in the middle of a period
             ctrl.reset()
             t_start = time.monotonic()
             last_stamp = None
@@ -547,6 +548,16 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
     finally:
         close(conn)
     return rep
+
+
+def _freeze() -> None:
+    """Move every object alive now out of the garbage collector's reach (``gc.freeze``): a process that has
+    compiled with numba holds millions of objects, and a full collection over them stalls a control
+    period by 0.1 s or more. What the loop creates from here on is still collected."""
+    import gc
+
+    gc.collect()
+    gc.freeze()
 
 
 def _disarm(conn: Any, tel: _Telemetry, target: tuple[int, int], say: Any, timeout: float = 3.0) -> None:
@@ -777,6 +788,7 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
                         t_arm = time.monotonic() - boot
                         arm_wall = time.monotonic()
                         run_t0 = None
+                        _freeze()
                         send_state(conn, stamp(), meas.eta, meas.nu, n, odometry)
                         say("armed")
                 elif kind == "PARAM_REQUEST_READ" and msg.target_system in (0, system):
