@@ -93,7 +93,7 @@ import numpy as np
 
 from .errors import ScenarioError
 from .kinematics import euler_zyx, quaternion_zyx  # noqa: F401  (part of this module's API)
-from .result import _ARRAYS, Result
+from .result import Result
 
 FORMATS = ("mcap", "ros2bag", "csv")
 FRAMES = ("enu", "ned")
@@ -625,23 +625,6 @@ def write_ros2bag(res: Result, out: str | Path, frame: str = "enu", start_time: 
 # CSV
 
 
-def columns(res: Result) -> list[tuple[str, str, np.ndarray]]:
-    """(name, unit, values) of every column of the result's Parquet file, in its order."""
-    units = res.column_units()
-    out = [("t", units["t"], res.t)]
-    for k in _ARRAYS:
-        a = getattr(res, k)
-        if a is None:
-            continue
-        for j, nm in enumerate(res._names(k)):
-            out.append((f"{k}.{nm}", units.get(f"{k}.{nm}", ""), a[:, j]))
-    for nm, a in res.internals.items():
-        out.append((f"internals.{nm}", units.get(f"internals.{nm}", ""), a))
-    for nm, a in res.faults.items():
-        out.append((f"faults.{nm}", "1 (active)", np.asarray(a, dtype=np.uint8)))
-    return out
-
-
 def csv_header(name: str, unit: str) -> str:
     """A CSV column title: ``name [unit]``, or the bare name for a column without a unit."""
     return f"{name} [{unit}]" if unit else name
@@ -655,7 +638,7 @@ def write_csv(res: Result, out: str | Path) -> Path:
     from ._io import atomic_path, write_text_atomic
 
     out = Path(out)
-    cols = columns(res)
+    cols = res.columns()  # the Parquet file's columns, in its order
     for name, _, a in cols:
         if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
             raise ScenarioError("result", f"refusing to write non-finite values in column {name}")

@@ -192,9 +192,9 @@ def send_state(conn: Any, t: float, eta: np.ndarray, nu: np.ndarray, n: int, odo
                                nan, nan, 0, mu.mavlink.MAV_ESTIMATOR_TYPE_UNKNOWN, 100)
 
 
-def state_of(att: Any, lpos: Any, odom: Any, n: int) -> tuple[float, np.ndarray, np.ndarray]:
-    """(time s, eta, nu) from ODOMETRY (where given: pose and body velocity) or from ATTITUDE and
-    LOCAL_POSITION_NED (the earth-frame velocity rotated into the body by R^T); time from the message."""
+def state_of(att: Any, lpos: Any, odom: Any, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """(eta, nu) from ODOMETRY (where given: pose and body velocity) or from ATTITUDE and
+    LOCAL_POSITION_NED (the earth-frame velocity rotated into the body by R^T)."""
     mu = mavutil()
     ml = mu.mavlink
     if odom is not None:
@@ -212,15 +212,13 @@ def state_of(att: Any, lpos: Any, odom: Any, n: int) -> tuple[float, np.ndarray,
         if odom.child_frame_id != ml.MAV_FRAME_BODY_FRD:  # velocity in the local NED frame
             lin = _rot(phi, theta, psi).T @ lin
         v = np.concatenate([lin, [odom.rollspeed, odom.pitchspeed, odom.yawspeed]])
-        t = odom.time_usec * 1e-6
     else:
         e = np.array([lpos.x, lpos.y, lpos.z, att.roll, att.pitch, att.yaw], float)
         lin = _rot(att.roll, att.pitch, att.yaw).T @ np.array([lpos.vx, lpos.vy, lpos.vz], float)
         v = np.concatenate([lin, [att.rollspeed, att.pitchspeed, att.yawspeed]])
-        t = att.time_boot_ms * 1e-3
     if n == 3:
-        return t, e[[0, 1, 5]], v[[0, 1, 5]]
-    return t, e, v
+        return e[[0, 1, 5]], v[[0, 1, 5]]
+    return e, v
 
 
 class _Telemetry:
@@ -231,7 +229,6 @@ class _Telemetry:
         self.system = system
         self.att = self.lpos = self.odom = None
         self.t_att = self.t_lpos = self.t_odom = -math.inf
-        self.received = 0
         self.heartbeat: Any = None
         self.armed = False
         self.acks: list[Any] = []
@@ -266,19 +263,14 @@ class _Telemetry:
         elif kind == "PARAM_VALUE":
             pid = msg.param_id
             self.params[pid.decode() if isinstance(pid, bytes) else str(pid)] = float(msg.param_value)
-        else:
-            return
-        self.received += 1
 
-    def sample(self) -> tuple[float, float, np.ndarray, np.ndarray] | None:
-        """(age s, message time s, eta, nu) of the newest complete measurement, or None."""
+    def sample(self) -> tuple[float, np.ndarray, np.ndarray] | None:
+        """(age s, eta, nu) of the newest complete measurement, or None."""
         if self.odom is not None:
-            t, e, v = state_of(None, None, self.odom, self.n)
-            return time.monotonic() - self.t_odom, t, e, v
+            return time.monotonic() - self.t_odom, *state_of(None, None, self.odom, self.n)
         if self.att is None or self.lpos is None:
             return None
-        t, e, v = state_of(self.att, self.lpos, None, self.n)
-        return time.monotonic() - min(self.t_att, self.t_lpos), t, e, v
+        return time.monotonic() - min(self.t_att, self.t_lpos), *state_of(self.att, self.lpos, None, self.n)
 
     def stamp(self) -> tuple[int, ...] | None:
         """The times of the newest measurement's messages (ODOMETRY's us, or ATTITUDE's and
@@ -461,11 +453,11 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
                 _check_passthrough(conn, tel, target, chans)
             _command(conn, tel, target, ml.MAV_CMD_DO_SET_MODE,
                      [ml.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, ARDUSUB_MODES[mode.upper()]], f"set mode {mode}")
-            _wait(conn, tel, lambda: tel.sample() is not None, heartbeat_timeout, "ATTITUDE and LOCAL_POSITION_NED")
+            _wait(conn, tel, lambda: tel.stamp() is not None, heartbeat_timeout, "ATTITUDE and LOCAL_POSITION_NED")
             neutral()
             arming = True
             _command(conn, tel, target, ml.MAV_CMD_COMPONENT_ARM_DISARM, [1.0], "arm")
-            _wait(conn, tel, lambda: tel.armed and tel.sample() is not None, max(timeout, 5.0),
+            _wait(conn, tel, lambda: tel.armed and tel.stamp() is not None, max(timeout, 5.0),
                   "the first measurement after arming")
             say(f"armed; controlling at {1 / Tc:g} Hz for {T:g} s")
             _freeze()  # no full garbage collection over numba's objects in the middle of a period
@@ -504,7 +496,7 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
                     eta, nu = (rows[-1][1], rows[-1][2]) if rows else (np.zeros(ctrl.n), np.zeros(ctrl.n))
                     ref = ctrl.reference(t)[0].copy() if not ctrl._apf.shape[0] else ctrl._r.copy()
                 else:
-                    _, _, eta, nu = smp
+                    _, eta, nu = smp
                     cmd = ctrl.step(t, eta, nu)
                     ref = ctrl._r.copy()
                     if pwm_out:

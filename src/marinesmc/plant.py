@@ -61,15 +61,12 @@ class Measurement:
     nu: np.ndarray
 
 
-_THRUSTER_FAULTS = ("thruster_loss", "thruster_efficiency", "thruster_stuck", "thruster_reversed")
-
-
 class Plant:
     """The vehicle, environment, sensors and actuators of a scenario, stepped by :meth:`step`."""
 
     def __init__(self, scenario: Any, overrides: dict[str, Any] | None = None, input: str = "wrench"):
         from .scenario import Scenario, load_scenario
-        from .simulate import _Runner, build
+        from .simulate import build
 
         if input not in ("wrench", "pwm"):
             raise ScenarioError("input", f"must be wrench or pwm, got {input!r}")
@@ -126,7 +123,9 @@ class Plant:
             if th.lag != "none":
                 raise ScenarioError("actuators.thrusters.lag", "must be none with PWM input (the thrust dynamics "
                                                                "act inside the allocation chain)")
-            bad = [f.kind for f in sc.faults if f.kind in _THRUSTER_FAULTS]
+            from .faults import _ActuatorFault
+
+            bad = [f.kind for f in sc.faults if isinstance(f, _ActuatorFault)]
             if bad:
                 raise ScenarioError("faults", f"{bad[0]} acts inside the allocation chain: not with PWM input")
             self._tp = b.thruster_params.copy()
@@ -136,7 +135,6 @@ class Plant:
             self._w = np.zeros(n_u)
             self._f = np.zeros(len(self.thrusters))
         self._built = b
-        self._runner_cls = _Runner
         self.dof = b.nominal.info.dof
         self.vel = b.nominal.info.vel
         self.inputs = b.nominal.info.inputs
@@ -175,8 +173,10 @@ class Plant:
     def reset(self) -> Measurement:
         """Back to the scenario's initial state (the same seeded noise, waves and faults); returns the
         measurement at t = 0."""
+        from .simulate import _Runner
+
         b = self._built
-        self._run = self._runner_cls(b)
+        self._run = _Runner(b)
         self.k = 0
         n = self.n
         x0 = b.x0
@@ -219,12 +219,9 @@ class Plant:
             run.cs[:n_u] = c
         run.step(self.k, self.k + 1)
         self.k += 1
-        eta = run.cs[n_u:n_u + n].copy()
-        nu = run.cs[n_u + n:n_u + 2 * n].copy()
-        if self._truth[0]:
-            eta = run.x[:n].copy()
-        if self._truth[1]:
-            nu = run.x[n:].copy()
+        # the block's copy of the loop's measurement, or the true state where the sensor is ideal
+        eta = (run.x[:n] if self._truth[0] else run.cs[n_u:n_u + n]).copy()
+        nu = (run.x[n:] if self._truth[1] else run.cs[n_u + n:n_u + 2 * n]).copy()
         self._meas.append((eta, nu))
         return Measurement(self.k * self.Tc, eta.copy(), nu.copy())
 

@@ -85,23 +85,33 @@ class Result:
             out[k] = getattr(self, k)
         return out
 
-    def to_parquet(self, path: str | Path) -> Path:
-        """Write every array and the provenance to one Parquet file (float64, lossless)."""
-        import pyarrow as pa
-        import pyarrow.parquet as pq
-
-        cols: dict[str, np.ndarray] = {"t": self.t}
+    def columns(self) -> list[tuple[str, str, np.ndarray]]:
+        """(name, unit, values) of every stored column, in the Parquet file's order: ``t``, the arrays,
+        ``internals.<name>`` (float64), then ``faults.<name>`` (uint8, 1 while the event is active)."""
+        units = self.column_units()
+        out = [("t", units["t"], self.t)]
         for k in _ARRAYS:
             a = getattr(self, k)
             if a is None:
                 continue
             for j, nm in enumerate(self._names(k)):
-                cols[f"{k}.{nm}"] = a[:, j]
+                out.append((f"{k}.{nm}", units.get(f"{k}.{nm}", ""), a[:, j]))
         for nm, a in self.internals.items():
-            cols[f"internals.{nm}"] = a
-        for k, a in cols.items():
-            if not np.all(np.isfinite(a)):
-                raise ValueError(f"refusing to write non-finite values in column {k}")
+            out.append((f"internals.{nm}", units.get(f"internals.{nm}", ""), a))
+        for nm, a in self.faults.items():
+            out.append((f"faults.{nm}", "1 (active)", np.asarray(a, dtype=np.uint8)))
+        return out
+
+    def to_parquet(self, path: str | Path) -> Path:
+        """Write every array and the provenance to one Parquet file (float64, lossless)."""
+        import pyarrow as pa
+        import pyarrow.parquet as pq
+
+        cols = self.columns()
+        floats = [name for name, _, _ in cols if not name.startswith("faults.")]
+        for name, _, a in cols:
+            if not name.startswith("faults.") and not np.all(np.isfinite(a)):
+                raise ValueError(f"refusing to write non-finite values in column {name}")
         meta = {
             "dof": list(self.dof), "inputs": list(self.inputs), "vel": list(self.vel),
             "dof_units": list(self.dof_units),
@@ -112,12 +122,11 @@ class Result:
         }
         if self.faults:
             meta["faults"] = list(self.faults)
-        units = self.column_units()
-        fields = [pa.field(k, pa.float64(), metadata={b"unit": units.get(k, "").encode()}) for k in cols]
-        arrs = [pa.array(np.ascontiguousarray(v), type=pa.float64()) for v in cols.values()]
-        for nm, a in self.faults.items():  # 1 while the fault event is active
-            fields.append(pa.field(f"faults.{nm}", pa.uint8(), metadata={b"unit": b"1 (active)"}))
-            arrs.append(pa.array(np.ascontiguousarray(a, dtype=np.uint8), type=pa.uint8()))
+        fields, arrs = [], []
+        for name, unit, a in cols:
+            typ = pa.uint8() if name.startswith("faults.") else pa.float64()
+            fields.append(pa.field(name, typ, metadata={b"unit": unit.encode()}))
+            arrs.append(pa.array(np.ascontiguousarray(a), type=typ))
         table = pa.Table.from_arrays(arrs, schema=pa.schema(fields, metadata={b"marinesmc": json.dumps(meta).encode()}))
         from ._io import atomic_path
 
@@ -125,7 +134,7 @@ class Result:
         with atomic_path(path) as tmp:
             # float64 columns: no dictionaries (3x the write time for nothing), byte-stream split (a quarter
             # smaller, faster to read and write); lossless either way
-            pq.write_table(table, tmp, compression="zstd", use_dictionary=False, use_byte_stream_split=list(cols))
+            pq.write_table(table, tmp, compression="zstd", use_dictionary=False, use_byte_stream_split=floats)
         return path
 
     def column_units(self) -> dict[str, str]:
