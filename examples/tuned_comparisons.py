@@ -73,7 +73,9 @@ def write_study(path: Path, study: str, variants: tuple[str, str], rows: list[di
              f'description = "Beyond the papers: {study} with each controller tuned under the same budget '
              f'({trials} trials per search, seeds {", ".join(str(r["seed"]) for r in rows)}), objective '
              f'{objective}; written by examples/tuned_comparisons.py"',
-             f'paper = "{study.split("-")[0]}"', f"base = {_toml(_base_of(study))}", ""]
+             f'paper = "{study.split("-")[0]}"', f"base = {_toml(_base_of(study))}", "",
+             "# store 10 samples a second (no figure plots these runs; the metrics use the full log)",
+             'set = { "output.rate_hz" = 10.0 }', ""]
     for v in variants:
         lines += ["[[variants]]", f'name = "{v}-default"', f'description = "{v}, the paper\'s gains"',
                   f'set = {{ "paper_values" = {{}}, "preset.controller" = "{v}", "options.tuned" = "default" }}', ""]

@@ -60,6 +60,46 @@ def test_run_writes_metrics_and_parquet(tmp_path, capsys):
     assert (res2.eta == res.eta).all()
 
 
+def test_output_rate_stores_at_most_that_rate_and_metrics_use_the_full_log(tmp_path, capsys):
+    f = tmp_path / "s.toml"
+    f.write_text(GOOD)
+    rc, _, err = _run(["run", str(f), "--out", str(tmp_path / "full")], capsys)
+    assert rc == 0, err
+    # 100 Hz log, at most 30 Hz stored: every 3rd sample (floor(100 / 30))
+    rc, _, err = _run(["run", str(f), "--set", "output.rate_hz=30", "--out", str(tmp_path / "dec")], capsys)
+    assert rc == 0, err
+    full = marinesmc.read_result(tmp_path / "full" / "cli-test.parquet")
+    dec = marinesmc.read_result(tmp_path / "dec" / "cli-test.parquet")
+    assert len(full.t) == 201 and len(dec.t) == 67
+    assert (dec.t == full.t[::3]).all() and (dec.eta == full.eta[::3]).all()
+    assert dec.provenance["stored_every"] == 3
+    m_full = json.loads((tmp_path / "full" / "metrics.json").read_text())
+    m_dec = json.loads((tmp_path / "dec" / "metrics.json").read_text())
+    assert [r["value"] for r in m_full["records"]] == [r["value"] for r in m_dec["records"]]
+    assert m_dec["runs"][0]["stored_every"] == 3
+
+
+def test_output_every_and_rate_hz_exclude_each_other(tmp_path, capsys):
+    from marinesmc.scenario import load_scenario
+
+    # a dotted override of one replaces the other (a preset's choice gives way to the user's)
+    sc = load_scenario("rov6-pid-station", {"output.rate_hz": 10.0})
+    assert sc.output.every is None and sc.output.stored_every(sc.timing) == 100
+    sc = load_scenario(marinesmc.load_study("zhou2024-case2")[0].to_dict(), {"output.every": 1})
+    assert sc.output.rate_hz is None and sc.output.stored_every(sc.timing) == 1
+    assert marinesmc.load_study("zhou2024-case2")[0].output.stored_every(sc.timing) == 20  # 1 kHz -> 50 Hz
+    # both in one set of overrides, or both in one file: exit 2 naming the fields
+    f = tmp_path / "s.toml"
+    f.write_text(GOOD)
+    rc, _, err = _run(["run", str(f), "--set", "output.every=2", "--set", "output.rate_hz=5", "--out",
+                       str(tmp_path / "o")], capsys)
+    assert rc == 2 and "output.rate_hz" in err and "not both" in err and "Traceback" not in err
+    f.write_text(GOOD + "[output]\nevery = 2\nrate_hz = 5.0\n")
+    rc, _, err = _run(["run", str(f), "--out", str(tmp_path / "o")], capsys)
+    assert rc == 2 and "output" in err and "not both" in err
+    assert not (tmp_path / "o").exists() or not list((tmp_path / "o").glob("*.parquet"))
+
+
 def test_reproduce_subset(tmp_path, capsys):
     rc, out, err = _run(["reproduce", "hydrofoil-pid-station", "cybership2-pid-station", "--out", str(tmp_path)],
                         capsys)

@@ -94,6 +94,15 @@ def test_parquet_round_trip_is_exact(tmp_path):
         np.testing.assert_array_equal(back.internals[k], r.internals[k])
     assert back.provenance == json.loads(json.dumps(r.provenance))
     assert (back.dof, back.inputs, back.angles) == (r.dof, r.inputs, r.angles)
+    # without velocity noise or delay nu_meas equals nu: stored once, restored on reading
+    import pyarrow.parquet as pq
+
+    table = pq.read_table(path)
+    same_as = json.loads(table.schema.metadata[b"marinesmc"])["same_as"]
+    assert same_as["nu_meas.u"] == "nu.u" and "nu_meas.u" not in table.column_names
+    assert "eta_meas.x" in table.column_names and "eta_meas.x" not in same_as  # noisy: stored
+    back.nu_meas[0, 0] += 1.0  # restored as its own array
+    assert back.nu[0, 0] != back.nu_meas[0, 0]
 
 
 def test_provenance_scenario_loads_back_unchanged():

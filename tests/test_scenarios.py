@@ -58,7 +58,8 @@ def test_studies_differ_only_where_the_variants_say():
         d = s.to_dict()
         assert d["study"] == "bluerov2-pid-delay"
         diff = {k for k in d if d[k] != base[k]}
-        assert diff <= {"name", "study", "variant", "sensors", "description"}
+        assert diff <= {"name", "study", "variant", "sensors", "description", "output"}
+        assert s.output.rate_hz == 10.0 and s.output.every is None  # the study's stored rate (study-wide set)
     delays = [(s.sensors.delay.eta, s.sensors.delay.nu) for s in scs]
     assert delays == [(0, 0), (6, 0), (6, 6)]
 

@@ -38,7 +38,7 @@ AS_LEN = 6
 OBSTACLE_COLS = 6
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def apf_push(t: float, px: float, py: float, vx: float, vy: float, ap: np.ndarray, obs: np.ndarray
              ) -> tuple[float, float]:
     """The clipped repulsive offset Delta (m) at the point (px, py), moving at (vx, vy), at time t."""
@@ -70,7 +70,7 @@ def apf_push(t: float, px: float, py: float, vx: float, vy: float, ap: np.ndarra
     return fx, fy
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def apf_apply(t: float, Tc: float, ap: np.ndarray, obs: np.ndarray, st: np.ndarray, heading: int,
               ix: int, iy: int, ipsi: int, r: np.ndarray, rd: np.ndarray, rdd: np.ndarray) -> None:
     """Shift the reference (r, rd, rdd, earth frame) by the filtered APF offset and advance the filter

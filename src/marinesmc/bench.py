@@ -9,7 +9,18 @@ Figures:
 * per plant step: the Zhou & Mu case-2 FSMC-FDO loop (fully logged, and logging every 100th
   sample), and the C reference's own workload (its reference, no disturbance) in our loop,
   against ``shared/bench/rov6_ref.c`` compiled with ``gcc -O2``, timed interleaved in the same
-  invocation (best of ``repeats``; the ratio is the figure to read, not the absolute times).
+  invocation (best of ``repeats``; the ratio is the figure to read, not the absolute times);
+* ``Controller.step`` from Python, in units of the C reference's step;
+* study throughput: the runs of ``tugal2022-circle-mc`` (BlueROV2, waves, 8 thrusters, noise) through
+  ``run_many`` on every core, in vehicle-steps per second and as a fraction of the physical limit
+  (one C loop per core);
+* the allocation guard: no per-step kernel's LLVM IR calls ``NRT_MemInfo_alloc``, and the loop allocates
+  the same number of arrays whatever the number of steps (numba's allocation statistics).
+
+Every figure is printed against its target (:data:`TARGETS`). ``marinesmc bench --check`` exits 1
+where a checked figure misses its strict target; ``--lenient`` checks the lenient ones instead (what CI
+runs: shared machines vary by 2x). A figure that could not be measured (no C compiler, no C
+reference) fails a strict check and is skipped by a lenient one.
 """
 
 from __future__ import annotations
@@ -21,9 +32,37 @@ import subprocess
 import sys
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 from rich.console import Console
+
+
+@dataclass(frozen=True)
+class Target:
+    """A figure's target: ``value <= strict`` (``upper``) or ``value >= strict``; ``lenient`` likewise; checked by
+    ``--check`` only where ``checked``."""
+
+    strict: float
+    lenient: float
+    upper: bool = True
+    checked: bool = True
+    unit: str = ""
+
+    def met(self, value: float, lenient: bool = False) -> bool:
+        lim = self.lenient if lenient else self.strict
+        return value <= lim if self.upper else value >= lim
+
+
+#: the targets of issue 17 (strict) and what CI accepts on a shared machine (lenient)
+TARGETS: dict[str, Target] = {
+    "loop / C (zhou2024-case2 FSMC-FDO, every 100th sample logged)": Target(2.0, 5.0, unit="x C"),
+    "Controller.step / C step (tugal2022-circle SMC-TDE, 8 thrusters, PWM)": Target(40.0, 150.0, unit="C steps"),
+    "study throughput / one C loop per core (tugal2022-circle-mc)": Target(1.5 / 2.8, 0.15, upper=False),
+    "allocation guard (per-step kernels and the loop allocate nothing per step)": Target(1.0, 1.0, upper=False),
+    "first use of one scenario, empty numba cache": Target(10.0, 60.0, checked=False, unit="s"),
+    "tan2025-s2 full fractional memory / 10 s window": Target(3.0, 6.0, checked=False),
+}
 
 _COMPILE_SNIPPET = r"""
 import time
@@ -41,6 +80,102 @@ def _subprocess_seconds(env: dict[str, str]) -> float:
     if not m:  # pragma: no cover - the snippet always prints
         raise RuntimeError(out.stdout + out.stderr)
     return float(m.group(1))
+
+
+_GUARD_SNIPPET = r"""
+import json, re
+import marinesmc
+from marinesmc import _warm
+from marinesmc.loop import _steps, run_loop
+from marinesmc.scenario import load_scenario
+from marinesmc.simulate import _Runner, build
+
+_warm.start_beside_loop = lambda built: None  # compile everything in this process: its IR stays inspectable
+from numba.core.runtime import _nrt_python, rtsys
+
+_nrt_python.memsys_enable_stats()
+out = {"kernels": {}, "loop_allocs": []}
+faults = [{"kind": "thruster_loss", "thruster": "T1", "start": 0.02}, {"kind": "command_loss", "start": 0.1},
+          {"kind": "sensor_bias", "channels": "eta.x", "bias": 0.1, "start": 0.0},
+          {"kind": "delay_jitter", "signals": ["eta"], "max_delay": 0.002, "start": 0.0}]
+scenarios = [dict(_warm.WARM_SCENARIO, faults=faults, sensors={"delay": {"eta": 2}}),
+             marinesmc.load_study("zhou2024-case2")[0].to_dict(), "otter-ilos-pid"]
+entries = {}
+for spec in scenarios:
+    sc = load_scenario(spec, {"timing.duration": 0.2})
+    runner = _Runner(build(sc))
+    _, kernels, _ = runner._loop()
+    for fn in (run_loop, _steps, *kernels):  # the loop and what it calls through pointers: every per-step kernel
+        entries[f"{fn.py_func.__module__}.{fn.__name__}"] = fn  # is linked into one of their modules
+    counts = []
+    for k0, k1 in ((0, 5), (5, 105)):  # 5 steps, then 100: the same allocations if none is per step
+        before = rtsys.get_allocation_stats().alloc
+        runner.step(k0, k1)
+        counts.append(rtsys.get_allocation_stats().alloc - before)
+    out["loop_allocs"].append([sc.name, counts])
+for key, fn in entries.items():
+    n = rc = 0
+    for sig, ir in fn.inspect_llvm().items():
+        n += len(re.findall(r"call [^\n]*@NRT_MemInfo_alloc", ir))
+        # the kernels' own functions, not numba's Python and C-callable wrappers around them
+        body = "\n".join(f for f in re.split(r"\n(?=define )", ir)
+                         if f.startswith("define") and "7cpython" not in f[:300] and "@cfunc." not in f[:300]
+                         and "@NRT_" not in f[:300])
+        rc += len(re.findall(r"call [^\n]*@NRT_(?:incref|decref)\(", body))
+    out["kernels"][key] = (n, rc)
+print("GUARD", json.dumps(out), flush=True)
+import os
+os._exit(0)  # numba's teardown after reading IR can abort; everything is printed
+"""
+
+#: kernels that run once per call of the loop, not per step: its entry allocates the scratch arrays (its count
+#: per call is measured against the number of steps instead)
+_GUARD_ONCE = ("marinesmc.loop.run_loop",)
+
+
+def allocation_guard(env: dict[str, str]) -> tuple[bool, list[str], dict]:
+    """Compile the loop and three scenarios' kernels in a fresh process (empty cache, so that their LLVM IR
+    can be read: the loop's entry, its steps and the kernels it calls through pointers, each module with
+    the kernels it calls linked in) and check that (a) none but the loop's entry calls ``NRT_MemInfo_alloc``,
+    (b) none calls ``NRT_incref`` / ``NRT_decref`` (atomic reference counts: the kernels are compiled with
+    ``_nrt=False``) and (c) the loop allocates as many arrays for 100 steps as for 5. Returns (passed, the
+    offenders, details)."""
+    import json
+
+    proc = subprocess.run([sys.executable, "-c", _GUARD_SNIPPET], env=env, capture_output=True, text=True)
+    m = re.search(r"^GUARD (.*)$", proc.stdout, re.M)
+    if proc.returncode != 0 or not m:
+        return False, [f"the guard's process failed: {(proc.stderr or proc.stdout).strip().splitlines()[-1:]}"], {}
+    got = json.loads(m.group(1))
+    bad = [f"{k}: {n} call(s) of NRT_MemInfo_alloc" for k, (n, _) in got["kernels"].items()
+           if n and not k.startswith(_GUARD_ONCE)]
+    bad += [f"{k}: {rc} reference-count call(s) (NRT_incref/NRT_decref): compile it with _nrt=False"
+            for k, (_, rc) in got["kernels"].items() if rc and not k.startswith(_GUARD_ONCE)]
+    bad += [f"run_loop allocates per step in {name}: {a} arrays for 5 steps, {b} for 100"
+            for name, (a, b) in got["loop_allocs"] if a != b]
+    return not bad, bad, got
+
+
+def throughput(study: str = "tugal2022-circle-mc", jobs: int = 0) -> tuple[float, int, float]:
+    """(vehicle-steps per second, runs, wall s) of a study's runs through ``run_many`` on ``jobs`` processes
+    (0: one per core), with the numba cache warm (a first call compiles); a vehicle-step is one plant step
+    of one run."""
+    import marinesmc
+    from marinesmc.simulate import build
+
+    scs = marinesmc.load_study(study)
+    steps = 0
+    for sc in scs:
+        b = build(sc)
+        steps += b.n_steps * b.n_sub
+    jobs = jobs or (os.cpu_count() or 1)
+    marinesmc.run_many(scs[:jobs], jobs=jobs)  # compiled (or loaded) into the cache first
+    t0 = time.perf_counter()
+    batch = marinesmc.run_many(scs, jobs=jobs)
+    wall = time.perf_counter() - t0
+    if batch.failures:
+        raise RuntimeError(f"{study}: runs failed: {batch.failures}")
+    return steps / wall, len(scs), wall
 
 
 def find_c_reference(path: Path | None = None) -> Path | None:
@@ -86,7 +221,8 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
         con.print(msg, markup=False)
 
     figures: dict[str, float] = {}
-    say(f"marinesmc {marinesmc.__version__} bench (python {sys.version.split()[0]})")
+    say(f"marinesmc {marinesmc.__version__} bench (python {sys.version.split()[0]}; {cpu_name()}, "
+        f"{os.cpu_count()} cores)")
 
     # 1. compile cost: cold (empty cache) and warm cache, each in a fresh process
     with tempfile.TemporaryDirectory() as cache:
@@ -98,6 +234,15 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
     say(f"first use of one scenario (rov6-pid-station), empty numba cache (import + compile + 10 ms run): "
         f"{cold:8.2f} s")
     say(f"first use, numba cache warm  (import + load   + 10 ms run): {warm:8.2f} s")
+    with tempfile.TemporaryDirectory() as cache:
+        ok, bad, got = allocation_guard(dict(os.environ, NUMBA_CACHE_DIR=cache))
+    figures["allocation_guard"] = 1.0 if ok else 0.0
+    n_k = len(got.get("kernels", {}))
+    allocs = ", ".join(f"{name}: {a} / {b}" for name, (a, b) in got.get("loop_allocs", []))
+    say(f"allocation guard: {n_k} compiled kernels' LLVM IR read; arrays allocated by the loop for 5 / 100 steps: "
+        f"{allocs or '-'}: {'pass' if ok else 'FAIL'}")
+    for line in bad:
+        say(f"  {line}")
 
     # 2. the loops, timed interleaved with the C reference (best of `repeats`, so that machine
     # noise hits both alike)
@@ -182,7 +327,22 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
             samples.append((time.perf_counter() - t0) / 2000)
         us = 1e6 * statistics.median(samples)
         figures[f"controller_step_us {label}"] = us
-        say(f"Controller.step from Python, {label}: {us:6.1f} us per call (median of {repeats} x 2000)")
+        per_c = f" = {1e3 * us / c_best:5.1f} C steps" if c_exe is not None else ""
+        say(f"Controller.step from Python, {label}: {us:6.1f} us per call{per_c} (median of {repeats} x 2000)")
+    if c_exe is not None:
+        figures["controller_step_over_c"] = 1e3 * figures[
+            "controller_step_us tugal2022-circle SMC-TDE (8 thrusters, PWM)"] / c_best
+
+    # 3b. study throughput: a Monte Carlo study through run_many on every core
+    rate, n_runs, wall = throughput()
+    cores = os.cpu_count() or 1
+    figures["throughput_vehicle_steps_per_s"] = rate
+    limit = f", {rate * c_best * 1e-9 / cores:.2f} of one C loop per core ({cores / (c_best * 1e-9) / 1e6:.2f} M/s)" \
+        if c_exe is not None else ""
+    say(f"study throughput, tugal2022-circle-mc ({n_runs} runs, run_many on {cores} cores): {rate / 1e6:.3f} M "
+        f"vehicle-steps/s ({wall:.2f} s){limit}")
+    if c_exe is not None:
+        figures["throughput_over_c_limit"] = rate * c_best * 1e-9 / cores
 
     # 4. fractional memory: Tan S2 (AFONFTSMC + NLDO) over 200 s at 10 ms, full history vs windows
     frac = {"full memory": None, "30 s window": 30.0, "10 s window": 10.0, "1 s window": 1.0}
@@ -203,5 +363,60 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
     figures["tan2025_full_over_10s_window"] = r
     figures["tan2025_full_over_30s_window"] = fbest["full memory"] / fbest["30 s window"]
     say(f"  full / 30 s window = {figures['tan2025_full_over_30s_window']:.2f}, full / 10 s window = {r:.2f}, "
-        f"full / 1 s window = {fbest['full memory'] / fbest['1 s window']:.2f} (target <= 3)")
+        f"full / 1 s window = {fbest['full memory'] / fbest['1 s window']:.2f}")
     return figures
+
+
+#: the figure of each target (a key of run_bench's figures)
+_FIGURE_OF = {
+    "loop / C (zhou2024-case2 FSMC-FDO, every 100th sample logged)": "ratio_case2_fsmc_fdo_vs_c",
+    "Controller.step / C step (tugal2022-circle SMC-TDE, 8 thrusters, PWM)": "controller_step_over_c",
+    "study throughput / one C loop per core (tugal2022-circle-mc)": "throughput_over_c_limit",
+    "allocation guard (per-step kernels and the loop allocate nothing per step)": "allocation_guard",
+    "first use of one scenario, empty numba cache": "compile_cold_s",
+    "tan2025-s2 full fractional memory / 10 s window": "tan2025_full_over_10s_window",
+}
+
+
+def verdicts(figures: dict[str, float], lenient: bool = False) -> list[tuple[str, float | None, Target, bool | None]]:
+    """(target name, value or None where not measured, target, met: True/False, None where not measured)."""
+    out = []
+    for name, tgt in TARGETS.items():
+        v = figures.get(_FIGURE_OF[name])
+        out.append((name, v, tgt, None if v is None else tgt.met(v, lenient)))
+    return out
+
+
+def report_targets(figures: dict[str, float], console: Console, lenient: bool = False) -> bool:
+    """Print every figure against its target; return whether every checked one is met (a figure not measured
+    fails a strict check and is skipped by a lenient one)."""
+    ok = True
+    console.print(f"targets ({'lenient' if lenient else 'strict'}; CPU: {cpu_name()}):", markup=False)
+    for name, v, tgt, met in verdicts(figures, lenient):
+        lim = tgt.lenient if lenient else tgt.strict
+        rel = "<=" if tgt.upper else ">="
+        if name.startswith("allocation"):
+            shown, want = ("-" if v is None else ("pass" if v else "FAIL")), "pass"
+        else:
+            shown, want = ("-" if v is None else f"{v:.3g}"), f"{rel} {lim:.3g} {tgt.unit}".rstrip()
+        verdict = "not measured" if met is None else ("met" if met else "MISSED")
+        if not tgt.checked:
+            verdict += " (not checked)"
+        elif met is False or (met is None and not lenient):
+            ok = False
+        console.print(f"  {name:78s} {shown:>8s}  target {want:16s} {verdict}", markup=False)
+    return ok
+
+
+def cpu_name() -> str:
+    """/proc/cpuinfo's model name and whether the CPU has AVX2 / AVX-512 (the ratio to C moves between CPUs)."""
+    try:
+        info = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        import platform
+
+        return platform.processor() or platform.machine()
+    m = re.search(r"^model name\s*:\s*(.*)$", info, re.M)
+    flags = set((re.search(r"^flags\s*:\s*(.*)$", info, re.M) or re.match("()", "")).group(1).split())
+    simd = "AVX-512" if any(f.startswith("avx512") for f in flags) else ("AVX2" if "avx2" in flags else "no AVX2")
+    return f"{m.group(1).strip() if m else 'unknown'} ({simd})"

@@ -139,15 +139,16 @@ def _simulate_one(scenario: dict, out: str, record_failure: bool, series: bool) 
     outp = Path(out)
     records: list[dict] = []
     infos = []
+    every = sc.output.stored_every(sc.timing)
     for res in results:
         rsc = res.provenance["scenario"]
         res.provenance["wall_time_s"] = wall / len(results)
         records.extend(compute_metrics(res))  # from the full log, before any storage decimation
-        path = res.decimated(sc.output.every).to_parquet(outp / f"{_safe_name(rsc['name'])}.parquet") \
+        path = res.decimated(every).to_parquet(outp / f"{_safe_name(rsc['name'])}.parquet") \
             if series else None
         infos.append({"scenario": rsc["name"], "study": sc.study, "file": path.name if path else None,
                       "wall_time_s": wall / len(results), "description": sc.description, "paper": sc.paper,
-                      "stored_every": sc.output.every, "fleet": sc.name if sc.fleet is not None else None,
+                      "stored_every": every, "fleet": sc.name if sc.fleet is not None else None,
                       "controller_option": sc.options.get("controller") if sc.options.get("preset") else None,
                       **({"sweep": sc.options["sweep"]} if "sweep" in sc.options else {})})
     if sc.fleet is not None:
@@ -540,11 +541,20 @@ def export_cmd(
 def bench_cmd(
     c_ref: Annotated[Path | None, typer.Option("--c-ref", help="path of shared/bench/rov6_ref.c")] = None,
     repeats: Annotated[int, typer.Option("--repeats", min=1, help="timed repetitions (best is kept)")] = 9,
+    check: Annotated[bool, typer.Option("--check", help="exit 1 where a checked figure misses its target")] = False,
+    lenient: Annotated[bool, typer.Option("--lenient", help="with --check: the lenient targets (CI on shared "
+                                          "machines); figures that cannot be measured are skipped")] = False,
 ) -> None:
-    """Print speed figures: per-step loop cost, compile cost cold and with the cache warm, C ratio."""
-    from .bench import run_bench
+    """Print speed figures against their targets: compile cost cold and warm, loop cost per step against the
+    C reference, Controller.step cost, study throughput, the allocation guard."""
+    from .bench import report_targets, run_bench
 
-    run_bench(c_ref=c_ref, repeats=repeats, console=console)
+    if lenient and not check:
+        raise ScenarioError("--lenient", "goes with --check")
+    figures = run_bench(c_ref=c_ref, repeats=repeats, console=console)
+    ok = report_targets(figures, console, lenient=lenient)
+    if check and not ok:
+        raise typer.Exit(1)
 
 
 @app.command("mavlink-control")

@@ -38,7 +38,7 @@ from {omod} import {oout} as observer_output
 from {omod} import {oupd} as observer_update
 
 
-@njit(cache=True)
+@njit(cache=True{nrt})
 def control_update(t, Tc, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat, dhat, internals,
                    MX, VC, W, Ws):
     """Observer estimate, controller, saturation and observer update at time t, with the nominal model
@@ -77,7 +77,7 @@ from {cname} import control_update
 from {vmod} import model as vehicle_model
 
 
-@njit(cache=True)
+@njit(cache=True{nrt})
 def runtime_step(t, eta_in, nu_in, own_ref, Tc, pn, need, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo,
                  u_hi, u_cmd, u_sat, dhat, internals, MX, VC, W, Ws, ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask,
                  heading, ix, iy, ipsi, ap, apf_obs, apf_st, gp, gst, eta_g, tp, w6, u_raw, f_thr, pwm, out):
@@ -138,12 +138,20 @@ def _generated_dir() -> Path:
         return d
 
 
+def _nrt_option(*modules: str) -> str:
+    """``, _nrt=False`` where every block is one of ours: no reference counting in the generated function
+    (its callees that set nothing inherit that; ours allocate nothing, see ``marinesmc bench``'s guard). A
+    plugin's step keeps numba's default, so that one that allocates still compiles (slower)."""
+    return ", _nrt=False" if all(m.startswith("marinesmc.") for m in modules) else ""
+
+
 def control_source(cb: ControllerBlock, ob: ObserverBlock) -> tuple[str, str]:
     """(module name, source text) of the generated control update of a controller and an observer."""
     _, chash = module_source(cb.module)
     _, ohash = module_source(ob.module)
     text = _TEMPLATE.format(ckind=cb.kind, cmod=cb.module, chash=chash, cstep=cb.step.__name__, okind=ob.kind,
-                            omod=ob.module, ohash=ohash, oout=ob.output.__name__, oupd=ob.update.__name__)
+                            omod=ob.module, ohash=ohash, oout=ob.output.__name__, oupd=ob.update.__name__,
+                            nrt=_nrt_option(cb.module, ob.module))
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
     return f"marinesmc_control_{cb.kind}_{ob.kind}_{digest}", text
 
@@ -201,7 +209,8 @@ def runtime_step(cb: ControllerBlock, ob: ObserverBlock, structure: Any, guided:
     _, vhash = module_source(structure.module)
     text = _RUNTIME_TEMPLATE.format(ckind=cb.kind, okind=ob.kind, vname=structure.name, vmod=structure.module,
                                     vhash=vhash, cname=cname, guide_import=_GUIDE_IMPORT if guided else "",
-                                    guide_call=_GUIDE_CALL if guided else "", guide_ref=_GUIDE_REF if guided else "")
+                                    guide_call=_GUIDE_CALL if guided else "", guide_ref=_GUIDE_REF if guided else "",
+                                    nrt=_nrt_option(cb.module, ob.module, structure.module))
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
     g = "_guided" if guided else ""
     fn = _generated_module(f"marinesmc_runtime_{cb.kind}_{ob.kind}_{structure.name}{g}_{digest}", text).runtime_step

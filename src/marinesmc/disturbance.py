@@ -28,7 +28,7 @@ FRAME_BODY = 0
 FRAME_EARTH = 1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def dist_eval(t: float, terms: np.ndarray, tab_t: np.ndarray, tab_y: np.ndarray, out: np.ndarray) -> None:
     """Fill out with the disturbance at time t in the frame it was given in."""
     n = out.shape[0]

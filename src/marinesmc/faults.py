@@ -453,7 +453,7 @@ def _rng(seed: int, j: int) -> np.random.Generator:
 
 
 # ------------------------------------------------------------------------------ kernels
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def fault_flags(fp):
     """(sensor faults, delay jitter, command loss, actuator faults) present among the rows."""
     s = False
@@ -473,7 +473,7 @@ def fault_flags(fp):
     return s, jt, c, a
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def sensor_faults(k, t, fp, fs, rnd, eta_m, nu_m):
     """Apply the active sensor faults to the raw measurement (eta_m earth frame, nu_m body frame) of
     control step k at time t (s); freeze rows track the last healthy value while inactive."""
@@ -503,7 +503,7 @@ def sensor_faults(k, t, fp, fs, rnd, eta_m, nu_m):
             nu_m[c - n] = v
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def jitter_read(k, fp, rnd, D_eta, D_nu):
     """Read positions of the eta and nu delay lines (lengths D_eta, D_nu) at control step k: the
     nominal delay plus the active jitter rows' extra delays (total clipped to [0, length - 1])."""
@@ -527,7 +527,7 @@ def jitter_read(k, fp, rnd, D_eta, D_nu):
     return (k - de) % D_eta, (k - dn) % D_nu
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def command_faults(k, fp, fs, buf_u, row):
     """Command-loss rows on the command that reaches the plant side at control step k, row ``row`` of the
     actuation delay line ``buf_u`` (in place): while lost the last received command is held (zero from
@@ -545,7 +545,7 @@ def command_faults(k, fp, fs, buf_u, row):
                 fs[r, i] = buf_u[row, i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def actuator_faults(k, fp, fs, f):
     """Thruster (or channel) rows on ``f`` at control step k, in place: f is the static thrust per
     thruster (N) or the input per channel; stuck rows track the last delivered value while inactive."""
@@ -567,7 +567,7 @@ def actuator_faults(k, fp, fs, f):
             fs[r, 0] = f[j]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def thrust_wrench(tp, f, out):
     """out = T f: the body wrench (N, N m) of the thrusts f (N), summed in the order of
     :func:`marinesmc.thrusters.thrusters_apply` (so an unchanged f gives the same bits)."""

@@ -85,7 +85,7 @@ def pack(law: str, waypoints: np.ndarray, lookahead: float, gain: float, switch_
     return np.concatenate([np.array(head, dtype=np.float64), wp.ravel()])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def guidance_apply(Tc, gp, gs, eta, nu, eta_c, r, rd, rdd, MX, VC):
     """One guidance step at the measurement (eta, nu): eta_c = the controller's pose (x, y replaced by xi,
     zeta), r, rd, rdd of x, y and psi the path-following references, MX and VC (the nominal model at the
@@ -193,13 +193,13 @@ def guidance_apply(Tc, gp, gs, eta, nu, eta_c, r, rd, rdd, MX, VC):
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def guidance_none(Tc, gp, gs, eta, nu, eta_c, r, rd, rdd, MX, VC):
     """No guidance: the loop's guidance pointer where a scenario has none (never called)."""
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def guidance_log_ref(gp, gs, r):
     """The logged reference of x and y: the path point nearest the vessel on its segment."""
     r[int(gp[G_IX])] = gs[GS_PX]

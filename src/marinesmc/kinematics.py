@@ -43,7 +43,7 @@ def Rzyx(phi: float, theta: float, psi: float) -> np.ndarray:
     return R
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def rzyx_into(phi: float, theta: float, psi: float, R: np.ndarray) -> None:
     cphi, sphi = math.cos(phi), math.sin(phi)
     cth, sth = math.cos(theta), math.sin(theta)
@@ -78,7 +78,7 @@ def Tzyx(phi: float, theta: float) -> np.ndarray:
     return T
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def J6_into(eta: np.ndarray, J: np.ndarray) -> None:
     """Fill the 6x6 J(eta) = blkdiag(Rzyx, Tzyx) (eta_dot = J nu)."""
     phi, theta, psi = eta[3], eta[4], eta[5]
@@ -114,7 +114,7 @@ def J6(eta: np.ndarray) -> np.ndarray:
     return J
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def J6dot_into(eta: np.ndarray, nu: np.ndarray, Jd: np.ndarray) -> None:
     """Fill dJ/dt for the 6-DOF J(eta), analytic.
 
@@ -169,7 +169,7 @@ def J6dot(eta: np.ndarray, nu: np.ndarray) -> np.ndarray:
     return Jd
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def R3_into(psi: float, R: np.ndarray) -> None:
     """Fill the 3-DOF (horizontal-plane) rotation R(psi), [x_dot, y_dot, psi_dot] = R nu."""
     c, s = math.cos(psi), math.sin(psi)
@@ -184,7 +184,7 @@ def R3_into(psi: float, R: np.ndarray) -> None:
     R[2, 2] = 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def R3dot_into(psi: float, r: float, Rd: np.ndarray) -> None:
     """Fill dR(psi)/dt = R(psi) S(r) for the 3-DOF rotation, r the yaw rate (rad/s)."""
     c, s = math.cos(psi), math.sin(psi)
@@ -199,7 +199,7 @@ def R3dot_into(psi: float, r: float, Rd: np.ndarray) -> None:
     Rd[2, 2] = 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def wrap_pi(a: float) -> float:
     """Wrap an angle (rad) to (-pi, pi]."""
     two_pi = 2.0 * math.pi

@@ -122,7 +122,7 @@ def log_layout(n: int, n_u: int, n_int: int, log_meas: bool = True, log_dhat: bo
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot, exact):
     """Disturbance (in its own frame) at the RK4 stage times t + j dt/2, j = 0 .. 2 n_sub.
 
@@ -169,7 +169,32 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, ti
     :data:`CONTROL_SIG`); ``rk4_step``, ``vmodel``, ``vkin``, ``vtruth`` are the vehicle structure's
     kernels (see :mod:`marinesmc.vehicles.base`); ``guide`` the path-following guidance (called where
     the reference group's guidance parameters are not empty); the other arguments are the named groups
-    above."""
+    above.
+
+    This entry allocates the scratch arrays (once per call) and hands them to :func:`_steps`, which runs the
+    steps compiled without reference counting (numba's ``_nrt=False``): it allocates nothing, so each view
+    it takes costs no atomic increment and decrement (lock-prefixed instructions, a full memory barrier on
+    most CPUs)."""
+    x = plant[2]
+    n = x.shape[0] // 2
+    n_u = act[0].shape[0]
+    tp = act[7]
+    n_thr = int(tp[0]) if tp.shape[0] > 0 else 0
+    _steps(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, timing, plant, ref, dist, sens, act,
+           blocks, faults, lg, np.zeros((n, n)), np.zeros((5, n)), np.zeros((N_S, 2 * n)),
+           np.zeros((2 * timing[2] + 1, n)), np.zeros((2, dist[1].shape[0], 2)), np.zeros((_SV, n)),
+           np.zeros((_SU, n_u)), np.zeros((_ST, max(n_thr, 1))), np.zeros(max(blocks[4], 1)))
+
+
+#: rows of the scratch arrays run_loop hands to _steps: n-vectors, input vectors, per-thruster vectors
+_SV, _SU, _ST = 9, 5, 4
+
+
+@njit(cache=True, _nrt=False)
+def _steps(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, timing, plant, ref, dist, sens, act,
+           blocks, faults, lg, J, W, S, dstage, tr, sv, su, st, internals):
+    """The steps of :func:`run_loop` with its scratch arrays (zeros): J (n x n), W (5 x n), S (N_S x 2n), the
+    disturbance's stages, the rotations of its cosines, the n-vectors, input vectors and thruster vectors."""
     n_steps, dt, n_sub, log_every, max_abs_state = timing
     p_plant, p_nom, x, ang, ep, MX, VC = plant
     ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, ap, apf_obs, apf_st, gp, gst = ref
@@ -183,44 +208,24 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, ti
     nx = 2 * n
     n_u = u_lo.shape[0]
     Tc = dt * n_sub
-    # scratch
-    J = np.zeros((n, n))
-    W = np.zeros((5, n))
-    S = np.zeros((N_S, nx))
-    tmp = np.zeros(n)
-    d = np.zeros(n)
-    dstage = np.zeros((2 * n_sub + 1, n))
+    tmp, d, r, rd, rdd, eta_m, nu_m, eta_g, dhat = sv[0], sv[1], sv[2], sv[3], sv[4], sv[5], sv[6], sv[7], sv[8]
+    # eta_g: with guidance, the controller's pose (x, y replaced by the body distances)
+    w6, u_cmd, u_sat, u_app, u_tgt = su[0], su[1], su[2], su[3], su[4]
+    u_raw, f_thr, pwm, f_thr0 = st[0], st[1], st[2], st[3]  # f_thr0: the chain's thrust before a fault
     n_dt = d_terms.shape[0]
-    trig = np.zeros((n_dt, 2))
-    rot = np.zeros((n_dt, 2))
+    trig, rot = tr[0], tr[1]
     for q in range(n_dt):
         rot[q, 0] = math.cos(0.5 * dt * d_terms[q, 3])
         rot[q, 1] = math.sin(0.5 * dt * d_terms[q, 3])
     has_dist = d_terms.shape[0] > 0 or d_tab_t.shape[0] > 1
     n_thr = int(tp[0]) if tp.shape[0] > 0 else 0
-    u_raw = np.zeros(max(n_thr, 1))
-    f_thr = np.zeros(max(n_thr, 1))
-    pwm = np.zeros(max(n_thr, 1))
     thr_lag = n_thr > 0 and tp[TP_LAG] != 0.0
-    w6 = np.zeros(n_u)
     has_rate = False
     for i in range(n_u):
         if du_max[i] < 1e300:
             has_rate = True
-    r = np.zeros(n)
-    rd = np.zeros(n)
-    rdd = np.zeros(n)
-    eta_m = np.zeros(n)
-    nu_m = np.zeros(n)
-    eta_g = np.zeros(n)  # with guidance: the controller's pose (x, y replaced by the body distances)
     has_guid = gp.shape[0] > 0
     n_gl = len(LOG_STATE) if has_guid else 0
-    dhat = np.zeros(n)
-    u_cmd = np.zeros(n_u)
-    u_sat = np.zeros(n_u)
-    u_app = np.zeros(n_u)
-    u_tgt = np.zeros(n_u)
-    internals = np.zeros(max(n_int, 1))
     D_eta = buf_eta.shape[0]
     D_nu = buf_nu.shape[0]
     D_u = buf_u.shape[0]
@@ -228,7 +233,6 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, ti
     has_noise_nu = noise_nu.shape[0] > 0
     has_drop = drop.shape[0] > 0
     f_sens, f_jit, f_cmd, f_act = fault_flags(fp)
-    f_thr0 = np.zeros(max(n_thr, 1))  # with thruster faults: the chain's thrust before the fault
     n_tl = n_thr if log_thrust else 0
 
     for k in range(k_start, k_stop):
@@ -296,7 +300,8 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, ti
             status[0] = 4
             status[1] = k
             fail[0] = t
-            fail[1:1 + nx] = x
+            for i in range(nx):  # element by element: a slice assignment compiles a shape-checked raise (4 s)
+                fail[1 + i] = x[i]
             return
         if has_guid:  # logged: the nearest path point as the x, y reference
             guidance_log_ref(gp, gst, r)
@@ -405,7 +410,8 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, ti
                 status[0] = code
                 status[1] = k
                 fail[0] = ts
-                fail[1:1 + nx] = x
+                for i in range(nx):
+                    fail[1 + i] = x[i]
                 return
             for i in range(nx):
                 x[i] = S[S_XT, i]

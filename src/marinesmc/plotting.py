@@ -48,7 +48,11 @@ def pyplot():
     return plt
 
 
-def decimate(t: np.ndarray, n_max: int = 4000) -> slice:
+#: the most samples a figure plots of one time series (see :func:`decimate`)
+PLOT_SAMPLES = 4000
+
+
+def decimate(t: np.ndarray, n_max: int = PLOT_SAMPLES) -> slice:
     """A slice that keeps at most about n_max samples of a time series (for plotting only)."""
     step = max(1, len(t) // n_max)
     return slice(None, None, step)

@@ -30,7 +30,7 @@ HEADING_NONE = 0
 HEADING_TANGENT = 1
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def ref_eval(
     t: float,
     terms: np.ndarray,

@@ -103,7 +103,11 @@ class Result:
         return out
 
     def to_parquet(self, path: str | Path) -> Path:
-        """Write every array and the provenance to one Parquet file (float64, lossless)."""
+        """Write every array and the provenance to one Parquet file (float64, lossless). A measured or
+        applied column equal bit for bit to its partner (``nu_meas.u`` to ``nu.u`` without velocity
+        noise or delay, ``tau_applied.X`` to ``tau_cmd.X`` without limits) is stored once: the file's
+        ``marinesmc`` metadata maps its name to the partner's under ``same_as``, and :func:`read_result`
+        restores it."""
         import pyarrow as pa
         import pyarrow.parquet as pq
 
@@ -123,10 +127,20 @@ class Result:
         if self.faults:
             meta["faults"] = list(self.faults)
         fields, arrs = [], []
+        same_as: dict[str, str] = {}  # a column equal bit for bit to its partner is stored once
+        stored = {name: a for name, _, a in cols}
         for name, unit, a in cols:
+            a = np.ascontiguousarray(a)
             typ = pa.uint8() if name.startswith("faults.") else pa.float64()
+            head, _, tail = name.partition(".")
+            partner = f"{_STORED_ONCE[head]}.{tail}" if head in _STORED_ONCE else None
+            if partner in stored and np.array_equal(a.view(np.uint64), stored[partner].view(np.uint64)):
+                same_as[name] = partner
+                continue
             fields.append(pa.field(name, typ, metadata={b"unit": unit.encode()}))
-            arrs.append(pa.array(np.ascontiguousarray(a), type=typ))
+            arrs.append(pa.array(a, type=typ))
+        if same_as:
+            meta["same_as"] = same_as
         table = pa.Table.from_arrays(arrs, schema=pa.schema(fields, metadata={b"marinesmc": json.dumps(meta).encode()}))
         from ._io import atomic_path
 
@@ -167,6 +181,10 @@ class Result:
         return out
 
 
+#: column groups stored once where they equal their partner bit for bit (see Result.to_parquet)
+_STORED_ONCE = {"eta_meas": "eta", "nu_meas": "nu", "tau_applied": "tau_cmd"}
+
+
 def read_result(path: str | Path) -> Result:
     """Read a Result written by :meth:`Result.to_parquet`."""
     import pyarrow.parquet as pq
@@ -174,6 +192,8 @@ def read_result(path: str | Path) -> Result:
     table = pq.read_table(path)
     meta = json.loads(table.schema.metadata[b"marinesmc"])
     cols = {name: table.column(name).to_numpy() for name in table.column_names}
+    for name, src in meta.get("same_as", {}).items():  # columns stored once for two names
+        cols[name] = cols[src].copy()
     dof, inputs, vel = tuple(meta["dof"]), tuple(meta["inputs"]), tuple(meta.get("vel", ()))
     kw: dict[str, Any] = {}
     for k in _ARRAYS:

@@ -368,10 +368,28 @@ class ActuatorSpec(_Strict):
 
 
 class OutputSpec(_Strict):
-    """What the command line stores: every k-th logged sample goes to the Parquet file.
-    Metrics are always computed from the full log before that."""
+    """What the command line stores in the Parquet file: every ``every``-th logged sample, or with
+    ``rate_hz`` the samples at most that rate (Hz; every ``floor(log rate / rate_hz)``-th, at least 1).
+    Give one of the two; a dotted override of one replaces the other. Metrics are always computed
+    from the full log before that; the provenance records the stored interval as ``stored_every``."""
 
-    every: Annotated[int, Field(ge=1)] = 1
+    every: Annotated[int, Field(ge=1)] | None = None
+    rate_hz: PosFloat | None = None
+
+    @model_validator(mode="after")
+    def _one(self) -> OutputSpec:
+        if self.every is not None and self.rate_hz is not None:
+            raise ValueError("give output.every or output.rate_hz, not both")
+        return self
+
+    def stored_every(self, timing: TimingSpec) -> int:
+        """How many logged samples per stored one, for runs with this timing."""
+        if self.every is not None:
+            return self.every
+        if self.rate_hz is None:
+            return 1
+        log_rate = timing.control_rate_hz / timing.log_every  # logged samples per second
+        return max(1, math.floor(log_rate / self.rate_hz * (1.0 + 1e-12)))
 
 
 class MetricSpec(_Strict):
@@ -798,6 +816,10 @@ def _read_file(path: Path) -> dict[str, Any]:
     return data
 
 
+#: overrides that replace another field: setting one drops the other (they exclude each other)
+_REPLACES = {("output", "every"): ("output", "rate_hz"), ("output", "rate_hz"): ("output", "every")}
+
+
 def apply_overrides(data: dict[str, Any], overrides: dict[str, Any] | None) -> dict[str, Any]:
     """Return a copy of ``data`` with dotted-path overrides applied (``a.b.0.c = v``)."""
     out = copy.deepcopy(data)
@@ -823,6 +845,11 @@ def apply_overrides(data: dict[str, Any], overrides: dict[str, Any] | None) -> d
             elif isinstance(node, dict):
                 if last:
                     node[part] = value
+                    other = _REPLACES.get(tuple(parts))
+                    if other is not None:  # the pair's other member gives way to the override
+                        if ".".join(other) in overrides:
+                            raise ScenarioError(str(key), f"give {key} or {'.'.join(other)}, not both")
+                        node.pop(other[-1], None)
                 else:
                     if part not in node or node[part] is None:
                         node[part] = {}

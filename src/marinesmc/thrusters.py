@@ -129,7 +129,7 @@ def speed_lag(time_constant: float, dt: float) -> np.ndarray:
     return out
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def inverse_dead_zone(v: float, b0: float, b_r: float, b_l: float, s_r: float, s_l: float) -> float:
     """Tao & Kokotovic inverse dead zone on a PWM command v (us)."""
     if v > b0:
@@ -139,7 +139,7 @@ def inverse_dead_zone(v: float, b0: float, b_r: float, b_l: float, s_r: float, s
     return b0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def thrust_of_pwm(pwm: float, model: int, p_r: float, p_l: float, F_fwd: float, F_rev: float) -> float:
     """Thrust (N) of one thruster at a PWM input (us) (ideal and t200 models)."""
     if model == MODEL_T200:
@@ -153,7 +153,7 @@ def thrust_of_pwm(pwm: float, model: int, p_r: float, p_l: float, F_fwd: float, 
     return 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.ndarray, f_cmd: np.ndarray,
                     pwm_out: np.ndarray) -> bool:
     """Map a body wrench through the thruster chain; out = delivered wrench (without lag), u_raw =
@@ -203,7 +203,7 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
     return sat
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def thruster_lag_output(tp: np.ndarray, f_cmd: np.ndarray, xs: np.ndarray, out: np.ndarray, advance: bool) -> None:
     """Delivered wrench out = T y with the lagged thrusts; with ``advance`` the lag states move one plant
     step (exact for a demand held over it). T200 lag: y_j = C x_j + D f_j, x_j <- Ad x_j + Bd f_j. Speed lag
@@ -239,7 +239,7 @@ def thruster_lag_output(tp: np.ndarray, f_cmd: np.ndarray, xs: np.ndarray, out: 
                     + tp[oL + 9 + r] * f
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def thrust_wrench_of_pwm(tp: np.ndarray, pwm: np.ndarray, f_out: np.ndarray, out: np.ndarray) -> None:
     """The second half of the chain, from outside it: the static thrust of each thruster at the PWM pulse
     width it is given (us; f_out, N) and the wrench T f they deliver (out). The quadratic model takes

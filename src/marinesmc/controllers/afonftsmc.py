@@ -133,7 +133,7 @@ def rebase(n: int, cp: np.ndarray, cs: np.ndarray) -> int:
     return keep
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
     J = MX[MX_J]
     nn = VC[VC_N]

@@ -37,7 +37,7 @@ def pack(c: BacksteppingSpec, ctx: BlockContext) -> Packed:
     return Packed(cp, np.zeros(3 * ctx.n), [f"z2.{nm}" for nm in ctx.vel])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
     J = MX[MX_J]
     Jd = MX[MX_JDOT]

@@ -24,7 +24,7 @@ LAW_EXPONENTIAL = 1  # eps s + k sgn(s)  (Zhou eq. 19)
 LAW_CONSTANT = 2  # k sgn(s)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def sgn(x: float) -> float:
     """Sign with sgn(0) = 0."""
     if x > 0.0:
@@ -34,7 +34,7 @@ def sgn(x: float) -> float:
     return 0.0
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def switch(x: float, phi: float) -> float:
     """sgn(x), or the saturation sat(x/phi) inside a boundary layer of half-width phi > 0."""
     if phi <= 0.0:
@@ -47,7 +47,7 @@ def switch(x: float, phi: float) -> float:
     return y
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def sig(x: float, a: float) -> float:
     """sig^a(x) = sgn(x) |x|^a."""
     if a == 2.0:
@@ -57,7 +57,7 @@ def sig(x: float, a: float) -> float:
     return sgn(x) * abs(x) ** a
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def fast_gain(s: float, s0: float, alpha: float, beta: float, mu: float) -> float:
     """f(s) of the fast reaching law (Zhou & Mu 2024 eq. 29, spec 3.1):
     f = (mu|s0| + |s|) / ((alpha + beta) mu |s0| + alpha |s|); 0 where mu|s0| + |s| = 0."""
@@ -67,7 +67,7 @@ def fast_gain(s: float, s0: float, alpha: float, beta: float, mu: float) -> floa
     return num / ((alpha + beta) * mu * abs(s0) + alpha * abs(s))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def reaching(law: int, use_tanh: bool, s: float, s0: float, k: float, alpha: float, beta: float, mu: float,
              eps: float, phi: float) -> float:
     """rho(s) such that the nominal closed loop is s_dot = -rho(s)."""
@@ -75,7 +75,7 @@ def reaching(law: int, use_tanh: bool, s: float, s0: float, k: float, alpha: flo
                       k, eps, phi)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def reaching_f(law: int, use_tanh: bool, s: float, f: float, k: float, eps: float, phi: float) -> float:
     """rho(s) given the fast law's gain f = f(s) (ignored by the other laws)."""
     if law == LAW_FAST:
@@ -88,7 +88,7 @@ def reaching_f(law: int, use_tanh: bool, s: float, f: float, k: float, eps: floa
     return k * switch(s, phi)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def tracking(i: int, eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndarray, ang: np.ndarray,
               J: np.ndarray) -> tuple[float, float]:
     """(eta_i - r_i, (J nu)_i - rd_i): actual minus desired pose (angles wrapped) and its rate."""
@@ -101,7 +101,7 @@ def tracking(i: int, eta: np.ndarray, nu: np.ndarray, r: np.ndarray, rd: np.ndar
     return e, etadot - rd[i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def earth_to_input(MX: np.ndarray, tau_eta: np.ndarray, w: np.ndarray, u: np.ndarray) -> None:
     """u = B_u^-1 J^T tau_eta: an earth-frame generalised force as the plant input (w: scratch)."""
     n = tau_eta.shape[0]
@@ -113,14 +113,14 @@ def earth_to_input(MX: np.ndarray, tau_eta: np.ndarray, w: np.ndarray, u: np.nda
     input_map_inv(MX, w, u)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def model_force(MX: np.ndarray, a: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
     """out = M J^-1 a (a: an earth-frame acceleration less J_dot nu); w: scratch."""
     jinv_mul(MX, a, w)
     mass_mul(MX, w, out)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def reach_map(mode: int, MX: np.ndarray, tr: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
     """out = the body-frame force of the reaching term tau_r (see REACH_*); w: scratch."""
     n = tr.shape[0]

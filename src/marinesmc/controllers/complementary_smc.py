@@ -80,7 +80,7 @@ def pack(c: ComplementarySMCSpec, ctx: BlockContext) -> Packed:
     return Packed(cp, cs, [f"sigma.{nm}" for nm in names] + ["mu_hat"])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
     J = MX[MX_J]
     nn = VC[VC_N]

@@ -34,7 +34,7 @@ def pack(c: ExternalSpec, ctx: BlockContext) -> Packed:
     return Packed(np.zeros(0), np.zeros(len(ctx.inputs) + 2 * ctx.n))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
     n_u = u.shape[0]
     n = eta.shape[0]

@@ -43,7 +43,7 @@ def gl_weights_reversed(alpha: float, n: int) -> np.ndarray:
     return np.ascontiguousarray(gl_weights(float(alpha), int(n))[::-1])
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, _nrt=False)
 def gl_sum(hist: np.ndarray, off: int, k: int, wr: np.ndarray, woff: int, nw: int) -> float:
     """sum_{j=0}^{min(k, nw-1)} w_j hist[off + k - j] with the reversed weights wr[woff:woff+nw].
 
@@ -61,14 +61,14 @@ def gl_sum(hist: np.ndarray, off: int, k: int, wr: np.ndarray, woff: int, nw: in
     return acc
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, _nrt=False)
 def gl_sum3(hist: np.ndarray, o0: int, o1: int, o2: int, k: int, wr: np.ndarray, woff: int, nw: int
             ) -> tuple[float, float, float]:
     """:func:`gl_sum` of three histories that share one order (one pass over the weights)."""
     return gl_near3(hist, o0, o1, o2, max(0, k - nw + 1), k, wr, woff, nw)
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, _nrt=False)
 def gl_far3(hist: np.ndarray, o0: int, o1: int, o2: int, q0: int, wr: np.ndarray, woff: int, nw: int, B: int,
             far: np.ndarray, f0: int, f1: int, f2: int) -> None:
     """Full-memory blocking: far[f + r] = sum_{i < q0} w_{q0 + r - i} hist[o + i] for r = 0..B-1, the part
@@ -128,7 +128,7 @@ def gl_far3(hist: np.ndarray, o0: int, o1: int, o2: int, q0: int, wr: np.ndarray
             far[f2 + r + 3] += z3
 
 
-@njit(cache=True, fastmath=True)
+@njit(cache=True, fastmath=True, _nrt=False)
 def gl_near3(hist: np.ndarray, o0: int, o1: int, o2: int, q0: int, k: int, wr: np.ndarray, woff: int, nw: int
              ) -> tuple[float, float, float]:
     """sum_{i = q0}^{k} w_{k - i} hist[o + i] for three histories (the rest of a blocked sum; with

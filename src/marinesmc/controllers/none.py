@@ -20,7 +20,7 @@ def pack(c: NoController, ctx: BlockContext) -> Packed:
     return Packed(np.zeros(0), np.zeros(0))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
     for i in range(u.shape[0]):
         u[i] = 0.0

@@ -33,7 +33,7 @@ def pack(c: OpenLoopSpec, ctx: BlockContext) -> Packed:
     return Packed(sched.arrays()[1].ravel().copy(), np.zeros(0))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
     m = cp.shape[0] // 7
     dist_eval(t, cp[: m * 7].reshape((m, 7)), cp[:0], W[:0], u)  # no table: empty views, nothing allocated

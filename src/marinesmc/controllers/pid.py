@@ -44,7 +44,7 @@ def pack(c: PIDSpec, ctx: BlockContext) -> Packed:
     return Packed(np.concatenate([kp, ki, kd, imax]), np.zeros(ctx.n), [f"integral.{nm}" for nm in names])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
     J = MX[MX_J]
     n = eta.shape[0]

@@ -65,7 +65,7 @@ def pack(c: SMCSpec, ctx: BlockContext) -> Packed:
     return Packed(cp, np.zeros(ctx.n + 1), [f"s.{nm}" for nm in names] + [f"f.{nm}" for nm in names])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
     J = MX[MX_J]
     nn = VC[VC_N]

@@ -41,7 +41,7 @@ def pack(o: FDOSpec, ctx: BlockContext) -> Packed:
                   np.zeros(ctx.n + 1))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def output(op, os, MX, VC, eta, nu, dhat, w1):
     n = nu.shape[0]
     Mnu = w1
@@ -55,7 +55,7 @@ def output(op, os, MX, VC, eta, nu, dhat, w1):
         dhat[i] = op[i] * E + op[n + i] * sgn(E) + op[2 * n + i] * sig(E, delta) + op[3 * n + i] * sig(E, zeta)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def update(op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2):
     n = nu.shape[0]
     nn = VC[VC_N]

@@ -35,7 +35,7 @@ def pack(o: NDOBSpec, ctx: BlockContext) -> Packed:
     return Packed(op, np.zeros(ctx.n + 1))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def output(op, os, MX, VC, eta, nu, dhat, w1):
     n = nu.shape[0]
     mass_mul(MX, nu, w1)
@@ -47,7 +47,7 @@ def output(op, os, MX, VC, eta, nu, dhat, w1):
         dhat[i] = os[i] + op[i] * w1[i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def update(op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2):
     # p_dot = -L p - L (B_u u - n + L M nu)  =>  d_hat_dot = L (d - d_hat)
     n = nu.shape[0]

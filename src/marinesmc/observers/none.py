@@ -20,13 +20,13 @@ def pack(o: NoObserver, ctx: BlockContext) -> Packed:
     return Packed(np.zeros(0), np.zeros(0))
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def output(op, os, MX, VC, eta, nu, dhat, w1):
     for i in range(dhat.shape[0]):
         dhat[i] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def update(op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2):
     pass
 

@@ -131,7 +131,7 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
         "controller": ctrl,
         "observer": obs,
         "metrics": {"steady_state_window": [p.steady_state_start, p.duration], "angle_unit": "deg"},
-        "output": {"every": max(1, int(round(p.rate_hz / 100.0)))},
+        "output": {"rate_hz": 50.0},  # what the figures plot (plotting.decimate: <= 4000 samples of a 100 s run)
         "paper_values": paper_values(p),
         "options": {"preset": "liu2019", "controller": p.controller, "controller_label": label,
                     "chi_deg": p.chi_deg, "perturbed": p.perturbed, "ambiguities": amb},

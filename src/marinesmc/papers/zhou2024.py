@@ -202,7 +202,7 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
         "observer": obs,
         "actuators": {"time_constant": p.actuator_time_constant},
         "metrics": {"steady_state_window": [30.0, 70.0] if p.case == 2 else [duration / 2, duration]},
-        "output": {"every": max(1, int(round(p.control_rate_hz / 100.0)))},
+        "output": {"rate_hz": 50.0},  # what the figures plot (plotting.decimate: <= 4000 samples of a 100 s run)
         "paper_values": paper_values(p),
         "options": {"preset": "zhou2024", "case": p.case, "controller": p.controller, "controller_label": label,
                     "ambiguities": amb},

@@ -267,7 +267,7 @@ def model_view(p: np.ndarray, st: VehicleStructure) -> tuple[np.ndarray, np.ndar
 
 
 # ---- small products the structures' kernels share (inlined: n is a constant at each call site) ------
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def matvec(A: np.ndarray, x: np.ndarray, out: np.ndarray, n: int) -> None:
     """out = A x for the leading n x n block (e.g. eta_dot = J nu)."""
     for i in range(n):
@@ -277,7 +277,7 @@ def matvec(A: np.ndarray, x: np.ndarray, out: np.ndarray, n: int) -> None:
         out[i] = s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def matvec_t(A: np.ndarray, x: np.ndarray, out: np.ndarray, n: int) -> None:
     """out = A^T x (e.g. an earth-frame force in the body frame, J^T tau)."""
     for i in range(n):
@@ -287,7 +287,7 @@ def matvec_t(A: np.ndarray, x: np.ndarray, out: np.ndarray, n: int) -> None:
         out[i] = s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def packed_matvec(p: np.ndarray, off: int, x: np.ndarray, out: np.ndarray, o: int, n: int) -> None:
     """out[o:o + n] = A x with A the row-major n x n matrix at p[off] (e.g. nu_dot = M^-1 (...))."""
     for i in range(n):
@@ -298,7 +298,7 @@ def packed_matvec(p: np.ndarray, off: int, x: np.ndarray, out: np.ndarray, o: in
 
 
 # ---- the generic RK4 step every structure's rk4_step calls with its own kernels --------------------
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def rk4(deriv, to_body, attitude_ok, n, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
     """One RK4 step with the structure's ``deriv(p, ep, t, x, u, d, dx, J, S)``, ``to_body(x, tau, J, d)``
     (d = J(eta)^T tau) and ``attitude_ok(eta_old, eta_new)``; see ``rk4_step`` in the module docstring."""
@@ -345,19 +345,19 @@ def rk4(deriv, to_body, attitude_ok, n, p, ep, t, dt, x, u, dstage, j, earth, ma
 
 
 # ---- the nominal model, as controllers and observers use it ----------------------------------------
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def mass_mul(MX: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """out = M x."""
     _mul(MX, MX_M, int(MX[MX_INFO, 0, 0]) & INFO_M_DIAG != 0, x, out)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def mass_inv_mul(MX: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """out = M^-1 x."""
     _mul(MX, MX_MINV, int(MX[MX_INFO, 0, 0]) & INFO_M_DIAG != 0, x, out)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def input_map(MX: np.ndarray, u: np.ndarray, out: np.ndarray) -> None:
     """out = B_u u: the generalised force the plant input produces."""
     if int(MX[MX_INFO, 0, 0]) & INFO_B_EYE != 0:
@@ -367,7 +367,7 @@ def input_map(MX: np.ndarray, u: np.ndarray, out: np.ndarray) -> None:
         _mul(MX, MX_B, False, u, out)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def input_map_inv(MX: np.ndarray, f: np.ndarray, out: np.ndarray) -> None:
     """out = B_u^-1 f: the plant input that produces the generalised force f."""
     if int(MX[MX_INFO, 0, 0]) & INFO_B_EYE != 0:
@@ -377,19 +377,19 @@ def input_map_inv(MX: np.ndarray, f: np.ndarray, out: np.ndarray) -> None:
         _mul(MX, MX_BINV, False, f, out)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def jinv_mul(MX: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """out = J(eta)^-1 x (an earth-frame vector in the frame of nu)."""
     _mul(MX, MX_JINV, False, x, out)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def jdot_mul(MX: np.ndarray, x: np.ndarray, out: np.ndarray) -> None:
     """out = J_dot x (needs NEED_JDOT)."""
     _mul(MX, MX_JDOT, False, x, out)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def cd_mul(MX: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = C(nu) v + D(nu) v at the measured nu (needs NEED_CD)."""
     n = v.shape[0]
@@ -402,7 +402,7 @@ def cd_mul(MX: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
         out[i] = s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _mul(MX: np.ndarray, k: int, diag: bool, x: np.ndarray, out: np.ndarray) -> None:
     """out = MX[k] x (only the diagonal where ``diag``)."""
     if diag:
@@ -416,7 +416,7 @@ def _mul(MX: np.ndarray, k: int, diag: bool, x: np.ndarray, out: np.ndarray) -> 
         out[i] = s
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def jdot_nu(VC: np.ndarray, out: np.ndarray) -> None:
     """out = J_dot(eta, nu) nu at the measurement."""
     for i in range(out.shape[0]):

@@ -113,7 +113,7 @@ def check(veh: Any, field_prefix: str) -> None:
 
 
 # ---- the structure's kernels (see marinesmc.vehicles.base) -----------------------------------------
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _n(p, z, th, zd, thd, out):
     """n = -(f1 + f2) at eta = [z, theta], nu = [z_dot, theta_dot]."""
     ct = math.cos(th)
@@ -130,7 +130,7 @@ def _n(p, z, th, zd, thd, out):
         out[i] = -f
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def deriv(p, ep, t, x, u, d, dx, J, S):
     """dx = d/dt [eta, nu] at time t under the flap angles u and the generalised disturbance d."""
     w1, w2 = S[S_W1], S[S_W2]
@@ -143,26 +143,26 @@ def deriv(p, ep, t, x, u, d, dx, J, S):
         dx[N + i] = w2[i] + d[i] - w1[i]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def to_body(x, tau, J, d):
     """J = I: the generalised disturbance is its own frame."""
     d[0] = tau[0]
     d[1] = tau[1]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def attitude_ok(x_old, x_new):
     """False where a step reached or crossed theta = +-pi/2 (tan(theta) in f2)."""
     c0, c1 = math.cos(x_old[1]), math.cos(x_new[1])
     return abs(c1) > 1e-6 and c0 * c1 > 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rk4_step(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
     return rk4(deriv, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _eye(A):
     A[0, 0] = 1.0
     A[0, 1] = 0.0
@@ -170,7 +170,7 @@ def _eye(A):
     A[1, 1] = 1.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def model(p, eta, nu, need, MX, VC):
     _eye(MX[MX_J])
     _eye(MX[MX_JINV])
@@ -191,13 +191,13 @@ def model(p, eta, nu, need, MX, VC):
             VC[VC_G, i] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def kinematics(eta, MX):
     _eye(MX[MX_J])
     _eye(MX[MX_JINV])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def truth(p, ep, t, x, tau, earth, d, S, J):
     """The generalised disturbance (J = I: its frame is the earth's)."""
     d[0] = tau[0]

@@ -276,13 +276,13 @@ def constants(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 # ---- model terms -----------------------------------------------------------------------------------
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _dot6(p: np.ndarray, off: int, x: np.ndarray) -> float:
     return (p[off] * x[0] + p[off + 1] * x[1] + p[off + 2] * x[2] + p[off + 3] * x[3] + p[off + 4] * x[4]
             + p[off + 5] * x[5])
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _mc_nu(p: np.ndarray, nu: np.ndarray) -> tuple:
     """a = M_C nu (the momentum whose cross products give C(nu) nu)."""
     if p[R6_DIAG] != 0.0:
@@ -292,7 +292,7 @@ def _mc_nu(p: np.ndarray, nu: np.ndarray) -> tuple:
             _dot6(p, R6_MC + 24, nu), _dot6(p, R6_MC + 30, nu))
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _c_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = C(nu) v (Fossen 2011, Thm 3.2): with a = M_C nu split as (a1, a2) and v = (v1, v2),
     C(nu) v = [v2 x a1 ; v1 x a1 + v2 x a2]."""
@@ -300,7 +300,7 @@ def _c_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> Non
     _c_from_a(a0, a1, a2, a3, a4, a5, v, out)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _c_from_a(a0, a1, a2, a3, a4, a5, v, out):
     """out = C v of Fossen's Thm 3.2 with a = M_C nu: [w x a1 ; v1 x a1 + w x a2] for v = (v1, w)."""
     v0, v1, v2, w0, w1, w2 = v[0], v[1], v[2], v[3], v[4], v[5]
@@ -312,7 +312,7 @@ def _c_from_a(a0, a1, a2, a3, a4, a5, v, out):
     out[5] = v0 * a1 - v1 * a0 + w0 * a4 - w1 * a3
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _damping_row(p: np.ndarray, i: int, v: np.ndarray) -> float:
     """Row i of D(v) v = D_l v + D_q (|v| v) with full matrices."""
     s = 0.0
@@ -321,14 +321,14 @@ def _damping_row(p: np.ndarray, i: int, v: np.ndarray) -> float:
     return s
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _damping_add(p: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out += D_l v + D_q (|v| v) with full matrices (out of line: the diagonal case is the hot one)."""
     for i in range(6):
         out[i] += _damping_row(p, i, v)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray, nur: np.ndarray) -> None:
     """C(nu) nu + D(nu_r) nu_r + g(eta), g from s(theta), c(theta)s(phi), c(theta)c(phi); nu_r is the
     velocity relative to the water (= nu without current)."""
@@ -341,7 +341,7 @@ def _n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.
     _g_add(p, sth, cs, cc, out)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _g_add(p: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray) -> None:
     """out += g(eta) from s(theta), c(theta)s(phi), c(theta)c(phi) (Fossen 2011 eq. 4.6)."""
     W, B = p[R6_W], p[R6_B]
@@ -355,7 +355,7 @@ def _g_add(p: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray) -> 
     out[5] += -(xg * W - xb * B) * cs - (yg * W - yb * B) * sth
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def restoring(p: np.ndarray, eta: np.ndarray, g: np.ndarray) -> None:
     """g(eta) (Fossen 2011 eq. 4.6)."""
     W, B = p[R6_W], p[R6_B]
@@ -371,7 +371,7 @@ def restoring(p: np.ndarray, eta: np.ndarray, g: np.ndarray) -> None:
     g[5] = -(xg * W - xb * B) * cth * sphi - (yg * W - yb * B) * sth
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _coriolis_damping(p: np.ndarray, nu: np.ndarray, C: np.ndarray, D: np.ndarray) -> None:
     """C(nu) (skew-symmetric) and D(nu) as matrices."""
     a = _mc_nu(p, nu)
@@ -398,7 +398,7 @@ def _coriolis_damping(p: np.ndarray, nu: np.ndarray, C: np.ndarray, D: np.ndarra
         C[r0 + 2, c0 + 1] = -x
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _jinv(J: np.ndarray, Ji: np.ndarray) -> None:
     """J^-1 = blkdiag(R^T, T^-1) from J, T^-1 = [[1, 0, J20], [0, J44, J21], [0, J45, J22]]."""
     for i in range(6):
@@ -415,7 +415,7 @@ def _jinv(J: np.ndarray, Ji: np.ndarray) -> None:
     Ji[5, 5] = J[2, 2]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _jdot_nu(nu: np.ndarray, J: np.ndarray, out: np.ndarray) -> None:
     """out = J_dot(eta, nu) nu given J (no trig): translational R (w x v); rotational d/dt(T) w with
     c(phi) = J44, s(phi) = -J45, tan(theta), sec(theta) from rows 3 and 5."""
@@ -452,7 +452,7 @@ ENV_AIRY_STANDING = 3  # standing wave with an antinode at x = x_a, amplitude ra
 ENV_LEN = 12
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def water_velocity(ep: np.ndarray, t: float, x: float, z: float, vw: np.ndarray, aw: np.ndarray) -> None:
     """Water velocity vw and its local time derivative aw (earth frame, NED) at (x, z), time t.
 
@@ -490,7 +490,7 @@ def water_velocity(ep: np.ndarray, t: float, x: float, z: float, vw: np.ndarray,
         aw[2] += (at * w * c + dat * s) * dec * cx
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _n_in_water(p, ep, t, eta, nu, J, nur, vw, aw, out, f):
     """n(eta, nu) in moving water, minus the water's inertial force, with J = J(eta) filled (R = J[:3, :3]):
     Fossen's relative-velocity model (2021, sections 6.5 and 10.3)
@@ -538,7 +538,7 @@ def _n_in_water(p, ep, t, eta, nu, J, nur, vw, aw, out, f):
         out[i] -= fi  # the water's inertial force enters with a minus inside n
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _c_mul_at(p: np.ndarray, off: int, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = C(nu) v with C from the 6x6 matrix at p[off] (Thm 3.2)."""
     _c_from_a(_dot6(p, off, nu), _dot6(p, off + 6, nu), _dot6(p, off + 12, nu), _dot6(p, off + 18, nu),
@@ -546,7 +546,7 @@ def _c_mul_at(p: np.ndarray, off: int, nu: np.ndarray, v: np.ndarray, out: np.nd
 
 
 # ---- the structure's kernels (see marinesmc.vehicles.base) -----------------------------------------
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _deriv(p, ep, t, x, u, d, dx, J, S, water):
     """dx = d/dt [eta, nu] at time t under input u and disturbance d (body frame); J, S: scratch.
     ``water``: the relative-velocity model in the water field ``ep`` (a kernel of its own, so that a
@@ -570,26 +570,26 @@ def _deriv(p, ep, t, x, u, d, dx, J, S, water):
         packed_matvec(p, R6_MINV, w2, dx, N, N)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def deriv(p, ep, t, x, u, d, dx, J, S):
     """dx = d/dt [eta, nu] in still water (see _deriv)."""
     _deriv(p, ep, t, x, u, d, dx, J, S, False)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def deriv_water(p, ep, t, x, u, d, dx, J, S):
     """dx = d/dt [eta, nu] in the water field ep (see _deriv)."""
     _deriv(p, ep, t, x, u, d, dx, J, S, True)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def to_body(x, tau, J, d):
     """d = J(eta)^T tau: an earth-frame force in the body frame (J: scratch)."""
     J6_into(x, J)
     matvec_t(J, tau, d, N)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def attitude_ok(x_old, x_new):
     """False where a step reached or crossed theta = +-pi/2 (a sign change of cos(theta), or
     |cos(theta)| < 1e-6)."""
@@ -597,17 +597,17 @@ def attitude_ok(x_old, x_new):
     return abs(c1) > 1e-6 and c0 * c1 > 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rk4_step(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
     return rk4(deriv, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rk4_step_water(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
     return rk4(deriv_water, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def model(p, eta, nu, need, MX, VC):
     J = MX[MX_J]
     J6_into(eta, J)
@@ -622,13 +622,13 @@ def model(p, eta, nu, need, MX, VC):
         restoring(p, eta, VC[VC_G])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def kinematics(eta, MX):
     J6_into(eta, MX[MX_J])
     _jinv(MX[MX_J], MX[MX_JINV])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def truth(p, ep, t, x, tau, earth, d, S, J):
     """The disturbance at x in the body frame: tau (earth frame where ``earth``)."""
     if earth:
@@ -638,7 +638,7 @@ def truth(p, ep, t, x, tau, earth, d, S, J):
             d[i] = tau[i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def truth_water(p, ep, t, x, tau, earth, d, S, J):
     """The disturbance at x in the body frame: tau (earth frame where ``earth``) plus the effective wrench
     of moving water, n_still(eta, nu) - n_water(eta, nu) (see _n_in_water): what a still-water model of

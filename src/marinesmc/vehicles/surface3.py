@@ -245,7 +245,7 @@ def constants(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 # ---- model terms -----------------------------------------------------------------------------------
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _d_entry(p: np.ndarray, k: int, u: float, v: float, r: float) -> float:
     """Entry k (row-major) of D(nu) = D_l + D_abs_u |u| + ... + D_sq_u u u + ...; zero term matrices are
     skipped (in this order, so a named model's D equals its SNAME expression to the bit)."""
@@ -265,7 +265,7 @@ def _d_entry(p: np.ndarray, k: int, u: float, v: float, r: float) -> float:
     return d
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _cross_flow(p: np.ndarray, v: float, r: float) -> tuple:
     """(a, b, c) = 1/2 rho T C_d dx sum_i |v + x_i r| (1, x_i, x_i^2) over the strips' midpoints x_i: the
     cross-flow drag is D_cf(nu) nu with D_cf = [[0, 0, 0], [0, a, b], [0, b, c]] (so Y = -(a v + b r),
@@ -284,14 +284,14 @@ def _cross_flow(p: np.ndarray, v: float, r: float) -> tuple:
     return kdx * a, kdx * b, kdx * c
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _m_nu(p: np.ndarray, u: float, v: float, r: float) -> tuple:
     """(a1, a2): the first two rows of M nu, from which C(nu) is formed."""
     return (p[S3_M + 0] * u + p[S3_M + 1] * v + p[S3_M + 2] * r,
             p[S3_M + 3] * u + p[S3_M + 4] * v + p[S3_M + 5] * r)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _coriolis_damping(p: np.ndarray, nu: np.ndarray, C: np.ndarray, D: np.ndarray) -> None:
     """C(nu) = [[0, 0, -a2], [0, 0, a1], [a2, -a1, 0]] with (a1, a2) the first two rows of M nu (Fossen's
     3-DOF form, skew-symmetric), and D(nu)."""
@@ -314,7 +314,7 @@ def _coriolis_damping(p: np.ndarray, nu: np.ndarray, C: np.ndarray, D: np.ndarra
         D[2, 2] += c
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _cd_mul_cs2(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = (C(nu) + D(nu)) v in the closed form of Cybership II's pattern (S3_FAST)."""
     u, vv, r = nu[0], nu[1], nu[2]
@@ -331,7 +331,7 @@ def _cd_mul_cs2(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -
     out[2] = -c13 * v[0] - c23 * v[1] + d32 * v[1] + d33 * v[2]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _cd_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = C(nu) v + D(nu) v."""
     if p[S3_FAST] != 0.0:
@@ -340,7 +340,7 @@ def _cd_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> No
         _cd_mul_general(p, nu, v, out)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def _cd_mul_general(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = C(nu) v + D(nu) v, row by row (the matrices of _coriolis_damping, not stored)."""
     u, vv, r = nu[0], nu[1], nu[2]
@@ -361,7 +361,7 @@ def _cd_mul_general(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarra
         out[2] += b * v[1] + c * v[2]
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _relative(J, ep, nu, nur):
     """nur = nu - R^T V_c, the velocity relative to the uniform current ep[5:7] (north, east; m/s) with J =
     R(psi) filled; returns the current's body-frame components (u_c, v_c)."""
@@ -374,7 +374,7 @@ def _relative(J, ep, nu, nur):
 
 
 # ---- the structure's kernels (see marinesmc.vehicles.base) -----------------------------------------
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _deriv(p, ep, x, u, d, dx, J, S, general, water):
     """dx = d/dt [eta, nu] under input u and disturbance d (body frame); J, S: scratch. ``general``: D(nu)
     from its matrices, else Cybership II's closed form (two kernels, so the common case stays small).
@@ -404,58 +404,58 @@ def _deriv(p, ep, x, u, d, dx, J, S, general, water):
         dx[N + 1] -= nu[2] * uc
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def deriv(p, ep, t, x, u, d, dx, J, S):
     """dx = d/dt [eta, nu] at time t (Cybership II's closed form of D; see _deriv)."""
     _deriv(p, ep, x, u, d, dx, J, S, False, False)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def deriv_general(p, ep, t, x, u, d, dx, J, S):
     """dx = d/dt [eta, nu] at time t with D(nu) from its matrices (see _deriv)."""
     _deriv(p, ep, x, u, d, dx, J, S, True, False)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def deriv_water(p, ep, t, x, u, d, dx, J, S):
     """dx = d/dt [eta, nu] in the current ep (closed form of D; see _deriv)."""
     _deriv(p, ep, x, u, d, dx, J, S, False, True)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def deriv_water_general(p, ep, t, x, u, d, dx, J, S):
     """dx = d/dt [eta, nu] in the current ep with D(nu) from its matrices (see _deriv)."""
     _deriv(p, ep, x, u, d, dx, J, S, True, True)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def to_body(x, tau, J, d):
     """d = R(psi)^T tau: an earth-frame force in the body frame (J: scratch)."""
     R3_into(x[2], J)
     matvec_t(J, tau, d, N)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def attitude_ok(x_old, x_new):
     """A yaw angle has no singularity."""
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rk4_step(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
     if p[S3_FAST] != 0.0:
         return rk4(deriv, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
     return rk4(deriv_general, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def rk4_step_water(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
     if p[S3_FAST] != 0.0:
         return rk4(deriv_water, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
     return rk4(deriv_water_general, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
 
 
-@njit(cache=True, inline="always")
+@njit(cache=True, inline="always", _nrt=False)
 def _kin(psi, J, Ji):
     R3_into(psi, J)
     for i in range(3):
@@ -463,7 +463,7 @@ def _kin(psi, J, Ji):
             Ji[i, j] = J[j, i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def model(p, eta, nu, need, MX, VC):
     J = MX[MX_J]
     _kin(eta[2], J, MX[MX_JINV])
@@ -483,12 +483,12 @@ def model(p, eta, nu, need, MX, VC):
             VC[VC_G, i] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def kinematics(eta, MX):
     _kin(eta[2], MX[MX_J], MX[MX_JINV])
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def truth(p, ep, t, x, tau, earth, d, S, J):
     """The disturbance at x in the body frame (tau, earth frame where ``earth``); no water field."""
     if earth:
@@ -498,7 +498,7 @@ def truth(p, ep, t, x, tau, earth, d, S, J):
             d[i] = tau[i]
 
 
-@njit(cache=True)
+@njit(cache=True, _nrt=False)
 def truth_water(p, ep, t, x, tau, earth, d, S, J):
     """The disturbance at x in the body frame plus the effective wrench of the current, n(nu) - n(nu_r) +
     M nu_c_dot with n = (C + D)(.) (.): what a still-water model of the same vessel is missing."""
