@@ -88,6 +88,15 @@ def test_output_every_and_rate_hz_exclude_each_other(tmp_path, capsys):
     sc = load_scenario(marinesmc.load_study("zhou2024-case2")[0].to_dict(), {"output.every": 1})
     assert sc.output.rate_hz is None and sc.output.stored_every(sc.timing) == 1
     assert marinesmc.load_study("zhou2024-case2")[0].output.stored_every(sc.timing) == 20  # 1 kHz -> 50 Hz
+    # a study's set stores 10 Hz; the user's --set of the other member wins over it
+    mc = marinesmc.load_study("tugal2022-circle-mc")[0]
+    assert mc.output.rate_hz == 10.0 and mc.output.stored_every(mc.timing) == 3  # 30 Hz control
+    full = marinesmc.load_study("tugal2022-circle-mc", {"output.every": 1})[0]
+    assert full.output.every == 1 and full.output.rate_hz is None
+    rc, _, err = _run(["run", "tugal2022-circle-mc.pid-mc00", "--set", "output.every=1", "--set",
+                       "timing.duration=0.5", "--out", str(tmp_path / "mc")], capsys)
+    assert rc == 0, err
+    assert json.loads((tmp_path / "mc" / "metrics.json").read_text())["runs"][0]["stored_every"] == 1
     # both in one set of overrides, or both in one file: exit 2 naming the fields
     f = tmp_path / "s.toml"
     f.write_text(GOOD)

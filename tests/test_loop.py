@@ -193,3 +193,14 @@ def test_sensor_dropout_holds_the_previous_sample():
     assert np.all(np.isfinite(r.eta)) and np.max(np.abs(r.error()[r.t > 10, :2])) < 0.2
     with pytest.raises(marinesmc.ScenarioError, match="sensors.dropout.eta"):
         marinesmc.load_scenario("bluerov2-pid-circle", {"sensors.dropout.eta": 1.0})
+
+
+def test_runner_refuses_steps_outside_its_log():
+    from marinesmc.simulate import _Runner, build
+
+    b = build(marinesmc.load_scenario("cybership2-pid-station", {"timing.duration": 0.5}))
+    r = _Runner(b)
+    with pytest.raises(ValueError, match="outside 0 .. 51"):
+        r.step(5, 105)  # the compiled loop would write past its log's n_steps + 1 rows
+    r.step(0, b.n_steps + 1)
+    assert int(r.status[0]) == 0

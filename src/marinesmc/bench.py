@@ -102,7 +102,7 @@ scenarios = [dict(_warm.WARM_SCENARIO, faults=faults, sensors={"delay": {"eta": 
              marinesmc.load_study("zhou2024-case2")[0].to_dict(), "otter-ilos-pid"]
 entries = {}
 for spec in scenarios:
-    sc = load_scenario(spec, {"timing.duration": 0.2})
+    sc = load_scenario(spec, {"timing.duration": 10.0})  # at least 105 control steps at every rate here
     runner = _Runner(build(sc))
     _, kernels, _ = runner._loop()
     for fn in (run_loop, _steps, *kernels):  # the loop and what it calls through pointers: every per-step kernel
@@ -118,9 +118,8 @@ for key, fn in entries.items():
     for sig, ir in fn.inspect_llvm().items():
         n += len(re.findall(r"call [^\n]*@NRT_MemInfo_alloc", ir))
         # the kernels' own functions, not numba's Python and C-callable wrappers around them
-        body = "\n".join(f for f in re.split(r"\n(?=define )", ir)
-                         if f.startswith("define") and "7cpython" not in f[:300] and "@cfunc." not in f[:300]
-                         and "@NRT_" not in f[:300])
+        body = "\n".join(f for f in re.split(r"\n(?=define )", ir) if f.startswith("define")
+                         and not re.search(r"@(?:_ZN7cpython|cfunc\.|NRT_)", f.split("\n", 1)[0]))
         rc += len(re.findall(r"call [^\n]*@NRT_(?:incref|decref)\(", body))
     out["kernels"][key] = (n, rc)
 print("GUARD", json.dumps(out), flush=True)
@@ -144,8 +143,11 @@ def allocation_guard(env: dict[str, str]) -> tuple[bool, list[str], dict]:
 
     proc = subprocess.run([sys.executable, "-c", _GUARD_SNIPPET], env=env, capture_output=True, text=True)
     m = re.search(r"^GUARD (.*)$", proc.stdout, re.M)
-    if proc.returncode != 0 or not m:
-        return False, [f"the guard's process failed: {(proc.stderr or proc.stdout).strip().splitlines()[-1:]}"], {}
+    if proc.returncode != 0 or not m:  # e.g. a kernel compiled with _nrt=False that allocates: numba refuses it
+        lines = (proc.stderr or proc.stdout).strip().splitlines()
+        where = [ln.strip() for ln in lines if "No implementation of function" in ln or
+                 ("File " in ln and "marinesmc" in ln and "site-packages/numba" not in ln)]
+        return False, ["the guard's process failed: " + " | ".join(dict.fromkeys(where[-3:] + lines[-1:]))], {}
     got = json.loads(m.group(1))
     bad = [f"{k}: {n} call(s) of NRT_MemInfo_alloc" for k, (n, _) in got["kernels"].items()
            if n and not k.startswith(_GUARD_ONCE)]
@@ -168,7 +170,7 @@ def throughput(study: str = "tugal2022-circle-mc", jobs: int = 0) -> tuple[float
     for sc in scs:
         b = build(sc)
         steps += b.n_steps * b.n_sub
-    jobs = jobs or (os.cpu_count() or 1)
+    jobs = jobs or usable_cores()
     marinesmc.run_many(scs[:jobs], jobs=jobs)  # compiled (or loaded) into the cache first
     t0 = time.perf_counter()
     batch = marinesmc.run_many(scs, jobs=jobs)
@@ -176,6 +178,15 @@ def throughput(study: str = "tugal2022-circle-mc", jobs: int = 0) -> tuple[float
     if batch.failures:
         raise RuntimeError(f"{study}: runs failed: {batch.failures}")
     return steps / wall, len(scs), wall
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity, not the host's count), at most 8 (run_many's cap)."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):
+        n = os.cpu_count() or 1
+    return max(1, min(n, 8))
 
 
 def find_c_reference(path: Path | None = None) -> Path | None:
@@ -222,7 +233,7 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
 
     figures: dict[str, float] = {}
     say(f"marinesmc {marinesmc.__version__} bench (python {sys.version.split()[0]}; {cpu_name()}, "
-        f"{os.cpu_count()} cores)")
+        f"{usable_cores()} usable cores)")
 
     # 1. compile cost: cold (empty cache) and warm cache, each in a fresh process
     with tempfile.TemporaryDirectory() as cache:
@@ -255,6 +266,12 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
             c_exe = compile_c_reference(src)
         except (RuntimeError, subprocess.CalledProcessError) as exc:
             say(f"C reference could not be built: {exc}; ratios skipped")
+    if c_exe is not None:
+        try:
+            run_c_reference(c_exe, 1000)
+        except (RuntimeError, OSError, subprocess.CalledProcessError) as exc:  # e.g. a noexec temporary folder
+            say(f"C reference could not run: {exc}; ratios skipped")
+            c_exe = None
     c_workload = {"timing.log_every": 100, "disturbance.channels": {},
                   "reference.channels.z": {"terms": [{"amplitude": 2.0, "frequency": 0.1}]},
                   "reference.channels.phi.terms": [{"amplitude": 0.2, "frequency": 0.1}],
@@ -334,8 +351,8 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
             "controller_step_us tugal2022-circle SMC-TDE (8 thrusters, PWM)"] / c_best
 
     # 3b. study throughput: a Monte Carlo study through run_many on every core
-    rate, n_runs, wall = throughput()
-    cores = os.cpu_count() or 1
+    cores = usable_cores()
+    rate, n_runs, wall = throughput(jobs=cores)
     figures["throughput_vehicle_steps_per_s"] = rate
     limit = f", {rate * c_best * 1e-9 / cores:.2f} of one C loop per core ({cores / (c_best * 1e-9) / 1e6:.2f} M/s)" \
         if c_exe is not None else ""

@@ -816,7 +816,8 @@ def _read_file(path: Path) -> dict[str, Any]:
     return data
 
 
-#: overrides that replace another field: setting one drops the other (they exclude each other)
+#: overrides that replace another field: setting one drops the other (they exclude each other; of two in one
+#: set of overrides, the later wins: a study's ``set``, then a variant's, a sweep point, a draw, the user's)
 _REPLACES = {("output", "every"): ("output", "rate_hz"), ("output", "rate_hz"): ("output", "every")}
 
 
@@ -846,10 +847,8 @@ def apply_overrides(data: dict[str, Any], overrides: dict[str, Any] | None) -> d
                 if last:
                     node[part] = value
                     other = _REPLACES.get(tuple(parts))
-                    if other is not None:  # the pair's other member gives way to the override
-                        if ".".join(other) in overrides:
-                            raise ScenarioError(str(key), f"give {key} or {'.'.join(other)}, not both")
-                        node.pop(other[-1], None)
+                    if other is not None:  # the pair's other member gives way to the later override (a study's
+                        node.pop(other[-1], None)  # set, a variant's, the user's --set: in that order)
                 else:
                     if part not in node or node[part] is None:
                         node[part] = {}
@@ -1202,7 +1201,12 @@ def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None
                 continue
             user = dict(overrides or {})
             name = user.pop("name", None)
-            d = resolve(base, {**st.set, **v.set, **point, **(draw or {}), **user})
+            layers: dict[str, Any] = {}  # later layers win, and come later (output.every after output.rate_hz)
+            for layer in (st.set, v.set, point, draw or {}, user):
+                for k, val in layer.items():
+                    layers.pop(k, None)
+                    layers[k] = val
+            d = resolve(base, layers)
             d["name"] = f"{st.name}.{vname}" if name is None else name
             d["study"] = st.name
             d["variant"] = vname
@@ -1310,4 +1314,7 @@ def parse_set(items: list[str]) -> dict[str, Any]:
             raise ScenarioError(key, f"cannot read the value {raw[:40]!r}...") from None
         check_depth(value, key)
         out[key] = value
+    for a, b in _REPLACES.items():  # one of a pair per command line: the later would silently win
+        if ".".join(a) in out and ".".join(b) in out:
+            raise ScenarioError("--set", f"give {'.'.join(a)} or {'.'.join(b)}, not both")
     return out

@@ -782,8 +782,11 @@ class _Runner:
         return self._compiled
 
     def step(self, k0: int, k1: int) -> None:
-        """Run control steps k0 .. k1-1; raise NumericalError on failure."""
+        """Run control steps k0 .. k1-1 (0 <= k0 <= k1 <= n_steps + 1: step n_steps logs the final state);
+        raise NumericalError on failure."""
         b = self.b
+        if not 0 <= k0 <= k1 <= b.n_steps + 1:  # the compiled loop does not check: its log has n_steps + 1 rows
+            raise ValueError(f"control steps {k0} .. {k1} outside 0 .. {b.n_steps + 1}")
         t0 = time.perf_counter()
         entry, kernels, groups = self._loop()
         try:

@@ -101,8 +101,8 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
         "observer": observer,
         "metrics": {"steady_state_window": [20.0, duration], "settling_tolerance": 0.1, "angle_unit": "deg",
                     "position_tolerance": 0.1, "observer_from": 10.0},
-        # store the samples the figures plot (plotting.decimate of the 100 Hz log)
-        "output": {"every": max(1, (int(round(duration * 100.0)) + 1) // PLOT_SAMPLES)},
+        # store the samples the figures plot (plotting.decimate of the 100 Hz log: every step-th)
+        "output": {"rate_hz": 100.0 / max(1, (int(round(duration * 100.0)) + 1) // PLOT_SAMPLES)},
         "options": {"preset": "tan2025", "case": p.case, "controller": p.controller, "controller_label": label,
                     "ambiguities": {
                         "A-1": "fully actuated 3-DOF tau (tau_v logged)",
