@@ -145,9 +145,12 @@ def allocation_guard(env: dict[str, str]) -> tuple[bool, list[str], dict]:
     m = re.search(r"^GUARD (.*)$", proc.stdout, re.M)
     if proc.returncode != 0 or not m:  # e.g. a kernel compiled with _nrt=False that allocates: numba refuses it
         lines = (proc.stderr or proc.stdout).strip().splitlines()
-        where = [ln.strip() for ln in lines if "No implementation of function" in ln or
-                 ("File " in ln and "marinesmc" in ln and "site-packages/numba" not in ln)]
-        return False, ["the guard's process failed: " + " | ".join(dict.fromkeys(where[-3:] + lines[-1:]))], {}
+        what = [ln.strip() for ln in lines if "No implementation of function" in ln]
+        # numba's typing trace, innermost call first: the kernel that allocates ("typing of call at FILE (LINE)")
+        where = [ln.strip() for ln in lines if "typing of call at" in ln and "marinesmc" in ln
+                 and "site-packages" not in ln]
+        msg = " | ".join(dict.fromkeys(what[:1] + where[:1] + lines[-1:]))
+        return False, [f"the guard's process failed: {msg}"], {}
     got = json.loads(m.group(1))
     bad = [f"{k}: {n} call(s) of NRT_MemInfo_alloc" for k, (n, _) in got["kernels"].items()
            if n and not k.startswith(_GUARD_ONCE)]
