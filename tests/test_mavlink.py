@@ -272,9 +272,12 @@ def test_ctrl_c_disarms_and_writes_the_log(warm, tmp_path):
     port = _port()
     sim = subprocess.Popen([sys.executable, "-m", "marinesmc", "mavlink-sim", "tugal2022-circle.pid", "--connect",
                             f"udpout:127.0.0.1:{port}", "--out", str(tmp_path / "sim")])
+    # SIGINT as a terminal delivers it: a test run launched in the background by a non-interactive shell
+    # ignores SIGINT, and its children would inherit that (Python then installs no handler)
     ctl = subprocess.Popen([sys.executable, "-m", "marinesmc", "mavlink-control", "tugal2022-circle.pid",
                             "--connect", f"udpin:127.0.0.1:{port}", "--out", str(tmp_path / "ctl")],
-                           stderr=subprocess.PIPE, text=True)
+                           stderr=subprocess.PIPE, text=True,
+                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         deadline = time.monotonic() + 90
         while time.monotonic() < deadline and not (tmp_path / "ctl" / "mavlink.tlog").exists():
