@@ -41,13 +41,16 @@ from rich.console import Console
 @dataclass(frozen=True)
 class Target:
     """A figure's target: ``value <= strict`` (``upper``) or ``value >= strict``; ``lenient`` likewise; checked by
-    ``--check`` only where ``checked``."""
+    ``--check`` only where ``checked``. ``figure``: its key in :func:`run_bench`'s figures; ``passfail``: a
+    figure that is 1 (pass) or 0 (fail)."""
 
+    figure: str
     strict: float
     lenient: float
     upper: bool = True
     checked: bool = True
     unit: str = ""
+    passfail: bool = False
 
     def met(self, value: float, lenient: bool = False) -> bool:
         lim = self.lenient if lenient else self.strict
@@ -56,12 +59,17 @@ class Target:
 
 #: the targets of issue 17 (strict) and what CI accepts on a shared machine (lenient)
 TARGETS: dict[str, Target] = {
-    "loop / C (zhou2024-case2 FSMC-FDO, every 100th sample logged)": Target(2.0, 5.0, unit="x C"),
-    "Controller.step / C step (tugal2022-circle SMC-TDE, 8 thrusters, PWM)": Target(40.0, 150.0, unit="C steps"),
-    "study throughput / one C loop per core (tugal2022-circle-mc)": Target(1.5 / 2.8, 0.15, upper=False),
-    "allocation guard (per-step kernels and the loop allocate nothing per step)": Target(1.0, 1.0, upper=False),
-    "first use of one scenario, empty numba cache": Target(10.0, 60.0, checked=False, unit="s"),
-    "tan2025-s2 full fractional memory / 10 s window": Target(3.0, 6.0, checked=False),
+    "loop / C (zhou2024-case2 FSMC-FDO, every 100th sample logged)":
+        Target("ratio_case2_fsmc_fdo_vs_c", 2.0, 5.0, unit="x C"),
+    "Controller.step / C step (tugal2022-circle SMC-TDE, 8 thrusters, PWM)":
+        Target("controller_step_over_c", 40.0, 150.0, unit="C steps"),
+    "study throughput / one C loop per core (tugal2022-circle-mc)":
+        Target("throughput_over_c_limit", 1.5 / 2.8, 0.15, upper=False),
+    "allocation guard (per-step kernels and the loop allocate nothing per step)":
+        Target("allocation_guard", 1.0, 1.0, upper=False, passfail=True),
+    "first use of one scenario, empty numba cache": Target("compile_cold_s", 10.0, 60.0, checked=False, unit="s"),
+    "tan2025-s2 full fractional memory / 10 s window":
+        Target("tan2025_full_over_10s_window", 3.0, 6.0, checked=False),
 }
 
 _COMPILE_SNIPPET = r"""
@@ -357,12 +365,12 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
     cores = usable_cores()
     rate, n_runs, wall = throughput(jobs=cores)
     figures["throughput_vehicle_steps_per_s"] = rate
-    limit = f", {rate * c_best * 1e-9 / cores:.2f} of one C loop per core ({cores / (c_best * 1e-9) / 1e6:.2f} M/s)" \
-        if c_exe is not None else ""
+    limit = ""
+    if c_exe is not None:  # the physical limit: one C loop per core
+        figures["throughput_over_c_limit"] = frac = rate * c_best * 1e-9 / cores
+        limit = f", {frac:.2f} of one C loop per core ({cores / (c_best * 1e-9) / 1e6:.2f} M/s)"
     say(f"study throughput, tugal2022-circle-mc ({n_runs} runs, run_many on {cores} cores): {rate / 1e6:.3f} M "
         f"vehicle-steps/s ({wall:.2f} s){limit}")
-    if c_exe is not None:
-        figures["throughput_over_c_limit"] = rate * c_best * 1e-9 / cores
 
     # 4. fractional memory: Tan S2 (AFONFTSMC + NLDO) over 200 s at 10 ms, full history vs windows
     frac = {"full memory": None, "30 s window": 30.0, "10 s window": 10.0, "1 s window": 1.0}
@@ -387,22 +395,11 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
     return figures
 
 
-#: the figure of each target (a key of run_bench's figures)
-_FIGURE_OF = {
-    "loop / C (zhou2024-case2 FSMC-FDO, every 100th sample logged)": "ratio_case2_fsmc_fdo_vs_c",
-    "Controller.step / C step (tugal2022-circle SMC-TDE, 8 thrusters, PWM)": "controller_step_over_c",
-    "study throughput / one C loop per core (tugal2022-circle-mc)": "throughput_over_c_limit",
-    "allocation guard (per-step kernels and the loop allocate nothing per step)": "allocation_guard",
-    "first use of one scenario, empty numba cache": "compile_cold_s",
-    "tan2025-s2 full fractional memory / 10 s window": "tan2025_full_over_10s_window",
-}
-
-
 def verdicts(figures: dict[str, float], lenient: bool = False) -> list[tuple[str, float | None, Target, bool | None]]:
     """(target name, value or None where not measured, target, met: True/False, None where not measured)."""
     out = []
     for name, tgt in TARGETS.items():
-        v = figures.get(_FIGURE_OF[name])
+        v = figures.get(tgt.figure)
         out.append((name, v, tgt, None if v is None else tgt.met(v, lenient)))
     return out
 
@@ -415,7 +412,7 @@ def report_targets(figures: dict[str, float], console: Console, lenient: bool = 
     for name, v, tgt, met in verdicts(figures, lenient):
         lim = tgt.lenient if lenient else tgt.strict
         rel = "<=" if tgt.upper else ">="
-        if name.startswith("allocation"):
+        if tgt.passfail:
             shown, want = ("-" if v is None else ("pass" if v else "FAIL")), "pass"
         else:
             shown, want = ("-" if v is None else f"{v:.3g}"), f"{rel} {lim:.3g} {tgt.unit}".rstrip()
@@ -437,6 +434,7 @@ def cpu_name() -> str:
 
         return platform.processor() or platform.machine()
     m = re.search(r"^model name\s*:\s*(.*)$", info, re.M)
-    flags = set((re.search(r"^flags\s*:\s*(.*)$", info, re.M) or re.match("()", "")).group(1).split())
+    f = re.search(r"^flags\s*:\s*(.*)$", info, re.M)
+    flags = set(f.group(1).split()) if f else set()
     simd = "AVX-512" if any(f.startswith("avx512") for f in flags) else ("AVX2" if "avx2" in flags else "no AVX2")
     return f"{m.group(1).strip() if m else 'unknown'} ({simd})"

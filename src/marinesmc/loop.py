@@ -175,15 +175,13 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, ti
     steps compiled without reference counting (numba's ``_nrt=False``): it allocates nothing, so each view
     it takes costs no atomic increment and decrement (lock-prefixed instructions, a full memory barrier on
     most CPUs)."""
-    x = plant[2]
-    n = x.shape[0] // 2
-    n_u = act[0].shape[0]
-    tp = act[7]
+    n = plant.x.shape[0] // 2
+    tp = act.thrusters
     n_thr = int(tp[0]) if tp.shape[0] > 0 else 0
     _steps(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, timing, plant, ref, dist, sens, act,
            blocks, faults, lg, np.zeros((n, n)), np.zeros((5, n)), np.zeros((N_S, 2 * n)),
-           np.zeros((2 * timing[2] + 1, n)), np.zeros((2, dist[1].shape[0], 2)), np.zeros((_SV, n)),
-           np.zeros((_SU, n_u)), np.zeros((_ST, max(n_thr, 1))), np.zeros(max(blocks[4], 1)))
+           np.zeros((2 * timing.n_sub + 1, n)), np.zeros((2, dist.terms.shape[0], 2)), np.zeros((_SV, n)),
+           np.zeros((_SU, act.u_lo.shape[0])), np.zeros((_ST, max(n_thr, 1))), np.zeros(max(blocks.n_int, 1)))
 
 
 #: rows of the scratch arrays run_loop hands to _steps: n-vectors, input vectors, per-thruster vectors

@@ -52,10 +52,14 @@ def pyplot():
 PLOT_SAMPLES = 4000
 
 
+def plot_step(n_samples: int, n_max: int = PLOT_SAMPLES) -> int:
+    """Every how many samples a figure plots of a series of ``n_samples`` (see :func:`decimate`)."""
+    return max(1, n_samples // n_max)
+
+
 def decimate(t: np.ndarray, n_max: int = PLOT_SAMPLES) -> slice:
     """A slice that keeps at most about n_max samples of a time series (for plotting only)."""
-    step = max(1, len(t) // n_max)
-    return slice(None, None, step)
+    return slice(None, None, plot_step(len(t), n_max))
 
 
 def plot_paths(ax, runs: dict, i_h: int, i_v: int, xlabel: str, ylabel: str) -> None:

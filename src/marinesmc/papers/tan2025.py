@@ -16,7 +16,10 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
-from ..plotting import PLOT_SAMPLES
+from ..plotting import plot_step
+
+#: plant and control rate of every case (Hz)
+RATE_HZ = 100.0
 
 #: the paper's proposed controller (its ``preset.controller`` value); the others are its baselines
 PROPOSED = "afonftsmc"
@@ -94,15 +97,15 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
         "paper": "tan2025",
         "vehicle": {"model": "cybership2", "variant": p.cs2_params},
         "initial": {"eta": [0.0, 0.0, 0.0], "nu": [0.0, 0.0, 0.0]},
-        "timing": {"duration": duration, "plant_rate_hz": 100.0, "control_rate_hz": 100.0},
+        "timing": {"duration": duration, "plant_rate_hz": RATE_HZ, "control_rate_hz": RATE_HZ},
         "reference": ref,
         "disturbance": DISTURBANCE,
         "controller": ctrl,
         "observer": observer,
         "metrics": {"steady_state_window": [20.0, duration], "settling_tolerance": 0.1, "angle_unit": "deg",
                     "position_tolerance": 0.1, "observer_from": 10.0},
-        # store the samples the figures plot (plotting.decimate of the 100 Hz log: every step-th)
-        "output": {"rate_hz": 100.0 / max(1, (int(round(duration * 100.0)) + 1) // PLOT_SAMPLES)},
+        # store the samples the figures plot (plotting.decimate of the log: every plot_step-th)
+        "output": {"rate_hz": RATE_HZ / plot_step(int(round(duration * RATE_HZ)) + 1)},
         "options": {"preset": "tan2025", "case": p.case, "controller": p.controller, "controller_label": label,
                     "ambiguities": {
                         "A-1": "fully actuated 3-DOF tau (tau_v logged)",
