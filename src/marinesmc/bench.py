@@ -94,7 +94,7 @@ _GUARD_SNIPPET = r"""
 import json, re
 import marinesmc
 from marinesmc import _warm
-from marinesmc.loop import _steps, run_loop
+from marinesmc.loop import run_loop
 from marinesmc.scenario import load_scenario
 from marinesmc.simulate import _Runner, build
 
@@ -113,7 +113,7 @@ for spec in scenarios:
     sc = load_scenario(spec, {"timing.duration": 10.0})  # at least 105 control steps at every rate here
     runner = _Runner(build(sc))
     _, kernels, _ = runner._loop()
-    for fn in (run_loop, _steps, *kernels):  # the loop and what it calls through pointers: every per-step kernel
+    for fn in (run_loop, *kernels):  # the loop and what it calls through pointers: every per-step kernel
         entries[f"{fn.py_func.__module__}.{fn.__name__}"] = fn  # is linked into one of their modules
     counts = []
     for k0, k1 in ((0, 5), (5, 105)):  # 5 steps, then 100: the same allocations if none is per step
@@ -135,17 +135,12 @@ import os
 os._exit(0)  # numba's teardown after reading IR can abort; everything is printed
 """
 
-#: kernels that run once per call of the loop, not per step: its entry allocates the scratch arrays (its count
-#: per call is measured against the number of steps instead)
-_GUARD_ONCE = ("marinesmc.loop.run_loop",)
-
-
 def allocation_guard(env: dict[str, str]) -> tuple[bool, list[str], dict]:
     """Compile the loop and three scenarios' kernels in a fresh process (empty cache, so that their LLVM IR
-    can be read: the loop's entry, its steps and the kernels it calls through pointers, each module with
-    the kernels it calls linked in) and check that (a) none but the loop's entry calls ``NRT_MemInfo_alloc``,
-    (b) none calls ``NRT_incref`` / ``NRT_decref`` (atomic reference counts: the kernels are compiled with
-    ``_nrt=False``) and (c) the loop allocates as many arrays for 100 steps as for 5. Returns (passed, the
+    can be read: the loop and the kernels it calls through pointers, each module with the kernels it calls
+    linked in) and check that (a) none calls ``NRT_MemInfo_alloc``, (b) none calls ``NRT_incref`` /
+    ``NRT_decref`` (atomic reference counts: the kernels are compiled with ``_nrt=False``) and (c) the loop
+    allocates no array, for 5 steps or for 100 (its caller hands it the scratch arrays). Returns (passed, the
     offenders, details)."""
     import json
 
@@ -160,12 +155,11 @@ def allocation_guard(env: dict[str, str]) -> tuple[bool, list[str], dict]:
         msg = " | ".join(dict.fromkeys(what[:1] + where[:1] + lines[-1:]))
         return False, [f"the guard's process failed: {msg}"], {}
     got = json.loads(m.group(1))
-    bad = [f"{k}: {n} call(s) of NRT_MemInfo_alloc" for k, (n, _) in got["kernels"].items()
-           if n and not k.startswith(_GUARD_ONCE)]
+    bad = [f"{k}: {n} call(s) of NRT_MemInfo_alloc" for k, (n, _) in got["kernels"].items() if n]
     bad += [f"{k}: {rc} reference-count call(s) (NRT_incref/NRT_decref): compile it with _nrt=False"
-            for k, (_, rc) in got["kernels"].items() if rc and not k.startswith(_GUARD_ONCE)]
-    bad += [f"run_loop allocates per step in {name}: {a} arrays for 5 steps, {b} for 100"
-            for name, (a, b) in got["loop_allocs"] if a != b]
+            for k, (_, rc) in got["kernels"].items() if rc]
+    bad += [f"run_loop allocates in {name}: {a} arrays for 5 steps, {b} for 100 (it should allocate none)"
+            for name, (a, b) in got["loop_allocs"] if a or b]
     return not bad, bad, got
 
 

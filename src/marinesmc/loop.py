@@ -161,38 +161,39 @@ def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot
             dstage[j, i] = tmp[i]
 
 
-@njit(cache=True)
+#: the loop's scratch arrays (zeros at every call; see :func:`scratch`): J (n x n), W (5 x n), S (N_S x 2n), the
+#: disturbance's RK4 stages, the rotations of its cosines, the n-vectors, input vectors, per-thruster vectors
+#: and the controller's internals
+Scratch = namedtuple("Scratch", "J W S dstage tr sv su st internals")
+
+#: rows of the scratch arrays: n-vectors, input vectors, per-thruster vectors
+_SV, _SU, _ST = 9, 5, 4
+
+
+def scratch(n: int, n_sub: int, n_dist_terms: int, n_u: int, n_thr: int, n_int: int) -> Scratch:
+    """The scratch arrays :func:`run_loop` works in, for n DOFs, n_sub plant steps per control step, a
+    disturbance of ``n_dist_terms`` terms, n_u inputs, n_thr thrusters and n_int controller internals. The
+    loop allocates nothing: its caller allocates these once and zeros them before every call
+    (:meth:`Scratch` arrays' ``fill(0.0)``), so a run split into chunks equals one run."""
+    return Scratch(np.zeros((n, n)), np.zeros((5, n)), np.zeros((N_S, 2 * n)), np.zeros((2 * n_sub + 1, n)),
+                   np.zeros((2, n_dist_terms, 2)), np.zeros((_SV, n)), np.zeros((_SU, n_u)),
+                   np.zeros((_ST, max(n_thr, 1))), np.zeros(max(n_int, 1)))
+
+
+@njit(cache=True, _nrt=False)
 def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, timing, plant, ref, dist, sens, act,
-             blocks, faults, lg):
+             blocks, faults, lg, scr):
     """Run control steps k_start .. k_stop-1 (k = n_steps logs the final state only). ``control`` is
     the control update of the scenario's controller and observer (a compiled function of signature
     :data:`CONTROL_SIG`); ``rk4_step``, ``vmodel``, ``vkin``, ``vtruth`` are the vehicle structure's
     kernels (see :mod:`marinesmc.vehicles.base`); ``guide`` the path-following guidance (called where
     the reference group's guidance parameters are not empty); the other arguments are the named groups
-    above.
+    above, ``scr`` the :data:`Scratch` arrays, zeros (see :func:`scratch`).
 
-    This entry allocates the scratch arrays (once per call) and hands them to :func:`_steps`, which runs the
-    steps compiled without reference counting (numba's ``_nrt=False``): it allocates nothing, so each view
-    it takes costs no atomic increment and decrement (lock-prefixed instructions, a full memory barrier on
+    Compiled without reference counting (numba's ``_nrt=False``): it allocates nothing, so each view it
+    takes costs no atomic increment and decrement (lock-prefixed instructions, a full memory barrier on
     most CPUs)."""
-    n = plant.x.shape[0] // 2
-    tp = act.thrusters
-    n_thr = int(tp[0]) if tp.shape[0] > 0 else 0
-    _steps(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, timing, plant, ref, dist, sens, act,
-           blocks, faults, lg, np.zeros((n, n)), np.zeros((5, n)), np.zeros((N_S, 2 * n)),
-           np.zeros((2 * timing.n_sub + 1, n)), np.zeros((2, dist.terms.shape[0], 2)), np.zeros((_SV, n)),
-           np.zeros((_SU, act.u_lo.shape[0])), np.zeros((_ST, max(n_thr, 1))), np.zeros(max(blocks.n_int, 1)))
-
-
-#: rows of the scratch arrays run_loop hands to _steps: n-vectors, input vectors, per-thruster vectors
-_SV, _SU, _ST = 9, 5, 4
-
-
-@njit(cache=True, _nrt=False)
-def _steps(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, timing, plant, ref, dist, sens, act,
-           blocks, faults, lg, J, W, S, dstage, tr, sv, su, st, internals):
-    """The steps of :func:`run_loop` with its scratch arrays (zeros): J (n x n), W (5 x n), S (N_S x 2n), the
-    disturbance's stages, the rotations of its cosines, the n-vectors, input vectors and thruster vectors."""
+    J, W, S, dstage, tr, sv, su, st, internals = scr
     n_steps, dt, n_sub, log_every, max_abs_state = timing
     p_plant, p_nom, x, ang, ep, MX, VC = plant
     ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, ap, apf_obs, apf_st, gp, gst = ref

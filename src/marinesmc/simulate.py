@@ -746,6 +746,7 @@ class _Runner:
 
             b = self.b
             sc = b.scenario
+            n = b.nominal.n
             terms, tab_t, tab_c, tab_mask, heading, ix, iy, ipsi = self.ref_args
             groups = (
                 L.Timing(int(b.n_steps), float(b.dt), int(b.n_sub), int(self.log_every),
@@ -761,6 +762,8 @@ class _Runner:
                          int(b.controller.need_mask | b.observer.need_mask)),
                 L.Faults(b.faults.fp, self.fault_state, b.faults.rnd, bool(self.n_thrust)),
                 L.Log(self.log, bool(self.log_meas), bool(self.log_dhat), self.status, self.fail),
+                L.scratch(n, int(b.n_sub), int(self.dist_args[1].shape[0]), int(b.u_lo.shape[0]),
+                          int(b.thruster_params[0]) if b.thruster_params.shape[0] else 0, int(self.n_int)),
             )
             helper = _warm.start_beside_loop(b) if not _ENTRIES else None
             try:
@@ -789,6 +792,8 @@ class _Runner:
             raise ValueError(f"control steps {k0} .. {k1} outside 0 .. {b.n_steps + 1}")
         t0 = time.perf_counter()
         entry, kernels, groups = self._loop()
+        for a in groups[-1]:  # the scratch arrays start at zero in every call
+            a.fill(0.0)
         try:
             entry(int(k0), int(k1), *kernels, *groups)
         except ArithmeticError as exc:  # a compiled kernel divided by zero (numba raises, never writes NaN)
