@@ -119,10 +119,16 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) 
         compile_controls(combos)
         return
 
+    # one task per controller (with its observers): its step is compiled once, not in two workers at once
+    by_controller: dict[tuple[str, tuple[str, ...]], list[Combo]] = {}
+    for c in combos:
+        by_controller.setdefault((c[0], c[2]), []).append(c)
+
     def run(p: Any) -> None:  # the worker that finishes first takes the rest (the first control update
         # also compiles the kernels they share)
         futs = ([p.submit(compile_loop)] + [p.submit(compile_vehicle, st, pl, w) for st, pl, w in structures]
-                + ([p.submit(compile_guidance)] if guided else []) + [p.submit(compile_controls, [c]) for c in combos])
+                + ([p.submit(compile_guidance)] if guided else [])
+                + [p.submit(compile_controls, group) for group in by_controller.values()])
         for f in futs:
             f.result()
 

@@ -276,13 +276,13 @@ def constants(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 # ---- model terms -----------------------------------------------------------------------------------
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _dot6(p: np.ndarray, off: int, x: np.ndarray) -> float:
     return (p[off] * x[0] + p[off + 1] * x[1] + p[off + 2] * x[2] + p[off + 3] * x[3] + p[off + 4] * x[4]
             + p[off + 5] * x[5])
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _mc_nu(p: np.ndarray, nu: np.ndarray) -> tuple:
     """a = M_C nu (the momentum whose cross products give C(nu) nu)."""
     if p[R6_DIAG] != 0.0:
@@ -292,7 +292,7 @@ def _mc_nu(p: np.ndarray, nu: np.ndarray) -> tuple:
             _dot6(p, R6_MC + 24, nu), _dot6(p, R6_MC + 30, nu))
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _c_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = C(nu) v (Fossen 2011, Thm 3.2): with a = M_C nu split as (a1, a2) and v = (v1, v2),
     C(nu) v = [v2 x a1 ; v1 x a1 + v2 x a2]."""
@@ -300,7 +300,7 @@ def _c_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> Non
     _c_from_a(a0, a1, a2, a3, a4, a5, v, out)
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _c_from_a(a0, a1, a2, a3, a4, a5, v, out):
     """out = C v of Fossen's Thm 3.2 with a = M_C nu: [w x a1 ; v1 x a1 + w x a2] for v = (v1, w)."""
     v0, v1, v2, w0, w1, w2 = v[0], v[1], v[2], v[3], v[4], v[5]
@@ -312,7 +312,7 @@ def _c_from_a(a0, a1, a2, a3, a4, a5, v, out):
     out[5] = v0 * a1 - v1 * a0 + w0 * a4 - w1 * a3
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _damping_row(p: np.ndarray, i: int, v: np.ndarray) -> float:
     """Row i of D(v) v = D_l v + D_q (|v| v) with full matrices."""
     s = 0.0
@@ -341,7 +341,7 @@ def _n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.
     _g_add(p, sth, cs, cc, out)
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _g_add(p: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray) -> None:
     """out += g(eta) from s(theta), c(theta)s(phi), c(theta)c(phi) (Fossen 2011 eq. 4.6)."""
     W, B = p[R6_W], p[R6_B]
@@ -398,7 +398,7 @@ def _coriolis_damping(p: np.ndarray, nu: np.ndarray, C: np.ndarray, D: np.ndarra
         C[r0 + 2, c0 + 1] = -x
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _jinv(J: np.ndarray, Ji: np.ndarray) -> None:
     """J^-1 = blkdiag(R^T, T^-1) from J, T^-1 = [[1, 0, J20], [0, J44, J21], [0, J45, J22]]."""
     for i in range(6):
@@ -415,7 +415,7 @@ def _jinv(J: np.ndarray, Ji: np.ndarray) -> None:
     Ji[5, 5] = J[2, 2]
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _jdot_nu(nu: np.ndarray, J: np.ndarray, out: np.ndarray) -> None:
     """out = J_dot(eta, nu) nu given J (no trig): translational R (w x v); rotational d/dt(T) w with
     c(phi) = J44, s(phi) = -J45, tan(theta), sec(theta) from rows 3 and 5."""
@@ -538,7 +538,7 @@ def _n_in_water(p, ep, t, eta, nu, J, nur, vw, aw, out, f):
         out[i] -= fi  # the water's inertial force enters with a minus inside n
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _c_mul_at(p: np.ndarray, off: int, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = C(nu) v with C from the 6x6 matrix at p[off] (Thm 3.2)."""
     _c_from_a(_dot6(p, off, nu), _dot6(p, off + 6, nu), _dot6(p, off + 12, nu), _dot6(p, off + 18, nu),
@@ -582,14 +582,14 @@ def deriv_water(p, ep, t, x, u, d, dx, J, S):
     _deriv(p, ep, t, x, u, d, dx, J, S, True)
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def to_body(x, tau, J, d):
     """d = J(eta)^T tau: an earth-frame force in the body frame (J: scratch)."""
     J6_into(x, J)
     matvec_t(J, tau, d, N)
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def attitude_ok(x_old, x_new):
     """False where a step reached or crossed theta = +-pi/2 (a sign change of cos(theta), or
     |cos(theta)| < 1e-6)."""

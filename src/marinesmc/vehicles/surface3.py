@@ -245,7 +245,7 @@ def constants(p: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
 
 
 # ---- model terms -----------------------------------------------------------------------------------
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _d_entry(p: np.ndarray, k: int, u: float, v: float, r: float) -> float:
     """Entry k (row-major) of D(nu) = D_l + D_abs_u |u| + ... + D_sq_u u u + ...; zero term matrices are
     skipped (in this order, so a named model's D equals its SNAME expression to the bit)."""
@@ -265,7 +265,7 @@ def _d_entry(p: np.ndarray, k: int, u: float, v: float, r: float) -> float:
     return d
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _cross_flow(p: np.ndarray, v: float, r: float) -> tuple:
     """(a, b, c) = 1/2 rho T C_d dx sum_i |v + x_i r| (1, x_i, x_i^2) over the strips' midpoints x_i: the
     cross-flow drag is D_cf(nu) nu with D_cf = [[0, 0, 0], [0, a, b], [0, b, c]] (so Y = -(a v + b r),
@@ -284,7 +284,7 @@ def _cross_flow(p: np.ndarray, v: float, r: float) -> tuple:
     return kdx * a, kdx * b, kdx * c
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _m_nu(p: np.ndarray, u: float, v: float, r: float) -> tuple:
     """(a1, a2): the first two rows of M nu, from which C(nu) is formed."""
     return (p[S3_M + 0] * u + p[S3_M + 1] * v + p[S3_M + 2] * r,
@@ -314,7 +314,7 @@ def _coriolis_damping(p: np.ndarray, nu: np.ndarray, C: np.ndarray, D: np.ndarra
         D[2, 2] += c
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _cd_mul_cs2(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = (C(nu) + D(nu)) v in the closed form of Cybership II's pattern (S3_FAST)."""
     u, vv, r = nu[0], nu[1], nu[2]
@@ -331,7 +331,7 @@ def _cd_mul_cs2(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -
     out[2] = -c13 * v[0] - c23 * v[1] + d32 * v[1] + d33 * v[2]
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _cd_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = C(nu) v + D(nu) v."""
     if p[S3_FAST] != 0.0:
@@ -361,7 +361,7 @@ def _cd_mul_general(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarra
         out[2] += b * v[1] + c * v[2]
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _relative(J, ep, nu, nur):
     """nur = nu - R^T V_c, the velocity relative to the uniform current ep[5:7] (north, east; m/s) with J =
     R(psi) filled; returns the current's body-frame components (u_c, v_c)."""
@@ -428,14 +428,14 @@ def deriv_water_general(p, ep, t, x, u, d, dx, J, S):
     _deriv(p, ep, x, u, d, dx, J, S, True, True)
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def to_body(x, tau, J, d):
     """d = R(psi)^T tau: an earth-frame force in the body frame (J: scratch)."""
     R3_into(x[2], J)
     matvec_t(J, tau, d, N)
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def attitude_ok(x_old, x_new):
     """A yaw angle has no singularity."""
     return True
@@ -455,7 +455,7 @@ def rk4_step_water(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
     return rk4(deriv_water_general, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
 
 
-@njit(cache=True, inline="always", _nrt=False)
+@njit(cache=True, _nrt=False)
 def _kin(psi, J, Ji):
     R3_into(psi, J)
     for i in range(3):
