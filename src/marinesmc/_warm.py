@@ -1,11 +1,12 @@
 """Compile the closed loop, the vehicles' kernels and the control updates into the numba cache, in parallel.
 
 The loop is compiled once for every vehicle, controller and observer: it calls the vehicle structure's
-kernels (:mod:`marinesmc.vehicles.base`) and the control update (:mod:`marinesmc.control`) through
-function pointers. Each vehicle structure and each combination of controller and observer is a small
-compile of its own. From an empty cache, one worker process compiles the loop while the other compiles
-the vehicle kernels and control updates the runs will need; afterwards every process loads them from
-the cache. With a warm cache this costs only the loads.
+kernels (:mod:`marinesmc.vehicles.base`), the control update (:mod:`marinesmc.control`), the guidance and the
+optional stages (faults, thrusters, potential field: :func:`marinesmc.loop.stages`) through function pointers.
+Each vehicle structure, each combination of controller and observer and each stage is a small compile of its
+own, made only where a run uses it. From an empty cache, one worker process compiles the loop while the other
+compiles the kernels the runs will need; afterwards every process loads them from the cache. With a warm
+cache this costs only the loads.
 """
 
 from __future__ import annotations
@@ -15,7 +16,8 @@ import os
 from collections.abc import Iterable
 from typing import Any
 
-#: a tiny scenario that exercises every optional block, so that every array the loop takes is real
+#: a tiny scenario with every optional group filled (waves, obstacles, thrusters with lag), so that the loop is
+#: compiled for the argument types every run gives it
 WARM_SCENARIO = {
     "name": "warm-up", "vehicle": {"model": "bluerov2_heavy"},
     "timing": {"duration": 0.01, "plant_rate_hz": 1000, "control_rate_hz": 1000},
@@ -29,22 +31,25 @@ WARM_SCENARIO = {
 Combo = tuple[str, str, tuple[str, ...]]  # controller kind, observer kind, plugin files
 
 
-#: set while the loop is compiled as one task among others (no helper process beside it then)
-_IN_WARM_UP = False
-
-
 def compile_loop() -> str:
-    """Compile (or load) the loop with the warm-up scenario's argument types (in a worker)."""
-    global _IN_WARM_UP
+    """Compile (or load) the loop alone, for the warm-up scenario's argument types (in a worker)."""
     from .scenario import load_scenario
-    from .simulate import _Runner, build
+    from .simulate import _Runner, build, loop_entry
 
-    _IN_WARM_UP = True
-    try:
-        _Runner(build(load_scenario(WARM_SCENARIO)))._loop()
-    finally:
-        _IN_WARM_UP = False
+    loop_entry(_Runner(build(load_scenario(WARM_SCENARIO))).groups())
     return "loop"
+
+
+def compile_stages() -> str:
+    """Compile (or load) every optional stage of the loop, kernel and no-op, and the no-guidance pointer."""
+    from .guidance import GUIDE_SIG, guidance_none
+    from .loop import ALL_STAGES, STAGE_SIGS
+
+    for pair, sig in zip(ALL_STAGES, STAGE_SIGS, strict=True):
+        for fn in pair:
+            fn.compile(sig)
+    guidance_none.compile(GUIDE_SIG)
+    return "stages"
 
 
 def compile_vehicle(structure: str, plugins: tuple[str, ...] = (), water: bool = False) -> str:
@@ -112,6 +117,7 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) 
     guided = any(getattr(sc, "guidance", None) is not None for sc in scenarios)
     if jobs < 2:
         compile_loop()
+        compile_stages()
         for st, plugins, water in structures:
             compile_vehicle(st, plugins, water)
         if guided:
@@ -127,7 +133,7 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) 
     def run(p: Any) -> None:  # the worker that finishes first takes the rest (the first control update
         # also compiles the kernels they share)
         futs = ([p.submit(compile_loop)] + [p.submit(compile_vehicle, st, pl, w) for st, pl, w in structures]
-                + ([p.submit(compile_guidance)] if guided else [])
+                + [p.submit(compile_stages)] + ([p.submit(compile_guidance)] if guided else [])
                 + [p.submit(compile_controls, group) for group in by_controller.values()])
         for f in futs:
             f.result()
@@ -149,37 +155,39 @@ def _cached(dispatcher: Any) -> bool:
         return True
 
 
-def _compile_beside(structure: str, water: bool, cb: Any, ob: Any, guided: bool = False) -> None:
-    """In the forked helper: the vehicle structure's kernels (the loop's largest callees), then the
-    control update (and the guidance, if the run has one)."""
+def _compile_beside(structure: str, water: bool, cb: Any, ob: Any, guided: bool, stages: tuple) -> None:
+    """In the forked helper: the vehicle structure's kernels (the loop's largest callees), the control update,
+    the loop's optional stages (and the guidance, if the run has one)."""
     from ._pool import _worker_init
     from .control import control_update
+    from .loop import compile_stages as compile_these
 
     _worker_init()  # Ctrl-C is the parent's; end with the parent
     try:
         compile_vehicle(structure, water=water)
         control_update(cb, ob)
+        compile_these(stages)
         if guided:
             compile_guidance()
     except Exception:  # noqa: BLE001 - the parent compiles whatever is missing itself
         os._exit(1)
 
 
-def start_beside_loop(built: Any) -> Any:
+def start_beside_loop(built: Any, stages: tuple) -> Any:
     """From an empty cache, the first run of a process compiles its loop here while a forked helper
-    compiles the vehicle's kernels and the control update into the cache (the loop calls them through
-    function pointers, so its own compile does not wait for them). Returns the helper process (join it
-    before loading the control update), or None where the loop is cached already or processes cannot be
-    forked."""
+    compiles the vehicle's kernels, the control update and the run's optional ``stages`` (see
+    :func:`marinesmc.loop.stages`) into the cache (the loop calls them through function pointers, so its own
+    compile does not wait for them). Returns the helper process (join it before loading the control update),
+    or None where the loop is cached already or processes cannot be forked."""
     from .loop import run_loop
     from .simulate import in_water
 
-    if _IN_WARM_UP or _cached(run_loop) or "fork" not in multiprocessing.get_all_start_methods():
+    if _cached(run_loop) or "fork" not in multiprocessing.get_all_start_methods():
         return None
     proc = multiprocessing.get_context("fork").Process(target=_compile_beside,
                                                        args=(built.nominal.info.structure, in_water(built.scenario),
                                                              built.controller, built.observer,
-                                                             built.guidance_params.shape[0] > 0),
+                                                             built.guidance_params.shape[0] > 0, stages),
                                                        daemon=True)
     proc.start()
     return proc

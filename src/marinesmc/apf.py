@@ -32,7 +32,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 AS_LEN = 6
 OBSTACLE_COLS = 6
@@ -104,6 +104,19 @@ def apf_apply(t: float, Tc: float, ap: np.ndarray, obs: np.ndarray, st: np.ndarr
     st[3] += Tc * ay
     st[0] += Tc * st[2]
     st[1] += Tc * st[3]
+
+
+#: the loop's avoidance stage: a function pointer of this signature (marinesmc.loop.run_loop), apf_apply where a
+#: scenario has obstacles, else apf_none (never called): apf_apply(t, Tc, ap, obs, st, heading, ix, iy, ipsi, r,
+#: rd, rdd)
+APF_SIG = types.void(types.float64, types.float64, types.float64[::1], types.float64[:, ::1], types.float64[::1],
+                     types.int64, types.int64, types.int64, types.int64, types.float64[::1], types.float64[::1],
+                     types.float64[::1])
+
+
+@njit(cache=True, _nrt=False)
+def apf_none(t, Tc, ap, obs, st, heading, ix, iy, ipsi, r, rd, rdd):
+    """No avoidance: the loop's potential-field pointer where a scenario has no obstacles (never called)."""
 
 
 def obstacle_rows(obstacles) -> np.ndarray:

@@ -98,7 +98,7 @@ from marinesmc.loop import run_loop
 from marinesmc.scenario import load_scenario
 from marinesmc.simulate import _Runner, build
 
-_warm.start_beside_loop = lambda built: None  # compile everything in this process: its IR stays inspectable
+_warm.start_beside_loop = lambda built, stages: None  # compile everything in this process: its IR stays inspectable
 from numba.core.runtime import _nrt_python, rtsys
 
 _nrt_python.memsys_enable_stats()

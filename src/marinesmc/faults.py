@@ -60,7 +60,7 @@ from dataclasses import dataclass, field
 from typing import Annotated, Any, Literal
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from .errors import ScenarioError
@@ -579,3 +579,31 @@ def thrust_wrench(tp, f, out):
     for j in range(m):
         for i in range(nr):
             out[i] += tp[oT + i * m + j] * f[j]
+
+
+# ---- the loop's fault stages: function pointers of these signatures (marinesmc.loop.run_loop), the kernels above
+# where a scenario has faults of that kind, else the no-ops below (never called: the loop checks fault_flags), so a
+# run without faults compiles none of them
+_f8 = types.float64[::1]
+_f8_2 = types.float64[:, ::1]
+#: sensor_faults(k, t, fp, fs, rnd, eta_m, nu_m)
+SENSOR_SIG = types.void(types.int64, types.float64, _f8_2, _f8_2, _f8_2, _f8, _f8)
+#: command_faults(k, fp, fs, buf_u, row)
+COMMAND_SIG = types.void(types.int64, _f8_2, _f8_2, _f8_2, types.int64)
+#: actuator_faults(k, fp, fs, f)
+ACTUATOR_SIG = types.void(types.int64, _f8_2, _f8_2, _f8)
+
+
+@njit(cache=True, _nrt=False)
+def sensor_faults_none(k, t, fp, fs, rnd, eta_m, nu_m):
+    """No sensor faults: the loop's sensor-fault pointer where a scenario has none (never called)."""
+
+
+@njit(cache=True, _nrt=False)
+def command_faults_none(k, fp, fs, buf_u, row):
+    """No command loss: the loop's command-fault pointer where a scenario has none (never called)."""
+
+
+@njit(cache=True, _nrt=False)
+def actuator_faults_none(k, fp, fs, f):
+    """No actuator faults: the loop's actuator-fault pointer where a scenario has none (never called)."""

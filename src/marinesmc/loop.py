@@ -39,12 +39,14 @@ import numpy as np
 from numba import njit, types
 
 from . import _fcf
-from .apf import apf_apply
+from . import apf as _apf
+from . import faults as _faults
+from . import thrusters as _thr
 from .disturbance import COS, FRAME_EARTH, dist_eval
-from .faults import actuator_faults, command_faults, fault_flags, jitter_read, sensor_faults, thrust_wrench
+from .faults import fault_flags, jitter_read, thrust_wrench
 from .guidance import GUIDE_TYPE, LOG_STATE, guidance_log_ref
 from .reference import ref_eval
-from .thrusters import TP_LAG, thruster_lag_output, thrusters_apply
+from .thrusters import TP_LAG
 from .vehicles.base import KIN_TYPE, MODEL_TYPE, N_S, RK4_TYPE, S_XT, TRUTH_TYPE, jinv_mul
 
 _fcf.install()  # calls with function-pointer arguments look their addresses up once
@@ -58,9 +60,46 @@ _f8_3 = types.float64[:, :, ::1]
 CONTROL_SIG = types.boolean(types.float64, types.float64, types.int64[::1], _f8, _f8, _f8, _f8, _f8, _f8, _f8,
                             _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8_3, _f8_2, _f8_2, _f8_2)
 CONTROL_TYPE = types.FunctionType(CONTROL_SIG)
+#: the signatures of the loop's optional stages, in the order of its arguments: sensor faults, command loss,
+#: actuator faults (marinesmc.faults), the thruster chain and its lag (marinesmc.thrusters), the potential field
+#: (marinesmc.apf). Each is a function pointer: the stage's kernel where the scenario has it, else a no-op that
+#: is never called (see :func:`stages`), so the loop's own compile includes none of them
+STAGE_SIGS = (_faults.SENSOR_SIG, _faults.COMMAND_SIG, _faults.ACTUATOR_SIG, _thr.APPLY_SIG, _thr.LAG_SIG,
+              _apf.APF_SIG)
 #: the function-pointer types of the loop's arguments, in order after k_start, k_stop: the control update,
-#: the vehicle structure's four kernels (see marinesmc.vehicles.base) and the guidance (marinesmc.guidance)
-FUNCTION_TYPES = (CONTROL_TYPE, RK4_TYPE, MODEL_TYPE, KIN_TYPE, TRUTH_TYPE, GUIDE_TYPE)
+#: the vehicle structure's four kernels (see marinesmc.vehicles.base), the guidance (marinesmc.guidance) and
+#: the optional stages (:data:`STAGE_SIGS`)
+FUNCTION_TYPES = (CONTROL_TYPE, RK4_TYPE, MODEL_TYPE, KIN_TYPE, TRUTH_TYPE, GUIDE_TYPE,
+                  *(types.FunctionType(sig) for sig in STAGE_SIGS))
+
+
+def stages(fp: np.ndarray, tp: np.ndarray, ap: np.ndarray) -> tuple:
+    """The loop's optional stages (dispatchers, in the order of :data:`STAGE_SIGS`) for fault rows ``fp``
+    (marinesmc.faults), thruster parameters ``tp`` (empty: no thruster chain) and potential-field parameters
+    ``ap`` (empty: no avoidance): each stage's kernel where the scenario has it, else its no-op."""
+    sensor, _, command, actuator = fault_flags.py_func(fp)
+    n_thr = int(tp[0]) if tp.shape[0] > 0 else 0
+    return (_faults.sensor_faults if sensor else _faults.sensor_faults_none,
+            _faults.command_faults if command else _faults.command_faults_none,
+            _faults.actuator_faults if actuator else _faults.actuator_faults_none,
+            _thr.thrusters_apply if n_thr > 0 else _thr.thrusters_none,
+            _thr.thruster_lag_output if n_thr > 0 and tp[TP_LAG] != 0.0 else _thr.thruster_lag_none,
+            _apf.apf_apply if ap.shape[0] > 0 else _apf.apf_none)
+
+
+def compile_stages(kernels: tuple) -> None:
+    """Compile (or load from the cache) stage kernels for the loop's signatures (:data:`STAGE_SIGS`)."""
+    for fn, sig in zip(kernels, STAGE_SIGS, strict=True):
+        fn.compile(sig)
+
+
+#: every stage kernel and no-op, by stage (for a warm-up that compiles them all)
+ALL_STAGES = ((_faults.sensor_faults, _faults.sensor_faults_none),
+              (_faults.command_faults, _faults.command_faults_none),
+              (_faults.actuator_faults, _faults.actuator_faults_none),
+              (_thr.thrusters_apply, _thr.thrusters_none),
+              (_thr.thruster_lag_output, _thr.thruster_lag_none),
+              (_apf.apf_apply, _apf.apf_none))
 
 # The loop's inputs, grouped by what they describe (plain named tuples of arrays and scalars).
 #: n_steps control steps of n_sub RK4 plant steps of dt (s); every log_every-th instant logged
@@ -181,14 +220,16 @@ def scratch(n: int, n_sub: int, n_dist_terms: int, n_u: int, n_thr: int, n_int: 
 
 
 @njit(cache=True, _nrt=False)
-def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, timing, plant, ref, dist, sens, act,
+def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, sensor_faults, command_faults,
+             actuator_faults, thrusters_apply, thruster_lag_output, apf_apply, timing, plant, ref, dist, sens, act,
              blocks, faults, lg, scr):
     """Run control steps k_start .. k_stop-1 (k = n_steps logs the final state only). ``control`` is
     the control update of the scenario's controller and observer (a compiled function of signature
     :data:`CONTROL_SIG`); ``rk4_step``, ``vmodel``, ``vkin``, ``vtruth`` are the vehicle structure's
     kernels (see :mod:`marinesmc.vehicles.base`); ``guide`` the path-following guidance (called where
-    the reference group's guidance parameters are not empty); the other arguments are the named groups
-    above, ``scr`` the :data:`Scratch` arrays, zeros (see :func:`scratch`).
+    the reference group's guidance parameters are not empty); ``sensor_faults`` .. ``apf_apply`` the optional
+    stages (:func:`stages`: each called only where the scenario has it); the other arguments are the named
+    groups above, ``scr`` the :data:`Scratch` arrays, zeros (see :func:`scratch`).
 
     Compiled without reference counting (numba's ``_nrt=False``): it allocates nothing, so each view it
     takes costs no atomic increment and decrement (lock-prefixed instructions, a full memory barrier on

@@ -737,35 +737,43 @@ class _Runner:
         self.total = b.n_steps + 1
         self._compiled: tuple | None = None
 
+    def groups(self) -> tuple:
+        """The loop's named input groups (see :mod:`marinesmc.loop`), views of this runner's arrays."""
+        from . import loop as L
+
+        b = self.b
+        sc = b.scenario
+        n = b.nominal.n
+        terms, tab_t, tab_c, tab_mask, heading, ix, iy, ipsi = self.ref_args
+        return (
+            L.Timing(int(b.n_steps), float(b.dt), int(b.n_sub), int(self.log_every),
+                     float(sc.timing.max_abs_state)),
+            L.Plant(self.p_plant, self.p_nom, self.x, self.ang, b.env_params, self.MX, self.VC),
+            L.Reference(terms, tab_t, tab_c, tab_mask, int(heading), int(ix), int(iy), int(ipsi), b.apf_params,
+                        self.obstacles, self.apf_state, b.guidance_params, self.guidance_state),
+            L.Disturbance(*self.dist_args),
+            L.Sensors(self.buf_eta, self.buf_nu, b.noise_eta, b.noise_nu, b.dropout, self.vel_st),
+            L.Actuators(b.u_lo, b.u_hi, self.buf_u, float(b.lag_a), self.u_lag, self.du_max, self.u_rl,
+                        b.thruster_params, self.thr_x),
+            L.Blocks(b.ctrl_params, self.cs, b.obs_params, self.os, int(self.n_int),
+                     int(b.controller.need_mask | b.observer.need_mask)),
+            L.Faults(b.faults.fp, self.fault_state, b.faults.rnd, bool(self.n_thrust)),
+            L.Log(self.log, bool(self.log_meas), bool(self.log_dhat), self.status, self.fail),
+            L.scratch(n, int(b.n_sub), int(self.dist_args[1].shape[0]), int(b.u_lo.shape[0]),
+                      int(b.thruster_params[0]) if b.thruster_params.shape[0] else 0, int(self.n_int)),
+        )
+
     def _loop(self) -> tuple:
-        """(compiled loop, control update, the loop's named input groups), built on first use."""
+        """(compiled loop, its function pointers, the loop's named input groups), built on first use."""
         if self._compiled is None:
             from . import _warm
             from . import loop as L
             from .control import control_update
 
             b = self.b
-            sc = b.scenario
-            n = b.nominal.n
-            terms, tab_t, tab_c, tab_mask, heading, ix, iy, ipsi = self.ref_args
-            groups = (
-                L.Timing(int(b.n_steps), float(b.dt), int(b.n_sub), int(self.log_every),
-                         float(sc.timing.max_abs_state)),
-                L.Plant(self.p_plant, self.p_nom, self.x, self.ang, b.env_params, self.MX, self.VC),
-                L.Reference(terms, tab_t, tab_c, tab_mask, int(heading), int(ix), int(iy), int(ipsi), b.apf_params,
-                            self.obstacles, self.apf_state, b.guidance_params, self.guidance_state),
-                L.Disturbance(*self.dist_args),
-                L.Sensors(self.buf_eta, self.buf_nu, b.noise_eta, b.noise_nu, b.dropout, self.vel_st),
-                L.Actuators(b.u_lo, b.u_hi, self.buf_u, float(b.lag_a), self.u_lag, self.du_max, self.u_rl,
-                            b.thruster_params, self.thr_x),
-                L.Blocks(b.ctrl_params, self.cs, b.obs_params, self.os, int(self.n_int),
-                         int(b.controller.need_mask | b.observer.need_mask)),
-                L.Faults(b.faults.fp, self.fault_state, b.faults.rnd, bool(self.n_thrust)),
-                L.Log(self.log, bool(self.log_meas), bool(self.log_dhat), self.status, self.fail),
-                L.scratch(n, int(b.n_sub), int(self.dist_args[1].shape[0]), int(b.u_lo.shape[0]),
-                          int(b.thruster_params[0]) if b.thruster_params.shape[0] else 0, int(self.n_int)),
-            )
-            helper = _warm.start_beside_loop(b) if not _ENTRIES else None
+            groups = self.groups()
+            stages = L.stages(b.faults.fp, b.thruster_params, b.apf_params)
+            helper = _warm.start_beside_loop(b, stages) if not _ENTRIES else None
             try:
                 entry = loop_entry(groups)
                 if helper is not None:
@@ -780,8 +788,9 @@ class _Runner:
 
             guide = guidance_apply if b.guidance_params.shape[0] else guidance_none
             guide.compile(GUIDE_SIG)
+            L.compile_stages(stages)
             self._compiled = (entry, (control_update(b.controller, b.observer),
-                                      *kernels(b.nominal.structure, in_water(b.scenario)), guide), groups)
+                                      *kernels(b.nominal.structure, in_water(b.scenario)), guide, *stages), groups)
         return self._compiled
 
     def step(self, k0: int, k1: int) -> None:

@@ -25,7 +25,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba import njit
+from numba import njit, types
 
 MODEL_IDEAL = 0
 MODEL_T200 = 1
@@ -237,6 +237,26 @@ def thruster_lag_output(tp: np.ndarray, f_cmd: np.ndarray, xs: np.ndarray, out: 
             for r in range(3):
                 xs[3 * j + r] = tp[oL + 3 * r] * x0 + tp[oL + 3 * r + 1] * x1 + tp[oL + 3 * r + 2] * x2 \
                     + tp[oL + 9 + r] * f
+
+
+# ---- the loop's thruster stages: function pointers of these signatures (marinesmc.loop.run_loop), the kernels
+# above where a scenario has a thruster chain (and a thruster lag), else the no-ops below (never called)
+_f8 = types.float64[::1]
+#: thrusters_apply(tp, tau, out, u_raw, f_cmd, pwm_out) -> saturated
+APPLY_SIG = types.boolean(_f8, _f8, _f8, _f8, _f8, _f8)
+#: thruster_lag_output(tp, f_cmd, xs, out, advance)
+LAG_SIG = types.void(_f8, _f8, _f8, _f8, types.boolean)
+
+
+@njit(cache=True, _nrt=False)
+def thrusters_none(tp, tau, out, u_raw, f_cmd, pwm_out):
+    """No thruster chain: the loop's thruster pointer where a scenario has none (never called)."""
+    return False
+
+
+@njit(cache=True, _nrt=False)
+def thruster_lag_none(tp, f_cmd, xs, out, advance):
+    """No thruster lag: the loop's thruster-lag pointer where a scenario has none (never called)."""
 
 
 @njit(cache=True, _nrt=False)
