@@ -204,3 +204,23 @@ def test_runner_refuses_steps_outside_its_log():
         r.step(5, 105)  # the compiled loop would write past its log's n_steps + 1 rows
     r.step(0, b.n_steps + 1)
     assert int(r.status[0]) == 0
+
+
+def test_layout_key_separates_exactly_what_numba_types_separate():
+    """loop_entry reuses a compiled entry by a cheap layout key: two arguments share a key exactly where
+    numba gives them the same type (else a run could get an entry compiled for other types)."""
+    import numba
+
+    from marinesmc.loop import Timing
+    from marinesmc.simulate import _layout_key
+
+    ro = np.zeros(3)
+    ro.flags.writeable = False
+    c2 = np.zeros((3, 2))
+    vals = [np.zeros(3), ro, np.zeros((3, 2), order="F"), c2, np.zeros(3, dtype=np.int64), c2[:, 0],
+            np.zeros(3, dtype=np.float32), 1, 1.0, True, Timing(1, 0.1, 2, 1, 1e6), Timing(1, 0.1, 2, 1, 10**6)]
+    for x in vals:
+        for y in vals:
+            assert (_layout_key(x) == _layout_key(y)) == (numba.typeof(x) == numba.typeof(y)), (x, y)
+    assert _layout_key(np.float64(1.0)) is None  # not a plain float: numba decides
+    assert _layout_key(2 ** 63) is None

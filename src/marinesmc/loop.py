@@ -87,10 +87,22 @@ def stages(fp: np.ndarray, tp: np.ndarray, ap: np.ndarray) -> tuple:
             _apf.apf_apply if ap.shape[0] > 0 else _apf.apf_none)
 
 
+_READY: set[tuple[int, int]] = set()
+
+
+def ensure_compiled(fn, sig) -> None:
+    """Compile (or load from the cache) the dispatcher ``fn`` for ``sig`` once per process (numba's own
+    check of an existing overload costs about 0.2 ms a call, paid by every run otherwise)."""
+    key = (id(fn), id(sig))  # both are module-level objects that live as long as the process
+    if key not in _READY:
+        fn.compile(sig)
+        _READY.add(key)
+
+
 def compile_stages(kernels: tuple) -> None:
     """Compile (or load from the cache) stage kernels for the loop's signatures (:data:`STAGE_SIGS`)."""
     for fn, sig in zip(kernels, STAGE_SIGS, strict=True):
-        fn.compile(sig)
+        ensure_compiled(fn, sig)
 
 
 #: every stage kernel and no-op, by stage (for a warm-up that compiles them all)

@@ -665,18 +665,40 @@ def _kinematics(veh: Vehicle, eta: np.ndarray, MX: np.ndarray | None = None) -> 
     return MX[MX_J]
 
 
+def _layout_key(v: Any) -> Any:
+    """What numba's type of a loop argument depends on, read cheaply: for an array its dtype, dimensions,
+    contiguity, alignment and writability; for a named tuple its class and its fields' keys; for a bool, int
+    or float its Python type. None where that is not enough to tell (then numba.typeof decides)."""
+    if isinstance(v, np.ndarray):
+        f = v.flags
+        return (v.dtype.str, v.ndim, f.c_contiguous, f.f_contiguous, f.aligned, f.writeable)
+    if isinstance(v, tuple):
+        keys = [_layout_key(x) for x in v]
+        return None if any(k is None for k in keys) else (type(v), *keys)
+    if type(v) in (bool, float) or (type(v) is int and -(2 ** 63) <= v < 2 ** 63):
+        return type(v)
+    return None
+
+
 def loop_entry(groups: tuple) -> Any:
     """The compiled loop for the types of its input groups (compiled or loaded from the numba cache once
-    per process; the control update is a function pointer, so one loop serves every block)."""
+    per process; the control update is a function pointer, so one loop serves every block). A run whose
+    groups have the layout of an earlier run's reuses its entry without asking numba for their types."""
     import numba
 
     from .loop import FUNCTION_TYPES, run_loop
 
+    key = _layout_key(groups)
+    entry = _ENTRIES.get(key) if key is not None else None
+    if entry is not None:
+        return entry
     sig = (numba.types.int64, numba.types.int64) + FUNCTION_TYPES + tuple(numba.typeof(g) for g in groups)
     entry = _ENTRIES.get(sig)
     if entry is None:
         entry = run_loop.compile(sig)
         _ENTRIES[sig] = entry
+    if key is not None:
+        _ENTRIES[key] = entry
     return entry
 
 
@@ -787,7 +809,7 @@ class _Runner:
             from .vehicles.base import kernels
 
             guide = guidance_apply if b.guidance_params.shape[0] else guidance_none
-            guide.compile(GUIDE_SIG)
+            L.ensure_compiled(guide, GUIDE_SIG)
             L.compile_stages(stages)
             self._compiled = (entry, (control_update(b.controller, b.observer),
                                       *kernels(b.nominal.structure, in_water(b.scenario)), guide, *stages), groups)
