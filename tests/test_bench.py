@@ -47,3 +47,19 @@ def test_lenient_goes_with_check(capsys):
     assert main(["bench", "--lenient"]) == 2
     err = capsys.readouterr().err.strip()
     assert "--lenient" in err and "--check" in err and len(err.splitlines()) == 1
+
+
+def test_default_jobs_follow_the_cpu_affinity(monkeypatch):
+    """run_many, reproduce and tune default to the cores the process may use (a container's or taskset's
+    affinity), not the host's count, capped at 8; the bench reports the same figure."""
+    import os
+
+    from marinesmc import _pool, bench
+
+    monkeypatch.setattr(os, "cpu_count", lambda: 64)
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {3}, raising=False)
+    assert _pool.default_jobs() == 1 and bench.usable_cores() == 1
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: set(range(32)), raising=False)
+    assert _pool.default_jobs() == 8
+    monkeypatch.delattr(os, "sched_getaffinity", raising=False)
+    assert _pool.default_jobs() == 8  # no affinity call: the host's count, capped

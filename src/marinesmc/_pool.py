@@ -19,6 +19,16 @@ from contextlib import contextmanager
 _PR_SET_PDEATHSIG = 1
 
 
+def default_jobs() -> int:
+    """The default number of worker processes: the cores this process may run on (its CPU affinity, which a
+    container or ``taskset`` narrows, not the host's count), at most 8."""
+    try:
+        n = len(os.sched_getaffinity(0))
+    except (AttributeError, OSError):  # no affinity on this platform
+        n = os.cpu_count() or 1
+    return max(1, min(n, 8))
+
+
 def _worker_init() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)

@@ -10,12 +10,12 @@ entry of ``failures``.
 
 from __future__ import annotations
 
-import os
 from collections.abc import Iterable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from ._pool import default_jobs
 from .errors import NumericalError
 from .result import Result
 from .scenario import Scenario, load_scenario
@@ -62,7 +62,7 @@ def run_many(scenarios: Iterable[Scenario | str | Path | dict[str, Any]], jobs: 
     check_scheduler(scheduler, "scheduler")
     scs = [s if isinstance(s, Scenario) else load_scenario(s) for s in scenarios]
     datas = [sc.to_dict() for sc in scs]
-    jobs = jobs or min(os.cpu_count() or 1, 8)
+    jobs = jobs or default_jobs()
     if scheduler in (None, "processes") and (jobs <= 1 or len(datas) <= 1):
         outs = [_one(d, keep_results) for d in datas]
     else:

@@ -186,12 +186,11 @@ def throughput(study: str = "tugal2022-circle-mc", jobs: int = 0) -> tuple[float
 
 
 def usable_cores() -> int:
-    """The cores this process may run on (its affinity, not the host's count), at most 8 (run_many's cap)."""
-    try:
-        n = len(os.sched_getaffinity(0))
-    except (AttributeError, OSError):
-        n = os.cpu_count() or 1
-    return max(1, min(n, 8))
+    """The cores this process may run on (its affinity, not the host's count), at most 8: the default job
+    count of run_many, reproduce and tune (marinesmc._pool.default_jobs)."""
+    from marinesmc._pool import default_jobs
+
+    return default_jobs()
 
 
 def find_c_reference(path: Path | None = None) -> Path | None:

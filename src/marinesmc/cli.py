@@ -20,6 +20,7 @@ from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from . import __version__
 from ._io import write_text_atomic
+from ._pool import default_jobs
 from .errors import LinkError, NumericalError, ScenarioError
 
 # typer >= 0.2x vendors click; find its usage-error class without importing click itself
@@ -446,7 +447,7 @@ def reproduce_cmd(
 
     check_scheduler(scheduler)
     out = _out_dir(out)
-    jobs = jobs or min(os.cpu_count() or 1, 8)
+    jobs = jobs or default_jobs()
     records, runs, figs = _run_scenarios(scenarios, out, "reproduce", jobs, record_failures=True, figures=series,
                                          series=series, scheduler=scheduler, resume=resume, consume=True)
     wall = time.perf_counter() - t0

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from ._pool import default_jobs
 from .errors import ScenarioError
 
 _FUNCS: dict[str, Callable[..., float]] = {"abs": abs, "min": min, "max": max, "sqrt": math.sqrt, "log": math.log}
@@ -201,7 +202,6 @@ def tune(target: str | Path, params: list[Param | str], objective: str, trials: 
     except ImportError:
         raise ScenarioError("tune", "needs Optuna: pip install 'marinesmc[tune]'") from None
     import contextlib
-    import os
 
     from .batch import _one
     from .executors import check_scheduler, executor
@@ -246,7 +246,7 @@ def tune(target: str | Path, params: list[Param | str], objective: str, trials: 
     scenarios_for({p.path: (int(round((p.low + p.high) / 2)) if p.integer else (p.low + p.high) / 2) for p in ps})
     n_runs = len(datas)
 
-    jobs = jobs or min(os.cpu_count() or 1, 8)
+    jobs = jobs or default_jobs()
     serial = scheduler in (None, "processes") and jobs <= 1
     with contextlib.nullcontext() if serial else executor(scheduler, jobs) as pool:
         if pool is not None:  # compiled once in the workers, which keep it for every trial
