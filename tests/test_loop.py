@@ -224,3 +224,15 @@ def test_layout_key_separates_exactly_what_numba_types_separate():
             assert (_layout_key(x) == _layout_key(y)) == (numba.typeof(x) == numba.typeof(y)), (x, y)
     assert _layout_key(np.float64(1.0)) is None  # not a plain float: numba decides
     assert _layout_key(2 ** 63) is None
+
+
+def test_table_segment_is_searchsorted_right_minus_one():
+    """The tables' segment lookup (reference and disturbance tables) equals numpy's searchsorted, ties,
+    ends and points outside the table included."""
+    from marinesmc.reference import table_segment
+
+    rng = np.random.default_rng(3)
+    for n in (1, 2, 3, 8, 33):
+        tab = np.sort(np.round(rng.uniform(0.0, 5.0, n), 1))  # rounded: repeated times too
+        for t in np.concatenate([tab, tab + 1e-12, tab - 1e-12, [-1.0, 0.0, 2.5, 5.0, 9.0]]):
+            assert table_segment(tab, float(t)) == np.searchsorted(tab, t, side="right") - 1

@@ -21,6 +21,8 @@ import math
 import numpy as np
 from numba import njit
 
+from .reference import table_segment
+
 CONST = 0
 COS = 1
 
@@ -50,7 +52,7 @@ def dist_eval(t: float, terms: np.ndarray, tab_t: np.ndarray, tab_y: np.ndarray,
             out[i] += terms[k, 2] * c
     nk = tab_t.shape[0]
     if nk > 1 and t >= tab_t[0] and t <= tab_t[nk - 1]:
-        seg = np.searchsorted(tab_t, t, side="right") - 1
+        seg = table_segment(tab_t, t)
         if seg > nk - 2:
             seg = nk - 2
         w = (t - tab_t[seg]) / (tab_t[seg + 1] - tab_t[seg])

@@ -31,6 +31,22 @@ HEADING_TANGENT = 1
 
 
 @njit(cache=True, _nrt=False)
+def table_segment(tab_t: np.ndarray, t: float) -> int:
+    """The last i with tab_t[i] <= t in the increasing times tab_t (s), -1 if none: what
+    ``np.searchsorted(tab_t, t, side="right") - 1`` gives, by a plain binary search (numba compiles
+    np.searchsorted's generic implementation in half a second; this in a tenth of it)."""
+    lo = 0
+    hi = tab_t.shape[0]
+    while lo < hi:
+        mid = (lo + hi) // 2
+        if tab_t[mid] <= t:
+            lo = mid + 1
+        else:
+            hi = mid
+    return lo - 1
+
+
+@njit(cache=True, _nrt=False)
 def ref_eval(
     t: float,
     terms: np.ndarray,
@@ -92,7 +108,7 @@ def ref_eval(
             dtau = tab_t[nk - 1] - tab_t[nk - 2]
             hold = True
         else:
-            seg = np.searchsorted(tab_t, t, side="right") - 1
+            seg = table_segment(tab_t, t)
             dtau = t - tab_t[seg]
             hold = False
         for i in range(n):
