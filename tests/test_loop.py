@@ -206,9 +206,11 @@ def test_runner_refuses_steps_outside_its_log():
     assert int(r.status[0]) == 0
 
 
-def test_layout_key_separates_exactly_what_numba_types_separate():
-    """loop_entry reuses a compiled entry by a cheap layout key: two arguments share a key exactly where
-    numba gives them the same type (else a run could get an entry compiled for other types)."""
+def test_layout_key_never_merges_what_numba_types_separate():
+    """loop_entry reuses a compiled entry by a cheap layout key: two arguments share a key only where numba
+    gives them the same type (else a run could get an entry compiled for other types). Here the key is
+    exactly as fine as numba's types; it may be finer (shapes do not enter either), which costs only a
+    numba.typeof."""
     import numba
 
     from marinesmc.loop import Timing
@@ -224,6 +226,7 @@ def test_layout_key_separates_exactly_what_numba_types_separate():
             assert (_layout_key(x) == _layout_key(y)) == (numba.typeof(x) == numba.typeof(y)), (x, y)
     assert _layout_key(np.float64(1.0)) is None  # not a plain float: numba decides
     assert _layout_key(2 ** 63) is None
+    assert _layout_key(np.zeros((2, 3))) == _layout_key(np.zeros((4, 3)))  # the shape is not part of a type
 
 
 def test_table_segment_is_searchsorted_right_minus_one():
@@ -236,3 +239,86 @@ def test_table_segment_is_searchsorted_right_minus_one():
         tab = np.sort(np.round(rng.uniform(0.0, 5.0, n), 1))  # rounded: repeated times too
         for t in np.concatenate([tab, tab + 1e-12, tab - 1e-12, [-1.0, 0.0, 2.5, 5.0, 9.0]]):
             assert table_segment(tab, float(t)) == np.searchsorted(tab, t, side="right") - 1
+
+
+_OBSTACLE = {"obstacles": [{"position": [5.0, 5.0], "radius": 0.5}]}
+_STAGE_CASES = [  # scenario, overrides, faults, the stages the loop calls (indices into loop.STAGE_SIGS)
+    ("rov6-pid-station", {}, None, set()),
+    ("tugal2022-circle.smc-tde", {}, None, {3}),  # thruster chain, no lag
+    ("tugal2022-circle.smc-tde", {"actuators.thrusters.lag": "t200"}, None, {3, 4}),
+    ("rov6-pid-station", {"avoidance": _OBSTACLE}, None, {5}),
+    ("tugal2022-circle.smc-tde", {}, [{"kind": "sensor_bias", "channels": "eta.x", "bias": 0.1, "start": 0.0}],
+     {0, 3}),
+    ("tugal2022-circle.smc-tde", {}, [{"kind": "command_loss", "start": 0.1}], {1, 3}),
+    ("tugal2022-circle.smc-tde", {}, [{"kind": "delay_jitter", "signals": ["eta"], "max_delay": 0.1,
+                                       "start": 0.0}], {3}),  # jitter is read in the loop itself
+    ("tugal2022-circle.smc-tde", {}, [{"kind": "thruster_loss", "thruster": "T1", "start": 0.0}], {2, 3}),
+    ("rov6-pid-station", {}, [{"kind": "thruster_loss", "channel": "X", "start": 0.0}], {2}),  # on a channel
+]
+
+
+@pytest.mark.parametrize("sid, over, faults, expect", _STAGE_CASES)
+def test_stages_are_the_kernels_the_loop_calls(sid, over, faults, expect):
+    """loop.stages gives a stage's kernel exactly where the loop calls that stage (its own checks of the
+    fault rows, the thruster parameters and the potential field), and a no-op elsewhere; the warm-up's
+    reading of the scenario's sections (_warm.stages_of) names every stage kernel the run takes."""
+    from marinesmc import _warm
+    from marinesmc import loop as L
+    from marinesmc.simulate import build
+    from marinesmc.thrusters import TP_LAG
+
+    spec = marinesmc.load_scenario(sid, dict(over, **{"timing.duration": 1.0})).to_dict()
+    if faults is not None:
+        spec["faults"] = faults
+    sc = marinesmc.load_scenario(spec)
+    b = build(sc)
+    got = L.stages(b.faults.fp, b.thruster_params, b.apf_params)
+    f_sens, _, f_cmd, f_act = L.fault_flags(b.faults.fp)
+    tp = b.thruster_params
+    n_thr = int(tp[0]) if tp.shape[0] > 0 else 0
+    calls = (f_sens, f_cmd, f_act, n_thr > 0, n_thr > 0 and tp[TP_LAG] != 0.0, b.apf_params.shape[0] > 0)
+    assert {i for i, c in enumerate(calls) if c} == expect
+    for i, ((kernel, noop), fn) in enumerate(zip(L.ALL_STAGES, got, strict=True)):
+        assert fn is (kernel if i in expect else noop), i
+    assert expect <= set(_warm.stages_of([sc]))
+
+
+def test_stages_of_names_every_stage_of_the_built_in_runs():
+    """Every stage kernel a built-in run takes is one the warm-up compiles (read off the sections)."""
+    from marinesmc import _warm
+    from marinesmc import loop as L
+    from marinesmc.registry import builtin_scenarios, builtin_studies
+    from marinesmc.scenario import load_runs
+    from marinesmc.simulate import build, fleet_scenarios
+
+    scs = [r for sid in builtin_studies(default_only=True) + builtin_scenarios() for r in load_runs(sid)]
+    needed = set(_warm.stages_of(scs))
+    used = set()
+    for sc in scs:
+        for vs in fleet_scenarios(sc):
+            b = build(vs)
+            for i, ((kernel, _), fn) in enumerate(zip(L.ALL_STAGES, L.stages(b.faults.fp, b.thruster_params,
+                                                                            b.apf_params), strict=True)):
+                if fn is kernel:
+                    used.add(i)
+    assert used <= needed
+    assert {0, 2, 3, 4, 5} <= used  # not vacuous: every stage but command loss (tested above) is taken
+
+
+def test_forked_compile_helper_succeeds(monkeypatch):
+    """The helper a cold first run forks beside the loop's compile (vehicle kernels, control update, stages)
+    exits 0: it turns any error into exit 1, which would only make cold runs slower, unseen."""
+    import multiprocessing
+
+    from marinesmc import _warm
+    from marinesmc import loop as L
+    from marinesmc.simulate import build
+
+    if "fork" not in multiprocessing.get_all_start_methods():
+        pytest.skip("no fork on this platform")
+    monkeypatch.setattr(_warm, "_cached", lambda dispatcher: False)  # as with an empty cache
+    b = build(marinesmc.load_scenario("tugal2022-circle.smc-tde", {"timing.duration": 1.0}))
+    proc = _warm.start_beside_loop(b, L.stages(b.faults.fp, b.thruster_params, b.apf_params))
+    assert proc is not None
+    proc.join(300)
+    assert proc.exitcode == 0

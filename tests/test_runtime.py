@@ -115,6 +115,9 @@ def test_reset_t0_is_the_callers_clock_at_scenario_start():
         np.testing.assert_array_equal(ca.tau, cb.tau)
         np.testing.assert_array_equal(ca.pwm, cb.pwm)
     np.testing.assert_array_equal(a.reference(3.0)[0], b.reference(1003.25)[0])
+    for bad in (float("nan"), float("inf")):  # a non-finite time is refused, not looked up in the table
+        with pytest.raises(ValueError, match="reference time .* must be finite"):
+            a.reference(bad)
     with pytest.raises(ValueError, match="not before the last step"):
         b.step(1000.0, np.zeros(6), np.zeros(6))
     with pytest.raises(ValueError, match="must be finite"):

@@ -4,9 +4,9 @@ The loop is compiled once for every vehicle, controller and observer: it calls t
 kernels (:mod:`marinesmc.vehicles.base`), the control update (:mod:`marinesmc.control`), the guidance and the
 optional stages (faults, thrusters, potential field: :func:`marinesmc.loop.stages`) through function pointers.
 Each vehicle structure, each combination of controller and observer and each stage is a small compile of its
-own, made only where a run uses it. From an empty cache, one worker process compiles the loop while the other
-compiles the kernels the runs will need; afterwards every process loads them from the cache. With a warm
-cache this costs only the loads.
+own, made only where the runs use it (the stages' no-ops always: nearly every run takes some). From an empty
+cache, one worker process compiles the loop while the other compiles the kernels the runs will need;
+afterwards every process loads them from the cache. With a warm cache this costs only the loads.
 """
 
 from __future__ import annotations
@@ -40,16 +40,42 @@ def compile_loop() -> str:
     return "loop"
 
 
-def compile_stages() -> str:
-    """Compile (or load) every optional stage of the loop, kernel and no-op, and the no-guidance pointer."""
+def compile_stages(needed: Iterable[int] = range(6)) -> str:
+    """Compile (or load) the loop's optional stages: every no-op, the kernels of the stages ``needed``
+    (indices into :data:`marinesmc.loop.STAGE_SIGS`, see :func:`stages_of`), and the no-guidance pointer."""
     from .guidance import GUIDE_SIG, guidance_none
     from .loop import ALL_STAGES, STAGE_SIGS
 
-    for pair, sig in zip(ALL_STAGES, STAGE_SIGS, strict=True):
-        for fn in pair:
-            fn.compile(sig)
+    needed = set(needed)
+    for i, ((kernel, noop), sig) in enumerate(zip(ALL_STAGES, STAGE_SIGS, strict=True)):
+        noop.compile(sig)
+        if i in needed:
+            kernel.compile(sig)
     guidance_none.compile(GUIDE_SIG)
     return "stages"
+
+
+def stages_of(scenarios: Iterable) -> tuple[int, ...]:
+    """The optional stages (indices into :data:`marinesmc.loop.STAGE_SIGS`) whose kernels validated scenarios
+    use, read off their sections: sensor faults, command loss, thruster (or channel) faults, a thruster chain,
+    its lag, avoidance. A stage missed here is compiled by the first run that needs it."""
+    need: set[int] = set()
+    for sc in scenarios:
+        for f in sc.faults or ():
+            if f.kind.startswith("sensor_"):
+                need.add(0)
+            elif f.kind == "command_loss":
+                need.add(1)
+            elif f.kind.startswith("thruster_"):
+                need.add(2)
+        th = sc.actuators.thrusters
+        if th is not None:
+            need.add(3)
+            if th.lag != "none":
+                need.add(4)
+        if sc.avoidance is not None:
+            need.add(5)
+    return tuple(sorted(need))
 
 
 def compile_vehicle(structure: str, plugins: tuple[str, ...] = (), water: bool = False) -> str:
@@ -107,17 +133,18 @@ def combos_of(scenarios: Iterable) -> list[Combo]:
 
 
 def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) -> None:
-    """Make sure the loop and the scenarios' control updates are compiled and cached (see the module
-    docstring). With ``jobs >= 2`` they compile side by side in two worker processes (the loop in one,
-    the control updates shared out as tasks), in ``pool`` if given (its workers then keep them loaded
-    for the runs that follow), else in a pool of their own; this process then loads nothing."""
+    """Make sure the loop and the scenarios' vehicle kernels, control updates, stages and guidance are
+    compiled and cached (see the module docstring). With ``jobs >= 2`` they compile side by side in two
+    worker processes (the loop in one, the rest shared out as tasks), in ``pool`` if given (its workers then
+    keep them loaded for the runs that follow), else in a pool of their own; this process then loads nothing."""
     scenarios = list(scenarios or [])
     combos = combos_of(scenarios)
     structures = structures_of(scenarios)
     guided = any(getattr(sc, "guidance", None) is not None for sc in scenarios)
+    needed = stages_of(scenarios)
     if jobs < 2:
         compile_loop()
-        compile_stages()
+        compile_stages(needed)
         for st, plugins, water in structures:
             compile_vehicle(st, plugins, water)
         if guided:
@@ -133,7 +160,7 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) 
     def run(p: Any) -> None:  # the worker that finishes first takes the rest (the first control update
         # also compiles the kernels they share)
         futs = ([p.submit(compile_loop)] + [p.submit(compile_vehicle, st, pl, w) for st, pl, w in structures]
-                + [p.submit(compile_stages)] + ([p.submit(compile_guidance)] if guided else [])
+                + [p.submit(compile_stages, needed)] + ([p.submit(compile_guidance)] if guided else [])
                 + [p.submit(compile_controls, group) for group in by_controller.values()])
         for f in futs:
             f.result()

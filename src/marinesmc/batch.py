@@ -50,9 +50,9 @@ def _one(data: dict[str, Any], keep: bool) -> tuple[list[dict[str, Any]], list[R
 def run_many(scenarios: Iterable[Scenario | str | Path | dict[str, Any]], jobs: int = 0,
              keep_results: bool = False, scheduler: Any = None) -> Batch:
     """Simulate every scenario (built-in id, file, plain data or Scenario) in ``jobs`` processes
-    (0: one per CPU, at most 8; 1: in this process), or on ``scheduler`` (``"local:N"``, a Dask scheduler's
-    address or a ``distributed.Client``: see :mod:`marinesmc.executors`), and compute their metrics. The
-    records are the same bits wherever the runs execute.
+    (0: one per usable core, the CPU affinity's, at most 8; 1: in this process), or on ``scheduler``
+    (``"local:N"``, a Dask scheduler's address or a ``distributed.Client``: see :mod:`marinesmc.executors`),
+    and compute their metrics. The records are the same bits wherever the runs execute.
 
     All scenarios are validated before any runs, so bad input fails fast with a
     :class:`~marinesmc.errors.ScenarioError`. Pass the records to :func:`~marinesmc.metrics.summarize`

@@ -406,7 +406,8 @@ def reproduce_cmd(
         help="built-in study or scenario ids, or study/scenario files (default: every built-in one "
              "except the studies marked default = false, such as the Monte Carlo studies)")] = None,
     out: Annotated[Path, typer.Option("--out", help="output directory")] = Path("marinesmc-report"),
-    jobs: Annotated[int, typer.Option("--jobs", min=0, help="worker processes (0: one per CPU)")] = 0,
+    jobs: Annotated[int, typer.Option("--jobs", min=0,
+                                      help="worker processes (0: one per usable core, at most 8)")] = 0,
     series: Annotated[bool, typer.Option("--series/--no-series", help="write each run's Parquet time series "
                                          "(--no-series: metrics, summary and report only, no figures; for "
                                          "large Monte Carlo studies)")] = True,
@@ -481,7 +482,8 @@ def tune_cmd(
     statistic: Annotated[str, typer.Option("--statistic", help="over a study's runs: mean, or a percentile pNN "
                                            "(robust tuning over Monte Carlo draws)")] = "mean",
     set_: Annotated[list[str] | None, typer.Option("--set", help="override a field of the target: key=value")] = None,
-    jobs: Annotated[int, typer.Option("--jobs", min=0, help="worker processes (0: one per CPU)")] = 0,
+    jobs: Annotated[int, typer.Option("--jobs", min=0,
+                                      help="worker processes (0: one per usable core, at most 8)")] = 0,
     scheduler: Annotated[str | None, typer.Option("--scheduler", help="processes, local:N or tcp://HOST:PORT "
                                                   "(see reproduce)")] = None,
     storage: Annotated[str | None, typer.Option("--storage", help="Optuna storage URL, e.g. sqlite:///tune.db: "

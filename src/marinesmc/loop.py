@@ -87,16 +87,17 @@ def stages(fp: np.ndarray, tp: np.ndarray, ap: np.ndarray) -> tuple:
             _apf.apf_apply if ap.shape[0] > 0 else _apf.apf_none)
 
 
-_READY: set[tuple[int, int]] = set()
+#: (id of a dispatcher, id of a signature) -> both objects, kept alive so that their ids are never reused
+_READY: dict[tuple[int, int], tuple] = {}
 
 
 def ensure_compiled(fn, sig) -> None:
     """Compile (or load from the cache) the dispatcher ``fn`` for ``sig`` once per process (numba's own
     check of an existing overload costs about 0.2 ms a call, paid by every run otherwise)."""
-    key = (id(fn), id(sig))  # both are module-level objects that live as long as the process
-    if key not in _READY:
+    hit = _READY.get((id(fn), id(sig)))
+    if hit is None or hit[0] is not fn or hit[1] is not sig:
         fn.compile(sig)
-        _READY.add(key)
+        _READY[(id(fn), id(sig))] = (fn, sig)
 
 
 def compile_stages(kernels: tuple) -> None:
@@ -225,7 +226,7 @@ def scratch(n: int, n_sub: int, n_dist_terms: int, n_u: int, n_thr: int, n_int: 
     """The scratch arrays :func:`run_loop` works in, for n DOFs, n_sub plant steps per control step, a
     disturbance of ``n_dist_terms`` terms, n_u inputs, n_thr thrusters and n_int controller internals. The
     loop allocates nothing: its caller allocates these once and zeros them before every call
-    (:meth:`Scratch` arrays' ``fill(0.0)``), so a run split into chunks equals one run."""
+    (each array's ``fill(0.0)``), so a run split into chunks equals one run."""
     return Scratch(np.zeros((n, n)), np.zeros((5, n)), np.zeros((N_S, 2 * n)), np.zeros((2 * n_sub + 1, n)),
                    np.zeros((2, n_dist_terms, 2)), np.zeros((_SV, n)), np.zeros((_SU, n_u)),
                    np.zeros((_ST, max(n_thr, 1))), np.zeros(max(n_int, 1)))

@@ -32,8 +32,8 @@ HEADING_TANGENT = 1
 
 @njit(cache=True, _nrt=False)
 def table_segment(tab_t: np.ndarray, t: float) -> int:
-    """The last i with tab_t[i] <= t in the increasing times tab_t (s), -1 if none: what
-    ``np.searchsorted(tab_t, t, side="right") - 1`` gives, by a plain binary search (numba compiles
+    """The last i with tab_t[i] <= t in the increasing times tab_t (s), -1 if none: for a finite t what
+    ``np.searchsorted(tab_t, t, side="right") - 1`` gives (NaN gives -1), by a plain binary search (numba compiles
     np.searchsorted's generic implementation in half a second; this in a tenth of it)."""
     lo = 0
     hi = tab_t.shape[0]

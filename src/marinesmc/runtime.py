@@ -147,10 +147,12 @@ class Controller:
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
         """The scenario's reference (eta_d, eta_d', eta_d'') at time t (s, the caller's clock; scenario
         time t - t0 of :meth:`reset`), shifted by the potential field where the scenario has one (which
-        advances its filter by one period)."""
+        advances its filter by one period). A time that is not finite is a ValueError."""
         from .apf import apf_apply
         from .reference import ref_eval
 
+        if not math.isfinite(float(t)):
+            raise ValueError(f"reference time t = {t} s must be finite")
         t = float(t) - self._t0
         terms, tab_t, tab_c, tab_mask, heading, ix, iy, ipsi = self._ref
         ref_eval(float(t), terms, tab_t, tab_c, tab_mask, heading, ix, iy, ipsi, self._r, self._rd, self._rdd)

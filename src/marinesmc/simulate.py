@@ -823,7 +823,7 @@ class _Runner:
             raise ValueError(f"control steps {k0} .. {k1} outside 0 .. {b.n_steps + 1}")
         t0 = time.perf_counter()
         entry, kernels, groups = self._loop()
-        for a in groups[-1]:  # the scratch arrays start at zero in every call
+        for a in groups[-1]:  # the scratch arrays (loop.Scratch, the last group) start at zero in every call
             a.fill(0.0)
         try:
             entry(int(k0), int(k1), *kernels, *groups)
@@ -831,7 +831,8 @@ class _Runner:
             self.status[0] = -1
             self.fail[0] = int(self.status[1]) * b.Tc
             self.fail[1:] = self.x
-            reason = f"{type(exc).__name__} in a compiled block (controller, observer, guidance or vehicle): {exc}"
+            reason = (f"{type(exc).__name__} in a compiled block (controller, observer, guidance, vehicle or an "
+                      f"optional stage): {exc}")
         else:
             reason = FAIL_REASONS.get(int(self.status[0]), "")
         self.wall += time.perf_counter() - t0
