@@ -40,7 +40,7 @@ def compile_loop() -> str:
     return "loop"
 
 
-def compile_stages(needed: Iterable[int] = range(6)) -> str:
+def compile_stage_kernels(needed: Iterable[int] = range(6)) -> str:
     """Compile (or load) the loop's optional stages: every no-op, the kernels of the stages ``needed``
     (indices into :data:`marinesmc.loop.STAGE_SIGS`, see :func:`stages_of`), and the no-guidance pointer."""
     from .guidance import GUIDE_SIG, guidance_none
@@ -59,15 +59,15 @@ def stages_of(scenarios: Iterable) -> tuple[int, ...]:
     """The optional stages (indices into :data:`marinesmc.loop.STAGE_SIGS`) whose kernels validated scenarios
     use, read off their sections: sensor faults, command loss, thruster (or channel) faults, a thruster chain,
     its lag, avoidance. A stage missed here is compiled by the first run that needs it."""
+    import numpy as np
+
+    from .faults import _CODES, fault_flags
+
     need: set[int] = set()
     for sc in scenarios:
-        for f in sc.faults or ():
-            if f.kind.startswith("sensor_"):
-                need.add(0)
-            elif f.kind == "command_loss":
-                need.add(1)
-            elif f.kind.startswith("thruster_"):
-                need.add(2)
+        rows = np.array([[_CODES[f.kind]] for f in sc.faults or ()], dtype=float).reshape(-1, 1)
+        sensor, _, command, actuator = fault_flags.py_func(rows)  # the loop's own reading of the fault kinds
+        need.update(i for i, u in enumerate((sensor, command, actuator)) if u)
         th = sc.actuators.thrusters
         if th is not None:
             need.add(3)
@@ -144,7 +144,7 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) 
     needed = stages_of(scenarios)
     if jobs < 2:
         compile_loop()
-        compile_stages(needed)
+        compile_stage_kernels(needed)
         for st, plugins, water in structures:
             compile_vehicle(st, plugins, water)
         if guided:
@@ -160,7 +160,7 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) 
     def run(p: Any) -> None:  # the worker that finishes first takes the rest (the first control update
         # also compiles the kernels they share)
         futs = ([p.submit(compile_loop)] + [p.submit(compile_vehicle, st, pl, w) for st, pl, w in structures]
-                + [p.submit(compile_stages, needed)] + ([p.submit(compile_guidance)] if guided else [])
+                + [p.submit(compile_stage_kernels, needed)] + ([p.submit(compile_guidance)] if guided else [])
                 + [p.submit(compile_controls, group) for group in by_controller.values()])
         for f in futs:
             f.result()
@@ -187,13 +187,13 @@ def _compile_beside(structure: str, water: bool, cb: Any, ob: Any, guided: bool,
     the loop's optional stages (and the guidance, if the run has one)."""
     from ._pool import _worker_init
     from .control import control_update
-    from .loop import compile_stages as compile_these
+    from .loop import compile_stages
 
     _worker_init()  # Ctrl-C is the parent's; end with the parent
     try:
         compile_vehicle(structure, water=water)
         control_update(cb, ob)
-        compile_these(stages)
+        compile_stages(stages)
         if guided:
             compile_guidance()
     except Exception:  # noqa: BLE001 - the parent compiles whatever is missing itself

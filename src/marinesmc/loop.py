@@ -73,18 +73,23 @@ FUNCTION_TYPES = (CONTROL_TYPE, RK4_TYPE, MODEL_TYPE, KIN_TYPE, TRUTH_TYPE, GUID
                   *(types.FunctionType(sig) for sig in STAGE_SIGS))
 
 
+#: (kernel, no-op) of every stage, in the order of :data:`STAGE_SIGS`
+ALL_STAGES = ((_faults.sensor_faults, _faults.sensor_faults_none),
+              (_faults.command_faults, _faults.command_faults_none),
+              (_faults.actuator_faults, _faults.actuator_faults_none),
+              (_thr.thrusters_apply, _thr.thrusters_none),
+              (_thr.thruster_lag_output, _thr.thruster_lag_none),
+              (_apf.apf_apply, _apf.apf_none))
+
+
 def stages(fp: np.ndarray, tp: np.ndarray, ap: np.ndarray) -> tuple:
     """The loop's optional stages (dispatchers, in the order of :data:`STAGE_SIGS`) for fault rows ``fp``
     (marinesmc.faults), thruster parameters ``tp`` (empty: no thruster chain) and potential-field parameters
     ``ap`` (empty: no avoidance): each stage's kernel where the scenario has it, else its no-op."""
     sensor, _, command, actuator = fault_flags.py_func(fp)
     n_thr = int(tp[0]) if tp.shape[0] > 0 else 0
-    return (_faults.sensor_faults if sensor else _faults.sensor_faults_none,
-            _faults.command_faults if command else _faults.command_faults_none,
-            _faults.actuator_faults if actuator else _faults.actuator_faults_none,
-            _thr.thrusters_apply if n_thr > 0 else _thr.thrusters_none,
-            _thr.thruster_lag_output if n_thr > 0 and tp[TP_LAG] != 0.0 else _thr.thruster_lag_none,
-            _apf.apf_apply if ap.shape[0] > 0 else _apf.apf_none)
+    used = (sensor, command, actuator, n_thr > 0, n_thr > 0 and tp[TP_LAG] != 0.0, ap.shape[0] > 0)
+    return tuple(kernel if u else noop for (kernel, noop), u in zip(ALL_STAGES, used, strict=True))
 
 
 #: (id of a dispatcher, id of a signature) -> both objects, kept alive so that their ids are never reused
@@ -106,13 +111,6 @@ def compile_stages(kernels: tuple) -> None:
         ensure_compiled(fn, sig)
 
 
-#: every stage kernel and no-op, by stage (for a warm-up that compiles them all)
-ALL_STAGES = ((_faults.sensor_faults, _faults.sensor_faults_none),
-              (_faults.command_faults, _faults.command_faults_none),
-              (_faults.actuator_faults, _faults.actuator_faults_none),
-              (_thr.thrusters_apply, _thr.thrusters_none),
-              (_thr.thruster_lag_output, _thr.thruster_lag_none),
-              (_apf.apf_apply, _apf.apf_none))
 
 # The loop's inputs, grouped by what they describe (plain named tuples of arrays and scalars).
 #: n_steps control steps of n_sub RK4 plant steps of dt (s); every log_every-th instant logged
