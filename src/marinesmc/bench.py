@@ -14,8 +14,8 @@ Figures:
 * study throughput: the runs of ``tugal2022-circle-mc`` (BlueROV2, waves, 8 thrusters, noise) through
   ``run_many`` on every core, in vehicle-steps per second and as a fraction of the physical limit
   (one C loop per core);
-* the allocation guard: no per-step kernel's LLVM IR calls ``NRT_MemInfo_alloc``, and the loop allocates
-  the same number of arrays whatever the number of steps (numba's allocation statistics).
+* the allocation guard: no per-step kernel's LLVM IR calls ``NRT_MemInfo_alloc`` (or counts references), and
+  the loop allocates no array, for 5 steps or for 100 (numba's allocation statistics).
 
 Every figure is printed against its target (:data:`TARGETS`). ``marinesmc bench --check`` exits 1
 where a checked figure misses its strict target; ``--lenient`` checks the lenient ones instead (what CI
@@ -116,7 +116,7 @@ for spec in scenarios:
     for fn in (run_loop, *kernels):  # the loop and what it calls through pointers: every per-step kernel
         entries[f"{fn.py_func.__module__}.{fn.__name__}"] = fn  # is linked into one of their modules
     counts = []
-    for k0, k1 in ((0, 5), (5, 105)):  # 5 steps, then 100: the same allocations if none is per step
+    for k0, k1 in ((0, 5), (5, 105)):  # 5 steps, then 100: none in either (the caller allocates the scratch)
         before = rtsys.get_allocation_stats().alloc
         runner.step(k0, k1)
         counts.append(rtsys.get_allocation_stats().alloc - before)
