@@ -23,8 +23,8 @@ import time
 import numpy as np
 
 import marinesmc
-import marinesmc.gym as mg
-from marinesmc.scenario import load_runs
+import marinesmc.bridges.gym as mg
+from marinesmc.scenario.core import load_runs
 
 
 def cpu_model() -> str:

@@ -18,8 +18,8 @@ import argparse
 import json
 from pathlib import Path
 
-from marinesmc.scenario import apply_overrides
-from marinesmc.tune import _target_scenarios, tune
+from marinesmc.scenario.core import apply_overrides
+from marinesmc.studies.tune import _target_scenarios, tune
 
 #: Tugal et al.'s PID and SMC-TDE share the gain names kp, ki, kd (lists in DOF order x y z phi theta psi)
 TUGAL = ["controller.kp.0,controller.kp.1=10:600:log", "controller.kd.0,controller.kd.1=10:2000:log",
@@ -61,7 +61,7 @@ def _base_of(study: str) -> dict:
     """The [base] table of a built-in study (its preset)."""
     import tomllib
 
-    from marinesmc.registry import builtin_study_path
+    from marinesmc.scenario.ids import builtin_study_path
 
     return tomllib.loads(builtin_study_path(study).read_text())["base"]
 

@@ -4,8 +4,8 @@ import io
 
 from rich.console import Console
 
-from marinesmc.bench import TARGETS, cpu_name, report_targets, verdicts
 from marinesmc.cli import main
+from marinesmc.sim.bench import TARGETS, cpu_name, report_targets, verdicts
 
 GOOD = {"ratio_case2_fsmc_fdo_vs_c": 1.5, "controller_step_over_c": 20.0, "throughput_over_c_limit": 0.6,
         "allocation_guard": 1.0, "compile_cold_s": 30.0, "tan2025_full_over_10s_window": 4.0}
@@ -54,7 +54,8 @@ def test_default_jobs_follow_the_cpu_affinity(monkeypatch):
     affinity), not the host's count, capped at 8; the bench reports the same figure."""
     import os
 
-    from marinesmc import _pool, bench
+    from marinesmc import _pool
+    from marinesmc.sim import bench
 
     monkeypatch.setattr(os, "cpu_count", lambda: 64)
     monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {3}, raising=False)

@@ -7,7 +7,7 @@ import pytest
 
 import marinesmc
 from marinesmc.errors import ScenarioError
-from marinesmc.simulate import build
+from marinesmc.sim.build import build
 
 from .conftest import scenario
 

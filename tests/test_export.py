@@ -13,11 +13,11 @@ import numpy as np
 import pytest
 
 import marinesmc
+from marinesmc.bridges.export import euler_zyx, export, msg_definition, ros_type
 from marinesmc.cli import main
 from marinesmc.errors import ScenarioError
-from marinesmc.export import euler_zyx, export, msg_definition, ros_type
-from marinesmc.result import read_result
-from marinesmc.scenario import load_runs, load_scenario
+from marinesmc.scenario.core import load_runs, load_scenario
+from marinesmc.sim.result import read_result
 
 mcap_reader = pytest.importorskip("mcap.reader")
 mcap_ros2_decoder = pytest.importorskip("mcap_ros2.decoder")
@@ -455,7 +455,7 @@ def test_a_record_without_ground_truth_disturbance_has_no_disturbance_topic(thre
 
 
 def test_export_runs_skips_or_refuses_what_does_not_map(six, foil, tmp_path):
-    from marinesmc.export import export_runs
+    from marinesmc.bridges.export import export_runs
 
     six.to_parquet(tmp_path / "six.parquet")
     dataclasses.replace(foil, provenance={"scenario": {"name": "foil"}}).to_parquet(tmp_path / "foil.parquet")

@@ -76,7 +76,7 @@ def test_thruster_loss_delivers_zero_inside_the_window(blue0):
     np.testing.assert_array_equal(f[K_OFF:], fc[K_OFF:])
     _same_before(r, blue0)
     # the delivered wrench is T times the delivered thrusts; the command is what the controller asked
-    from marinesmc import thrusters as TH
+    from marinesmc.stages import thrusters as TH
 
     T = TH.allocation_matrix(TH.BLUEROV2_HEAVY_POSITIONS, TH.BLUEROV2_HEAVY_DIRECTIONS)
     np.testing.assert_allclose(r.tau_applied, f @ T.T, atol=1e-12)
@@ -305,7 +305,7 @@ def test_channel_names_without_thrusters_are_checked():
 
 
 def test_fault_studies_build_and_record_their_schedule():
-    from marinesmc.simulate import build
+    from marinesmc.sim.build import build
 
     for st, n in (("faults-bluerov2", 10), ("faults-zhou2024-case2", 8)):
         scs = marinesmc.load_study(st)
@@ -323,7 +323,7 @@ def _rec(sc, ctrl, metric, channel, value):
 
 
 def test_report_faults_section_from_records():
-    from marinesmc.report import _faults_section
+    from marinesmc.studies.report import _faults_section
 
     recs = []
     for ctrl, lab, base in (("pid", "PID", 2.0), ("smc-tde", "SMC-TDE", 1.0)):

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import marinesmc
-from marinesmc import guidance as G
 from marinesmc.errors import ScenarioError
+from marinesmc.stages import guidance as G
 from marinesmc.vehicles.base import MX_J, MX_JDOT, MX_JINV, N_MX, VC_JDOT_NU
 
 OTTER = "otter-ilos-pid"
@@ -168,7 +168,7 @@ def test_cross_flow_drag_is_the_strip_integral():
 def test_the_otter_file_its_propellers_and_reverse_coefficient():
     b = marinesmc.build(marinesmc.load_scenario(OTTER, {"timing.duration": 1.0}))
     assert b.nominal.model == "fossen3" and b.scenario.vehicle.name == "otter"
-    from marinesmc.thrusters import TP_HEAD, TP_K, TP_KREV, TP_NR
+    from marinesmc.stages.thrusters import TP_HEAD, TP_K, TP_KREV, TP_NR
 
     tp = b.thruster_params
     m, nr = int(tp[0]), int(tp[TP_NR])
@@ -206,7 +206,7 @@ def test_the_study_runs_and_reports():
     for sc in runs:
         res = marinesmc.simulate(sc)
         recs += marinesmc.compute_metrics(res)
-    from marinesmc.report import _PATH_HEADLINE, _comparison_rows
+    from marinesmc.studies.report import _PATH_HEADLINE, _comparison_rows
 
     rows = dict(_comparison_rows(recs, "otter-los", _PATH_HEADLINE))
     assert set(rows) == {"pid-ilos", "smc-ilos", "pid-los", "smc-los"}

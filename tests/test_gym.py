@@ -11,10 +11,10 @@ import pytest
 
 import marinesmc
 from marinesmc.errors import ScenarioError
-from marinesmc.scenario import load_runs
+from marinesmc.scenario.core import load_runs
 
 gymnasium = pytest.importorskip("gymnasium")
-mg = pytest.importorskip("marinesmc.gym")
+mg = pytest.importorskip("marinesmc.bridges.gym")
 
 SHORT = {"timing.duration": 2.0}
 NOISY = {**SHORT, "sensors.noise.eta": {"x": 0.01}, "sensors.noise.nu": {"u": 0.005},
@@ -253,7 +253,7 @@ def test_registered_id_and_make_vec(rov):
     env = gymnasium.make(mg.ENV_ID, scenario=rov)
     obs, _ = env.reset(seed=0)
     assert obs.shape == (18,)
-    env2 = gymnasium.make("marinesmc.gym:marinesmc/Tracking-v0", scenario=rov, max_episode_steps=4)
+    env2 = gymnasium.make("marinesmc.bridges.gym:marinesmc/Tracking-v0", scenario=rov, max_episode_steps=4)
     env2.reset()
     for _ in range(3):
         assert not env2.step(np.zeros(6, dtype=np.float32))[3]

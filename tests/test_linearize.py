@@ -1,4 +1,4 @@
-"""marinesmc.linearize: A and B of a vehicle's plant about an operating point, against closed forms
+"""marinesmc.analysis.linearize: A and B of a vehicle's plant about an operating point, against closed forms
 (a decoupled diagonal surge, the kinematics, the hydrofoil's published open-loop poles) and against an
 independent difference quotient."""
 

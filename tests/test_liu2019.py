@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 
 import marinesmc
-from marinesmc.metrics import compute_metrics
+from marinesmc.analysis.metrics import compute_metrics
 
 
 def _m(res):

@@ -8,7 +8,7 @@ import pytest
 from scipy.integrate import quad
 
 import marinesmc
-from marinesmc import waves as W
+from marinesmc.stages import waves as W
 
 from .conftest import scenario
 

@@ -196,7 +196,7 @@ def test_sensor_dropout_holds_the_previous_sample():
 
 
 def test_runner_refuses_steps_outside_its_log():
-    from marinesmc.simulate import _Runner, build
+    from marinesmc.sim.build import _Runner, build
 
     b = build(marinesmc.load_scenario("cybership2-pid-station", {"timing.duration": 0.5}))
     r = _Runner(b)
@@ -213,8 +213,8 @@ def test_layout_key_never_merges_what_numba_types_separate():
     numba.typeof."""
     import numba
 
-    from marinesmc.loop import Timing
-    from marinesmc.simulate import _layout_key
+    from marinesmc.sim.build import _layout_key
+    from marinesmc.sim.loop import Timing
 
     ro = np.zeros(3)
     ro.flags.writeable = False
@@ -232,7 +232,7 @@ def test_layout_key_never_merges_what_numba_types_separate():
 def test_table_segment_is_searchsorted_right_minus_one():
     """The tables' segment lookup (reference and disturbance tables) equals numpy's searchsorted, ties,
     ends and points outside the table included."""
-    from marinesmc.reference import table_segment
+    from marinesmc.stages.reference import table_segment
 
     rng = np.random.default_rng(3)
     for n in (1, 2, 3, 8, 33):
@@ -262,10 +262,10 @@ def test_stages_are_the_kernels_the_loop_calls(sid, over, faults, expect):
     """loop.stages gives a stage's kernel exactly where the loop calls that stage (its own checks of the
     fault rows, the thruster parameters and the potential field), and a no-op elsewhere; the warm-up's
     reading of the scenario's sections (_warm.stages_of) names every stage kernel the run takes."""
-    from marinesmc import _warm
-    from marinesmc import loop as L
-    from marinesmc.simulate import build
-    from marinesmc.thrusters import TP_LAG
+    from marinesmc.sim import loop as L
+    from marinesmc.sim import warm as _warm
+    from marinesmc.sim.build import build
+    from marinesmc.stages.thrusters import TP_LAG
 
     spec = marinesmc.load_scenario(sid, dict(over, **{"timing.duration": 1.0})).to_dict()
     if faults is not None:
@@ -285,11 +285,11 @@ def test_stages_are_the_kernels_the_loop_calls(sid, over, faults, expect):
 
 def test_stages_of_names_every_stage_of_the_built_in_runs():
     """Every stage kernel a built-in run takes is one the warm-up compiles (read off the sections)."""
-    from marinesmc import _warm
-    from marinesmc import loop as L
-    from marinesmc.registry import builtin_scenarios, builtin_studies
-    from marinesmc.scenario import load_runs
-    from marinesmc.simulate import build, fleet_scenarios
+    from marinesmc.scenario.core import load_runs
+    from marinesmc.scenario.ids import builtin_scenarios, builtin_studies
+    from marinesmc.sim import loop as L
+    from marinesmc.sim import warm as _warm
+    from marinesmc.sim.build import build, fleet_scenarios
 
     scs = [r for sid in builtin_studies(default_only=True) + builtin_scenarios() for r in load_runs(sid)]
     needed = set(_warm.stages_of(scs))
@@ -310,9 +310,9 @@ def test_forked_compile_helper_succeeds(monkeypatch):
     exits 0: it turns any error into exit 1, which would only make cold runs slower, unseen."""
     import multiprocessing
 
-    from marinesmc import _warm
-    from marinesmc import loop as L
-    from marinesmc.simulate import build
+    from marinesmc.sim import loop as L
+    from marinesmc.sim import warm as _warm
+    from marinesmc.sim.build import build
 
     if "fork" not in multiprocessing.get_all_start_methods():
         pytest.skip("no fork on this platform")

@@ -19,9 +19,9 @@ import pytest
 pytest.importorskip("pymavlink")
 
 import marinesmc as m  # noqa: E402
-from marinesmc import mavlink as mv  # noqa: E402
-from marinesmc.metrics import compute_metrics  # noqa: E402
-from marinesmc.scenario import load_runs  # noqa: E402
+from marinesmc.analysis.metrics import compute_metrics  # noqa: E402
+from marinesmc.bridges import mavlink as mv  # noqa: E402
+from marinesmc.scenario.core import load_runs  # noqa: E402
 
 
 def _port() -> int:

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import marinesmc
-from marinesmc.metrics import compute_metrics, overshoot, settling_time, write_metrics
-from marinesmc.result import Result
+from marinesmc.analysis.metrics import compute_metrics, overshoot, settling_time, write_metrics
+from marinesmc.sim.result import Result
 
 from .conftest import scenario
 
@@ -156,7 +156,7 @@ def test_determinism_across_runs_and_processes():
 
 
 def test_chunked_run_equals_single_run():
-    from marinesmc.simulate import build, run_built
+    from marinesmc.sim.build import build, run_built
 
     b = build(marinesmc.load_scenario("rov6-pid-circle", {"timing.duration": 5.0}))
     a = run_built(b)

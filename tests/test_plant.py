@@ -8,7 +8,7 @@ import pytest
 
 import marinesmc as m
 from marinesmc.errors import ScenarioError
-from marinesmc.scenario import load_runs
+from marinesmc.scenario.core import load_runs
 
 
 def _tugal(duration: float = 2.0) -> m.Scenario:
@@ -77,8 +77,8 @@ def test_bad_commands_and_inputs():
 
 def test_pwm_thrust_matches_the_chain():
     """thrust_wrench_of_pwm gives the thrust and wrench that the loop's chain delivers at the PWM it sends."""
-    from marinesmc.simulate import build
-    from marinesmc.thrusters import thrust_wrench_of_pwm, thrusters_apply
+    from marinesmc.sim.build import build
+    from marinesmc.stages.thrusters import thrust_wrench_of_pwm, thrusters_apply
 
     b = build(_tugal(0.2))
     tp = b.thruster_params

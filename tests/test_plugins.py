@@ -14,8 +14,8 @@ import pytest
 
 import marinesmc
 from marinesmc import blocks
-from marinesmc.control import control_source
 from marinesmc.errors import ScenarioError
+from marinesmc.sim.control import control_source
 
 ROOT = Path(__file__).resolve().parents[1]
 EX = ROOT / "examples" / "my_pd-rov6.toml"

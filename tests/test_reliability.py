@@ -130,7 +130,7 @@ def test_label_follows_the_controller_actually_used():
     sc = marinesmc.load_scenario("zhou2024-case2.fsmc-fdo", {"controller": {"kind": "pid", "kp": {"x": 5.0}},
                                                              "observer": {"kind": "none"}})
     assert "controller_label" not in sc.options  # the preset's "FSMC-FDO" does not name a PID
-    from marinesmc.metrics import compute_metrics
+    from marinesmc.analysis.metrics import compute_metrics
 
     res = marinesmc.simulate(sc, {"timing.duration": 0.2})
     assert {r["controller"] for r in compute_metrics(res)} == {"pid"}
@@ -160,7 +160,7 @@ def test_a_preset_section_is_replaced_by_the_files_own(tmp_path):
         preset = { name = "zhou2024", case = 2 }
         timing = { duration = 5.0, log_every = 10 }
     """))
-    from marinesmc.scenario import TimingSpec
+    from marinesmc.scenario.core import TimingSpec
 
     short = marinesmc.load_scenario(p)  # the whole section is the file's: nothing of the preset's timing
     assert short.timing == TimingSpec(duration=5.0, log_every=10)

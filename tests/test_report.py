@@ -9,7 +9,7 @@ import subprocess
 import pytest
 
 from marinesmc.cli import main
-from marinesmc.report import PAPERS, claims_json
+from marinesmc.studies.report import PAPERS, claims_json
 
 CHROMIUM = shutil.which("chromium") or shutil.which("chromium-browser")
 _FLAGS = ["--headless=new", "--no-sandbox", "--disable-gpu", "--allow-file-access-from-files",
@@ -103,7 +103,7 @@ def _rec(sc, ctrl, metric, channel, value):
 
 
 def test_comparison_beyond_the_papers_is_computed_from_the_records():
-    from marinesmc.report import _comparison_parts, _comparison_rows
+    from marinesmc.studies.report import _comparison_parts, _comparison_rows
 
     st = "super-twisting-zhou2024-case2"
     recs = []
@@ -228,7 +228,7 @@ def test_claims_json_has_every_claim_with_its_numbers(small_dir):
 
 
 def test_findings_are_computed_from_the_records_and_declarations():
-    from marinesmc.report import findings
+    from marinesmc.studies.report import findings
 
     def run(sc, opt, study):
         return {"scenario": sc, "study": study, "paper": "p", "controller_option": opt}
@@ -257,7 +257,7 @@ def test_findings_are_computed_from_the_records_and_declarations():
 
 
 def test_a_claim_is_robust_or_fragile_over_its_sensitivity_studies():
-    from marinesmc.report import claims
+    from marinesmc.studies.report import claims
 
     dofs = ("x", "y", "z", "phi", "theta", "psi")
 
@@ -285,7 +285,7 @@ def test_a_claim_is_robust_or_fragile_over_its_sensitivity_studies():
 
 
 def test_tan_note_is_built_from_the_records():
-    from marinesmc.report import _paper_note
+    from marinesmc.studies.report import _paper_note
 
     names = {"tan2025-s1.afonftsmc": 0.129, "tan2025-s1.ntsmc": 0.159, "tan2025-s2.afonftsmc": 0.138,
              "tan2025-s2.ntsmc": 0.013, "tan2025-memory.window-10s": 5.31, "tan2025-memory.window-1s": 0.023,

@@ -8,7 +8,7 @@ import pytest
 
 import marinesmc
 from marinesmc.errors import ScenarioError
-from marinesmc.registry import builtin_scenarios, builtin_studies
+from marinesmc.scenario.ids import builtin_scenarios, builtin_studies
 
 
 def _combinations() -> dict[tuple, marinesmc.Scenario]:
@@ -72,7 +72,7 @@ def test_windowed_fractional_controller_runs_past_its_buffer_and_keeps_its_windo
         a = ctrl.step(t, eta + 0.01 * np.sin(t), nu)
         b = long.step(t, eta + 0.01 * np.sin(t), nu)
         np.testing.assert_allclose(a.tau, b.tau, rtol=1e-9, atol=1e-9)
-    assert ctrl._cs.shape == marinesmc.simulate.__globals__["build"](sc).ctrl_state.shape  # memory bounded
+    assert ctrl._cs.shape == marinesmc.build(sc).ctrl_state.shape  # memory bounded
 
 
 def test_full_fractional_memory_is_refused_without_a_duration_and_stops_at_it():

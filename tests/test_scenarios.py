@@ -9,8 +9,8 @@ import pytest
 
 import marinesmc
 from marinesmc.errors import ScenarioError
-from marinesmc.registry import builtin_scenarios, builtin_studies
-from marinesmc.scenario import apply_overrides, parse_set
+from marinesmc.scenario.core import apply_overrides, parse_set
+from marinesmc.scenario.ids import builtin_scenarios, builtin_studies
 
 
 @pytest.mark.parametrize("name", builtin_scenarios())

@@ -74,7 +74,7 @@ def test_a_sweep_with_monte_carlo_draws_at_every_point_and_the_report_averages_t
     out = tmp_path / "out"
     assert main(["reproduce", str(p), "--out", str(out), "--jobs", "1"]) == 0
     doc = json.loads((out / "metrics.json").read_text())
-    from marinesmc.report import sweep_table
+    from marinesmc.studies.report import sweep_table
 
     keys, mc, rows = sweep_table(doc["records"], doc["runs"], "sw")
     assert keys == ["controller.kp.x"] and mc == ("ss_position_rmse", "xy")
@@ -172,7 +172,7 @@ def _small_study(tmp_path: Path) -> list:
 
 
 def test_a_dask_cluster_gives_the_serial_records_bit_for_bit(tmp_path, client):
-    from marinesmc.batch import run_many
+    from marinesmc.studies.engine import run_many
 
     scs = _small_study(tmp_path)
     serial = run_many(scs, jobs=1)
@@ -186,7 +186,7 @@ def test_a_dask_cluster_gives_the_serial_records_bit_for_bit(tmp_path, client):
 def test_a_killed_dask_worker_loses_no_run(tmp_path, client):
     """A worker dies while it runs a simulation: Dask runs it again on a worker that lives (the nanny starts a
     new one), and every record is there, equal to the serial run's."""
-    from marinesmc.batch import _one, run_many
+    from marinesmc.studies.engine import _one, run_many
 
     scs = [marinesmc.load_scenario(s, {"timing.duration": 60.0}) for s in _small_study(tmp_path)]
     serial = run_many(scs, jobs=1)

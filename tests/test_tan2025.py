@@ -4,9 +4,9 @@ import numpy as np
 import pytest
 
 import marinesmc
+from marinesmc.analysis.metrics import compute_metrics, fleet_metrics
 from marinesmc.errors import NumericalError, ScenarioError
-from marinesmc.metrics import compute_metrics, fleet_metrics
-from marinesmc.simulate import simulate_fleet
+from marinesmc.sim.build import simulate_fleet
 
 from .conftest import scenario
 

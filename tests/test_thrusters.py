@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 
 import marinesmc
-from marinesmc import thrusters as TH
+from marinesmc.stages import thrusters as TH
 
 from .conftest import scenario
 
@@ -119,7 +119,7 @@ def test_thruster_lag_cannot_be_combined_with_another_actuator_lag():
 def test_quadratic_thruster_with_a_first_order_speed_lag_follows_its_closed_form():
     """T = k n|n|, n_dot = (n_cmd - n) / tau: after N plant steps of a held demand f, n = n_cmd (1 - a^N),
     a = exp(-dt / tau), n_cmd = sqrt(f / k); the static map delivers the clipped demand exactly."""
-    from marinesmc import thrusters as TH
+    from marinesmc.stages import thrusters as TH
 
     T = TH.allocation_matrix([[0.0, 0.0, 0.0]], [[1.0, 0.0, 0.0]])
     active = np.array([True, False, False, False, False, False])
@@ -144,7 +144,7 @@ def test_quadratic_thruster_with_a_first_order_speed_lag_follows_its_closed_form
 def test_per_thruster_limits_of_the_ideal_model(tmp_path):
     sc = marinesmc.load_scenario("tugal2022-circle.pid", {"timing.duration": 1.0})
     b = marinesmc.build(sc)
-    from marinesmc import thrusters as TH
+    from marinesmc.stages import thrusters as TH
 
     d = sc.to_dict()
     d["actuators"]["thrusters"]["forward_max"] = [10.0, 20.0, 30.0, 40.0, 50.0, 60.0, 70.0, 80.0]

@@ -13,7 +13,7 @@ from marinesmc.errors import ScenarioError
 
 optuna = pytest.importorskip("optuna", reason="Optuna is an optional extra (marinesmc[tune])")
 
-from marinesmc.tune import Objective, parse_param, tune  # noqa: E402
+from marinesmc.studies.tune import Objective, parse_param, tune  # noqa: E402
 
 SHORT = {"timing.duration": 20.0, "metrics.steady_state_window": [5.0, 20.0]}
 PARAMS = ["controller.kp.x=10:300:log", "controller.kd.x=10:300:log", "controller.kp.y=10:300:log",
@@ -94,7 +94,7 @@ def test_the_tune_command(tmp_path, capsys):
 
 
 def test_shared_parameters_and_a_studys_variant_as_target():
-    from marinesmc.tune import _target_scenarios
+    from marinesmc.studies.tune import _target_scenarios
 
     scs = _target_scenarios("tugal2022-circle.pid")
     assert [sc.name for sc in scs] == ["tugal2022-circle.pid"]
@@ -128,7 +128,7 @@ def test_a_swept_path_cannot_be_tuned(tmp_path):
 
 
 def test_tuned_verdicts_from_the_records():
-    from marinesmc.report import tuned_verdicts
+    from marinesmc.studies.report import tuned_verdicts
 
     def rec(v, tag, x):
         return {"scenario": f"tuned-zhou2024-case3.{v}-{tag}", "controller": "", "metric": "error_norm",

@@ -10,8 +10,8 @@ import numpy as np
 import pytest
 
 import marinesmc
+from marinesmc.analysis.metrics import compute_metrics
 from marinesmc.controllers.smc import LAW_EXPONENTIAL, LAW_FAST, reaching
-from marinesmc.metrics import compute_metrics
 
 from .conftest import scenario
 

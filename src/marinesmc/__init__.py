@@ -8,19 +8,18 @@ for ROVs, AUVs, surface vessels and hydrofoil craft. SI units, radians, Fossen/S
 >>> marinesmc.compute_metrics(res)                           # doctest: +SKIP
 """
 
-__version__ = "0.1.0"
-
-from ._cache import CACHE_DIR  # noqa: E402,F401  (must run before any kernel is decorated)
-from .batch import Batch, run_many  # noqa: E402
-from .errors import NumericalError, ScenarioError  # noqa: E402
-from .linearize import Linearization, linearize  # noqa: E402
-from .metrics import compute_metrics, summarize  # noqa: E402
-from .plant import Measurement, Plant  # noqa: E402
-from .result import Result, read_result  # noqa: E402
-from .runtime import Command, Controller  # noqa: E402
-from .scenario import Scenario, load_scenario, load_study  # noqa: E402
-from .simulate import build, simulate  # noqa: E402
-from .tune import tune  # noqa: E402  (Optuna itself is imported only when tuning)
+from marinesmc._cache import CACHE_DIR  # noqa: F401  (must run before any kernel is decorated)
+from marinesmc._version import __version__
+from marinesmc.analysis.linearize import Linearization, linearize
+from marinesmc.analysis.metrics import compute_metrics, summarize
+from marinesmc.errors import NumericalError, ScenarioError
+from marinesmc.scenario.core import Scenario, load_scenario, load_study
+from marinesmc.sim.build import build, simulate
+from marinesmc.sim.plant import Measurement, Plant
+from marinesmc.sim.result import Result, read_result
+from marinesmc.sim.runtime import Command, Controller
+from marinesmc.studies.engine import Batch, run_many
+from marinesmc.studies.tune import tune  # Optuna itself is imported only when tuning
 
 __all__ = [
     "Batch", "Command", "Controller", "Linearization", "Measurement", "Plant",

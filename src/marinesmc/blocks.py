@@ -55,7 +55,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
-from .errors import ScenarioError
+from marinesmc.errors import ScenarioError
 
 #: a per-DOF value: a table keyed by DOF name (missing DOFs take the default) or a full list in DOF order
 PerDof = dict[str, float] | list[float]
@@ -112,7 +112,7 @@ class Packed:
 
     ``capacity``: how many steps the state can take (None: unbounded); ``rebase(cp, cs)`` makes room
     for more (a fractional controller's window moves to the front of its history). A runtime
-    :class:`~marinesmc.runtime.Controller` calls it when the capacity is reached, and refuses to go on
+    :class:`~marinesmc.sim.runtime.Controller` calls it when the capacity is reached, and refuses to go on
     where there is none."""
 
     params: np.ndarray
@@ -137,7 +137,7 @@ class Block:
 
     @property
     def need_mask(self) -> int:
-        from .vehicles.base import NEEDS
+        from marinesmc.vehicles.base import NEEDS
 
         m = 0
         for k in self.needs:
@@ -183,7 +183,7 @@ def _check_name(kind: str, table: dict, what: str, module: str) -> None:
 
 
 def _check_needs(kind: str, needs: Any, what: str) -> tuple[str, ...]:
-    from .vehicles.base import NEEDS
+    from marinesmc.vehicles.base import NEEDS
 
     needs = tuple(needs)
     bad = [k for k in needs if k not in NEEDS]
@@ -223,7 +223,7 @@ def register_observer(kind: str, spec: type[ObserverSpec], pack: Callable[[Any, 
 
 
 def _builtins() -> None:
-    from . import controllers, observers  # noqa: F401  (importing registers the built-in blocks)
+    from marinesmc import controllers, observers  # noqa: F401  (importing registers the built-in blocks)
 
     load_entry_points()
 

@@ -18,10 +18,10 @@ import typer
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
-from . import __version__
-from ._io import write_text_atomic
-from ._pool import default_jobs
-from .errors import LinkError, NumericalError, ScenarioError
+from marinesmc._io import write_text_atomic
+from marinesmc._pool import default_jobs
+from marinesmc._version import __version__
+from marinesmc.errors import LinkError, NumericalError, ScenarioError
 
 # typer >= 0.2x vendors click; find its usage-error class without importing click itself
 _UsageError = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
@@ -72,7 +72,7 @@ def run_key(sc, series: bool) -> str:
     contents of its plugin files and whether its time series is stored."""
     import hashlib
 
-    from .blocks import file_sha256
+    from marinesmc.blocks import file_sha256
 
     doc = {"scenario": sc.to_dict(), "version": __version__, "series": bool(series),
            "plugins": [file_sha256(p) for p in sc.plugins]}
@@ -115,9 +115,9 @@ def _run_one(scenario: dict, out: str, record_failure: bool = False, series: boo
 
 
 def _simulate_one(scenario: dict, out: str, record_failure: bool, series: bool) -> tuple[list[dict], list[dict]]:
-    from .metrics import compute_metrics, failure_record, fleet_metrics
-    from .scenario import load_scenario
-    from .simulate import build, run_built, simulate_fleet
+    from marinesmc.analysis.metrics import compute_metrics, failure_record, fleet_metrics
+    from marinesmc.scenario.core import load_scenario
+    from marinesmc.sim.build import build, run_built, simulate_fleet
 
     sc = load_scenario(scenario)
     t0 = time.perf_counter()
@@ -161,7 +161,7 @@ def _simulate_one(scenario: dict, out: str, record_failure: bool, series: bool) 
 def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record_failures: bool = False,
                    figures: bool = False, series: bool = True, scheduler=None, resume: bool = False,
                    consume: bool = False) -> tuple[list[dict], list[dict], list[Path]]:
-    """Simulate scenarios (in ``jobs`` processes, or on ``scheduler``: see :mod:`marinesmc.executors`) with a
+    """Simulate scenarios (in ``jobs`` processes, or on ``scheduler``: see :mod:`marinesmc.studies.executors`) with a
     progress bar; records in scenario order. Each finished run is written as it completes; with ``resume``
     a run that an earlier command finished with the same key (:func:`run_key`) is not run again. With
     ``consume`` the list is emptied and each scenario dropped once it is handed to a worker, so that a large
@@ -169,9 +169,9 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
 
     With ``figures`` each paper's figures are drawn (in the same pool) as soon as the last of its
     scenarios has finished, overlapping with the remaining simulations."""
-    from .beyond import FIGURES
-    from .executors import check_scheduler, executor
-    from .simulate import build, fleet_scenarios
+    from marinesmc.sim.build import build, fleet_scenarios
+    from marinesmc.studies.comparisons import FIGURES
+    from marinesmc.studies.executors import check_scheduler, executor
 
     check_scheduler(scheduler)
     out = Path(out).resolve()  # workers (Dask ones elsewhere included) write here, whatever their directory
@@ -223,7 +223,7 @@ def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record
             for p, names in papers.items():
                 figs.extend(Path(f) for f in _figures_of(p, names, str(out)))
         else:
-            from ._warm import warm_up
+            from marinesmc.sim.warm import warm_up
 
             with executor(scheduler, jobs) as pool:
                 n_workers = pool.workers
@@ -265,9 +265,9 @@ def _figures_of(paper: str, names: list[str], out: str) -> list[str]:
     results just written (top level: runs in a worker)."""
     from collections.abc import Mapping
 
-    from .beyond import FIGURES
-    from .papers import paper_module
-    from .result import read_result
+    from marinesmc.sim.result import read_result
+    from marinesmc.studies.comparisons import FIGURES
+    from marinesmc.studies.papers import paper_module
 
     draw = FIGURES.get(paper)
     if draw is None:
@@ -307,7 +307,7 @@ def _write_outputs(out: Path, records: list[dict], runs: list[dict], wall: float
 
     import numba
 
-    from .metrics import summarize, write_metrics
+    from marinesmc.analysis.metrics import summarize, write_metrics
 
     summary = summarize(records)
     if summary:  # Monte Carlo studies: statistics per study.variant, metric and channel
@@ -334,7 +334,7 @@ _Export = Annotated[str | None, typer.Option(
 
 def _exported(out: Path, runs: list[dict], to: str, skip_unmappable: bool = False) -> None:
     """--export: export every written result in ``out`` and say so (and which could not map onto ROS messages)."""
-    from .export import export_runs
+    from marinesmc.bridges.export import export_runs
 
     written, skipped = export_runs(out, runs, to, skip_unmappable)
     console.print(f"exported {len(written)} result{'' if len(written) == 1 else 's'} ({to}) beside the Parquet files")
@@ -352,7 +352,7 @@ def _set_memory(gib: float | None) -> None:
 @app.command("list")
 def list_cmd() -> None:
     """List the built-in studies and scenarios, one id per line with a short description."""
-    from .registry import builtin_scenarios, builtin_studies, describe
+    from marinesmc.scenario.ids import builtin_scenarios, builtin_studies, describe
 
     default = set(builtin_studies(default_only=True))
     for sid in builtin_studies():
@@ -364,8 +364,8 @@ def list_cmd() -> None:
 @app.command("vehicles")
 def vehicles_cmd() -> None:
     """List the shipped vehicle files (for vehicle.file) and the registered vehicle models."""
-    from .vehicles import MODELS
-    from .vehicles import files as vehicle_files
+    from marinesmc.vehicles import MODELS
+    from marinesmc.vehicles import files as vehicle_files
 
     for name, path in vehicle_files.shipped().items():
         data, _ = vehicle_files.read(path)
@@ -383,8 +383,8 @@ def run_cmd(
     export_: _Export = None,
 ) -> None:
     """Run one scenario; write DIR/metrics.json and DIR/<scenario>.parquet."""
-    from .export import check_format, check_scenarios
-    from .scenario import load_scenario, parse_set
+    from marinesmc.bridges.export import check_format, check_scenarios
+    from marinesmc.scenario.core import load_scenario, parse_set
 
     _set_memory(max_memory)
     t0 = time.perf_counter()
@@ -423,11 +423,11 @@ def reproduce_cmd(
     """Run built-in studies and scenarios (all by default) or study/scenario files; write metrics.json,
     Parquet files, the papers' figures, summary.json for Monte Carlo studies, and index.html. Each run is
     written as it finishes, so an interrupted command can be resumed (--resume)."""
-    from .registry import builtin_scenarios, builtin_studies
-    from .scenario import load_runs
+    from marinesmc.scenario.core import load_runs
+    from marinesmc.scenario.ids import builtin_scenarios, builtin_studies
 
     if export_ is not None:
-        from .export import check_format
+        from marinesmc.bridges.export import check_format
 
         check_format(export_, "--export")
         if not series:
@@ -444,7 +444,7 @@ def reproduce_cmd(
             raise ScenarioError("ID", f"{sid!r} is not a built-in study or scenario (see 'marinesmc list') "
                                       "nor a study or scenario file")
         scenarios.extend(runs)
-    from .executors import check_scheduler
+    from marinesmc.studies.executors import check_scheduler
 
     check_scheduler(scheduler)
     out = _out_dir(out)
@@ -454,7 +454,7 @@ def reproduce_cmd(
     wall = time.perf_counter() - t0
     _write_outputs(out, records, runs, wall)
     del records  # the report reads them back from disk: not two copies of a large study at once
-    from .report import render
+    from marinesmc.studies.report import render
 
     page = render(out)
     console.print(f"{len(runs)} scenarios -> {out / 'metrics.json'}; {len(figs)} figures in {out / 'figures'}")
@@ -494,8 +494,8 @@ def tune_cmd(
 ) -> None:
     """Tune parameters of a scenario or study with Optuna (pip install 'marinesmc[tune]'); write DIR/tune.json
     (best parameters, best value, the default's value, every trial) and DIR/tune.html."""
-    from .scenario import parse_set
-    from .tune import tune
+    from marinesmc.scenario.core import parse_set
+    from marinesmc.studies.tune import tune
 
     t0 = time.perf_counter()
     res = tune(target, list(param), objective, trials=trials, seed=seed, statistic=statistic, scheduler=scheduler,
@@ -512,7 +512,7 @@ def report_cmd(
         "marinesmc-report"),
 ) -> None:
     """Rebuild DIR/index.html from the saved results in DIR, without rerunning anything."""
-    from .report import render
+    from marinesmc.studies.report import render
 
     t0 = time.perf_counter()
     page = render(directory)
@@ -533,7 +533,7 @@ def export_cmd(
 ) -> None:
     """Export a result to MCAP or a ROS 2 bag (nav_msgs/Odometry, wrenches, thruster commands, provenance) or
     to CSV with units in the header."""
-    from .export import export
+    from marinesmc.bridges.export import export
 
     t0 = time.perf_counter()
     path = export(result, to, out, frame=frame)
@@ -550,7 +550,7 @@ def bench_cmd(
 ) -> None:
     """Print speed figures against their targets: compile cost cold and warm, loop cost per step against the
     C reference, Controller.step cost, study throughput, the allocation guard."""
-    from .bench import report_targets, run_bench
+    from marinesmc.sim.bench import report_targets, run_bench
 
     if lenient and not check:
         raise ScenarioError("--lenient", "goes with --check")
@@ -591,8 +591,8 @@ def mavlink_control_cmd(
     """Run a scenario's controller on a MAVLink vehicle (ArduSub, ArduSub SITL or 'marinesmc mavlink-sim'):
     set the mode, arm, send each thruster's PWM (RC_CHANNELS_OVERRIDE) or the wrench (MANUAL_CONTROL) at the
     control rate, then neutral commands and disarm. pip install 'marinesmc[mavlink]'."""
-    from .mavlink import run_control
-    from .scenario import parse_set
+    from marinesmc.bridges.mavlink import run_control
+    from marinesmc.scenario.core import parse_set
 
     rep = run_control(scenario, connect, overrides=parse_set(set_ or []) or None, rate=rate, duration=duration,
                       timeout=timeout, pwm_range=(pwm_min, pwm_max), channels=channels, reverse=tuple(reverse or ()),
@@ -625,8 +625,8 @@ def mavlink_sim_cmd(
     """Expose a scenario's simulated vehicle (its waves, sensors and thrusters) as a MAVLink vehicle that
     sends HEARTBEAT, ATTITUDE, LOCAL_POSITION_NED and ODOMETRY and obeys arming, mode, RC_CHANNELS_OVERRIDE
     and MANUAL_CONTROL, until it is disarmed or the scenario ends; write the run as DIR/mavlink-sim.parquet."""
-    from .mavlink import run_sim
-    from .scenario import parse_set
+    from marinesmc.bridges.mavlink import run_sim
+    from marinesmc.scenario.core import parse_set
 
     out = _out_dir(out)
     res = run_sim(scenario, connect, overrides=parse_set(set_ or []) or None, lockstep=lockstep, odometry=odometry,

@@ -45,6 +45,7 @@ def Rzyx(phi: float, theta: float, psi: float) -> np.ndarray:
 
 @njit(cache=True, inline="always", _nrt=False)
 def rzyx_into(phi: float, theta: float, psi: float, R: np.ndarray) -> None:
+    """Fill the 3x3 R with the zyx Euler rotation body -> NED for roll phi, pitch theta, yaw psi (rad)."""
     cphi, sphi = math.cos(phi), math.sin(phi)
     cth, sth = math.cos(theta), math.sin(theta)
     cpsi, spsi = math.cos(psi), math.sin(psi)

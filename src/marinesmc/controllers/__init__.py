@@ -1,7 +1,7 @@
 """Controllers, one block per file (see :mod:`marinesmc.blocks` for the interface; ``pid.py`` is the
 shortest to copy). Shared helpers live in :mod:`.common`, fractional calculus in :mod:`.fractional`."""
 
-from . import (  # noqa: F401  (each module registers its block)
+from marinesmc.controllers import (  # noqa: F401  (each module registers its block)
     afonftsmc,
     backstepping,
     complementary_smc,

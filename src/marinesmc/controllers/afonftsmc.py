@@ -27,11 +27,11 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
-from ..blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
-from ..errors import ScenarioError
-from ..vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu
-from .common import REACH_MODES, model_force, reach_map, sig, switch, tracking
-from .fractional import gl_far3, gl_near3, gl_sum3
+from marinesmc.blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
+from marinesmc.controllers.common import REACH_MODES, model_force, reach_map, sig, switch, tracking
+from marinesmc.controllers.fractional import gl_far3, gl_near3, gl_sum3
+from marinesmc.errors import ScenarioError
+from marinesmc.vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu
 
 PosFloat = Annotated[float, Field(gt=0)]
 ReachingMode = Literal["R", "MR", "literal"]
@@ -75,7 +75,7 @@ def boundary(c, names: tuple[str, ...]) -> np.ndarray:
 def _fontsmc_arrays(c, names: tuple[str, ...], h: float, n_steps: int) -> tuple[np.ndarray, np.ndarray]:
     """Parameters and state (layout in the module docstring): the G-L weights of the
     orders lambda1 - 1 and -lambda2 per DOF, reversed, for a window of L samples (full: L = N)."""
-    from .fractional import gl_groups, memory_samples
+    from marinesmc.controllers.fractional import gl_groups, memory_samples
 
     n = len(names)
     vals = {f: per_dof(getattr(c, f), names, f"controller.{f}") for f in ("c1", "c2", "m1", "m2", "lambda1",
@@ -108,6 +108,9 @@ def _fontsmc_arrays(c, names: tuple[str, ...], h: float, n_steps: int) -> tuple[
 
 
 def pack(c: FONTSMCSpec, ctx: BlockContext) -> Packed:
+    """Turn the validated spec into its Packed arrays (layout in the module docstring; G-L weights for the
+    control period) and the internals s, n1, n2, n3 per DOF. The history buffer holds N steps
+    (``capacity``); a ``memory`` window gets :func:`rebase` to make room, full memory cannot be rebased."""
     n = ctx.n
     cp, cs = _fontsmc_arrays(c, ctx.dof, 1.0 / ctx.control_rate_hz, ctx.n_steps)
     N = int(cp[8 * n + 5])
@@ -135,6 +138,10 @@ def rebase(n: int, cp: np.ndarray, cs: np.ndarray) -> int:
 
 @njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    """Controller step kernel: appends sig^(p/q)(e) and sig^phi(e) (e = eta - eta_d, earth frame) to the
+    histories in ``cs``, evaluates the two Grünwald-Letnikov terms and the surface s, and writes
+    u = B_u^-1 (n + M J^-1 (eta_dd_d - F - J_dot nu) - d_hat + map(tau_r)) into ``u``; advances n1, n2,
+    n3 and the step counter in ``cs`` and writes s, n1, n2, n3 (before the update) into ``internals``."""
     J = MX[MX_J]
     nn = VC[VC_N]
     n = eta.shape[0]

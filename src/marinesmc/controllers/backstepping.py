@@ -14,10 +14,10 @@ from typing import Literal
 import numpy as np
 from numba import njit
 
-from ..blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
-from ..errors import ScenarioError
-from ..vehicles.base import MX_J, MX_JDOT, VC_G, cd_mul, input_map_inv, jinv_mul
-from .common import model_force, tracking
+from marinesmc.blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
+from marinesmc.controllers.common import model_force, tracking
+from marinesmc.errors import ScenarioError
+from marinesmc.vehicles.base import MX_J, MX_JDOT, VC_G, cd_mul, input_map_inv, jinv_mul
 
 
 class BacksteppingSpec(ControllerSpec):
@@ -30,6 +30,9 @@ class BacksteppingSpec(ControllerSpec):
 
 
 def pack(c: BacksteppingSpec, ctx: BlockContext) -> Packed:
+    """Turn the validated spec into its Packed arrays: parameters [K1, K2] per DOF, a 3n scratch state
+    (nu_r, z1, g) and the internals ``z2.<velocity>``; a vehicle without body-frame M, C, D (the
+    hydrofoil) is a ScenarioError."""
     if not ctx.vehicle.structure.body_frame:
         raise ScenarioError("controller.kind", "backstepping needs a vehicle with M, C, D (not the hydrofoil)")
     names = ctx.dof
@@ -39,6 +42,9 @@ def pack(c: BacksteppingSpec, ctx: BlockContext) -> Packed:
 
 @njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    """Controller step kernel: vectorial backstepping with z1 = eta - eta_d (earth frame, angles wrapped),
+    tau = M nu_r_dot + (C + D)(nu) nu_r + g(eta) - J^T z1 - K2 z2 - d_hat (body frame, N, N m), written
+    into ``u`` as B_u^-1 tau; z2 = nu - nu_r [m/s, rad/s] goes into ``internals``."""
     J = MX[MX_J]
     Jd = MX[MX_JDOT]
     n = eta.shape[0]

@@ -9,8 +9,8 @@ from __future__ import annotations
 import numpy as np
 from numba import njit
 
-from ..kinematics import wrap_pi
-from ..vehicles.base import MX_J, input_map_inv, jinv_mul, mass_mul
+from marinesmc.kinematics import wrap_pi
+from marinesmc.vehicles.base import MX_J, input_map_inv, jinv_mul, mass_mul
 
 #: where the reaching term tau_r of the terminal SMCs enters (Tan spec A-3)
 REACH_R = 0  # tau += J^T tau_r (force units, earth axes rotated to the body; default)

@@ -20,10 +20,10 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
-from ..blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
-from ..errors import ScenarioError
-from ..vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu, mass_inv_mul
-from .common import model_force, sgn, tracking
+from marinesmc.blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
+from marinesmc.controllers.common import model_force, sgn, tracking
+from marinesmc.errors import ScenarioError
+from marinesmc.vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu, mass_inv_mul
 
 COMP_CSMC = 0  # complementary SMC with K sgn(sigma)
 COMP_CSMC_NDOB = 1  # ... plus the disturbance estimate
@@ -55,6 +55,10 @@ class ComplementarySMCSpec(ControllerSpec):
 
 
 def pack(c: ComplementarySMCSpec, ctx: BlockContext) -> Packed:
+    """Turn the validated spec into its Packed arrays: parameters [eta, K] per DOF plus the variant's
+    constants, with ||P||, ||lambda L|| and ||I + lambda L|| from the ndob observer's gains L (the ndob
+    variants need that observer), the state [int(e) (n), mu_hat = mu0, init] and the internals
+    ``sigma.<dof>``, ``mu_hat``."""
     names = ctx.dof
     n = ctx.n
     eg = per_dof(c.eta, names, "controller.eta")
@@ -82,6 +86,10 @@ def pack(c: ComplementarySMCSpec, ctx: BlockContext) -> Packed:
 
 @njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    """Controller step kernel: surfaces S_m, S_h and sigma = S_m + S_h per DOF (e = eta - eta_d, earth
+    frame), the variant's desired earth-frame acceleration v, and u = B_u^-1 (n + M J^-1 (v - J_dot nu))
+    written into ``u``; advances int(e) (and mu_hat for macsmc_ndob) in ``cs`` and writes sigma and
+    mu_hat into ``internals``."""
     J = MX[MX_J]
     nn = VC[VC_N]
     n = eta.shape[0]

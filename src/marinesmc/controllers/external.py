@@ -1,6 +1,6 @@
 """External input: the plant input is set from outside the loop each control period.
 
-This is the block behind :class:`marinesmc.plant.Plant` (the simulated vehicle that a MAVLink bridge,
+This is the block behind :class:`marinesmc.sim.plant.Plant` (the simulated vehicle that a MAVLink bridge,
 a Gymnasium environment or your own code drives one control period at a time): before each period the
 caller writes the command into the block's state, and the block hands it to the loop unchanged. It
 also copies out the measurement the loop made at that control instant (after the sensors' delay,
@@ -21,21 +21,26 @@ from typing import Literal
 import numpy as np
 from numba import njit
 
-from ..blocks import BlockContext, ControllerSpec, Packed, register_controller
+from marinesmc.blocks import BlockContext, ControllerSpec, Packed, register_controller
 
 
 class ExternalSpec(ControllerSpec):
-    """The plant input comes from outside the loop (see :class:`marinesmc.plant.Plant`)."""
+    """The plant input comes from outside the loop (see :class:`marinesmc.sim.plant.Plant`)."""
 
     kind: Literal["external"]
 
 
 def pack(c: ExternalSpec, ctx: BlockContext) -> Packed:
+    """Turn the validated spec into its Packed arrays: no parameters, and a zero state of the command
+    (n_u) followed by the last measured pose eta and velocity nu (n each); no internals."""
     return Packed(np.zeros(0), np.zeros(len(ctx.inputs) + 2 * ctx.n))
 
 
 @njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    """Controller step kernel: copies the command held in ``cs[:n_u]`` (plant-input units) into ``u``
+    unchanged and stores this control instant's measured earth-frame (NED) pose eta [m, rad] and body
+    velocity nu [m/s, rad/s] in the rest of ``cs``; no internals."""
     n_u = u.shape[0]
     n = eta.shape[0]
     for i in range(n_u):

@@ -14,11 +14,11 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
-from ..blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
-from ..errors import ScenarioError
-from ..vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu
-from .afonftsmc import ReachingMode, boundary
-from .common import REACH_MODES, model_force, reach_map, sig, switch, tracking
+from marinesmc.blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
+from marinesmc.controllers.afonftsmc import ReachingMode, boundary
+from marinesmc.controllers.common import REACH_MODES, model_force, reach_map, sig, switch, tracking
+from marinesmc.errors import ScenarioError
+from marinesmc.vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu
 
 
 class NTSMCSpec(ControllerSpec):
@@ -36,6 +36,9 @@ class NTSMCSpec(ControllerSpec):
 
 
 def pack(c: NTSMCSpec, ctx: BlockContext) -> Packed:
+    """Turn the validated spec into its Packed arrays: parameters [beta, gamma, k_n, k2, boundary_layer]
+    per DOF plus the reaching mode, no state, and the internals ``s.<dof>``; beta <= 0 is a
+    ScenarioError."""
     names = ctx.dof
     n = ctx.n
     beta = per_dof(c.beta, names, "controller.beta")
@@ -49,6 +52,9 @@ def pack(c: NTSMCSpec, ctx: BlockContext) -> Packed:
 
 @njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    """Controller step kernel: surface s = e + sig^gamma(e_dot)/beta (e = eta - eta_d, earth frame) and the
+    body-frame force tau = n + M J^-1 (eta_dd_d - (beta/gamma) sig^(2-gamma)(e_dot) - J_dot nu) - d_hat +
+    map(-k_n sgn(s) - k2 s), written into ``u`` as B_u^-1 tau; s goes into ``internals``."""
     J = MX[MX_J]
     nn = VC[VC_N]
     n = eta.shape[0]

@@ -1,8 +1,8 @@
 """Open-loop input schedule: u(t) = the sum of constant and cosine terms per input channel (the form of a
-disturbance channel, :mod:`marinesmc.disturbance`), evaluated at the control instants, so the plant sees
+disturbance channel, :mod:`marinesmc.stages.disturbance`), evaluated at the control instants, so the plant sees
 it zero-order held.
 
-Parameters: the term rows of :class:`~marinesmc.disturbance.CompiledDisturbance` flattened (m x 7).
+Parameters: the term rows of :class:`~marinesmc.stages.disturbance.CompiledDisturbance` flattened (m x 7).
 """
 
 from __future__ import annotations
@@ -12,9 +12,9 @@ from typing import Literal
 import numpy as np
 from numba import njit
 
-from ..blocks import BlockContext, ControllerSpec, Packed, register_controller
-from ..disturbance import CompiledDisturbance, dist_eval
-from ..scenario import DistChannel
+from marinesmc.blocks import BlockContext, ControllerSpec, Packed, register_controller
+from marinesmc.scenario.core import DistChannel
+from marinesmc.stages.disturbance import CompiledDisturbance, dist_eval
 
 
 class OpenLoopSpec(ControllerSpec):
@@ -26,7 +26,7 @@ class OpenLoopSpec(ControllerSpec):
 
 
 def pack(c: OpenLoopSpec, ctx: BlockContext) -> Packed:
-    from ..simulate import add_channels
+    from marinesmc.sim.build import add_channels
 
     sched = CompiledDisturbance(len(ctx.inputs))
     add_channels(sched, c.channels, ctx.inputs, "controller.channels")

@@ -18,10 +18,10 @@ from typing import Literal
 import numpy as np
 from numba import njit
 
-from ..blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
-from ..errors import ScenarioError
-from ..vehicles.base import MX_J
-from .common import earth_to_input, tracking
+from marinesmc.blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
+from marinesmc.controllers.common import earth_to_input, tracking
+from marinesmc.errors import ScenarioError
+from marinesmc.vehicles.base import MX_J
 
 
 class PIDSpec(ControllerSpec):
@@ -36,6 +36,9 @@ class PIDSpec(ControllerSpec):
 
 
 def pack(c: PIDSpec, ctx: BlockContext) -> Packed:
+    """Turn the validated spec into its Packed arrays: parameters [kp, ki, kd, i_max] per DOF (no i_max:
+    1e300, no clamp; i_max <= 0 is a ScenarioError), a zero integral state (n) and the internals
+    ``integral.<dof>``."""
     names = ctx.dof
     kp, ki, kd = (per_dof(getattr(c, f), names, f"controller.{f}") for f in ("kp", "ki", "kd"))
     imax = per_dof(c.i_max, names, "controller.i_max", default=1e300)
@@ -46,6 +49,10 @@ def pack(c: PIDSpec, ctx: BlockContext) -> Packed:
 
 @njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    """Controller step kernel: earth-frame PID on e = eta_d - eta (angles wrapped), tau_eta = kp e +
+    ki int(e) + kd e_dot, written into ``u`` as the plant input B_u^-1 J^T tau_eta; then advances the
+    integral in ``cs`` by Tc e (conditional anti-windup, clamp i_max) and writes it [m s, rad s] into
+    ``internals``."""
     J = MX[MX_J]
     n = eta.shape[0]
     e, ed = w1, w2

@@ -19,10 +19,19 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
-from ..blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
-from ..errors import ScenarioError
-from ..vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu
-from .common import LAW_CONSTANT, LAW_EXPONENTIAL, LAW_FAST, fast_gain, model_force, reaching, reaching_f, tracking
+from marinesmc.blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
+from marinesmc.controllers.common import (
+    LAW_CONSTANT,
+    LAW_EXPONENTIAL,
+    LAW_FAST,
+    fast_gain,
+    model_force,
+    reaching,
+    reaching_f,
+    tracking,
+)
+from marinesmc.errors import ScenarioError
+from marinesmc.vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu
 
 __all__ = ["LAW_CONSTANT", "LAW_EXPONENTIAL", "LAW_FAST", "SMCSpec", "reaching", "step"]
 
@@ -50,6 +59,10 @@ _LAWS = {"fast": LAW_FAST, "exponential": LAW_EXPONENTIAL, "constant": LAW_CONST
 
 
 def pack(c: SMCSpec, ctx: BlockContext) -> Packed:
+    """Turn the validated spec into its Packed arrays: parameters [gamma, k, alpha, beta, mu, eps,
+    boundary_layer] per DOF plus [law, use_tanh, s0_floor], a zero state [s0 (n), initialised] and the
+    internals ``s.<dof>``, ``f.<dof>``. The fast law needs alpha, beta, mu > 0 where k != 0, and the
+    boundary layer must be >= 0 (else a ScenarioError)."""
     names = ctx.dof
     vals = {f: per_dof(getattr(c, f), names, f"controller.{f}")
             for f in ("gamma", "k", "alpha", "beta", "mu", "eps", "boundary_layer")}
@@ -67,6 +80,10 @@ def pack(c: SMCSpec, ctx: BlockContext) -> Packed:
 
 @njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    """Controller step kernel: surface s = gamma e + e_dot (e = eta_d - eta, earth frame, angles wrapped)
+    and the reaching law rho(s); writes u = B_u^-1 (n(eta, nu) + M J^-1 (gamma e_dot + eta_dd_d -
+    J_dot nu + rho(s)) - d_hat) into ``u`` and s, f(s) into ``internals``. The first call stores the fast
+    law's scale s0 = max(|s|, s0_floor) in ``cs``."""
     J = MX[MX_J]
     nn = VC[VC_N]
     n = eta.shape[0]

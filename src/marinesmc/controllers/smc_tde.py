@@ -22,10 +22,10 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
-from ..blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
-from ..errors import ScenarioError
-from ..vehicles.base import MX_J
-from .common import earth_to_input, tracking
+from marinesmc.blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
+from marinesmc.controllers.common import earth_to_input, tracking
+from marinesmc.errors import ScenarioError
+from marinesmc.vehicles.base import MX_J
 
 PosFloat = Annotated[float, Field(gt=0)]
 
@@ -53,6 +53,10 @@ class SMCTDESpec(ControllerSpec):
 
 
 def pack(c: SMCTDESpec, ctx: BlockContext) -> Packed:
+    """Turn the validated spec into its Packed arrays: parameters [kp, ki, kd, mbar] per DOF plus [mu,
+    beta, k_s, delta, delta_d, delta_c, a], a = exp(-2 pi f_c Tc) the low-pass coefficient (0: unfiltered),
+    a zero state (6n + 1) and the internals ``s``, ``upsilon``, ``eta_dd_est`` per DOF; mbar <= delta on
+    a DOF with kd != 0 is a ScenarioError."""
     names = ctx.dof
     n = ctx.n
     kp, ki, kd = (per_dof(getattr(c, f), names, f"controller.{f}") for f in ("kp", "ki", "kd"))
@@ -68,6 +72,10 @@ def pack(c: SMCTDESpec, ctx: BlockContext) -> Packed:
 
 @njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    """Controller step kernel: the earth-frame TDE sliding-mode force tau_eta of the module docstring per
+    DOF (zero where Kd = 0), written into ``u`` as B_u^-1 J^T tau_eta; updates int(e), Upsilon, the last
+    force and the last two measured earth-frame rates J nu in ``cs``, and writes s, Upsilon and the
+    eta_dd(t - L) estimate [m/s^2, rad/s^2] into ``internals``."""
     J = MX[MX_J]
     n = eta.shape[0]
     mu, beta, ks = cp[4 * n], cp[4 * n + 1], cp[4 * n + 2]

@@ -26,10 +26,10 @@ from typing import Literal
 import numpy as np
 from numba import njit
 
-from ..blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
-from ..errors import ScenarioError
-from ..vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu
-from .common import model_force, sgn, tracking
+from marinesmc.blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
+from marinesmc.controllers.common import model_force, sgn, tracking
+from marinesmc.errors import ScenarioError
+from marinesmc.vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu
 
 
 class SuperTwistingSpec(ControllerSpec):
@@ -45,6 +45,9 @@ class SuperTwistingSpec(ControllerSpec):
 
 
 def pack(c: SuperTwistingSpec, ctx: BlockContext) -> Packed:
+    """Turn the validated spec into its Packed arrays: parameters [gamma, k1, k2] per DOF (each >= 0; with
+    a perturbation_bound L > 0, k2 > L and Levant's bound on k1 are checked), a zero state z (n) and the
+    internals ``s.<dof>``, ``z.<dof>``."""
     names = ctx.dof
     vals = {f: per_dof(getattr(c, f), names, f"controller.{f}") for f in ("gamma", "k1", "k2")}
     for f, v in vals.items():
@@ -68,6 +71,10 @@ def pack(c: SuperTwistingSpec, ctx: BlockContext) -> Packed:
 
 @njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    """Controller step kernel: super-twisting law on s = gamma e + e_dot (e = eta_d - eta, earth frame),
+    tau = n + M J^-1 (gamma e_dot + eta_dd_d - J_dot nu + k1 |s|^(1/2) sgn(s) + z) - d_hat, written into
+    ``u`` as B_u^-1 tau; advances z in ``cs`` by Tc k2 sgn(s) and writes s and z (the value used) into
+    ``internals``."""
     J = MX[MX_J]
     nn = VC[VC_N]
     n = eta.shape[0]

@@ -15,9 +15,9 @@ import numpy as np
 from numba import njit
 from pydantic import Field
 
-from ..blocks import BlockContext, ObserverSpec, Packed, PerDof, per_dof, register_observer
-from ..controllers.common import sgn, sig
-from ..vehicles.base import VC_G, VC_N, input_map, mass_mul
+from marinesmc.blocks import BlockContext, ObserverSpec, Packed, PerDof, per_dof, register_observer
+from marinesmc.controllers.common import sgn, sig
+from marinesmc.vehicles.base import VC_G, VC_N, input_map, mass_mul
 
 
 class FDOSpec(ObserverSpec):
@@ -36,6 +36,8 @@ class FDOSpec(ObserverSpec):
 
 
 def pack(o: FDOSpec, ctx: BlockContext) -> Packed:
+    """Turn the validated spec into its Packed arrays: parameters [z1, z2, z3, z4] per DOF plus [delta,
+    zeta, include_g], and a zero state [Upsilon (n), init] (set on the first output call)."""
     zs = [per_dof(getattr(o, f), ctx.dof, f"observer.{f}") for f in ("z1", "z2", "z3", "z4")]
     return Packed(np.concatenate(zs + [np.array([o.delta, o.zeta, 1.0 if o.include_g else 0.0])]),
                   np.zeros(ctx.n + 1))
@@ -43,6 +45,9 @@ def pack(o: FDOSpec, ctx: BlockContext) -> Packed:
 
 @njit(cache=True, _nrt=False)
 def output(op, os, MX, VC, eta, nu, dhat, w1):
+    """Observer output kernel: writes w_hat = z1 E + z2 sgn(E) + z3 sig^delta(E) + z4 sig^zeta(E), with
+    E = M nu - Upsilon, into ``dhat`` (frame of nu; body frame: N, N m); the first call sets Upsilon =
+    M nu so that the estimate starts at zero."""
     n = nu.shape[0]
     Mnu = w1
     if os[n] == 0.0:  # first call: Upsilon(0) = M nu(0), so E(0) = 0 and w_hat(0) = 0
@@ -57,6 +62,9 @@ def output(op, os, MX, VC, eta, nu, dhat, w1):
 
 @njit(cache=True, _nrt=False)
 def update(op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2):
+    """Observer update kernel: advances Upsilon in ``os`` by one explicit Euler step of Tc,
+    Upsilon_dot = B_u u - n(eta, nu) + d_hat with the sent (saturated) input u, g left out of n where
+    include_g is false."""
     n = nu.shape[0]
     nn = VC[VC_N]
     tau, g = w1, w2

@@ -14,9 +14,9 @@ from typing import Literal
 import numpy as np
 from numba import njit
 
-from ..blocks import BlockContext, ObserverSpec, Packed, PerDofOrScalar, per_dof, register_observer
-from ..errors import ScenarioError
-from ..vehicles.base import VC_N, input_map, mass_mul
+from marinesmc.blocks import BlockContext, ObserverSpec, Packed, PerDofOrScalar, per_dof, register_observer
+from marinesmc.errors import ScenarioError
+from marinesmc.vehicles.base import VC_N, input_map, mass_mul
 
 
 class NDOBSpec(ObserverSpec):
@@ -29,6 +29,8 @@ class NDOBSpec(ObserverSpec):
 
 
 def pack(o: NDOBSpec, ctx: BlockContext) -> Packed:
+    """Turn the validated spec into its Packed arrays: the gains L (1/s) per DOF as parameters (each must
+    be > 0, else a ScenarioError) and a zero state [p (n), init] (set on the first output call)."""
     op = per_dof(o.L, ctx.dof, "observer.L")
     if np.any(op <= 0):
         raise ScenarioError("observer.L", "must be > 0 for every DOF")
@@ -37,6 +39,8 @@ def pack(o: NDOBSpec, ctx: BlockContext) -> Packed:
 
 @njit(cache=True, _nrt=False)
 def output(op, os, MX, VC, eta, nu, dhat, w1):
+    """Observer output kernel: writes d_hat = p + L M nu into ``dhat`` (frame of nu; body frame: N, N m);
+    the first call sets p = -L M nu so that d_hat(0) = 0."""
     n = nu.shape[0]
     mass_mul(MX, nu, w1)
     if os[n] == 0.0:  # p(0) = -L M nu(0): d_hat(0) = 0
@@ -49,6 +53,8 @@ def output(op, os, MX, VC, eta, nu, dhat, w1):
 
 @njit(cache=True, _nrt=False)
 def update(op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2):
+    """Observer update kernel: advances p in ``os`` by one explicit Euler step of Tc, p_dot = -L p -
+    L (B_u u - n(eta, nu) + L M nu) with the sent (saturated) input u."""
     # p_dot = -L p - L (B_u u - n + L M nu)  =>  d_hat_dot = L (d - d_hat)
     n = nu.shape[0]
     nn = VC[VC_N]

@@ -7,7 +7,7 @@ from typing import Literal
 import numpy as np
 from numba import njit
 
-from ..blocks import BlockContext, ObserverSpec, Packed, register_observer
+from marinesmc.blocks import BlockContext, ObserverSpec, Packed, register_observer
 
 
 class NoObserver(ObserverSpec):
@@ -17,17 +17,20 @@ class NoObserver(ObserverSpec):
 
 
 def pack(o: NoObserver, ctx: BlockContext) -> Packed:
+    """Turn the validated spec into its Packed arrays: no parameters, no state."""
     return Packed(np.zeros(0), np.zeros(0))
 
 
 @njit(cache=True, _nrt=False)
 def output(op, os, MX, VC, eta, nu, dhat, w1):
+    """Observer output kernel: writes d_hat = 0 into ``dhat``."""
     for i in range(dhat.shape[0]):
         dhat[i] = 0.0
 
 
 @njit(cache=True, _nrt=False)
 def update(op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2):
+    """Observer update kernel: there is no state to advance."""
     pass
 
 

@@ -4,8 +4,8 @@ See :mod:`marinesmc.vehicles.base` for what a structure provides and for the nom
 that controllers and observers use.
 """
 
-from .base import ModelInfo, VehicleStructure, model_info, register_vehicle
-from .models import MODELS, Vehicle, build_vehicle, perturbed
+from marinesmc.vehicles.base import ModelInfo, VehicleStructure, model_info, register_vehicle
+from marinesmc.vehicles.models import MODELS, Vehicle, build_vehicle, perturbed
 
 __all__ = ["MODELS", "ModelInfo", "Vehicle", "VehicleStructure", "build_vehicle", "model_info", "perturbed",
            "register_vehicle"]

@@ -46,7 +46,7 @@ from typing import Any
 import numpy as np
 from numba import njit, types
 
-from ..errors import ScenarioError
+from marinesmc.errors import ScenarioError
 
 # ---- the nominal model's matrices MX (N_MX x n x n) and vectors VC (N_VC x n) ----------------------
 MX_M = 0  # mass matrix M = M_RB + M_A (constant)
@@ -179,7 +179,7 @@ def register_vehicle(structure: VehicleStructure) -> VehicleStructure:
 
 
 def _builtins() -> None:
-    from . import hydrofoil2, rigid6, surface3  # noqa: F401  (importing registers them)
+    from marinesmc.vehicles import hydrofoil2, rigid6, surface3  # noqa: F401  (importing registers them)
 
 
 def models() -> dict[str, ModelInfo]:

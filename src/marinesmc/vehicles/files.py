@@ -29,7 +29,7 @@ import hashlib
 from pathlib import Path
 from typing import Any
 
-from ..errors import ScenarioError
+from marinesmc.errors import ScenarioError
 
 SHIPPED_DIR = Path(__file__).resolve().parent.parent / "data" / "vehicles"
 KEYS = ("name", "model", "variant", "description", "source", "params", "options", "thrusters")
@@ -63,7 +63,7 @@ def find(value: Any, base_dir: Path | None, field: str = "vehicle.file") -> Path
 
 def read(path: Path, field: str = "vehicle.file") -> tuple[dict[str, Any], str]:
     """(contents, SHA-256) of a vehicle file; unknown keys and a missing model are one-line errors."""
-    from ..scenario import parse_text, read_limited
+    from marinesmc.scenario.core import parse_text, read_limited
 
     text = read_limited(path, field)
     data = parse_text(text, path.suffix.lower(), str(path), field)

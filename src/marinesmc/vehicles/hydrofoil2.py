@@ -15,8 +15,8 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from ..errors import ScenarioError
-from .base import (
+from marinesmc.errors import ScenarioError
+from marinesmc.vehicles.base import (
     MX_C,
     MX_D,
     MX_J,
@@ -71,6 +71,8 @@ MODELS = {
 
 
 def input_matrix(p: dict[str, float]) -> np.ndarray:
+    """The 2x2 input matrix B_u of Liu's state-space form from the coefficients a_i, b_i of a parameter
+    dict: flap angles [delta_e, delta_f] (rad) to heave and pitch accelerations (m/s^2, rad/s^2)."""
     a = [None] + [p[f"a{i}"] for i in range(1, 8)]
     b = [None] + [p[f"b{i}"] for i in range(1, 8)]
     den = 1.0 - a[3] * b[1]
@@ -159,6 +161,10 @@ def attitude_ok(x_old, x_new):
 
 @njit(cache=True, _nrt=False)
 def rk4_step(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
+    """Structure kernel: one RK4 step of x = [eta, nu] = [z, theta, z_dot, theta_dot] (m, rad, m/s, rad/s)
+    from t to t + dt under the flap angles u (rad, held) and the disturbance rows j..j + 2 of ``dstage``
+    (contract in :mod:`marinesmc.vehicles.base`); the new state goes to S[S_XT], the return value is the
+    status code (3: theta reached +-pi/2)."""
     return rk4(deriv, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
 
 
@@ -172,6 +178,9 @@ def _eye(A):
 
 @njit(cache=True, _nrt=False)
 def model(p, eta, nu, need, MX, VC):
+    """Structure kernel: the nominal model at the measured eta = [z, theta] (m, rad) and earth rates nu:
+    MX[MX_J] = MX[MX_JINV] = I, VC[VC_N] = n = -(f1 + f2) (m/s^2, rad/s^2), J_dot nu = 0; J_dot, C, D
+    and g (where ``need`` asks) are zero, the form's damping being inside n."""
     _eye(MX[MX_J])
     _eye(MX[MX_JINV])
     _n(p, eta[0], eta[1], nu[0], nu[1], VC[VC_N])
@@ -193,6 +202,7 @@ def model(p, eta, nu, need, MX, VC):
 
 @njit(cache=True, _nrt=False)
 def kinematics(eta, MX):
+    """Structure kernel: MX[MX_J] = MX[MX_JINV] = I (nu holds the earth rates of eta)."""
     _eye(MX[MX_J])
     _eye(MX[MX_JINV])
 

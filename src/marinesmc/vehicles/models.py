@@ -16,9 +16,9 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import ScenarioError
-from . import base
-from .base import ModelInfo, VehicleStructure, model_info
+from marinesmc.errors import ScenarioError
+from marinesmc.vehicles import base
+from marinesmc.vehicles.base import ModelInfo, VehicleStructure, model_info
 
 base.models()  # the built-in structures register themselves
 #: the registered vehicle models by name, live: a plugin's register_vehicle adds to it (read only)
@@ -36,14 +36,17 @@ class Vehicle:
 
     @property
     def info(self) -> ModelInfo:
+        """The registered :class:`ModelInfo` of the vehicle's model (DOF, velocity and input names, units)."""
         return model_info(self.model)
 
     @property
     def structure(self) -> VehicleStructure:
+        """The registered vehicle structure (kernels, packing) the model belongs to."""
         return base.structure(self.info.structure)
 
     @property
     def n(self) -> int:
+        """The number of DOFs: the length of the pose eta and of the velocity nu."""
         return len(self.info.dof)
 
     def pack(self) -> np.ndarray:

@@ -19,9 +19,9 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from ..errors import ScenarioError
-from ..kinematics import J6_into, J6dot_into
-from .base import (
+from marinesmc.errors import ScenarioError
+from marinesmc.kinematics import J6_into, J6dot_into
+from marinesmc.vehicles.base import (
     MX_C,
     MX_D,
     MX_J,
@@ -599,16 +599,25 @@ def attitude_ok(x_old, x_new):
 
 @njit(cache=True, _nrt=False)
 def rk4_step(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
+    """Structure kernel, still water: one RK4 step of x = [eta, nu] (NED pose m, rad; body velocity m/s,
+    rad/s) from t to t + dt under the body wrench u (N, N m, held) and the disturbance rows j..j + 2 of
+    ``dstage`` (contract in :mod:`marinesmc.vehicles.base`); the new state goes to S[S_XT], the return
+    value is the status code."""
     return rk4(deriv, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
 
 
 @njit(cache=True, _nrt=False)
 def rk4_step_water(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
+    """Structure kernel: :func:`rk4_step` in the water velocity field ``ep`` (current, Airy waves), with
+    the relative-velocity model and the water's inertial force (see _n_in_water)."""
     return rk4(deriv_water, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
 
 
 @njit(cache=True, _nrt=False)
 def model(p, eta, nu, need, MX, VC):
+    """Structure kernel: the nominal still-water model at the measured earth-frame (NED) pose eta [m, rad]
+    and body velocity nu [m/s, rad/s]: J(eta), J^-1, n = C(nu) nu + D(nu) nu + g(eta) [N, N m] and
+    J_dot nu, plus J_dot, C(nu), D(nu) and g(eta) where ``need`` asks."""
     J = MX[MX_J]
     J6_into(eta, J)
     _n(p, nu, -J[2, 0], J[2, 1], J[2, 2], VC[VC_N], nu)
@@ -624,6 +633,8 @@ def model(p, eta, nu, need, MX, VC):
 
 @njit(cache=True, _nrt=False)
 def kinematics(eta, MX):
+    """Structure kernel: MX[MX_J] = J(eta) = blkdiag(Rzyx, Tzyx) and MX[MX_JINV] = J(eta)^-1 at the
+    earth-frame (NED) pose eta [m, rad]."""
     J6_into(eta, MX[MX_J])
     _jinv(MX[MX_J], MX[MX_JINV])
 

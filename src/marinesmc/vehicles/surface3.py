@@ -26,9 +26,9 @@ from typing import Any
 import numpy as np
 from numba import njit
 
-from ..errors import ScenarioError
-from ..kinematics import R3_into, R3dot_into
-from .base import (
+from marinesmc.errors import ScenarioError
+from marinesmc.kinematics import R3_into, R3dot_into
+from marinesmc.vehicles.base import (
     MX_C,
     MX_D,
     MX_J,
@@ -443,6 +443,10 @@ def attitude_ok(x_old, x_new):
 
 @njit(cache=True, _nrt=False)
 def rk4_step(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
+    """Structure kernel, still water: one RK4 step of x = [eta, nu] (NED pose m, rad; body velocity m/s,
+    rad/s) from t to t + dt under the body force tau = u (N, N m, held) and the disturbance rows j..j + 2
+    of ``dstage`` (contract in :mod:`marinesmc.vehicles.base`), with Cybership II's closed form of D where
+    it applies (S3_FAST); the new state goes to S[S_XT], the return value is the status code."""
     if p[S3_FAST] != 0.0:
         return rk4(deriv, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
     return rk4(deriv_general, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
@@ -450,6 +454,8 @@ def rk4_step(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
 
 @njit(cache=True, _nrt=False)
 def rk4_step_water(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
+    """Structure kernel: :func:`rk4_step` in the uniform current ep[5:7] (north, east; m/s), with the
+    relative-velocity model of the module docstring."""
     if p[S3_FAST] != 0.0:
         return rk4(deriv_water, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
     return rk4(deriv_water_general, to_body, attitude_ok, N, p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J)
@@ -465,6 +471,9 @@ def _kin(psi, J, Ji):
 
 @njit(cache=True, _nrt=False)
 def model(p, eta, nu, need, MX, VC):
+    """Structure kernel: the nominal still-water model at the measured earth-frame (NED) pose eta [m, rad]
+    and body velocity nu [m/s, rad/s]: J = R(psi), J^-1 = R(psi)^T, n = C(nu) nu + D(nu) nu [N, N m] (no
+    restoring term) and J_dot nu, plus J_dot, C(nu), D(nu) and g = 0 where ``need`` asks."""
     J = MX[MX_J]
     _kin(eta[2], J, MX[MX_JINV])
     _cd_mul(p, nu, nu, VC[VC_N])
@@ -485,6 +494,8 @@ def model(p, eta, nu, need, MX, VC):
 
 @njit(cache=True, _nrt=False)
 def kinematics(eta, MX):
+    """Structure kernel: MX[MX_J] = R(psi) and MX[MX_JINV] = R(psi)^T at the earth-frame (NED) pose eta
+    [m, rad]."""
     _kin(eta[2], MX[MX_J], MX[MX_JINV])
 
 

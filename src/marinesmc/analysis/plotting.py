@@ -1,0 +1,92 @@
+"""Figure helpers: one colour per controller everywhere, labelled axes with units, PNG output.
+
+Angles are plotted in degrees where the axis says so (deg); everything inside stays in radians.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+
+#: one colour per controller label, used by every figure and the report
+CONTROLLER_COLORS = {
+    "reference": "#222222",
+    "FSMC-FDO": "#1f77b4",
+    "FSMC": "#17becf",
+    "CSMC": "#d62728",
+    "PID": "#2ca02c",
+    "MACSMC-NDOB": "#1f77b4",
+    "CSMC-NDOB": "#ff7f0e",
+    "AFONFTSMC": "#1f77b4",
+    "NTSMC": "#d62728",
+    "AFONFTSMC w/o NLDO": "#ff7f0e",
+    "Backstepping": "#9467bd",
+    "USV1": "#1f77b4",
+    "USV2": "#e377c2",
+    "SMC-TDE": "#1f77b4",
+    "true": "#222222",
+    "estimate": "#1f77b4",
+}
+_FALLBACK = ["#9467bd", "#8c564b", "#e377c2", "#7f7f7f", "#bcbd22"]
+
+
+def color(label: str) -> str:
+    """The colour (hex string) of a controller label: its CONTROLLER_COLORS entry, else a fallback colour
+    chosen from the label's characters (the same label always gets the same colour)."""
+    if label in CONTROLLER_COLORS:
+        return CONTROLLER_COLORS[label]
+    return _FALLBACK[sum(map(ord, label)) % len(_FALLBACK)]
+
+
+def pyplot():
+    """matplotlib.pyplot on the non-interactive Agg backend with the package's figure style (dpi, grid,
+    font sizes); matplotlib is imported on this first use."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    plt.rcParams.update({"figure.dpi": 100, "axes.grid": True, "grid.alpha": 0.3, "font.size": 9,
+                         "legend.fontsize": 8, "axes.titlesize": 10})
+    return plt
+
+
+#: the most samples a figure plots of one time series (see :func:`decimate`)
+PLOT_SAMPLES = 4000
+
+
+def plot_step(n_samples: int, n_max: int = PLOT_SAMPLES) -> int:
+    """Every how many samples a figure plots of a series of ``n_samples`` (see :func:`decimate`)."""
+    return max(1, n_samples // n_max)
+
+
+def decimate(t: np.ndarray, n_max: int = PLOT_SAMPLES) -> slice:
+    """A slice that keeps at most about n_max samples of a time series (for plotting only)."""
+    return slice(None, None, plot_step(len(t), n_max))
+
+
+def plot_paths(ax, runs: dict, i_h: int, i_v: int, xlabel: str, ylabel: str) -> None:
+    """Paths in a plane: the (first run's) reference dashed, then each run in its controller's colour;
+    DOF i_h on the horizontal axis, i_v on the vertical, equal scales."""
+    ref = next(iter(runs.values()))
+    ax.plot(ref.eta_ref[:, i_h], ref.eta_ref[:, i_v], color=color("reference"), ls="--", label="reference")
+    for lab, r in runs.items():
+        ax.plot(r.eta[:, i_h], r.eta[:, i_v], color=color(lab), lw=1.0, label=lab)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_aspect("equal", adjustable="datalim")
+    ax.legend(loc="best")
+
+
+def save(fig, path: Path) -> Path:
+    """Write ``fig`` to ``path`` (format from the suffix, tight bounding box; atomically, through a
+    temporary file beside it), close the figure and return ``path``."""
+    from marinesmc._io import atomic_path
+
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, bbox_inches="tight")
+    import matplotlib.pyplot as plt
+
+    plt.close(fig)
+    return path

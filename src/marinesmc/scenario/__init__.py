@@ -1,0 +1,16 @@
+"""Scenarios and studies: the validated schema, loading with overrides, studies (variants, Monte Carlo,
+sweeps) and the built-in ids. Units SI and radians (fields ending in ``_deg`` excepted)."""
+
+from marinesmc.scenario.core import (
+    Scenario,
+    Study,
+    apply_overrides,
+    load_runs,
+    load_scenario,
+    load_study,
+    parse_set,
+    scenario_from_dict,
+)
+
+__all__ = ["Scenario", "Study", "apply_overrides", "load_runs", "load_scenario", "load_study", "parse_set",
+           "scenario_from_dict"]

@@ -1,0 +1,206 @@
+"""Path-following guidance: line-of-sight laws on a straight-line path through waypoints.
+
+The ``[guidance]`` section turns a pose-tracking controller into a path follower for a vessel that need
+not be fully actuated (Fossen 2021, ch. 12). At every control instant, from the measured position:
+
+* **Path.** Segment k runs from waypoint k to waypoint k+1 (NED, m), at path angle
+  pi_p = atan2(dy, dx). Along-track and cross-track errors:
+  x_e = (x - x_k) cos pi_p + (y - y_k) sin pi_p and y_e = -(x - x_k) sin pi_p + (y - y_k) cos pi_p
+  (y_e > 0: starboard of the path). The next segment starts once x_e >= L_k - R, within R
+  (``switch_distance``) of the segment's end. The integral or adaptive state then restarts at 0, because
+  it estimates a crab angle that belongs to one leg. After the last waypoint the last segment continues.
+* **Heading laws.**
+  - los:  chi = pi_p - atan(y_e / Delta) (Delta the lookahead distance, m).
+  - ilos: chi = pi_p - atan((y_e + kappa y_int) / Delta), with
+    y_int_dot = Delta y_e / (Delta^2 + (y_e + kappa y_int)^2). This is integral LOS, Fossen 2021
+    eq. 12.108-12.110, with K_p = 1/Delta and K_i = kappa K_p (kappa in m/s).
+  - alos: chi = pi_p - beta_hat - atan(y_e / Delta), with
+    beta_hat_dot = gamma Delta y_e / sqrt(Delta^2 + y_e^2). This is adaptive LOS (Fossen 2023,
+    "An adaptive line-of-sight (ALOS) guidance law for path following of aircraft and marine craft");
+    beta_hat estimates the crab angle, and gamma is in rad/(m s).
+* **Heading reference.** psi_d, r_d and a_d come from Fossen's 3rd-order reference model, driven by chi
+  (taken within pi of psi_d):
+  psi_d''' = w^3 (chi - psi_d) - (2 zeta + 1) w^2 psi_d' - (2 zeta + 1) w psi_d''.
+  It is integrated by forward Euler at the control period, and |r_d| is clipped to ``max_yaw_rate``.
+* **Speed reference.** u_d moves to ``speed`` by a first-order filter (``speed_time_constant``, s).
+* **Coordinates the controller sees.** The controller tracks the surge *speed*, not a position: its pose
+  has x and y replaced by the body distances travelled, xi = int u dt and zeta = int v dt. The kinematics
+  rows of x and y become unit rows (xi_dot = u, zeta_dot = v), so J, J^-1, J_dot and J_dot nu are modified
+  to match. Against xi_d = int u_d dt, a pose controller's proportional term becomes integral action on the
+  speed error, and its derivative term acts on the speed error. The sway reference is zeta_d = zeta,
+  v_d = 0: a controlled sway is only damped. Other DOFs (depth, roll, pitch) keep the scenario's
+  ``reference``. Name the controlled DOFs by velocity for x and y (``controller.dofs = ["u", "psi"]``).
+
+For the log, the reference of x and y is the path point nearest the vessel on its segment, so that
+eta_ref - eta in (x, y) is the cross-track offset and ``position_rmse`` is the RMS cross-track distance.
+Internals ``guidance.*``: cross_track y_e (m), along_track x_e (m), segment k, los_angle chi (rad),
+speed_ref u_d (m/s), integral (y_int in s for ILOS, beta_hat in rad for ALOS).
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, types
+
+from marinesmc.kinematics import wrap_pi
+from marinesmc.vehicles.base import MX_J, MX_JDOT, MX_JINV, VC_JDOT_NU
+
+LAW_LOS = 0
+LAW_ILOS = 1
+LAW_ALOS = 2
+LAWS = {"los": LAW_LOS, "ilos": LAW_ILOS, "alos": LAW_ALOS}
+
+# parameters: header, then the waypoints (x0, y0, x1, y1, ...)
+G_LAW, G_DELTA, G_GAIN, G_R, G_U, G_TU, G_WN, G_ZETA, G_RMAX, G_IX, G_IY, G_IZ, G_IPSI, G_NWP = range(14)
+G_HEAD = 14
+# state
+(GS_INIT, GS_K, GS_INT, GS_XI, GS_ZETA, GS_PSI, GS_R, GS_A, GS_U, GS_XID, GS_UP, GS_VP, GS_YE, GS_XE, GS_CHI,
+ GS_PX, GS_PY, GS_UD, GS_INTD) = range(19)
+GS_LEN = 19
+#: the logged guidance signals (internals ``guidance.<name>``), the state entries they come from, their units;
+#: u_d and the integral state as the controller used them at this instant (before their update)
+LOG_NAMES = ("cross_track", "along_track", "segment", "los_angle", "speed_ref", "integral")
+LOG_STATE = (GS_YE, GS_XE, GS_K, GS_CHI, GS_UD, GS_INTD)
+LOG_UNITS = ("m", "m", "", "rad", "m/s", "")
+
+
+_f8 = types.float64[::1]
+#: signature of the guidance kernel the loop calls through a function pointer (guidance_apply, or
+#: guidance_none without a [guidance] section, so a run without guidance compiles none of it)
+GUIDE_SIG = types.boolean(types.float64, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, types.float64[:, :, ::1],
+                          types.float64[:, ::1])
+GUIDE_TYPE = types.FunctionType(GUIDE_SIG)
+
+
+def pack(law: str, waypoints: np.ndarray, lookahead: float, gain: float, switch_distance: float, speed: float,
+         speed_time_constant: float, omega: float, zeta: float, max_yaw_rate: float, ix: int, iy: int, iz: int,
+         ipsi: int) -> np.ndarray:
+    """The parameters of :func:`guidance_apply` (waypoints: m x 2, NED, m; indices of x, y, z (-1: none) and
+    psi in eta)."""
+    wp = np.ascontiguousarray(waypoints, dtype=np.float64)
+    head = [LAWS[law], lookahead, gain, switch_distance, speed, speed_time_constant, omega, zeta, max_yaw_rate,
+            ix, iy, iz, ipsi, wp.shape[0]]
+    return np.concatenate([np.array(head, dtype=np.float64), wp.ravel()])
+
+
+@njit(cache=True, _nrt=False)
+def guidance_apply(Tc, gp, gs, eta, nu, eta_c, r, rd, rdd, MX, VC):
+    """One guidance step at the measurement (eta, nu): eta_c = the controller's pose (x, y replaced by xi,
+    zeta), r, rd, rdd of x, y and psi the path-following references, MX and VC (the nominal model at the
+    measurement) changed to the kinematics of eta_c; the state gs moves on one control period Tc (s). Returns
+    True (the signature of :data:`GUIDE_SIG`)."""
+    ix, iy, iz, ipsi = int(gp[G_IX]), int(gp[G_IY]), int(gp[G_IZ]), int(gp[G_IPSI])
+    n = eta.shape[0]
+    if gs[GS_INIT] == 0.0:
+        gs[GS_INIT] = 1.0
+        gs[GS_K] = 0.0
+        gs[GS_INT] = 0.0
+        gs[GS_XI] = 0.0
+        gs[GS_ZETA] = 0.0
+        gs[GS_PSI] = eta[ipsi]
+        gs[GS_R] = nu[ipsi]
+        gs[GS_A] = 0.0
+        gs[GS_U] = nu[ix] if gp[G_TU] > 0.0 else gp[G_U]
+        gs[GS_XID] = 0.0
+    else:  # the body distances travelled since the start (trapezoidal rule on the measured velocity)
+        gs[GS_XI] += 0.5 * Tc * (gs[GS_UP] + nu[ix])
+        gs[GS_ZETA] += 0.5 * Tc * (gs[GS_VP] + nu[iy])
+    gs[GS_UP] = nu[ix]
+    gs[GS_VP] = nu[iy]
+    # ---- path geometry and the LOS angle
+    m = int(gp[G_NWP])
+    o = G_HEAD
+    k = int(gs[GS_K])
+    x, y = eta[ix], eta[iy]
+    while True:
+        x0, y0 = gp[o + 2 * k], gp[o + 2 * k + 1]
+        dx, dy = gp[o + 2 * k + 2] - x0, gp[o + 2 * k + 3] - y0
+        seg = math.sqrt(dx * dx + dy * dy)
+        c, s = dx / seg, dy / seg
+        xe = (x - x0) * c + (y - y0) * s
+        if k < m - 2 and xe >= seg - gp[G_R]:
+            k += 1
+            gs[GS_INT] = 0.0
+            continue
+        break
+    gs[GS_K] = k
+    ye = -(x - x0) * s + (y - y0) * c
+    pi_p = math.atan2(dy, dx)
+    law = int(gp[G_LAW])
+    delta, gain = gp[G_DELTA], gp[G_GAIN]
+    gs[GS_INTD] = gs[GS_INT]
+    if law == LAW_ILOS:
+        q = ye + gain * gs[GS_INT]
+        chi = pi_p - math.atan(q / delta)
+        gs[GS_INT] += Tc * delta * ye / (delta * delta + q * q)
+    elif law == LAW_ALOS:
+        chi = pi_p - gs[GS_INT] - math.atan(ye / delta)
+        gs[GS_INT] += Tc * gain * delta * ye / math.sqrt(delta * delta + ye * ye)
+    else:
+        chi = pi_p - math.atan(ye / delta)
+    gs[GS_YE] = ye
+    gs[GS_XE] = xe
+    gs[GS_CHI] = wrap_pi(chi)
+    gs[GS_PX] = x0 + xe * c
+    gs[GS_PY] = y0 + xe * s
+    # ---- references (the reference model's and the speed filter's current values), then their update
+    psi_d, r_d, a_d = gs[GS_PSI], gs[GS_R], gs[GS_A]
+    u_d = gs[GS_U]
+    gs[GS_UD] = u_d
+    tu = gp[G_TU]
+    du = (gp[G_U] - u_d) / tu if tu > 0.0 else 0.0
+    r[ix] = gs[GS_XID]
+    rd[ix] = u_d
+    rdd[ix] = du
+    r[iy] = gs[GS_ZETA]
+    rd[iy] = 0.0
+    rdd[iy] = 0.0
+    r[ipsi] = psi_d
+    rd[ipsi] = r_d
+    rdd[ipsi] = a_d
+    w, z = gp[G_WN], gp[G_ZETA]
+    target = psi_d + wrap_pi(chi - psi_d)
+    jerk = w * w * w * (target - psi_d) - (2.0 * z + 1.0) * w * w * r_d - (2.0 * z + 1.0) * w * a_d
+    gs[GS_PSI] = psi_d + Tc * r_d
+    rn = r_d + Tc * a_d
+    rmax = gp[G_RMAX]
+    gs[GS_R] = min(max(rn, -rmax), rmax)
+    gs[GS_A] = a_d + Tc * jerk
+    u_new = u_d + Tc * du
+    gs[GS_XID] += 0.5 * Tc * (u_d + u_new)
+    gs[GS_U] = u_new
+    # ---- the controller's pose and kinematics: xi_dot = u, zeta_dot = v
+    for i in range(n):
+        eta_c[i] = eta[i]
+    eta_c[ix] = gs[GS_XI]
+    eta_c[iy] = gs[GS_ZETA]
+    J, Ji, Jd = MX[MX_J], MX[MX_JINV], MX[MX_JDOT]
+    if iz >= 0:  # the depth row keeps R's third row: its inverse row follows from the unit rows above it
+        rzz = J[iz, iz]
+        Ji[iz, ix] = -J[iz, ix] / rzz
+        Ji[iz, iy] = -J[iz, iy] / rzz
+        Ji[iz, iz] = 1.0 / rzz
+    for row in (ix, iy):
+        for j in range(n):
+            J[row, j] = 0.0
+            Ji[row, j] = 0.0
+            Jd[row, j] = 0.0
+        J[row, row] = 1.0
+        Ji[row, row] = 1.0
+        VC[VC_JDOT_NU, row] = 0.0
+    return True
+
+
+@njit(cache=True, _nrt=False)
+def guidance_none(Tc, gp, gs, eta, nu, eta_c, r, rd, rdd, MX, VC):
+    """No guidance: the loop's guidance pointer where a scenario has none (never called)."""
+    return True
+
+
+@njit(cache=True, _nrt=False)
+def guidance_log_ref(gp, gs, r):
+    """The logged reference of x and y: the path point nearest the vessel on its segment."""
+    r[int(gp[G_IX])] = gs[GS_PX]
+    r[int(gp[G_IY])] = gs[GS_PY]

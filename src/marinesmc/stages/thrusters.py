@@ -1,0 +1,299 @@
+"""Thrusters: allocation, normalisation, saturation, PWM, inverse dead zone and thruster models.
+
+Chain (Tugal et al. 2022, spec 1 and 3.4), applied to the body wrench tau (N, N*m) each control
+step after the actuation delay:
+
+    f = T^+ tau                        thrust demand per thruster (N), T^+ = T^T (T T^T)^-1 (with
+                                       controller.dofs: the pseudo-inverse of the controlled rows)
+    u = f / f_max, clipped to [-1, 1]  normalised command (saturation events are logged)
+    v = 1500 + 400 u                   PWM command (us), range 1100-1900
+    pwm = inverse dead zone(v)         b_r + (v - b0)/s_r (v > b0), b_l + (v - b0)/s_l (v < b0)
+    thrust = thruster model(pwm)       ideal: dead band + linear to the thruster's forward / reverse
+                                       maximum at 1900/1100 us; t200: von Benzon polynomial F(V),
+                                       V = (pwm - 1500)/400; quadratic: T = k n|n| in the propeller
+                                       speed n, commanded n = sgn(f) sqrt(|f|/k) with f clipped to the
+                                       thruster's [-reverse, forward] maximum (u = f / that maximum)
+    tau_delivered = T thrust           what the plant receives (logged as tau_applied)
+
+T = [d_i; r_i x d_i] in R^{6 x m} from thruster positions r_i and unit directions d_i (body
+frame, NED: x forward, y starboard, z down). A vehicle whose inputs are some of the body wrench's six
+channels (a surface vessel's X, Y, N) takes those rows of T: its wrench has ``nr`` rows.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+from numba import njit, types
+
+MODEL_IDEAL = 0
+MODEL_T200 = 1
+MODEL_QUADRATIC = 2
+#: thrust dynamics (head entry TP_LAG): none, the T200 3rd-order lag on thrust, a first-order lag on the
+#: propeller speed of the quadratic model (n_dot = (n_cmd - n) / time_constant)
+LAG_NONE = 0
+LAG_T200 = 1
+LAG_SPEED = 2
+
+#: BlueROV2 Heavy (von Benzon et al. 2022 via two public ports; vehicles.md c), body frame, m
+BLUEROV2_HEAVY_POSITIONS = (
+    (0.156, 0.111, 0.085), (0.156, -0.111, 0.085), (-0.156, 0.111, 0.085), (-0.156, -0.111, 0.085),
+    (0.12, 0.218, 0.0), (0.12, -0.218, 0.0), (-0.12, 0.218, 0.0), (-0.12, -0.218, 0.0),
+)
+_S = 1.0 / math.sqrt(2.0)
+BLUEROV2_HEAVY_DIRECTIONS = (
+    (_S, -_S, 0.0), (_S, _S, 0.0), (-_S, -_S, 0.0), (-_S, _S, 0.0),
+    (0.0, 0.0, -1.0), (0.0, 0.0, -1.0), (0.0, 0.0, -1.0), (0.0, 0.0, -1.0),
+)
+
+# packed layout: [m, f_max, model, b0, b_r, b_l, s_r, s_l, p_r, p_l, F_fwd, F_rev, lag, k, nr, k_rev,
+#                 T (nr m), T+ (m nr), F_fwd per thruster (m), F_rev per thruster (m)]
+# + the lag's block (LAG_LEN values) where lag != LAG_NONE: T200 [Ad (3x3), Bd (3), C (3), D]; speed lag
+#   [a = exp(-dt / time_constant), 0, ...]
+TP_HEAD = 16
+TP_LAG = 12
+TP_K = 13
+#: rows of the wrench (6 for a 6-DOF body; 3 for a surface vessel's X, Y, N)
+TP_NR = 14
+#: the quadratic model's thrust coefficient in reverse (N s^2/rad^2)
+TP_KREV = 15
+#: the six channels of a body wrench, in the order of the rows of T
+WRENCH = ("X", "Y", "Z", "K", "M", "N")
+LAG_LEN = 16
+
+#: T200 thrust lag H(s) = (6136 s + 108700)/(s^3 + 89 s^2 + 9258 s + 108700) (von Benzon eq. 19 via a
+#: secondary source, vehicles.md c); unit DC gain
+T200_LAG_NUM = (6136.0, 108700.0)
+T200_LAG_DEN = (1.0, 89.0, 9258.0, 108700.0)
+
+
+def lag_discretised(num=T200_LAG_NUM, den=T200_LAG_DEN, dt: float = 1e-3) -> np.ndarray:
+    """Exact zero-order-hold discretisation (step dt, s) of a strictly proper 3rd-order lag
+    (b1 s + b0)/(s^3 + a2 s^2 + a1 s + a0), controllable canonical form: [Ad (9), Bd (3), C (3), D]."""
+    from scipy.linalg import expm
+
+    b1, b0 = num
+    _, a2, a1, a0 = den
+    A = np.array([[0.0, 1.0, 0.0], [0.0, 0.0, 1.0], [-a0, -a1, -a2]])
+    M = np.zeros((4, 4))
+    M[:3, :3] = A * dt
+    M[:3, 3] = np.array([0.0, 0.0, 1.0]) * dt
+    E = expm(M)
+    return np.concatenate([E[:3, :3].ravel(), E[:3, 3], [b0, b1, 0.0], [0.0]])
+
+
+def allocation_matrix(positions, directions) -> np.ndarray:
+    """T = [d_i; r_i x d_i] (6 x m)."""
+    r = np.asarray(positions, float)
+    d = np.asarray(directions, float)
+    if r.shape != d.shape or r.ndim != 2 or r.shape[1] != 3:
+        raise ValueError("positions and directions must both be m x 3")
+    norm = np.linalg.norm(d, axis=1, keepdims=True)
+    for i, v in enumerate(norm[:, 0]):
+        if not v > 1e-9:
+            raise ValueError(f"direction {i} has zero length; give a nonzero body-frame vector")
+    d = d / norm
+    return np.vstack([d.T, np.cross(r, d).T])
+
+
+def pack(T: np.ndarray, f_max: float, model: int, deadband=(1475.0, 1525.0), plant_deadband=(1475.0, 1525.0),
+         thrust_max=(None, None), active: np.ndarray | None = None, k: float = 0.0,
+         lag: tuple[int, np.ndarray] | None = None, k_reverse: float | None = None) -> np.ndarray:
+    """Parameters of :func:`thrusters_apply`; thrust_max = (forward, reverse) maximum thrust (N, one number
+    or one per thruster; default f_max) of the ideal and quadratic models; ``k`` the quadratic model's
+    thrust coefficient (N s^2/rad^2), ``k_reverse`` in reverse (default k); ``lag`` (kind, block) the thrust
+    dynamics. T has one row per wrench channel of the vehicle (6, or fewer: see :data:`WRENCH`).
+    ``active``: the wrench channels that are allocated (default: all six); then T+ is the pseudo-inverse
+    of those rows of T, so the thrusts produce them exactly and the passive channels get what follows."""
+    nr, m = T.shape
+    if active is None or np.all(active):
+        Tp = T.T @ np.linalg.inv(T @ T.T)
+    else:
+        Tp = np.zeros((m, T.shape[0]))
+        Tp[:, active] = np.linalg.pinv(T[active, :])
+    b_l, b_r = deadband
+    p_l, p_r = plant_deadband
+    Ff = np.broadcast_to(np.asarray(f_max if thrust_max[0] is None else thrust_max[0], float), (m,))
+    Fr = np.broadcast_to(np.asarray(f_max if thrust_max[1] is None else thrust_max[1], float), (m,))
+    kind, block = lag if lag is not None else (LAG_NONE, np.zeros(0))
+    head = [m, f_max, model, 1500.0, b_r, b_l, 400.0 / (1900.0 - b_r), 400.0 / (b_l - 1100.0), p_r, p_l, Ff[0], Fr[0],
+            kind, k, nr, k if k_reverse is None else k_reverse]
+    return np.concatenate([np.array(head, float), T.ravel(), Tp.ravel(), Ff, Fr, block])
+
+
+def speed_lag(time_constant: float, dt: float) -> np.ndarray:
+    """The block of the first-order propeller-speed lag, exact per plant step dt (s)."""
+    out = np.zeros(LAG_LEN)
+    out[0] = math.exp(-dt / time_constant)
+    return out
+
+
+@njit(cache=True, _nrt=False)
+def inverse_dead_zone(v: float, b0: float, b_r: float, b_l: float, s_r: float, s_l: float) -> float:
+    """Tao & Kokotovic inverse dead zone on a PWM command v (us)."""
+    if v > b0:
+        return b_r + (v - b0) / s_r
+    if v < b0:
+        return b_l + (v - b0) / s_l
+    return b0
+
+
+@njit(cache=True, _nrt=False)
+def thrust_of_pwm(pwm: float, model: int, p_r: float, p_l: float, F_fwd: float, F_rev: float) -> float:
+    """Thrust (N) of one thruster at a PWM input (us) (ideal and t200 models)."""
+    if model == MODEL_T200:
+        V = (pwm - 1500.0) / 400.0
+        V2 = V * V
+        return V * (8.9 + V2 * (176.0 + V2 * (-404.1 + V2 * (389.9 - 140.3 * V2))))
+    if pwm > p_r:
+        return F_fwd * (pwm - p_r) / (1900.0 - p_r)
+    if pwm < p_l:
+        return F_rev * (pwm - p_l) / (p_l - 1100.0)
+    return 0.0
+
+
+@njit(cache=True, _nrt=False)
+def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.ndarray, f_cmd: np.ndarray,
+                    pwm_out: np.ndarray) -> bool:
+    """Map a body wrench through the thruster chain; out = delivered wrench (without lag), u_raw =
+    unclipped normalised commands, f_cmd = static thrust per thruster (N), pwm_out = the PWM command
+    sent to each thruster (us, after the inverse dead zone). Returns True if any thruster saturated."""
+    m = int(tp[0])
+    nr = int(tp[TP_NR])
+    f_max, model = tp[1], int(tp[2])
+    b0, b_r, b_l, s_r, s_l = tp[3], tp[4], tp[5], tp[6], tp[7]
+    p_r, p_l = tp[8], tp[9]
+    oT = TP_HEAD
+    oP = TP_HEAD + nr * m
+    oF = TP_HEAD + 2 * nr * m
+    for i in range(nr):
+        out[i] = 0.0
+    sat = False
+    for j in range(m):
+        f = 0.0
+        for i in range(nr):
+            f += tp[oP + j * nr + i] * tau[i]
+        F_fwd, F_rev = tp[oF + j], tp[oF + m + j]
+        if model == MODEL_QUADRATIC:  # normalised by this thruster's maximum in the thrust's direction
+            u = f / F_fwd if f >= 0.0 else f / F_rev
+        else:
+            u = f / f_max
+        u_raw[j] = u
+        if u > 1.0:
+            u = 1.0
+            sat = True
+        elif u < -1.0:
+            u = -1.0
+            sat = True
+        if model == MODEL_QUADRATIC:  # the speed command delivers the clipped thrust exactly (static)
+            pwm = 1500.0 + 400.0 * u
+            thrust = u * F_fwd if u >= 0.0 else u * F_rev
+            pwm_out[j] = pwm
+            f_cmd[j] = thrust
+            for i in range(nr):
+                out[i] += tp[oT + i * m + j] * thrust
+            continue
+        pwm = inverse_dead_zone(1500.0 + 400.0 * u, b0, b_r, b_l, s_r, s_l)
+        pwm_out[j] = pwm
+        thrust = thrust_of_pwm(pwm, model, p_r, p_l, F_fwd, F_rev)
+        f_cmd[j] = thrust
+        for i in range(nr):
+            out[i] += tp[oT + i * m + j] * thrust
+    return sat
+
+
+@njit(cache=True, _nrt=False)
+def thruster_lag_output(tp: np.ndarray, f_cmd: np.ndarray, xs: np.ndarray, out: np.ndarray, advance: bool) -> None:
+    """Delivered wrench out = T y with the lagged thrusts; with ``advance`` the lag states move one plant
+    step (exact for a demand held over it). T200 lag: y_j = C x_j + D f_j, x_j <- Ad x_j + Bd f_j. Speed lag
+    of the quadratic model: y_j = k n_j |n_j|, n_j <- n_cmd + (n_j - n_cmd) a with n_cmd = sgn(f) sqrt(|f|/k)
+    (k the reverse coefficient where the thrust or the speed is negative)."""
+    m = int(tp[0])
+    nr = int(tp[TP_NR])
+    oT = TP_HEAD
+    oL = TP_HEAD + 2 * nr * m + 2 * m
+    for i in range(nr):
+        out[i] = 0.0
+    if int(tp[TP_LAG]) == LAG_SPEED:
+        k, k_rev, a = tp[TP_K], tp[TP_KREV], tp[oL]
+        for j in range(m):
+            n = xs[3 * j]
+            y = (k if n >= 0.0 else k_rev) * n * abs(n)
+            for i in range(nr):
+                out[i] += tp[oT + i * m + j] * y
+            if advance:
+                f = f_cmd[j]
+                n_cmd = math.sqrt(f / k) if f >= 0.0 else -math.sqrt(-f / k_rev)
+                xs[3 * j] = n_cmd + (n - n_cmd) * a
+        return
+    for j in range(m):
+        x0, x1, x2 = xs[3 * j], xs[3 * j + 1], xs[3 * j + 2]
+        f = f_cmd[j]
+        y = tp[oL + 12] * x0 + tp[oL + 13] * x1 + tp[oL + 14] * x2 + tp[oL + 15] * f
+        for i in range(nr):
+            out[i] += tp[oT + i * m + j] * y
+        if advance:
+            for r in range(3):
+                xs[3 * j + r] = tp[oL + 3 * r] * x0 + tp[oL + 3 * r + 1] * x1 + tp[oL + 3 * r + 2] * x2 \
+                    + tp[oL + 9 + r] * f
+
+
+# ---- the loop's thruster stages: function pointers of these signatures (marinesmc.sim.loop.run_loop), the kernels
+# above where a scenario has a thruster chain (and a thruster lag), else the no-ops below (never called)
+_f8 = types.float64[::1]
+#: thrusters_apply(tp, tau, out, u_raw, f_cmd, pwm_out) -> saturated
+APPLY_SIG = types.boolean(_f8, _f8, _f8, _f8, _f8, _f8)
+#: thruster_lag_output(tp, f_cmd, xs, out, advance)
+LAG_SIG = types.void(_f8, _f8, _f8, _f8, types.boolean)
+
+
+@njit(cache=True, _nrt=False)
+def thrusters_none(tp, tau, out, u_raw, f_cmd, pwm_out):
+    """No thruster chain: the loop's thruster pointer where a scenario has none (never called)."""
+    return False
+
+
+@njit(cache=True, _nrt=False)
+def thruster_lag_none(tp, f_cmd, xs, out, advance):
+    """No thruster lag: the loop's thruster-lag pointer where a scenario has none (never called)."""
+
+
+@njit(cache=True, _nrt=False)
+def thrust_wrench_of_pwm(tp: np.ndarray, pwm: np.ndarray, f_out: np.ndarray, out: np.ndarray) -> None:
+    """The second half of the chain, from outside it: the static thrust of each thruster at the PWM pulse
+    width it is given (us; f_out, N) and the wrench T f they deliver (out). The quadratic model takes
+    the normalised command u = (pwm - 1500)/400, clipped to [-1, 1], as the chain sends it; the others
+    a pulse width clipped to the ESC's 1100-1900 us."""
+    m = int(tp[0])
+    nr = int(tp[TP_NR])
+    model = int(tp[2])
+    p_r, p_l = tp[8], tp[9]
+    oT = TP_HEAD
+    oF = TP_HEAD + 2 * nr * m
+    for i in range(nr):
+        out[i] = 0.0
+    for j in range(m):
+        F_fwd, F_rev = tp[oF + j], tp[oF + m + j]
+        if model == MODEL_QUADRATIC:
+            u = min(max((pwm[j] - 1500.0) / 400.0, -1.0), 1.0)
+            thrust = u * F_fwd if u >= 0.0 else u * F_rev
+        else:
+            thrust = thrust_of_pwm(min(max(pwm[j], 1100.0), 1900.0), model, p_r, p_l, F_fwd, F_rev)
+        f_out[j] = thrust
+        for i in range(nr):
+            out[i] += tp[oT + i * m + j] * thrust
+
+
+def pwm_of_commands(u: np.ndarray, spec: dict) -> np.ndarray:
+    """The PWM pulse widths (us) the chain sends for normalised thruster commands ``u`` as the loop logs
+    them (``thruster.u.<name>``, before clipping), from a scenario's ``actuators.thrusters`` table (plain
+    data): u clipped to [-1, 1], v = 1500 + 400 u, then the inverse dead zone with the compensator's dead
+    band ``deadband_us`` (the quadratic model sends v itself). The same arithmetic as
+    :func:`thrusters_apply`, vectorised for I/O."""
+    v = 1500.0 + 400.0 * np.clip(np.asarray(u, dtype=float), -1.0, 1.0)
+    if spec.get("model") == "quadratic":
+        return v
+    b_l, b_r = (float(x) for x in spec.get("deadband_us", (1475.0, 1525.0)))
+    s_r, s_l = 400.0 / (1900.0 - b_r), 400.0 / (b_l - 1100.0)
+    return np.where(v > 1500.0, b_r + (v - 1500.0) / s_r, np.where(v < 1500.0, b_l + (v - 1500.0) / s_l, 1500.0))

@@ -1,0 +1,189 @@
+"""Tugal et al. 2022 (ICRA): SMC with time-delay estimation vs PID on a BlueROV2 Heavy in a wave
+tank, 30 Hz control, 200 ms communication delay, 8-thruster allocation.
+
+Implements ``shared/spec/tugal2022_smc_tde_bluerov2.md``. The preset ``tugal2022`` expands an
+experiment (``circle``: Exp. 1 with a progressive wave; ``vertical``: Exp. 2 with a central wave
+growing over 20 s), a controller (``smc-tde`` or ``pid``, Table I gains), a delay mode (A-10) and
+a wave model into an explicit scenario; every ambiguity is recorded under ``options``.
+Timing: control at 30 Hz; the plant step is 1/990 s (33 steps per control period), because 1 ms
+does not divide 1/30 s.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Annotated, Any, Literal
+
+from pydantic import BaseModel, ConfigDict, Field
+
+#: the paper's proposed controller (its ``preset.controller`` value); the others are its baselines
+PROPOSED = "smc-tde"
+LABELS = {"smc-tde": "SMC-TDE", "pid": "PID"}
+SMC = {"kp": [50, 50, 110, 0, 0, 0.1], "ki": [5, 5, 2, 0, 0, 0.1], "kd": [150, 150, 350, 0, 0, 0.5],
+       "mbar": [1.5, 1.5, 3, 1, 1, 0.1]}
+PID = {"kp": [60, 60, 120, 0, 0, 5], "ki": [2, 2, 2, 0, 0, 0.5], "kd": [200, 200, 410, 0, 0, 25]}
+TABLE2 = {("circle", "pid"): 6.8349, ("circle", "smc-tde"): 3.9051, ("vertical", "pid"): 7.8494,
+          ("vertical", "smc-tde"): 5.2695}
+
+
+class TugalPreset(BaseModel):
+    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
+
+    name: Literal["tugal2022"]
+    experiment: Literal["circle", "vertical"] = "circle"
+    controller: Literal["smc-tde", "pid"] = "smc-tde"
+    # A-10: where the 0.2 s round trip (6 samples at 30 Hz) sits
+    delay_mode: Literal["position_only", "full_state", "split_sense_act", "none"] = "position_only"
+    delay_samples: Annotated[int, Field(ge=0)] = 6
+    # section 4 / A-6: waves; "standing" is the spec's Exp. 2 model, "progressive" its Exp. 1 model
+    waves: Literal["spec", "none", "progressive_growing"] = "spec"
+    wave_height: Annotated[float, Field(ge=0)] | None = None  # H (m); default 0.4 circle, 0.45 vertical
+    wave_period: Annotated[float, Field(gt=0)] = 2.0
+    wave_ramp: Annotated[float, Field(ge=0)] = 20.0
+    # standing wave: earth x of an antinode (m) relative to the vehicle's station at x = 0; the spec
+    # puts the vehicle at the antinode (0), a quarter wavelength (g T^2 / (8 pi)) puts it at a node
+    antinode_x: float = 0.0
+    # thrusters (A-4, A-5)
+    thruster_model: Literal["ideal", "t200"] = "ideal"
+    thruster_lag: Literal["none", "t200"] = "none"
+    f_max: Annotated[float, Field(gt=0)] = 40.0
+    plant_deadband_us: list[float] = [1475.0, 1525.0]
+    # model set (A-7) and SMC-TDE's k_s
+    vehicle_variant: Literal["vonbenzon2022", "wu2018"] = "vonbenzon2022"
+    k_s: Annotated[float, Field(ge=0, le=1)] = 0.2
+    # spec 4 / A-8: measurement noise sigma_pos = 1 cm, sigma_psi = 0.5 deg on the pose; an optional
+    # noise on the DVL's linear velocities (sigma, m/s; an assumption); the cut-off of SMC-TDE's
+    # eta_dd filter (Hz; None: 5 Hz with any noise, off without)
+    noise: bool = False
+    noise_velocity: Annotated[float, Field(ge=0)] = 0.0
+    accel_filter_hz: Annotated[float, Field(ge=0)] | None = None
+
+
+def expand(preset: dict[str, Any]) -> dict[str, Any]:
+    from marinesmc.studies.papers import validate_preset
+
+    p = validate_preset(TugalPreset, preset)
+    label = LABELS[p.controller]
+    if p.experiment == "circle":
+        duration, z0 = 2 * math.pi / 0.1, 0.5
+        ref = {"kind": "circle", "center": [-1.0, 0.0], "radius": 1.0, "omega": 0.1, "depth": z0,
+               "heading": "tangent"}
+        H = 0.4 if p.wave_height is None else p.wave_height
+        env = {"kind": "airy_progressive", "height": H, "period": p.wave_period}
+    else:
+        duration, z0 = 60.0, 1.0
+        ref = {"kind": "sinusoids", "channels": {"z": {"offset": z0, "terms": [{"amplitude": 0.5, "frequency": 0.2}]}}}
+        H = 0.45 if p.wave_height is None else p.wave_height
+        env = {"kind": "airy_standing", "height": H, "period": p.wave_period, "ramp": p.wave_ramp,
+               "antinode_x": p.antinode_x}
+    if p.waves == "none":
+        env = {"kind": "none"}
+    elif p.waves == "progressive_growing":
+        # "extreme waves after 20 s" as a progressive wave whose height grows to H over wave_ramp s:
+        # it moves the water horizontally and vertically (the standing antinode moves it vertically only)
+        env = {"kind": "airy_progressive", "height": H, "period": p.wave_period, "ramp": p.wave_ramp}
+    k = p.delay_samples
+    # full_state: the whole feedback delayed, velocity from differencing the delayed pose (spec 3.3, A-10),
+    # so SMC-TDE's eta_dd(t - L) is the second difference of the delayed eta
+    delay = {"none": (0, 0, 0), "position_only": (k, 0, 0), "full_state": (k, 0, 0),
+             "split_sense_act": (k // 2, k // 2, k - k // 2)}[p.delay_mode]
+    velocity = "differenced" if p.delay_mode == "full_state" else "measured"
+    noisy = p.noise or p.noise_velocity > 0
+    f_acc = (5.0 if noisy else 0.0) if p.accel_filter_hz is None else p.accel_filter_hz
+    ctrl = ({"kind": "smc_tde", **SMC, "mu": 0.01, "beta": 1e-5, "k_s": p.k_s, "delta": 0.001,
+             "delta_d": 200.0, "delta_c": 100.0, "accel_filter_hz": f_acc} if p.controller == "smc-tde"
+            else {"kind": "pid", **PID})
+    noise: dict[str, Any] = {}
+    if p.noise:
+        noise["eta"] = {"x": 0.01, "y": 0.01, "z": 0.01, "psi": math.radians(0.5)}
+    if p.noise_velocity > 0 and velocity == "differenced":
+        from marinesmc.errors import ScenarioError
+
+        raise ScenarioError("preset.noise_velocity", "delay_mode full_state differences the pose for velocity: "
+                                                     "there is no velocity sensor to add noise to")
+    if p.noise_velocity > 0:  # the DVL's linear velocities; the gyro rates are taken as clean
+        noise["nu"] = {"u": p.noise_velocity, "v": p.noise_velocity, "w": p.noise_velocity}
+    return {
+        "description": f"Tugal et al. 2022 {p.experiment} experiment, {label}, delay {p.delay_mode}, waves {p.waves}",
+        "paper": "tugal2022",
+        "vehicle": {"model": "bluerov2_heavy", "variant": p.vehicle_variant},
+        "initial": {"from_reference": True},
+        "timing": {"duration": duration, "plant_rate_hz": 990.0, "control_rate_hz": 30.0},
+        "reference": ref,
+        "environment": env,
+        "controller": ctrl,
+        "sensors": {"delay": {"eta": delay[0], "nu": delay[1]}, "noise": noise, "velocity": velocity},
+        "actuators": {"delay": delay[2], "thrusters": {"f_max": p.f_max, "model": p.thruster_model,
+                                                       "plant_deadband_us": p.plant_deadband_us,
+                                                       "lag": p.thruster_lag}},
+        "metrics": {"channels": ["x", "y", "z", "psi"]},
+        "paper_values": {"error_norm.all": TABLE2[(p.experiment, p.controller)]},
+        "options": {"preset": "tugal2022", "experiment": p.experiment, "controller": p.controller,
+                    "controller_label": label, "ambiguities": {
+                        "A-1": "L = one control period (1/30 s)", "A-2": "Upsilon update literal",
+                        "A-3": "tau_eta earth frame, mapped by J^T; roll/pitch entries 0",
+                        "A-4": {"allocation": "unweighted pseudo-inverse, saturation after allocation",
+                                "f_max": p.f_max},
+                        "A-5": {"deadband_us": [1475, 1525], "plant_deadband_us": p.plant_deadband_us,
+                                "thruster_model": p.thruster_model, "thruster_lag": p.thruster_lag},
+                        "A-6": {"waves": p.waves, "wave_height_m": H, "wave_period_s": p.wave_period,
+                                "wave_ramp_s": p.wave_ramp, "duration_s": duration, "z0_m": z0,
+                                "standing_antinode_x_m": p.antinode_x},
+                        "A-7": {"vehicle_variant": p.vehicle_variant},
+                        "A-8": {"noise": p.noise, "sigma_pos_m": 0.01 if p.noise else 0.0,
+                                "sigma_psi_deg": 0.5 if p.noise else 0.0, "sigma_velocity": p.noise_velocity,
+                                "accel_filter_hz": f_acc if p.controller == "smc-tde" else None},
+                        "A-10": {"delay_mode": p.delay_mode, "delay_samples": k,
+                                 "eta_nu_actuation_samples": list(delay), "velocity": velocity},
+                        "plant_step": "1/990 s (1 ms does not divide 1/30 s)"}},
+    }
+
+
+# ------------------------------------------------------------------------------------ figures
+def figures(results: dict[str, Any], outdir) -> list:
+    """Fig. 5 (path of the circle), Figs 6 and 8 (per-axis errors), Figs 7 and 9 (control efforts);
+    Figs 8 and 9 again for the saturating extreme-wave reading of study ``tugal2022-extreme``."""
+    from pathlib import Path
+
+    from marinesmc.analysis.plotting import color, decimate, plot_paths, pyplot, save
+
+    outdir = Path(outdir)
+    plt = pyplot()
+    out = []
+    cases = (("circle", "tugal2022-circle.{}", (6, 7), "circle experiment"),
+             ("vertical", "tugal2022-vertical.{}", (8, 9), "vertical experiment"),
+             ("extreme", "tugal2022-extreme.{}-node-limit-t200", (8, 9),
+              "vertical experiment, saturating waves (standing, H/λ = 0.218, at a node; T200)"))
+    for exp, pattern, figs, what in cases:
+        runs = {LABELS[c]: results.get(pattern.format(c)) for c in ("pid", "smc-tde")}
+        runs = {k: v for k, v in runs.items() if v is not None}
+        if not runs:
+            continue
+        if exp == "circle":
+            fig, ax = plt.subplots(figsize=(6, 6))
+            plot_paths(ax, runs, 1, 0, "y east (m)", "x north (m)")
+            ax.set_title("Tugal et al. 2022 — Fig. 5: circle in a progressive wave, 200 ms pose delay")
+            out.append(save(fig, outdir / "tugal2022_fig5_path.png"))
+        fig, axes = plt.subplots(4, 1, figsize=(10, 8), sharex=True)
+        for ax, (i, lab_axis) in zip(axes, ((0, "e_x (m)"), (1, "e_y (m)"), (2, "e_z (m)"), (5, "e_ψ (deg)")),
+                                     strict=True):
+            for lab, r in runs.items():
+                sl = decimate(r.t)
+                ax.plot(r.t[sl], r.error()[sl, i] * (180 / math.pi if i == 5 else 1.0), color=color(lab), lw=0.9,
+                        label=lab)
+            ax.set_ylabel(lab_axis)
+        axes[-1].set_xlabel("t (s)")
+        axes[0].legend(loc="best")
+        fig.suptitle(f"Tugal et al. 2022 — Fig. {figs[0]}: tracking errors, {what}")
+        out.append(save(fig, outdir / f"tugal2022_fig{figs[0]}_errors_{exp}.png"))
+        fig, axes = plt.subplots(4, 1, figsize=(10, 8), sharex=True)
+        for ax, (i, lab_axis) in zip(axes, ((0, "X (N)"), (1, "Y (N)"), (2, "Z (N)"), (5, "N (N·m)")), strict=True):
+            for lab, r in runs.items():
+                sl = decimate(r.t)
+                ax.plot(r.t[sl], r.tau_cmd[sl, i], color=color(lab), lw=0.9, label=lab)
+            ax.set_ylabel(lab_axis)
+        axes[-1].set_xlabel("t (s)")
+        axes[0].legend(loc="best")
+        fig.suptitle(f"Tugal et al. 2022 — Fig. {figs[1]}: commanded body wrench, {what}")
+        out.append(save(fig, outdir / f"tugal2022_fig{figs[1]}_effort_{exp}.png"))
+    return out
