@@ -24,7 +24,7 @@ import numpy as np
 
 import marinesmc
 import marinesmc.bridges.gym as mg
-from marinesmc.scenario.core import load_runs
+from marinesmc.scenario.load import load_runs
 
 
 def cpu_model() -> str:

@@ -18,7 +18,7 @@ import argparse
 import json
 from pathlib import Path
 
-from marinesmc.scenario.core import apply_overrides
+from marinesmc.scenario.load import apply_overrides
 from marinesmc.studies.tune import _target_scenarios, tune
 
 #: Tugal et al.'s PID and SMC-TDE share the gain names kp, ki, kd (lists in DOF order x y z phi theta psi)

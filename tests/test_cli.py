@@ -80,7 +80,7 @@ def test_output_rate_stores_at_most_that_rate_and_metrics_use_the_full_log(tmp_p
 
 
 def test_output_every_and_rate_hz_exclude_each_other(tmp_path, capsys):
-    from marinesmc.scenario.core import load_scenario
+    from marinesmc.scenario.load import load_scenario
 
     # a dotted override of one replaces the other (a preset's choice gives way to the user's)
     sc = load_scenario("rov6-pid-station", {"output.rate_hz": 10.0})

@@ -16,7 +16,7 @@ import marinesmc
 from marinesmc.bridges.export import euler_zyx, export, msg_definition, ros_type
 from marinesmc.cli import main
 from marinesmc.errors import ScenarioError
-from marinesmc.scenario.core import load_runs, load_scenario
+from marinesmc.scenario.load import load_runs, load_scenario
 from marinesmc.sim.result import read_result
 
 mcap_reader = pytest.importorskip("mcap.reader")

@@ -11,7 +11,7 @@ import pytest
 
 import marinesmc
 from marinesmc.errors import ScenarioError
-from marinesmc.scenario.core import load_runs
+from marinesmc.scenario.load import load_runs
 
 gymnasium = pytest.importorskip("gymnasium")
 mg = pytest.importorskip("marinesmc.bridges.gym")

@@ -285,7 +285,7 @@ def test_stages_are_the_kernels_the_loop_calls(sid, over, faults, expect):
 
 def test_stages_of_names_every_stage_of_the_built_in_runs():
     """Every stage kernel a built-in run takes is one the warm-up compiles (read off the sections)."""
-    from marinesmc.scenario.core import load_runs
+    from marinesmc.scenario.load import load_runs
     from marinesmc.scenario.ids import builtin_scenarios, builtin_studies
     from marinesmc.sim import loop as L
     from marinesmc.sim import warm as _warm

@@ -21,7 +21,7 @@ pytest.importorskip("pymavlink")
 import marinesmc as m  # noqa: E402
 from marinesmc.analysis.metrics import compute_metrics  # noqa: E402
 from marinesmc.bridges import mavlink as mv  # noqa: E402
-from marinesmc.scenario.core import load_runs  # noqa: E402
+from marinesmc.scenario.load import load_runs  # noqa: E402
 
 
 def _port() -> int:

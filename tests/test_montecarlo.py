@@ -81,7 +81,7 @@ def test_draws_are_seeded_shared_by_variants_and_independent_of_the_run_count(tm
 
 
 def test_distributions_have_the_right_moments():
-    from marinesmc.scenario.core import MonteCarloSpec, monte_carlo_draws
+    from marinesmc.scenario.load import MonteCarloSpec, monte_carlo_draws
 
     mc = MonteCarloSpec.model_validate({"runs": 4000, "seed": 1, "reseed": False, "vary": {
         "u": {"uniform": [2.0, 4.0]}, "n": {"normal": [1.0, 0.5]}, "l": {"loguniform": [1.0, 100.0]},

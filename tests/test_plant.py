@@ -8,7 +8,7 @@ import pytest
 
 import marinesmc as m
 from marinesmc.errors import ScenarioError
-from marinesmc.scenario.core import load_runs
+from marinesmc.scenario.load import load_runs
 
 
 def _tugal(duration: float = 2.0) -> m.Scenario:

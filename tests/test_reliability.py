@@ -160,7 +160,7 @@ def test_a_preset_section_is_replaced_by_the_files_own(tmp_path):
         preset = { name = "zhou2024", case = 2 }
         timing = { duration = 5.0, log_every = 10 }
     """))
-    from marinesmc.scenario.core import TimingSpec
+    from marinesmc.scenario.load import TimingSpec
 
     short = marinesmc.load_scenario(p)  # the whole section is the file's: nothing of the preset's timing
     assert short.timing == TimingSpec(duration=5.0, log_every=10)

@@ -9,7 +9,7 @@ import pytest
 
 import marinesmc
 from marinesmc.errors import ScenarioError
-from marinesmc.scenario.core import apply_overrides, parse_set
+from marinesmc.scenario.load import apply_overrides, parse_set
 from marinesmc.scenario.ids import builtin_scenarios, builtin_studies
 
 

@@ -13,7 +13,7 @@ from marinesmc._version import __version__
 from marinesmc.analysis.linearize import Linearization, linearize
 from marinesmc.analysis.metrics import compute_metrics, summarize
 from marinesmc.errors import NumericalError, ScenarioError
-from marinesmc.scenario.core import Scenario, load_scenario, load_study
+from marinesmc.scenario.load import Scenario, load_scenario, load_study
 from marinesmc.sim.build import build, simulate
 from marinesmc.sim.plant import Measurement, Plant
 from marinesmc.sim.result import Result, read_result

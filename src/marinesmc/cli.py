@@ -116,7 +116,7 @@ def _run_one(scenario: dict, out: str, record_failure: bool = False, series: boo
 
 def _simulate_one(scenario: dict, out: str, record_failure: bool, series: bool) -> tuple[list[dict], list[dict]]:
     from marinesmc.analysis.metrics import compute_metrics, failure_record, fleet_metrics
-    from marinesmc.scenario.core import load_scenario
+    from marinesmc.scenario.load import load_scenario
     from marinesmc.sim.build import build, run_built, simulate_fleet
 
     sc = load_scenario(scenario)
@@ -384,7 +384,7 @@ def run_cmd(
 ) -> None:
     """Run one scenario; write DIR/metrics.json and DIR/<scenario>.parquet."""
     from marinesmc.bridges.export import check_format, check_scenarios
-    from marinesmc.scenario.core import load_scenario, parse_set
+    from marinesmc.scenario.load import load_scenario, parse_set
 
     _set_memory(max_memory)
     t0 = time.perf_counter()
@@ -423,7 +423,7 @@ def reproduce_cmd(
     """Run built-in studies and scenarios (all by default) or study/scenario files; write metrics.json,
     Parquet files, the papers' figures, summary.json for Monte Carlo studies, and index.html. Each run is
     written as it finishes, so an interrupted command can be resumed (--resume)."""
-    from marinesmc.scenario.core import load_runs
+    from marinesmc.scenario.load import load_runs
     from marinesmc.scenario.ids import builtin_scenarios, builtin_studies
 
     if export_ is not None:
@@ -494,7 +494,7 @@ def tune_cmd(
 ) -> None:
     """Tune parameters of a scenario or study with Optuna (pip install 'marinesmc[tune]'); write DIR/tune.json
     (best parameters, best value, the default's value, every trial) and DIR/tune.html."""
-    from marinesmc.scenario.core import parse_set
+    from marinesmc.scenario.load import parse_set
     from marinesmc.studies.tune import tune
 
     t0 = time.perf_counter()
@@ -592,7 +592,7 @@ def mavlink_control_cmd(
     set the mode, arm, send each thruster's PWM (RC_CHANNELS_OVERRIDE) or the wrench (MANUAL_CONTROL) at the
     control rate, then neutral commands and disarm. pip install 'marinesmc[mavlink]'."""
     from marinesmc.bridges.mavlink import run_control
-    from marinesmc.scenario.core import parse_set
+    from marinesmc.scenario.load import parse_set
 
     rep = run_control(scenario, connect, overrides=parse_set(set_ or []) or None, rate=rate, duration=duration,
                       timeout=timeout, pwm_range=(pwm_min, pwm_max), channels=channels, reverse=tuple(reverse or ()),
@@ -626,7 +626,7 @@ def mavlink_sim_cmd(
     sends HEARTBEAT, ATTITUDE, LOCAL_POSITION_NED and ODOMETRY and obeys arming, mode, RC_CHANNELS_OVERRIDE
     and MANUAL_CONTROL, until it is disarmed or the scenario ends; write the run as DIR/mavlink-sim.parquet."""
     from marinesmc.bridges.mavlink import run_sim
-    from marinesmc.scenario.core import parse_set
+    from marinesmc.scenario.load import parse_set
 
     out = _out_dir(out)
     res = run_sim(scenario, connect, overrides=parse_set(set_ or []) or None, lockstep=lockstep, odometry=odometry,

@@ -192,7 +192,7 @@ def _guidance_metrics(res: Result, wmask: np.ndarray, add) -> None:
 
 def _avoidance_metrics(res: Result, sc: dict[str, Any], add) -> None:
     """min_clearance per obstacle, recovery_time and max_deviation per avoidance event (see above)."""
-    from marinesmc.scenario.core import load_scenario
+    from marinesmc.scenario.load import load_scenario
     from marinesmc.sim.build import build_avoidance, build_reference
     from marinesmc.stages.avoidance import apf_push, clearances
     from marinesmc.vehicles import build_vehicle

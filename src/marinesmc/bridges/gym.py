@@ -11,7 +11,7 @@
     # or gymnasium.make_vec("marinesmc/Tracking-v0", num_envs=8, scenario=...) (the same class)
 
 :class:`TrackingEnv` wraps any scenario (a built-in id, a study run ``STUDY.VARIANT``, a file, plain
-data or a :class:`~marinesmc.scenario.core.Scenario`, plus dotted overrides) as one episode: the scenario's
+data or a :class:`~marinesmc.scenario.load.Scenario`, plus dotted overrides) as one episode: the scenario's
 vehicle, environment, sensors and actuators (a :class:`~marinesmc.sim.plant.Plant`) stepped once per
 control period ``Tc``, its own controller and observer (a :class:`~marinesmc.sim.runtime.Controller`, the
 *base controller*) computing a command at each instant, and the agent adding a residual to it.
@@ -198,7 +198,7 @@ class TrackingEnv(gymnasium.Env):
                  max_error: float | None = 10.0, failure_penalty: float | None = None,
                  max_episode_steps: int | None = None, dtype: Any = np.float32, cache_size: int = 8,
                  render_mode: str | None = None):
-        from marinesmc.scenario.core import Scenario, load_scenario
+        from marinesmc.scenario.load import Scenario, load_scenario
         from marinesmc.sim.plant import Plant
         from marinesmc.sim.runtime import Controller
 
@@ -283,7 +283,7 @@ class TrackingEnv(gymnasium.Env):
 
     # -- helpers ---------------------------------------------------------------------------------------
     def _plant_for(self, seed: int) -> Any:
-        from marinesmc.scenario.core import load_scenario
+        from marinesmc.scenario.load import load_scenario
         from marinesmc.sim.plant import Plant
 
         p = self._plants.get(seed)

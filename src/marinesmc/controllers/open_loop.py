@@ -13,7 +13,7 @@ import numpy as np
 from numba import njit
 
 from marinesmc.blocks import BlockContext, ControllerSpec, Packed, register_controller
-from marinesmc.scenario.core import DistChannel
+from marinesmc.scenario.load import DistChannel
 from marinesmc.stages.disturbance import CompiledDisturbance, dist_eval
 
 

@@ -1,7 +1,7 @@
 """Scenarios and studies: the validated schema, loading with overrides, studies (variants, Monte Carlo,
 sweeps) and the built-in ids. Units SI and radians (fields ending in ``_deg`` excepted)."""
 
-from marinesmc.scenario.core import (
+from marinesmc.scenario.load import (
     Scenario,
     Study,
     apply_overrides,

@@ -97,7 +97,7 @@ import json, re
 import marinesmc
 from marinesmc import _warm
 from marinesmc.sim.loop import run_loop
-from marinesmc.scenario.core import load_scenario
+from marinesmc.scenario.load import load_scenario
 from marinesmc.sim.build import _Runner, build
 
 _warm.start_beside_loop = lambda built, stages: None  # compile everything in this process: its IR stays inspectable

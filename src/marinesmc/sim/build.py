@@ -23,7 +23,7 @@ from marinesmc import blocks
 from marinesmc._version import __version__
 from marinesmc.blocks import BlockContext, ControllerBlock, ObserverBlock, Packed, per_dof
 from marinesmc.errors import NumericalError, ScenarioError
-from marinesmc.scenario.core import Scenario, load_scenario
+from marinesmc.scenario.load import Scenario, load_scenario
 from marinesmc.sim.loop import FAIL_REASONS, log_layout
 from marinesmc.sim.result import Result
 from marinesmc.stages.disturbance import FRAME_BODY, FRAME_EARTH, CompiledDisturbance
@@ -902,7 +902,7 @@ def run_built(b: Built, progress: ProgressFn | None = None, chunks: int = 1) -> 
 def fleet_scenarios(sc: Scenario) -> list[Scenario]:
     """One scenario per vessel of a fleet: the base without ``fleet``, plus the vessel's overrides;
     named ``<scenario>.<vessel>``."""
-    from marinesmc.scenario.core import apply_overrides, scenario_from_dict
+    from marinesmc.scenario.load import apply_overrides, scenario_from_dict
 
     if sc.fleet is None:
         return [sc]

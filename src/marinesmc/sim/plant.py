@@ -65,7 +65,7 @@ class Plant:
     """The vehicle, environment, sensors and actuators of a scenario, stepped by :meth:`step`."""
 
     def __init__(self, scenario: Any, overrides: dict[str, Any] | None = None, input: str = "wrench"):
-        from marinesmc.scenario.core import Scenario, load_scenario
+        from marinesmc.scenario.load import Scenario, load_scenario
         from marinesmc.sim.build import build
 
         if input not in ("wrench", "pwm"):
@@ -256,7 +256,7 @@ class Plant:
 def plant_from(scenario: Any, overrides: dict[str, Any] | None = None, input: str | None = None) -> Plant:
     """A Plant whose input is the scenario's natural command: PWM with a thruster chain (unless
     ``input`` says otherwise), the plant input without."""
-    from marinesmc.scenario.core import Scenario, load_scenario
+    from marinesmc.scenario.load import Scenario, load_scenario
 
     sc = scenario if isinstance(scenario, Scenario) and not overrides else load_scenario(scenario, overrides)
     if input is None:

@@ -33,7 +33,7 @@ Combo = tuple[str, str, tuple[str, ...]]  # controller kind, observer kind, plug
 
 def compile_loop() -> str:
     """Compile (or load) the loop alone, for the warm-up scenario's argument types (in a worker)."""
-    from marinesmc.scenario.core import load_scenario
+    from marinesmc.scenario.load import load_scenario
     from marinesmc.sim.build import _Runner, build, loop_entry
 
     loop_entry(_Runner(build(load_scenario(WARM_SCENARIO))).groups())

@@ -229,7 +229,7 @@ def validate_faults(v: Any) -> list[Any]:
             try:
                 spec = model.model_validate(ev)
             except ValidationError as exc:
-                from marinesmc.scenario.core import _validation_error
+                from marinesmc.scenario.load import _validation_error
 
                 err = _validation_error(exc, model)
                 raise ScenarioError(f"faults.{i}" if err.field == "scenario" else f"faults.{i}.{err.field}",

@@ -17,7 +17,7 @@ from typing import Any
 
 from marinesmc._pool import default_jobs
 from marinesmc.errors import NumericalError
-from marinesmc.scenario.core import Scenario, load_scenario
+from marinesmc.scenario.load import Scenario, load_scenario
 from marinesmc.sim.result import Result
 
 

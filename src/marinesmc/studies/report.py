@@ -130,7 +130,7 @@ def _claim(paper: str, text: str, idx: _Index, need: list[str], decide) -> Claim
 
 def _sensitivity_studies() -> dict[str, str]:
     """Built-in study -> the study whose claims it re-tests (its ``sensitivity_of``)."""
-    from marinesmc.scenario.core import study_info
+    from marinesmc.scenario.load import study_info
     from marinesmc.scenario.ids import builtin_studies
 
     out = {}
@@ -635,7 +635,7 @@ def _proposed_of(paper: str | None) -> str | None:
 
 
 def _reference_of(study: str) -> str | None:
-    from marinesmc.scenario.core import study_info
+    from marinesmc.scenario.load import study_info
     from marinesmc.scenario.ids import builtin_study_path
 
     return study_info(study).reference if builtin_study_path(study) is not None else None
@@ -1244,7 +1244,7 @@ def load_results(out: Path) -> tuple[dict[str, Any], list[dict[str, Any]], list[
     metrics file at all is a ScenarioError (exit 2). A record with a non-finite or non-numeric value is
     dropped and named; a run whose Parquet file is missing or unreadable is marked so."""
     mpath = out / "metrics.json"
-    from marinesmc.scenario.core import MAX_FILE_BYTES, read_limited
+    from marinesmc.scenario.load import MAX_FILE_BYTES, read_limited
 
     text = read_limited(mpath, "DIR", 64 * MAX_FILE_BYTES)
     try:

@@ -170,9 +170,9 @@ class TuneResult:
 
 
 def _target_scenarios(target: str | Path, overrides: dict[str, Any] | None = None) -> list[Any]:
-    """The runs of a tuning target: what :func:`marinesmc.scenario.core.load_runs` gives, or for STUDY.VARIANT of a
+    """The runs of a tuning target: what :func:`marinesmc.scenario.load.load_runs` gives, or for STUDY.VARIANT of a
     built-in study that variant's runs (all its Monte Carlo draws)."""
-    from marinesmc.scenario.core import load_runs, load_study
+    from marinesmc.scenario.load import load_runs, load_study
     from marinesmc.scenario.ids import builtin_study_path
 
     t = str(target)
@@ -203,7 +203,7 @@ def tune(target: str | Path, params: list[Param | str], objective: str, trials: 
         raise ScenarioError("tune", "needs Optuna: pip install 'marinesmc[tune]'") from None
     import contextlib
 
-    from marinesmc.scenario.core import apply_overrides, scenario_from_dict
+    from marinesmc.scenario.load import apply_overrides, scenario_from_dict
     from marinesmc.studies.engine import _one
     from marinesmc.studies.executors import check_scheduler, executor
 
