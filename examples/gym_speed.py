@@ -1,4 +1,4 @@
-"""Environment steps per second of marinesmc.gym, single and vectorised (a benchmark, not a test).
+"""Environment steps per second of marinesmc.bridges.gym, single and vectorised (a benchmark, not a test).
 
     python examples/gym_speed.py                      # bluerov2-pid-circle and tugal2022-circle.smc-tde
     python examples/gym_speed.py --steps 5000 --num-envs 8
@@ -24,7 +24,7 @@ import numpy as np
 
 import marinesmc
 import marinesmc.bridges.gym as mg
-from marinesmc.scenario.load import load_runs
+from marinesmc.scenario.ids import load_runs
 
 
 def cpu_model() -> str:

@@ -19,7 +19,7 @@ import json
 from pathlib import Path
 
 from marinesmc.scenario.load import apply_overrides
-from marinesmc.studies.tune import _target_scenarios, tune
+from marinesmc.studies.tune import target_scenarios, tune
 
 #: Tugal et al.'s PID and SMC-TDE share the gain names kp, ki, kd (lists in DOF order x y z phi theta psi)
 TUGAL = ["controller.kp.0,controller.kp.1=10:600:log", "controller.kd.0,controller.kd.1=10:2000:log",
@@ -53,7 +53,7 @@ def _toml(v) -> str:
 
 def _controller_with(study: str, variant: str, best: dict[str, float]) -> dict:
     """The variant's resolved controller table with a search's best values set (paths controller.<field>.<i>)."""
-    data = _target_scenarios(f"{study}.{variant}")[0].to_dict()
+    data = target_scenarios(f"{study}.{variant}")[0].to_dict()
     return apply_overrides(data, {p.strip(): v for key, v in best.items() for p in key.split(",")})["controller"]
 
 

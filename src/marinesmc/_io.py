@@ -3,10 +3,17 @@ reader (or an interrupted run) sees either the whole new file, the old one, or n
 
 from __future__ import annotations
 
+import json
 import os
+import tomllib
 from collections.abc import Iterator
 from contextlib import contextmanager
 from pathlib import Path
+from typing import Any
+
+import yaml
+
+from marinesmc.errors import ScenarioError
 
 
 @contextmanager
@@ -29,3 +36,105 @@ def write_text_atomic(path: str | Path, text: str) -> Path:
     with atomic_path(path) as tmp:
         tmp.write_text(text, encoding="utf-8")
     return Path(path)
+
+
+#: the largest scenario, study or vehicle file read (bytes); tables (CSV) may be larger
+MAX_FILE_BYTES = 8 * 2**20
+
+
+MAX_TABLE_BYTES = 16 * 2**20
+
+
+#: the deepest nesting of tables and lists accepted in a scenario
+MAX_DEPTH = 32
+
+
+def read_limited(path: Path, field: str, limit: int = MAX_FILE_BYTES) -> str:
+    """The UTF-8 text of a regular file of at most ``limit`` bytes (bad input: a one-line ScenarioError)."""
+    try:
+        if not path.is_file():
+            what = "no such file" if not path.exists() else "not a regular file"
+            raise ScenarioError(field, f"cannot read {path}: {what}")
+        with open(path, "rb") as fh:
+            raw = fh.read(limit + 1)
+    except OSError as exc:
+        raise ScenarioError(field, f"cannot read {path}: {exc.strerror or exc}") from None
+    if len(raw) > limit:
+        raise ScenarioError(field, f"{path} is larger than {limit // 2**20} MiB")
+    try:
+        return raw.decode("utf-8")
+    except UnicodeDecodeError:
+        raise ScenarioError(field, f"{path} is not UTF-8 text") from None
+
+
+class _SafeYamlLoader(yaml.SafeLoader):
+    """yaml.SafeLoader that refuses aliases (no expansion bombs) and duplicate keys."""
+
+    def compose_node(self, parent, index):  # noqa: ANN001, ANN201 - PyYAML's interface
+        if self.check_event(yaml.AliasEvent):
+            ev = self.peek_event()
+            raise yaml.YAMLError(f"aliases (*{ev.anchor}) are not allowed (line {ev.start_mark.line + 1})")
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node, deep=False):  # noqa: ANN001, ANN201
+        seen = set()
+        for key_node, _ in node.value:
+            key = self.construct_object(key_node, deep=deep)
+            if key in seen:
+                raise yaml.YAMLError(f"duplicate key {key!r} (line {key_node.start_mark.line + 1})")
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {}
+    for k, v in pairs:
+        if k in out:
+            raise ValueError(f"duplicate key {k!r}")
+        out[k] = v
+    return out
+
+
+def check_depth(data: Any, field: str = "scenario", limit: int = MAX_DEPTH) -> None:
+    """Refuse tables and lists nested deeper than ``limit`` (iteratively: no recursion limit hit here)."""
+    stack = [(data, 1)]
+    while stack:
+        node, d = stack.pop()
+        if isinstance(node, dict | list):
+            if d > limit:
+                raise ScenarioError(field, f"nested deeper than {limit} levels")
+            stack.extend((v, d + 1) for v in (node.values() if isinstance(node, dict) else node))
+
+
+def parse_text(text: str, suffix: str, where: str, field: str = "file") -> Any:
+    """Parse TOML, YAML (safe, no aliases) or JSON text; duplicate keys, integers too long to read and
+    nesting deeper than :data:`MAX_DEPTH` are refused."""
+    try:
+        if suffix in (".yaml", ".yml"):
+            data = yaml.load(text, Loader=_SafeYamlLoader)  # noqa: S506 - a SafeLoader subclass
+        elif suffix == ".json":
+            data = json.loads(text, object_pairs_hook=_no_duplicates)
+        elif suffix == ".toml":
+            data = tomllib.loads(text)
+        else:
+            raise ScenarioError(field, f"{where}: unknown format {suffix!r}; allowed: .toml, .yaml, .yml, .json")
+    except RecursionError:
+        raise ScenarioError(field, f"{where} is nested deeper than {MAX_DEPTH} levels") from None
+    except json.JSONDecodeError as exc:
+        raise ScenarioError(field, f"{where} is not valid JSON: {exc}") from None
+    except tomllib.TOMLDecodeError as exc:
+        raise ScenarioError(field, f"{where} is not valid TOML: {exc}") from None
+    except yaml.YAMLError as exc:
+        msg = " ".join(str(exc).split())
+        raise ScenarioError(field, f"{where} is not valid YAML: {msg}") from None
+    except ValueError as exc:  # a duplicate JSON key, an integer of thousands of digits
+        raise ScenarioError(field, f"{where}: {' '.join(str(exc).split())[:200]}") from None
+    check_depth(data, field)
+    return data
+
+
+def read_file(path: Path) -> dict[str, Any]:
+    data = parse_text(read_limited(path, "file"), path.suffix.lower(), str(path))
+    if not isinstance(data, dict):
+        raise ScenarioError("file", f"{path} must hold a table/mapping at the top level")
+    return data

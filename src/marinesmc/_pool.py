@@ -29,7 +29,7 @@ def default_jobs() -> int:
     return max(1, min(n, 8))
 
 
-def _worker_init() -> None:
+def worker_init() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
     signal.signal(signal.SIGTERM, signal.SIG_DFL)
     if sys.platform.startswith("linux"):
@@ -58,7 +58,7 @@ def end_processes(procs: list) -> None:
 @contextmanager
 def process_pool(max_workers: int) -> Iterator[ProcessPoolExecutor]:
     """A process pool whose workers end with the parent (see the module docstring)."""
-    pool = ProcessPoolExecutor(max_workers=max_workers, initializer=_worker_init)
+    pool = ProcessPoolExecutor(max_workers=max_workers, initializer=worker_init)
     try:
         yield pool
     except BaseException:

@@ -57,6 +57,13 @@ from pydantic import BaseModel, ConfigDict
 
 from marinesmc.errors import ScenarioError
 
+#: what a block may ask the vehicle's nominal model for beyond J, J^-1, n and J_dot nu (bit flags; the
+#: vehicle structures compute only what the run's blocks need)
+NEED_JDOT = 1
+NEED_CD = 2
+NEED_G = 4
+NEEDS = {"jdot": NEED_JDOT, "cd": NEED_CD, "g": NEED_G}
+
 #: a per-DOF value: a table keyed by DOF name (missing DOFs take the default) or a full list in DOF order
 PerDof = dict[str, float] | list[float]
 #: ... or one number for every DOF
@@ -102,8 +109,8 @@ class BlockContext:
 
     @property
     def n(self) -> int:
+        """The number of pose DOFs (the length of eta)."""
         return len(self.dof)
-
 
 
 @dataclass
@@ -132,13 +139,12 @@ class Block:
     spec: type[BlockSpec]
     pack: Callable[[Any, BlockContext], Packed]
     module: str
-    #: what the block reads of the nominal model beyond J, J^-1, n and J_dot nu (see vehicles.base.NEEDS)
+    #: what the block reads of the nominal model beyond J, J^-1, n and J_dot nu (see NEEDS)
     needs: tuple[str, ...] = ()
 
     @property
     def need_mask(self) -> int:
-        from marinesmc.vehicles.base import NEEDS
-
+        """``needs`` as the bit flags of :data:`NEEDS` (NEED_JDOT | NEED_CD | NEED_G), 0 for none."""
         m = 0
         for k in self.needs:
             m |= NEEDS[k]
@@ -147,11 +153,17 @@ class Block:
 
 @dataclass(frozen=True, kw_only=True)
 class ControllerBlock(Block):
+    """A registered controller: a :class:`Block` with its compiled ``step`` kernel (the controller step
+    signature of the module docstring)."""
+
     step: Any
 
 
 @dataclass(frozen=True, kw_only=True)
 class ObserverBlock(Block):
+    """A registered observer: a :class:`Block` with its compiled ``output`` kernel (writes the disturbance
+    estimate dhat, frame of nu) and ``update`` kernel (advances the observer state by Tc)."""
+
     output: Any
     update: Any
     #: False for the "none" observer: no estimate is logged
@@ -183,8 +195,6 @@ def _check_name(kind: str, table: dict, what: str, module: str) -> None:
 
 
 def _check_needs(kind: str, needs: Any, what: str) -> tuple[str, ...]:
-    from marinesmc.vehicles.base import NEEDS
-
     needs = tuple(needs)
     bad = [k for k in needs if k not in NEEDS]
     if bad:
@@ -222,26 +232,21 @@ def register_observer(kind: str, spec: type[ObserverSpec], pack: Callable[[Any, 
     return blk
 
 
-def _builtins() -> None:
-    from marinesmc import controllers, observers  # noqa: F401  (importing registers the built-in blocks)
-
-    load_entry_points()
-
-
 def controllers() -> dict[str, ControllerBlock]:
     """The registered controllers by name (built-ins, entry points, plugins loaded so far)."""
-    _builtins()
+    load_entry_points()
     return dict(_CONTROLLERS)
 
 
 def observers() -> dict[str, ObserverBlock]:
-    _builtins()
+    """The registered observers by name (built-ins, entry points, plugins loaded so far)."""
+    load_entry_points()
     return dict(_OBSERVERS)
 
 
 def _lookup(table: dict[str, Any], what: str, kind: Any, field_name: str) -> Any:
     """The block registered as ``kind`` in ``table``; an unknown name is a ScenarioError naming the allowed ones."""
-    _builtins()
+    load_entry_points()
     blk = table.get(kind) if isinstance(kind, str) else None
     if blk is None:
         raise ScenarioError(field_name, f"unknown {what} {kind!r}; registered: {', '.join(sorted(table))}"
@@ -280,6 +285,7 @@ def per_dof(value: Any, names: tuple[str, ...], field: str, default: float = 0.0
 
 # ------------------------------------------------------------------------------ plugins
 def file_sha256(path: str | Path) -> str:
+    """The SHA-256 of the file's bytes, as a hex string."""
     return hashlib.sha256(Path(path).read_bytes()).hexdigest()
 
 
@@ -306,7 +312,7 @@ def load_plugin(path: str | Path, field_name: str = "plugins") -> str:
         if _PLUGINS[key] != digest:
             raise ScenarioError(field_name, f"plugin {path} changed since it was loaded in this process; restart")
         return digest
-    _builtins()
+    load_entry_points()
     name = plugin_module_name(p)
     spec = importlib.util.spec_from_file_location(name, p)
     if spec is None or spec.loader is None:  # pragma: no cover - a .py file always has a loader

@@ -16,7 +16,6 @@ from typing import Annotated
 
 import typer
 from rich.console import Console
-from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
 from marinesmc._io import write_text_atomic
 from marinesmc._pool import default_jobs
@@ -35,22 +34,33 @@ err_console = Console(stderr=True, highlight=False, soft_wrap=True)
 console = Console(highlight=False, soft_wrap=True)
 
 
-def _safe_name(name: str) -> str:
-    return "".join(c if c.isalnum() or c in "-_." else "_" for c in name)
+class _Bar:
+    """The study engine's progress as a rich progress bar on stderr (nothing where stderr is no terminal)."""
+
+    def __init__(self, prog, title: str) -> None:
+        self.prog, self.title, self.task = prog, title, None
+
+    def start(self, total: int, done: int) -> None:
+        self.task = self.prog.add_task(self.title, total=total, completed=done)
+
+    def running(self, name: str) -> None:
+        self.prog.update(self.task, description=f"{self.title}: {name}")
+
+    def finished(self, name: str) -> None:
+        self.prog.advance(self.task)
 
 
-#: what describes a whole output directory: removed before a run writes into it, rewritten at the end
-_REPORT_FILES = ("metrics.json", "index.html", "claims.json", "summary.json")
+def _study(scenarios: list, out: Path, title: str, jobs: int = 1, **kw) -> tuple[list[dict], list[dict], list]:
+    """:func:`marinesmc.studies.engine.run_study` with a progress bar titled ``title``."""
+    from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 
+    from marinesmc.studies.engine import run_study
 
-def _clear_reports(out: Path) -> None:
-    """Remove the reports of an earlier run in ``out``, so that an interrupted run leaves none that
-    describes runs it did not rewrite."""
-    for name in _REPORT_FILES:
-        try:
-            (out / name).unlink(missing_ok=True)
-        except OSError as exc:
-            raise ScenarioError("--out", f"cannot replace {out / name}: {exc.strerror or exc}") from None
+    with Progress(
+        TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
+        TimeElapsedColumn(), console=err_console, transient=False, disable=not err_console.is_terminal,
+    ) as prog:
+        return run_study(scenarios, out, jobs, progress=_Bar(prog, title), **kw)
 
 
 def _out_dir(out: Path) -> Path:
@@ -61,245 +71,6 @@ def _out_dir(out: Path) -> Path:
     if not out.is_dir():
         raise ScenarioError("--out", f"{out} is not a directory")
     return out
-
-
-#: the folder of an output directory that holds one file per finished run (for --resume)
-DONE_DIR = ".done"
-
-
-def run_key(sc, series: bool) -> str:
-    """What makes a finished run reusable: the SHA-256 of its resolved scenario, the package version, the
-    contents of its plugin files and whether its time series is stored."""
-    import hashlib
-
-    from marinesmc.blocks import file_sha256
-
-    doc = {"scenario": sc.to_dict(), "version": __version__, "series": bool(series),
-           "plugins": [file_sha256(p) for p in sc.plugins]}
-    return hashlib.sha256(json.dumps(doc, sort_keys=True, allow_nan=False).encode()).hexdigest()
-
-
-def _finished(out: Path, name: str, key: str, series: bool) -> tuple[list[dict], list[dict]] | None:
-    """The records and run infos of a run that a previous command finished with the same key (None: run it)."""
-    path = out / DONE_DIR / f"{_safe_name(name)}.json"
-    try:
-        doc = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, ValueError):
-        return None
-    if not isinstance(doc, dict) or doc.get("key") != key:
-        return None
-    runs = doc.get("runs")
-    if not isinstance(runs, list) or not isinstance(doc.get("records"), list):
-        return None
-    if series and any(r.get("file") and not (out / r["file"]).is_file() for r in runs):
-        return None  # its time series is gone: run it again
-    return doc["records"], runs
-
-
-def _run_one(scenario: dict, out: str, record_failure: bool = False, series: bool = True, key: str | None = None
-             ) -> tuple[list[dict], list[dict]]:
-    """Simulate one scenario (every vessel of a fleet), write its Parquet file(s) (unless not
-    ``series``) and resolved scenario, return (records, run infos). With ``record_failure`` a
-    numerical failure becomes a ``failed_at`` record (the time, s) and a run info with the message
-    instead of an exception. With ``key`` (see :func:`run_key`) the run's records and infos go to
-    ``out/.done/<name>.json`` last, atomically: a run found there is finished (``--resume``).
-
-    Top level so that a process pool can run it; the scenario travels as plain data."""
-    if key is not None:  # an older finished run of this name no longer describes what is written now
-        (Path(out) / DONE_DIR / f"{_safe_name(scenario['name'])}.json").unlink(missing_ok=True)
-    records, infos = _simulate_one(scenario, out, record_failure, series)
-    if key is not None:
-        write_text_atomic(Path(out) / DONE_DIR / f"{_safe_name(scenario['name'])}.json",
-                          json.dumps({"key": key, "records": records, "runs": infos}, allow_nan=False))
-    return records, infos
-
-
-def _simulate_one(scenario: dict, out: str, record_failure: bool, series: bool) -> tuple[list[dict], list[dict]]:
-    from marinesmc.analysis.metrics import compute_metrics, failure_record, fleet_metrics
-    from marinesmc.scenario.load import load_scenario
-    from marinesmc.sim.build import build, run_built, simulate_fleet
-
-    sc = load_scenario(scenario)
-    t0 = time.perf_counter()
-    try:
-        if sc.fleet is not None:
-            results = simulate_fleet(sc)
-        else:
-            b = build(sc)
-            results = [run_built(b, chunks=int(min(100, max(1, b.n_steps * b.n_sub // 100_000))))]
-    except NumericalError as exc:
-        if not record_failure:
-            raise
-        rec = failure_record(sc, exc.t)
-        info = {"scenario": sc.name, "study": sc.study, "file": None, "wall_time_s": time.perf_counter() - t0,
-                "description": sc.description, "paper": sc.paper, "failed": str(exc),
-                "expected_failure": bool(sc.options.get("expected_failure", False)),
-                **({"sweep": sc.options["sweep"]} if "sweep" in sc.options else {})}
-        return [rec], [info]
-    wall = time.perf_counter() - t0
-    outp = Path(out)
-    records: list[dict] = []
-    infos = []
-    every = sc.output.stored_every(sc.timing)
-    for res in results:
-        rsc = res.provenance["scenario"]
-        res.provenance["wall_time_s"] = wall / len(results)
-        records.extend(compute_metrics(res))  # from the full log, before any storage decimation
-        path = res.decimated(every).to_parquet(outp / f"{_safe_name(rsc['name'])}.parquet") \
-            if series else None
-        infos.append({"scenario": rsc["name"], "study": sc.study, "file": path.name if path else None,
-                      "wall_time_s": wall / len(results), "description": sc.description, "paper": sc.paper,
-                      "stored_every": every, "fleet": sc.name if sc.fleet is not None else None,
-                      "controller_option": sc.options.get("controller") if sc.options.get("preset") else None,
-                      **({"sweep": sc.options["sweep"]} if "sweep" in sc.options else {})})
-    if sc.fleet is not None:
-        records.extend(fleet_metrics(results))
-    write_text_atomic(outp / f"{_safe_name(sc.name)}.scenario.json", json.dumps(sc.to_dict(), indent=1))
-    return records, infos
-
-
-def _run_scenarios(scenarios: list, out: Path, title: str, jobs: int = 1, record_failures: bool = False,
-                   figures: bool = False, series: bool = True, scheduler=None, resume: bool = False,
-                   consume: bool = False) -> tuple[list[dict], list[dict], list[Path]]:
-    """Simulate scenarios (in ``jobs`` processes, or on ``scheduler``: see :mod:`marinesmc.studies.executors`) with a
-    progress bar; records in scenario order. Each finished run is written as it completes; with ``resume``
-    a run that an earlier command finished with the same key (:func:`run_key`) is not run again. With
-    ``consume`` the list is emptied and each scenario dropped once it is handed to a worker, so that a large
-    study does not hold every scenario until the end.
-
-    With ``figures`` each paper's figures are drawn (in the same pool) as soon as the last of its
-    scenarios has finished, overlapping with the remaining simulations."""
-    from marinesmc.sim.build import build, fleet_scenarios
-    from marinesmc.studies.comparisons import FIGURES
-    from marinesmc.studies.executors import check_scheduler, executor
-
-    check_scheduler(scheduler)
-    out = Path(out).resolve()  # workers (Dask ones elsewhere included) write here, whatever their directory
-    seen: dict[str, str] = {}
-    for sc in scenarios:  # one file name per run: two names that write the same file are refused
-        f = _safe_name(sc.name)
-        if f in seen and seen[f] != sc.name:
-            raise ScenarioError("name", f"runs {seen[f]!r} and {sc.name!r} would write the same files ({f}.*)")
-        seen[f] = sc.name
-
-    papers: dict[str, list[str]] = {}  # paper -> names of its runs (fleet vessels expanded)
-    cost: list[float] = []  # plant steps: the longest runs go to the pool first, so no long one is last
-    for sc in scenarios:  # validate and build everything before running anything
-        vessels = fleet_scenarios(sc)
-        steps = 0.0
-        for vs in vessels:
-            b = build(vs)
-            steps += float(b.n_steps) * b.n_sub * (1.0 + len(b.internal_names) / 20.0)
-        cost.append(steps)
-        group = sc.paper or (sc.study if sc.study in FIGURES else None)  # whose figures it is in
-        if figures and group:
-            papers.setdefault(group, []).extend(vs.name for vs in vessels)
-    _clear_reports(out)  # everything validated: from here on the old reports would describe stale runs
-    if consume:  # this function holds the only list from here on
-        given, scenarios = scenarios, list(scenarios)
-        given.clear()
-    groups = [sc.paper or sc.study for sc in scenarios]
-    n_all = len(scenarios)
-    keys = [run_key(sc, series) for sc in scenarios]
-    results: list[tuple[list[dict], dict] | None] = [None] * n_all
-    if resume:
-        for i, sc in enumerate(scenarios):
-            results[i] = _finished(out, sc.name, keys[i], series)
-    todo = [i for i in range(n_all) if results[i] is None]
-    left = {p: sum(1 for i in todo if groups[i] == p) for p in papers}
-    figs: list[Path] = []
-    with Progress(
-        TextColumn("[bold]{task.description}"), BarColumn(), TextColumn("{task.completed}/{task.total}"),
-        TimeElapsedColumn(), console=err_console, transient=False, disable=not err_console.is_terminal,
-    ) as prog:
-        task = prog.add_task(title, total=n_all, completed=n_all - len(todo))
-        if scheduler in (None, "processes") and (jobs <= 1 or len(todo) <= 1):
-            for i in todo:
-                prog.update(task, description=f"{title}: {scenarios[i].name}")
-                results[i] = _run_one(scenarios[i].to_dict(), str(out), record_failures, series, keys[i])
-                if consume:
-                    scenarios[i] = None
-                prog.advance(task)
-            for p, names in papers.items():
-                figs.extend(Path(f) for f in _figures_of(p, names, str(out)))
-        else:
-            from marinesmc.sim.warm import warm_up
-
-            with executor(scheduler, jobs) as pool:
-                n_workers = pool.workers
-                if todo:  # compiled once, side by side, not in every worker at once
-                    warm_up(max(2, n_workers) if scheduler not in (None, "processes") else n_workers,
-                            [scenarios[i] for i in todo], pool)
-                # a few tasks in flight at a time, so that a paper's figures start as soon as its runs are done
-                order = sorted(todo, key=lambda i: -cost[i])
-                nxt = 0
-                futs: dict = {}
-                fig_futs = [pool.submit(_figures_of, p, papers[p], str(out)) for p in papers if left.get(p) == 0]
-                while nxt < len(order) or futs:
-                    while nxt < len(order) and len(futs) < n_workers + 1:
-                        i = order[nxt]
-                        futs[pool.submit(_run_one, scenarios[i].to_dict(), str(out), record_failures, series,
-                                         keys[i])] = i
-                        if consume:  # the submitted task holds its own copy
-                            scenarios[i] = None
-                        nxt += 1
-                    done = pool.wait_first(list(futs))
-                    for f in done:
-                        i = futs.pop(f)
-                        results[i] = f.result()
-                        prog.advance(task)
-                        p = groups[i]
-                        if p in left and left[p] > 0:
-                            left[p] -= 1
-                            if left[p] == 0:
-                                fig_futs.append(pool.submit(_figures_of, p, papers[p], str(out)))
-                for f in fig_futs:
-                    figs.extend(Path(x) for x in f.result())
-    records = [r for res in results for r in res[0]]
-    runs = [info for res in results for info in res[1]]
-    return records, runs, figs
-
-
-def _figures_of(paper: str, names: list[str], out: str) -> list[str]:
-    """One paper's figures, or those of a study beyond the papers (marinesmc.beyond), from the Parquet
-    results just written (top level: runs in a worker)."""
-    from collections.abc import Mapping
-
-    from marinesmc.sim.result import read_result
-    from marinesmc.studies.comparisons import FIGURES
-    from marinesmc.studies.papers import paper_module
-
-    draw = FIGURES.get(paper)
-    if draw is None:
-        mod = paper_module(paper)
-        if mod is None or not hasattr(mod, "figures"):
-            return []
-        draw = mod.figures
-    outp = Path(out)
-
-    class _Lazy(Mapping):
-        """Results by scenario name, each read from its Parquet file when a figure asks for it."""
-
-        def __init__(self) -> None:
-            self.paths = {n: outp / f"{_safe_name(n)}.parquet" for n in names}
-            self.paths = {n: p for n, p in self.paths.items() if p.exists()}
-            self.cache: dict = {}
-
-        def __getitem__(self, name):
-            if name not in self.cache:
-                self.cache[name] = read_result(self.paths[name])
-            return self.cache[name]
-
-        def __iter__(self):
-            return iter(self.paths)
-
-        def __len__(self) -> int:
-            return len(self.paths)
-
-        def __contains__(self, name) -> bool:
-            return name in self.paths
-
-    return [str(p) for p in draw(_Lazy(), outp / "figures")]
 
 
 def _write_outputs(out: Path, records: list[dict], runs: list[dict], wall: float) -> None:
@@ -384,7 +155,8 @@ def run_cmd(
 ) -> None:
     """Run one scenario; write DIR/metrics.json and DIR/<scenario>.parquet."""
     from marinesmc.bridges.export import check_format, check_scenarios
-    from marinesmc.scenario.load import load_scenario, parse_set
+    from marinesmc.scenario.ids import load_scenario
+    from marinesmc.scenario.load import parse_set
 
     _set_memory(max_memory)
     t0 = time.perf_counter()
@@ -392,7 +164,7 @@ def run_cmd(
     if export_ is not None:  # refused before anything runs
         check_scenarios([sc], check_format(export_, "--export"))
     out = _out_dir(out)
-    records, runs, _ = _run_scenarios([sc], out, "run")
+    records, runs, _ = _study([sc], out, "run")
     wall = time.perf_counter() - t0
     _write_outputs(out, records, runs, wall)
     console.print(f"wrote {out / 'metrics.json'} and {', '.join(r['file'] for r in runs)} ({wall:.2f} s)")
@@ -423,8 +195,7 @@ def reproduce_cmd(
     """Run built-in studies and scenarios (all by default) or study/scenario files; write metrics.json,
     Parquet files, the papers' figures, summary.json for Monte Carlo studies, and index.html. Each run is
     written as it finishes, so an interrupted command can be resumed (--resume)."""
-    from marinesmc.scenario.load import load_runs
-    from marinesmc.scenario.ids import builtin_scenarios, builtin_studies
+    from marinesmc.scenario.ids import builtin_scenarios, builtin_studies, load_runs
 
     if export_ is not None:
         from marinesmc.bridges.export import check_format
@@ -449,8 +220,8 @@ def reproduce_cmd(
     check_scheduler(scheduler)
     out = _out_dir(out)
     jobs = jobs or default_jobs()
-    records, runs, figs = _run_scenarios(scenarios, out, "reproduce", jobs, record_failures=True, figures=series,
-                                         series=series, scheduler=scheduler, resume=resume, consume=True)
+    records, runs, figs = _study(scenarios, out, "reproduce", jobs, record_failures=True, figures=series,
+                                 series=series, scheduler=scheduler, resume=resume, consume=True)
     wall = time.perf_counter() - t0
     _write_outputs(out, records, runs, wall)
     del records  # the report reads them back from disk: not two copies of a large study at once
@@ -550,7 +321,7 @@ def bench_cmd(
 ) -> None:
     """Print speed figures against their targets: compile cost cold and warm, loop cost per step against the
     C reference, Controller.step cost, study throughput, the allocation guard."""
-    from marinesmc.sim.bench import report_targets, run_bench
+    from marinesmc.studies.bench import report_targets, run_bench
 
     if lenient and not check:
         raise ScenarioError("--lenient", "goes with --check")

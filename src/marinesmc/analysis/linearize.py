@@ -60,7 +60,8 @@ def _vehicle(vehicle: Any) -> Vehicle:
 
         if vehicle in MODELS:
             return build_vehicle(vehicle)
-    from marinesmc.scenario.load import Scenario, load_scenario
+    from marinesmc.scenario.ids import load_scenario
+    from marinesmc.scenario.schema import Scenario
     from marinesmc.sim.build import build
 
     sc = vehicle if isinstance(vehicle, Scenario) else load_scenario(vehicle)

@@ -79,6 +79,8 @@ def settling_time(t: np.ndarray, err: np.ndarray, band: float) -> float | None:
 
 
 def overshoot(eta: np.ndarray, r_final: float) -> float | None:
+    """Percent overshoot of one DOF's response ``eta`` (m or rad, not wrapped) past the final step reference
+    ``r_final``: 100 * max_t(sgn(D) (eta - r_final)) / |D| with D = r_final - eta[0]; None when |D| < 1e-12."""
     d = r_final - eta[0]
     if abs(d) < 1e-12:
         return None
@@ -192,16 +194,16 @@ def _guidance_metrics(res: Result, wmask: np.ndarray, add) -> None:
 
 def _avoidance_metrics(res: Result, sc: dict[str, Any], add) -> None:
     """min_clearance per obstacle, recovery_time and max_deviation per avoidance event (see above)."""
-    from marinesmc.scenario.load import load_scenario
-    from marinesmc.sim.build import build_avoidance, build_reference
-    from marinesmc.stages.avoidance import apf_push, clearances
+    from marinesmc.scenario.ids import load_scenario
+    from marinesmc.stages.avoidance import apf_push, build_avoidance, clearances
+    from marinesmc.stages.reference import build_reference
     from marinesmc.vehicles import build_vehicle
 
-    # the nominal reference and the field's parameters, rebuilt from the run's resolved scenario
+    # the nominal reference and the field's parameters, compiled by their stages from the run's resolved scenario
     scn = load_scenario({k: v for k, v in sc.items() if k != "fleet"})
     veh = build_vehicle(scn.vehicle.model, scn.vehicle.variant, scn.vehicle.params, scn.vehicle.options)
-    ref = build_reference(scn, veh)
-    avo = build_avoidance(scn, veh, ref)
+    ref = build_reference(scn.reference, veh, scn.timing.duration)
+    avo = build_avoidance(scn.avoidance, veh, ref)
     obs, ap = avo["apf_obstacles"], avo["apf_params"]
     ix, iy = res.dof.index("x"), res.dof.index("y")
     t = res.t
@@ -330,4 +332,5 @@ def write_metrics(path: str | Path, records: list[dict[str, Any]], extra: dict[s
 
 
 def read_metrics(path: str | Path) -> list[dict[str, Any]]:
+    """The metric records (the ``"records"`` list) of a ``metrics.json`` written by :func:`write_metrics`."""
     return json.loads(Path(path).read_text(encoding="utf-8"))["records"]

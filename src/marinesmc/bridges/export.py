@@ -335,7 +335,7 @@ def check_scenarios(scenarios: Iterable[Any], to: str) -> None:
     """Before running: refuse MCAP/ros2bag for scenarios whose vehicle dofs do not map onto ROS poses."""
     if to == "csv":
         return
-    from marinesmc.sim.build import fleet_scenarios
+    from marinesmc.scenario.load import fleet_scenarios
     from marinesmc.vehicles.models import model_info
 
     for sc in scenarios:

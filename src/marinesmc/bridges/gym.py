@@ -103,7 +103,7 @@ try:
     from gymnasium.vector import AutoresetMode, VectorEnv
     from gymnasium.vector.utils import batch_space
 except ImportError as exc:  # pragma: no cover - exercised only without the extra
-    raise ImportError("marinesmc.gym needs Gymnasium: pip install 'marinesmc[gym]'") from exc
+    raise ImportError("marinesmc.bridges.gym needs Gymnasium: pip install 'marinesmc[gym]'") from exc
 
 from marinesmc.errors import NumericalError, ScenarioError
 
@@ -198,7 +198,8 @@ class TrackingEnv(gymnasium.Env):
                  max_error: float | None = 10.0, failure_penalty: float | None = None,
                  max_episode_steps: int | None = None, dtype: Any = np.float32, cache_size: int = 8,
                  render_mode: str | None = None):
-        from marinesmc.scenario.load import Scenario, load_scenario
+        from marinesmc.scenario.ids import load_scenario
+        from marinesmc.scenario.schema import Scenario
         from marinesmc.sim.plant import Plant
         from marinesmc.sim.runtime import Controller
 
@@ -283,7 +284,7 @@ class TrackingEnv(gymnasium.Env):
 
     # -- helpers ---------------------------------------------------------------------------------------
     def _plant_for(self, seed: int) -> Any:
-        from marinesmc.scenario.load import load_scenario
+        from marinesmc.scenario.ids import load_scenario
         from marinesmc.sim.plant import Plant
 
         p = self._plants.get(seed)

@@ -365,7 +365,7 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
     s (default: the scenario's; the controller is built for it) or until ``stop`` is set; write mavlink.tlog
     and mavlink-control.parquet in ``out``. ``rate`` (Hz) sets the scenario's control rate (the controller is
     built for it). A tick later than one period skips the periods it missed (counted in ``skipped``)."""
-    from marinesmc.scenario.load import load_scenario
+    from marinesmc.scenario.ids import load_scenario
     from marinesmc.sim.runtime import Controller
 
     over = dict(overrides or {})
@@ -694,7 +694,7 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
     """The scenario's simulated vehicle as a MAVLink vehicle (see the module's docstring) until it is
     disarmed after arming, the scenario ends, ``stop`` is set, or nothing arrives for ``idle_timeout`` s;
     returns the Plant's Result (written to ``out/mavlink-sim.parquet``)."""
-    from marinesmc.scenario.load import load_scenario
+    from marinesmc.scenario.ids import load_scenario
     from marinesmc.sim.plant import Plant
 
     sc = load_scenario(scenario, overrides)

@@ -106,7 +106,6 @@ def _fontsmc_arrays(c, names: tuple[str, ...], h: float, n_steps: int) -> tuple[
     return cp, cs
 
 
-
 def pack(c: FONTSMCSpec, ctx: BlockContext) -> Packed:
     """Turn the validated spec into its Packed arrays (layout in the module docstring; G-L weights for the
     control period) and the internals s, n1, n2, n3 per DOF. The history buffer holds N steps

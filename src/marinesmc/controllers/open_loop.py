@@ -13,8 +13,7 @@ import numpy as np
 from numba import njit
 
 from marinesmc.blocks import BlockContext, ControllerSpec, Packed, register_controller
-from marinesmc.scenario.load import DistChannel
-from marinesmc.stages.disturbance import CompiledDisturbance, dist_eval
+from marinesmc.stages.disturbance import CompiledDisturbance, DistChannel, add_channels, dist_eval
 
 
 class OpenLoopSpec(ControllerSpec):
@@ -26,8 +25,8 @@ class OpenLoopSpec(ControllerSpec):
 
 
 def pack(c: OpenLoopSpec, ctx: BlockContext) -> Packed:
-    from marinesmc.sim.build import add_channels
-
+    """Turn the validated spec into its Packed arrays: the schedule's term rows (channel, kind, a, b, c, t_on,
+    t_off per row, flattened) as parameters, an empty state and no internals."""
     sched = CompiledDisturbance(len(ctx.inputs))
     add_channels(sched, c.channels, ctx.inputs, "controller.channels")
     return Packed(sched.arrays()[1].ravel().copy(), np.zeros(0))
@@ -35,6 +34,8 @@ def pack(c: OpenLoopSpec, ctx: BlockContext) -> Packed:
 
 @njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    """Controller step kernel: writes the scheduled plant input at time t (s) into ``u`` (the input channels'
+    units, e.g. N, N m), ignoring the measurement and reference; no state, no internals."""
     m = cp.shape[0] // 7
     dist_eval(t, cp[: m * 7].reshape((m, 7)), cp[:0], W[:0], u)  # no table: empty views, nothing allocated
 

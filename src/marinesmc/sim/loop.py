@@ -111,7 +111,6 @@ def compile_stages(kernels: tuple) -> None:
         ensure_compiled(fn, sig)
 
 
-
 # The loop's inputs, grouped by what they describe (plain named tuples of arrays and scalars).
 #: n_steps control steps of n_sub RK4 plant steps of dt (s); every log_every-th instant logged
 Timing = namedtuple("Timing", "n_steps dt n_sub log_every max_abs_state")

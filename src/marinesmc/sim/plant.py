@@ -65,7 +65,8 @@ class Plant:
     """The vehicle, environment, sensors and actuators of a scenario, stepped by :meth:`step`."""
 
     def __init__(self, scenario: Any, overrides: dict[str, Any] | None = None, input: str = "wrench"):
-        from marinesmc.scenario.load import Scenario, load_scenario
+        from marinesmc.scenario.ids import load_scenario
+        from marinesmc.scenario.schema import Scenario
         from marinesmc.sim.build import build
 
         if input not in ("wrench", "pwm"):
@@ -123,9 +124,9 @@ class Plant:
             if th.lag != "none":
                 raise ScenarioError("actuators.thrusters.lag", "must be none with PWM input (the thrust dynamics "
                                                                "act inside the allocation chain)")
-            from marinesmc.stages.faults import _ActuatorFault
+            from marinesmc.stages.faults import ActuatorFault
 
-            bad = [f.kind for f in sc.faults if isinstance(f, _ActuatorFault)]
+            bad = [f.kind for f in sc.faults if isinstance(f, ActuatorFault)]
             if bad:
                 raise ScenarioError("faults", f"{bad[0]} acts inside the allocation chain: not with PWM input")
             self._tp = b.thruster_params.copy()
@@ -173,10 +174,10 @@ class Plant:
     def reset(self) -> Measurement:
         """Back to the scenario's initial state (the same seeded noise, waves and faults); returns the
         measurement at t = 0."""
-        from marinesmc.sim.build import _Runner
+        from marinesmc.sim.runner import Runner
 
         b = self._built
-        self._run = _Runner(b)
+        self._run = Runner(b)
         self.k = 0
         n = self.n
         x0 = b.x0
@@ -256,7 +257,8 @@ class Plant:
 def plant_from(scenario: Any, overrides: dict[str, Any] | None = None, input: str | None = None) -> Plant:
     """A Plant whose input is the scenario's natural command: PWM with a thruster chain (unless
     ``input`` says otherwise), the plant input without."""
-    from marinesmc.scenario.load import Scenario, load_scenario
+    from marinesmc.scenario.ids import load_scenario
+    from marinesmc.scenario.schema import Scenario
 
     sc = scenario if isinstance(scenario, Scenario) and not overrides else load_scenario(scenario, overrides)
     if input is None:

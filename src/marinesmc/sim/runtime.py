@@ -102,7 +102,8 @@ class Controller:
                       duration: float | None = None) -> Controller:
         """Build from a Scenario, a built-in id, a file path or plain data (plus dotted overrides).
         ``duration`` (s) bounds a controller whose state grows without bound (full fractional memory)."""
-        from marinesmc.scenario.load import Scenario, load_scenario
+        from marinesmc.scenario.ids import load_scenario
+        from marinesmc.scenario.schema import Scenario
         from marinesmc.sim.build import build
 
         if not isinstance(scenario, Scenario) or overrides or duration is not None:

@@ -11,10 +11,10 @@ afterwards every process loads them from the cache. With a warm cache this costs
 
 from __future__ import annotations
 
-import multiprocessing
-import os
 from collections.abc import Iterable
 from typing import Any
+
+from marinesmc.sim.precompile import compile_guidance, compile_vehicle
 
 #: a tiny scenario with every optional group filled (waves, obstacles, thrusters with lag), so that the loop is
 #: compiled for the argument types every run gives it
@@ -33,10 +33,11 @@ Combo = tuple[str, str, tuple[str, ...]]  # controller kind, observer kind, plug
 
 def compile_loop() -> str:
     """Compile (or load) the loop alone, for the warm-up scenario's argument types (in a worker)."""
-    from marinesmc.scenario.load import load_scenario
-    from marinesmc.sim.build import _Runner, build, loop_entry
+    from marinesmc.scenario.ids import load_scenario
+    from marinesmc.sim.build import build
+    from marinesmc.sim.runner import Runner, loop_entry
 
-    loop_entry(_Runner(build(load_scenario(WARM_SCENARIO))).groups())
+    loop_entry(Runner(build(load_scenario(WARM_SCENARIO))).groups())
     return "loop"
 
 
@@ -61,11 +62,11 @@ def stages_of(scenarios: Iterable) -> tuple[int, ...]:
     its lag, avoidance. A stage missed here is compiled by the first run that needs it."""
     import numpy as np
 
-    from marinesmc.stages.faults import _CODES, fault_flags
+    from marinesmc.stages.faults import FAULT_CODES, fault_flags
 
     need: set[int] = set()
     for sc in scenarios:
-        rows = np.array([[_CODES[f.kind]] for f in sc.faults or ()], dtype=float).reshape(-1, 1)
+        rows = np.array([[FAULT_CODES[f.kind]] for f in sc.faults or ()], dtype=float).reshape(-1, 1)
         sensor, _, command, actuator = fault_flags.py_func(rows)  # the loop's own reading of the fault kinds
         need.update(i for i, u in enumerate((sensor, command, actuator)) if u)
         th = sc.actuators.thrusters
@@ -76,30 +77,6 @@ def stages_of(scenarios: Iterable) -> tuple[int, ...]:
         if sc.avoidance is not None:
             need.add(5)
     return tuple(sorted(need))
-
-
-def compile_vehicle(structure: str, plugins: tuple[str, ...] = (), water: bool = False) -> str:
-    """Compile (or load) a vehicle structure's four kernels for the loop's function-pointer signatures
-    (``water``: those for a run in a water velocity field; ``plugins``: files to import first, where a
-    plugin registers the structure)."""
-    from marinesmc import blocks
-    from marinesmc.vehicles.base import KIN_SIG, MODEL_SIG, RK4_SIG, TRUTH_SIG, kernels
-    from marinesmc.vehicles.base import structure as vstructure
-
-    for p in plugins:
-        blocks.load_plugin(p)
-    rk4_step, model, kinematics, truth = kernels(vstructure(structure), water)
-    for fn, sig in ((rk4_step, RK4_SIG), (model, MODEL_SIG), (truth, TRUTH_SIG), (kinematics, KIN_SIG)):
-        fn.compile(sig)
-    return structure
-
-
-def compile_guidance() -> str:
-    """Compile (or load) the path-following guidance kernel for the loop's function-pointer signature."""
-    from marinesmc.stages.guidance import GUIDE_SIG, guidance_apply
-
-    guidance_apply.compile(GUIDE_SIG)
-    return "guidance"
 
 
 def compile_controls(combos: list[Combo]) -> str:
@@ -174,47 +151,3 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) 
         run(own)
 
 
-def _cached(dispatcher: Any) -> bool:
-    """Whether a numba dispatcher has an index in the on-disk cache (True where that cannot be told)."""
-    try:
-        return os.path.exists(dispatcher._cache._cache_file._index_path)
-    except AttributeError:  # another numba layout: behave as with a warm cache
-        return True
-
-
-def _compile_beside(structure: str, water: bool, cb: Any, ob: Any, guided: bool, stages: tuple) -> None:
-    """In the forked helper: the vehicle structure's kernels (the loop's largest callees), the control update,
-    the loop's optional stages (and the guidance, if the run has one)."""
-    from marinesmc._pool import _worker_init
-    from marinesmc.sim.control import control_update
-    from marinesmc.sim.loop import compile_stages
-
-    _worker_init()  # Ctrl-C is the parent's; end with the parent
-    try:
-        compile_vehicle(structure, water=water)
-        control_update(cb, ob)
-        compile_stages(stages)
-        if guided:
-            compile_guidance()
-    except Exception:  # noqa: BLE001 - the parent compiles whatever is missing itself
-        os._exit(1)
-
-
-def start_beside_loop(built: Any, stages: tuple) -> Any:
-    """From an empty cache, the first run of a process compiles its loop here while a forked helper
-    compiles the vehicle's kernels, the control update and the run's optional ``stages`` (see
-    :func:`marinesmc.sim.loop.stages`) into the cache (the loop calls them through function pointers, so its own
-    compile does not wait for them). Returns the helper process (join it before loading the control update),
-    or None where the loop is cached already or processes cannot be forked."""
-    from marinesmc.sim.build import in_water
-    from marinesmc.sim.loop import run_loop
-
-    if _cached(run_loop) or "fork" not in multiprocessing.get_all_start_methods():
-        return None
-    proc = multiprocessing.get_context("fork").Process(target=_compile_beside,
-                                                       args=(built.nominal.info.structure, in_water(built.scenario),
-                                                             built.controller, built.observer,
-                                                             built.guidance_params.shape[0] > 0, stages),
-                                                       daemon=True)
-    proc.start()
-    return proc

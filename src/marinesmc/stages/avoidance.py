@@ -30,9 +30,16 @@ Parameters ``[rho0, k_rep, max_offset, omega, zeta, rho_min, kappa]``; state
 from __future__ import annotations
 
 import math
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from numba import njit, types
+from pydantic import Field
+
+from marinesmc.errors import ScenarioError
+from marinesmc.sections import PosFloat, Section
+from marinesmc.stages.reference import CompiledReference
+from marinesmc.vehicles.models import Vehicle
 
 AS_LEN = 6
 OBSTACLE_COLS = 6
@@ -140,3 +147,54 @@ def clearances(t: np.ndarray, x: np.ndarray, y: np.ndarray, obs: np.ndarray) -> 
     obs = np.asarray(obs, float).reshape(-1, OBSTACLE_COLS)
     ox, oy = obstacle_positions(t, obs)
     return np.hypot(x[:, None] - ox, y[:, None] - oy) - obs[None, :, 4]
+
+
+class Obstacle(Section):
+    """A circular obstacle in the horizontal plane: at ``position`` (x, y, m) at time ``time`` (s),
+    moving at constant ``velocity`` (m/s, earth frame); ``radius`` in m."""
+
+    name: str = ""
+    position: list[float]
+    radius: PosFloat
+    velocity: list[float] = [0.0, 0.0]
+    time: float = 0.0
+
+
+class AvoidanceSpec(Section):
+    """Artificial potential field on the reference (see :mod:`marinesmc.stages.avoidance`): influence distance
+    ``influence`` (rho0, m), gain ``gain`` (k_rep, m^3), offset clipped to ``max_offset`` (m),
+    filtered by a second-order filter (``filter_omega`` rad/s, ``filter_zeta``); ``min_clearance``
+    floors rho in the push (m); ``circulation`` adds a tangential push that leads the reference around
+    an obstacle (see :mod:`marinesmc.stages.avoidance`)."""
+
+    method: Literal["apf"] = "apf"
+    influence: PosFloat = 5.0
+    gain: PosFloat = 20.0
+    max_offset: PosFloat = 4.0
+    filter_omega: PosFloat = 1.0
+    filter_zeta: PosFloat = 1.0
+    min_clearance: PosFloat = 0.05
+    #: circulation: tangential push as a fraction of the radial one (0 = plain Khatib field)
+    circulation: Annotated[float, Field(ge=0)] = 1.0
+    obstacles: list[Obstacle] = []
+
+
+def build_avoidance(a: AvoidanceSpec | None, veh: Vehicle, ref: CompiledReference) -> dict[str, Any]:
+    """The loop's potential-field arrays of an ``[avoidance]`` section (empty without one): its parameters,
+    the obstacle rows and names; points ``ref`` at the x, y (and psi) DOF that the field moves."""
+    if a is None:
+        return {"apf_params": np.zeros(0), "apf_obstacles": np.zeros((0, OBSTACLE_COLS)), "obstacle_names": []}
+    names = veh.info.dof
+    if "x" not in names or "y" not in names:
+        raise ScenarioError("avoidance", f"potential-field avoidance needs DOF x and y; {veh.model} has "
+                            f"{', '.join(names)}")
+    for j, ob in enumerate(a.obstacles):
+        for fld in ("position", "velocity"):
+            if len(getattr(ob, fld)) != 2:
+                raise ScenarioError(f"avoidance.obstacles.{j}.{fld}", "needs 2 values (x, y)")
+    ref.ix, ref.iy = names.index("x"), names.index("y")
+    if "psi" in names:
+        ref.ipsi = names.index("psi")
+    ap = np.array([a.influence, a.gain, a.max_offset, a.filter_omega, a.filter_zeta, a.min_clearance, a.circulation])
+    return {"apf_params": ap, "apf_obstacles": obstacle_rows(a.obstacles),
+            "obstacle_names": [ob.name or f"obstacle{j + 1}" for j, ob in enumerate(a.obstacles)]}

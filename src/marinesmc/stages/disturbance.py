@@ -17,11 +17,16 @@ and zero outside their time span.
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import numpy as np
 from numba import njit
 
-from marinesmc.stages.reference import table_segment
+from marinesmc.errors import ScenarioError
+from marinesmc.sections import Section
+from marinesmc.stages.reference import table_segment, window
+from marinesmc.stages.waves import WaveSpec, wave_terms
+from marinesmc.vehicles.models import Vehicle
 
 CONST = 0
 COS = 1
@@ -71,17 +76,25 @@ class CompiledDisturbance:
         self.tab_y = np.zeros((0, n))
 
     def const(self, i: int, value: float, t_on: float = -np.inf, t_off: float = np.inf) -> None:
+        """Add a constant ``value`` on channel ``i`` (N, N m, or the channel's unit), active for
+        t_on <= t < t_off (s)."""
         self.terms.append([i, CONST, value, 0.0, 0.0, t_on, t_off])
 
     def cos(self, i: int, amplitude: float, omega: float, phase: float,
             t_on: float = -np.inf, t_off: float = np.inf) -> None:
+        """Add ``amplitude * cos(omega t + phase)`` on channel ``i`` (omega in rad/s, phase in rad), active for
+        t_on <= t < t_off (s)."""
         self.terms.append([i, COS, amplitude, omega, phase, t_on, t_off])
 
     def table(self, t: np.ndarray, y: np.ndarray) -> None:
+        """Set the table: sample times ``t`` (s, increasing) and values ``y`` (len(t) x n, one column per
+        channel), linearly interpolated and zero outside [t[0], t[-1]]; replaces any earlier table."""
         self.tab_t = np.asarray(t, float)
         self.tab_y = np.asarray(y, float).reshape(len(self.tab_t), self.n)
 
     def arrays(self) -> tuple:
+        """``(frame, terms, tab_t, tab_y)``: the frame flag (FRAME_BODY or FRAME_EARTH) and the contiguous
+        float64 arrays :func:`dist_eval` takes (term rows m x 7, table times, table values)."""
         terms = np.array(self.terms, dtype=np.float64).reshape(-1, 7)
         return (
             int(self.frame),
@@ -100,3 +113,90 @@ class CompiledDisturbance:
             dist_eval(float(tk), terms, tt, ty, w)
             out[k] = w
         return out
+
+
+class DistTerm(Section):
+    """One extra sinusoid of a disturbance channel: amplitude * f(frequency*t + phase), f = cos or sin, with
+    amplitude in the channel's unit (N, N m, or m/s^2, rad/s^2), frequency in rad/s, phase in rad, active in
+    [t_on, t_off) (s; None: the channel's window)."""
+
+    amplitude: float
+    frequency: float = 0.0  # rad/s
+    phase: float = 0.0  # rad
+    function: Literal["cos", "sin"] = "cos"
+    t_on: float | None = None
+    t_off: float | None = None
+
+
+class DistChannel(Section):
+    """offset + amplitude*f(frequency*t + phase) + sum(terms), with f = cos or sin, active in
+    [t_on, t_off) (None = unbounded); each term may carry its own window."""
+
+    offset: float = 0.0
+    amplitude: float = 0.0
+    frequency: float = 0.0
+    phase: float = 0.0
+    function: Literal["cos", "sin"] = "cos"
+    t_on: float | None = None
+    t_off: float | None = None
+    terms: list[DistTerm] = []
+
+
+class DistTable(Section):
+    """A tabulated disturbance: sample times ``t`` (s, strictly increasing) and ``values`` per channel name (in
+    the channel's unit), or a CSV ``file`` with a ``t`` column (read into t/values when the scenario loads);
+    linearly interpolated, zero outside its time span."""
+
+    t: list[float] | None = None
+    values: dict[str, list[float]] | None = None
+    file: str | None = None
+
+
+class DisturbanceSpec(Section):
+    """The ``[disturbance]`` section: the external disturbance d on the plant, as per-DOF ``channels``
+    (sinusoids and constants), an optional ``table`` and ``waves``, summed; given in the body frame (forces
+    N, moments N m) or, with ``frame = "earth"``, as an earth-frame tau_eta mapped into the body by J^T."""
+
+    frame: Literal["body", "earth"] = "body"
+    channels: dict[str, DistChannel] = {}
+    table: DistTable | None = None
+    waves: WaveSpec | None = None
+
+
+def add_channels(dist: CompiledDisturbance, channels: dict, names: tuple[str, ...], field: str) -> None:
+    """Add sinusoid and constant channels (``DistChannel`` by name; ``field`` names them in errors) to ``dist``."""
+    for ch, c in channels.items():
+        if ch not in names:
+            raise ScenarioError(f"{field}.{ch}", f"unknown channel; allowed: {', '.join(names)}")
+        i = names.index(ch)
+        w = window(c.t_on, c.t_off)
+        if c.offset != 0.0:
+            dist.const(i, c.offset, *w)
+        if c.amplitude != 0.0:
+            ph = c.phase - (math.pi / 2 if c.function == "sin" else 0.0)
+            dist.cos(i, c.amplitude, c.frequency, ph, *w)
+        for term in c.terms:
+            tw = window(term.t_on if term.t_on is not None else c.t_on,
+                         term.t_off if term.t_off is not None else c.t_off)
+            ph = term.phase - (math.pi / 2 if term.function == "sin" else 0.0)
+            dist.cos(i, term.amplitude, term.frequency, ph, *tw)
+
+
+def build_disturbance(spec: DisturbanceSpec, veh: Vehicle, seed: int) -> CompiledDisturbance:
+    """Compile a scenario's ``[disturbance]`` section for the plant ``veh`` (whose coefficients map waves to
+    forces; ``seed``: the scenario's, for the wave phases unless the waves give their own)."""
+    names = veh.info.dof
+    dist = CompiledDisturbance(len(names), FRAME_EARTH if spec.frame == "earth" else FRAME_BODY)
+    add_channels(dist, spec.channels, names, "disturbance.channels")
+    if spec.waves is not None:
+        for ch, amp, om, ph in wave_terms(spec.waves, veh, seed):
+            dist.cos(ch, amp, om, ph)
+    if spec.table is not None:
+        tab = spec.table
+        y = np.zeros((len(tab.t), len(names)))
+        for ch, v in tab.values.items():
+            if ch not in names:
+                raise ScenarioError(f"disturbance.table.values.{ch}", f"unknown channel; allowed: {', '.join(names)}")
+            y[:, names.index(ch)] = v
+        dist.table(np.asarray(tab.t, float), y)
+    return dist

@@ -63,7 +63,7 @@ import numpy as np
 from numba import njit, types
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
-from marinesmc.errors import ScenarioError
+from marinesmc.errors import ScenarioError, validation_error
 from marinesmc.stages.thrusters import TP_HEAD, TP_NR
 
 # ------------------------------------------------------------------------------ schema
@@ -90,27 +90,30 @@ class _Fault(BaseModel):
         return v
 
 
-class _ActuatorFault(_Fault):
+class ActuatorFault(_Fault):
+    """Base of an actuator fault event: active for start <= t_k < end (s) on one or more thrusters (static
+    thrust, N, with ``actuators.thrusters``) or plant input channels (the channel's unit) otherwise."""
+
     #: thruster index (0-based) or name ("T1"), or a list; with a thruster chain
     thruster: Targets | None = None
     #: input channel name ("x", "psi"), or a list; without a thruster chain
     channel: str | list[str] | None = None
 
     @model_validator(mode="after")
-    def _one_target(self) -> _ActuatorFault:
+    def _one_target(self) -> ActuatorFault:
         if (self.thruster is None) == (self.channel is None):
             raise ValueError("give exactly one of thruster (with actuators.thrusters) or channel (an input "
                              "channel name)")
         return self
 
 
-class ThrusterLoss(_ActuatorFault):
+class ThrusterLoss(ActuatorFault):
     """The thruster (or input channel) delivers nothing."""
 
     kind: Literal["thruster_loss"]
 
 
-class ThrusterEfficiency(_ActuatorFault):
+class ThrusterEfficiency(ActuatorFault):
     """The thruster (or channel) delivers ``factor`` times its command."""
 
     kind: Literal["thruster_efficiency"]
@@ -124,20 +127,23 @@ class ThrusterEfficiency(_ActuatorFault):
         return v
 
 
-class ThrusterStuck(_ActuatorFault):
+class ThrusterStuck(ActuatorFault):
     """The thruster (or channel) is stuck at its value before the fault, or at ``value`` (N or input units)."""
 
     kind: Literal["thruster_stuck"]
     value: float | None = None
 
 
-class ThrusterReversed(_ActuatorFault):
+class ThrusterReversed(ActuatorFault):
     """The thruster (or channel) delivers minus its command (wired backwards)."""
 
     kind: Literal["thruster_reversed"]
 
 
-class _SensorFault(_Fault):
+class SensorFault(_Fault):
+    """Base of a sensor fault event: active for start <= t_k < end (s) on the raw measurement of the named
+    ``eta``/``nu`` channels (after the sensor noise, before dropouts and the delay line)."""
+
     #: measured channels: "eta.<dof>" (earth frame) or "nu.<velocity>" (body frame); one or several
     channels: str | list[str]
 
@@ -145,23 +151,32 @@ class _SensorFault(_Fault):
 Values = float | list[float]
 
 
-class SensorBias(_SensorFault):
+class SensorBias(SensorFault):
+    """Sensor bias: adds ``bias`` (m, rad, m/s or rad/s, the channel's unit) to the measured channels."""
+
     kind: Literal["sensor_bias"]
     #: added offset (units of the channel: m, rad, m/s, rad/s); one value or one per channel
     bias: Values
 
 
-class SensorDrift(_SensorFault):
+class SensorDrift(SensorFault):
+    """Sensor drift: adds ``rate`` * (t - start) (the channel's unit per second) to the measured channels."""
+
     kind: Literal["sensor_drift"]
     #: drift rate (units of the channel per second) from the fault's start; one value or one per channel
     rate: Values
 
 
-class SensorFreeze(_SensorFault):
+class SensorFreeze(SensorFault):
+    """Frozen sensor: the channels hold their last measurement from before the fault starts."""
+
     kind: Literal["sensor_freeze"]
 
 
-class SensorOutliers(_SensorFault):
+class SensorOutliers(SensorFault):
+    """Outliers: per control sample and channel, with ``probability``, a spike of +-``magnitude`` (the
+    channel's unit, random sign) is added to the measurement."""
+
     kind: Literal["sensor_outliers"]
     #: probability of a spike per control sample and channel
     probability: Annotated[float, Field(gt=0, le=1)]
@@ -172,6 +187,9 @@ class SensorOutliers(_SensorFault):
 
 
 class DelayJitter(_Fault):
+    """Delay jitter: each control sample of ``signals`` (eta, nu) gets an extra delay drawn uniformly from the
+    whole control periods between ``min_delay`` and ``max_delay`` (s); the total delay stays >= 0."""
+
     kind: Literal["delay_jitter"]
     #: largest extra delay (s)
     max_delay: Annotated[float, Field(ge=0)]
@@ -188,6 +206,9 @@ class DelayJitter(_Fault):
 
 
 class CommandLoss(_Fault):
+    """Command-link loss: commands sent while it is active do not arrive; the plant keeps the last one it
+    received (zero if none), or drops to zero after ``fail_safe_after`` (s) of loss."""
+
     kind: Literal["command_loss"]
     #: drop the held command to zero once the loss has lasted this long (s); default: hold it
     fail_safe_after: Annotated[float, Field(ge=0)] | None = None
@@ -229,9 +250,7 @@ def validate_faults(v: Any) -> list[Any]:
             try:
                 spec = model.model_validate(ev)
             except ValidationError as exc:
-                from marinesmc.scenario.load import _validation_error
-
-                err = _validation_error(exc, model)
+                err = validation_error(exc, model)
                 raise ScenarioError(f"faults.{i}" if err.field == "scenario" else f"faults.{i}.{err.field}",
                                     err.message) from None
         label = event_name(spec, i)
@@ -260,7 +279,7 @@ F_OUTLIERS = 14
 F_JITTER = 20
 F_CMD_LOSS = 30
 FP_COLS = 9
-_CODES = {"thruster_loss": F_THR_LOSS, "thruster_efficiency": F_THR_EFF, "thruster_stuck": F_THR_STUCK,
+FAULT_CODES = {"thruster_loss": F_THR_LOSS, "thruster_efficiency": F_THR_EFF, "thruster_stuck": F_THR_STUCK,
           "thruster_reversed": F_THR_REV, "sensor_bias": F_BIAS, "sensor_drift": F_DRIFT,
           "sensor_freeze": F_FREEZE, "sensor_outliers": F_OUTLIERS, "delay_jitter": F_JITTER,
           "command_loss": F_CMD_LOSS}
@@ -295,6 +314,7 @@ class CompiledFaults:
 
 
 def no_faults(n_u: int) -> CompiledFaults:
+    """Empty fault arrays for a run without fault events (``n_u``: the number of plant inputs)."""
     return CompiledFaults(fp=np.zeros((0, FP_COLS)), fs=np.zeros((0, max(n_u, 1))), rnd=np.zeros((0, 0)))
 
 
@@ -338,7 +358,7 @@ def compile_faults(specs: list[Any], *, dof: tuple[str, ...], vel: tuple[str, ..
         k_on = _k(sp.start, Tc)
         k_off = n_steps + 1 if sp.end is None else _k(sp.end, Tc)
         label = event_name(sp, j)
-        code = _CODES[sp.kind]
+        code = FAULT_CODES[sp.kind]
         entry: dict[str, Any] = {"name": label, **sp.model_dump(mode="json", exclude_none=True),
                                  "k_on": k_on, "k_off": k_off, "t_on": k_on * Tc, "t_off": k_off * Tc}
 

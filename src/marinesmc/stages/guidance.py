@@ -40,12 +40,17 @@ speed_ref u_d (m/s), integral (y_int in s for ILOS, beta_hat in rad for ALOS).
 from __future__ import annotations
 
 import math
+from typing import Annotated, Literal
 
 import numpy as np
 from numba import njit, types
+from pydantic import Field, model_validator
 
+from marinesmc.errors import ScenarioError
 from marinesmc.kinematics import wrap_pi
-from marinesmc.vehicles.base import MX_J, MX_JDOT, MX_JINV, VC_JDOT_NU
+from marinesmc.sections import PosFloat, Section
+from marinesmc.vehicles.base import MX_J, MX_JDOT, MX_JINV, N_MX, VC_JDOT_NU
+from marinesmc.vehicles.models import Vehicle, kinematics_matrix
 
 LAW_LOS = 0
 LAW_ILOS = 1
@@ -204,3 +209,74 @@ def guidance_log_ref(gp, gs, r):
     """The logged reference of x and y: the path point nearest the vessel on its segment."""
     r[int(gp[G_IX])] = gs[GS_PX]
     r[int(gp[G_IY])] = gs[GS_PY]
+
+
+class GuidanceSpec(Section):
+    """Path following by line of sight (see :mod:`marinesmc.stages.guidance`): a straight-line path through
+    ``waypoints`` ([x, y] each, NED, m), a heading law (los, ilos, alos) with lookahead distance
+    ``lookahead`` (Delta, m), the ILOS integral gain ``kappa`` (m/s) or the ALOS adaptation gain ``gamma``
+    (rad/(m s)), the next segment once within ``switch_distance`` (m) of a segment's end, the surge speed
+    ``speed`` (m/s) reached through a first-order filter of ``speed_time_constant`` (s; 0: at once), and
+    the heading through Fossen's 3rd-order reference model (``heading_omega`` rad/s, ``heading_zeta``,
+    yaw rate clipped to ``max_yaw_rate`` rad/s). The controller then tracks the surge speed and the
+    heading: name its DOFs by velocity for x and y, e.g. ``controller.dofs = ["u", "psi"]``."""
+
+    law: Literal["los", "ilos", "alos"] = "ilos"
+    waypoints: Annotated[list[Annotated[list[float], Field(min_length=2, max_length=2)]], Field(min_length=2)]
+    speed: PosFloat
+    lookahead: PosFloat = 10.0
+    kappa: Annotated[float, Field(ge=0)] = 0.0
+    gamma: Annotated[float, Field(ge=0)] = 0.0
+    switch_distance: Annotated[float, Field(ge=0)] = 5.0
+    speed_time_constant: Annotated[float, Field(ge=0)] = 5.0
+    heading_omega: PosFloat = 0.5
+    heading_zeta: PosFloat = 1.0
+    max_yaw_rate: PosFloat | None = None
+
+    @model_validator(mode="after")
+    def _gains(self) -> GuidanceSpec:
+        other = {"ilos": "kappa", "alos": "gamma", "los": "none"}[self.law]
+        if self.law != "ilos" and self.kappa != 0.0:
+            raise ValueError(f"kappa is the ILOS gain; law = {self.law} takes {other}")
+        if self.law != "alos" and self.gamma != 0.0:
+            raise ValueError(f"gamma is the ALOS gain; law = {self.law} takes {other}")
+        return self
+
+
+def build_guidance(g: GuidanceSpec | None, veh: Vehicle, avoidance: bool = False) -> np.ndarray:
+    """The packed guidance of a ``[guidance]`` section (empty without one; ``avoidance``: the scenario
+    has an ``[avoidance]`` section, which guidance cannot be combined with); checks that the vehicle has x, y and
+    psi with kinematics that keep translation and rotation apart (the controller's path coordinates need it)."""
+    if g is None:
+        return np.zeros(0)
+    names = veh.info.dof
+    if not all(d in names for d in ("x", "y", "psi")) or not veh.structure.body_frame:
+        raise ScenarioError("guidance", f"path following needs a vehicle with DOF x, y and psi and body-frame "
+                            f"velocities; {veh.model} has {', '.join(names)}")
+    if avoidance:
+        raise ScenarioError("guidance", "cannot be combined with avoidance (both move the x, y reference)")
+    ix, iy, ipsi = names.index("x"), names.index("y"), names.index("psi")
+    iz = names.index("z") if "z" in names else -1
+    trans = [i for i in (ix, iy, iz) if i >= 0]
+    rot = [i for i in range(veh.n) if i not in trans]
+    MX = np.zeros((N_MX, veh.n, veh.n))
+    for eta in np.random.default_rng(0).uniform(-1.0, 1.0, (3, veh.n)):
+        J = kinematics_matrix(veh, eta, MX)
+        if np.any(J[np.ix_(trans, rot)]) or np.any(J[np.ix_(rot, trans)]):
+            raise ScenarioError("guidance", f"path following needs kinematics that keep translation and rotation "
+                                f"apart; {veh.model}'s J couples them")
+    wp = np.asarray(g.waypoints, dtype=np.float64)
+    if not np.all(np.isfinite(wp)):
+        raise ScenarioError("guidance.waypoints", "must be finite numbers (m)")
+    for j in range(len(wp) - 1):
+        if not np.hypot(*(wp[j + 1] - wp[j])) > 1e-9:
+            raise ScenarioError(f"guidance.waypoints.{j + 1}", "repeats the waypoint before it (a segment needs a "
+                                "length)")
+    if g.law == "ilos" and g.kappa == 0.0:
+        raise ScenarioError("guidance.kappa", "law = ilos needs its integral gain kappa > 0 (m/s; 0 is plain los)")
+    if g.law == "alos" and g.gamma == 0.0:
+        raise ScenarioError("guidance.gamma", "law = alos needs its adaptation gain gamma > 0 (rad/(m s))")
+    gain = g.kappa if g.law == "ilos" else g.gamma
+    rmax = math.inf if g.max_yaw_rate is None else g.max_yaw_rate
+    return pack(g.law, wp, g.lookahead, gain, g.switch_distance, g.speed, g.speed_time_constant, g.heading_omega,
+                  g.heading_zeta, rmax, ix, iy, iz, ipsi)

@@ -19,9 +19,16 @@ the end value with zero derivatives. ``heading = TANGENT`` replaces psi_d by ata
 from __future__ import annotations
 
 import math
+from typing import Annotated, Literal
 
 import numpy as np
 from numba import njit
+from pydantic import Field
+
+from marinesmc.blocks import PerDof, per_dof
+from marinesmc.errors import ScenarioError
+from marinesmc.sections import PosFloat, Section
+from marinesmc.vehicles.models import Vehicle
 
 POLY = 0
 SIN = 1
@@ -153,14 +160,20 @@ class CompiledReference:
 
     def poly(self, i: int, a: float, b: float = 0.0, c: float = 0.0,
              t_on: float = -np.inf, t_off: float = np.inf) -> None:
+        """Add a + b*tau + c*tau**2 on DOF ``i`` (units of eta: m or rad, per s, per s^2), tau = t - t0 with
+        t0 = t_on (0 when t_on = -inf), active for t_on <= t < t_off (s)."""
         t0 = t_on if np.isfinite(t_on) else 0.0
         self.terms.append([i, POLY, a, b, c, t_on, t_off, t0])
 
     def sin(self, i: int, amplitude: float, omega: float, phase: float,
             t_on: float = -np.inf, t_off: float = np.inf) -> None:
+        """Add ``amplitude * sin(omega t + phase)`` on DOF ``i`` (amplitude m or rad, omega rad/s, phase rad),
+        active for t_on <= t < t_off (s)."""
         self.terms.append([i, SIN, amplitude, omega, phase, t_on, t_off, 0.0])
 
     def table(self, t: np.ndarray, values: dict[int, np.ndarray]) -> None:
+        """Set the tabulated part: times ``t`` (s, increasing) and samples per DOF index (m or rad), stored as
+        not-a-knot cubic-spline coefficients (a straight line for two samples); replaces any earlier table."""
         from scipy.interpolate import CubicSpline
 
         t = np.asarray(t, float)
@@ -178,6 +191,8 @@ class CompiledReference:
         self.tab_c = c
 
     def arrays(self) -> tuple:
+        """The arguments of :func:`ref_eval` before ``r, rd, rdd``: term rows (m x 8), table times, spline
+        coefficients (4 x segments x n), table mask, heading mode and the indices of x, y, psi (-1: none)."""
         terms = np.array(self.terms, dtype=np.float64).reshape(-1, 8)
         return (
             np.ascontiguousarray(terms),
@@ -199,3 +214,204 @@ class CompiledReference:
             ref_eval(float(tk), *args, r, rd, rdd)
             R[k], Rd[k], Rdd[k] = r, rd, rdd
         return R, Rd, Rdd
+
+
+class SinTerm(Section):
+    """One sinusoid of a reference channel: amplitude*sin(frequency*t + phase), amplitude in the DOF's unit
+    (m or rad), frequency in rad/s, phase in rad."""
+
+    amplitude: float
+    frequency: float  # rad/s
+    phase: float = 0.0  # rad
+
+
+class RefChannel(Section):
+    """offset + rate*t + sum(amplitude*sin(frequency*t + phase))."""
+
+    offset: float = 0.0
+    rate: float = 0.0
+    terms: list[SinTerm] = []
+
+
+class RefConstant(Section):
+    """Constant reference: eta_d = ``value`` per DOF (m, rad; missing DOFs 0), earth frame."""
+
+    kind: Literal["constant"]
+    value: PerDof = {}
+
+
+class RefStep(Section):
+    """Step reference: eta_d = ``initial`` (m, rad; default 0) before ``time`` (s), ``value`` from then on,
+    per DOF in the earth frame."""
+
+    kind: Literal["step"]
+    value: PerDof
+    initial: PerDof = {}
+    time: float = 0.0
+
+
+class RefSinusoids(Section):
+    """Sum-of-sinusoids reference: a :class:`RefChannel` per DOF name (earth frame, m, rad); with
+    ``heading = "tangent"`` psi_d follows the direction of motion atan2(y_d', x_d')."""
+
+    kind: Literal["sinusoids"]
+    channels: dict[str, RefChannel]
+    heading: Literal["none", "tangent"] = "none"
+
+
+class RefCircle(Section):
+    """Horizontal circle: x = cx + R cos(w t + ph), y = cy + R sin(w t + ph); w < 0 is clockwise
+    seen from above in NED (x north, y east)."""
+
+    kind: Literal["circle"]
+    center: list[float] = [0.0, 0.0]
+    radius: PosFloat
+    omega: float
+    phase: float = 0.0
+    depth: float = 0.0
+    heading: Literal["tangent", "fixed"] = "tangent"
+    psi: float = 0.0
+
+
+class RefHelix(Section):
+    """Circle plus a constant vertical rate: z = z0 + climb_rate*t (NED, positive down)."""
+
+    kind: Literal["helix"]
+    center: list[float] = [0.0, 0.0]
+    radius: PosFloat
+    omega: float
+    phase: float = 0.0
+    z0: float = 0.0
+    climb_rate: float
+    heading: Literal["tangent", "fixed"] = "tangent"
+    psi: float = 0.0
+
+
+class RefTable(Section):
+    """Tabulated reference: times t (s, strictly increasing) and per-DOF values, or a CSV file
+    with a header row ``t,<dof>,...``. Interpolated by a C2 cubic spline."""
+
+    kind: Literal["table"]
+    t: list[float] | None = None
+    values: dict[str, list[float]] | None = None
+    file: str | None = None
+    heading: Literal["none", "tangent"] = "none"
+
+
+class RefPath(Section):
+    """A horizontal path through ``waypoints`` (x, y in m, earth frame) with circular corners of
+    radius ``corner_radius`` (m), traversed at constant ``speed`` (m/s) from arc length ``start`` (m)
+    at t = 0, heading along the path. ``closed`` joins the last waypoint to the first; an open path
+    ends at its last point."""
+
+    kind: Literal["path"]
+    waypoints: list[list[float]]
+    corner_radius: Annotated[float, Field(ge=0)] = 0.0
+    speed: PosFloat
+    start: float = 0.0
+    closed: bool = True
+    depth: float = 0.0
+
+
+Reference = Annotated[
+    RefConstant | RefStep | RefSinusoids | RefCircle | RefHelix | RefTable | RefPath, Field(discriminator="kind")
+]
+
+
+def window(t_on: float | None, t_off: float | None) -> tuple[float, float]:
+    """The switching window (s) of a term: from ``t_on`` (None: always on) to ``t_off`` (None: never off)."""
+    return (-math.inf if t_on is None else t_on, math.inf if t_off is None else t_off)
+
+
+def build_reference(spec: Reference, veh: Vehicle, duration: float) -> CompiledReference:
+    """Compile a scenario's ``[reference]`` section for a vehicle into the loop's terms and tables; a path
+    reference is tabulated over ``duration`` (s, the run's) and a little beyond."""
+    names = veh.info.dof
+    n = len(names)
+    ref = CompiledReference(n)
+    kind = spec.kind
+    idx = {nm: i for i, nm in enumerate(names)}
+
+    def need(*dofs: str) -> None:
+        missing = [d for d in dofs if d not in idx]
+        if missing:
+            raise ScenarioError(
+                "reference.kind", f"{kind!r} needs DOF {', '.join(missing)}; {veh.model} has {', '.join(names)}"
+            )
+
+    if kind == "constant":
+        v = per_dof(spec.value, names, "reference.value")
+        for i in range(n):
+            ref.poly(i, v[i])
+    elif kind == "step":
+        v = per_dof(spec.value, names, "reference.value")
+        v0 = per_dof(spec.initial, names, "reference.initial")
+        for i in range(n):
+            ref.poly(i, v0[i], t_off=spec.time)
+            ref.poly(i, v[i], t_on=spec.time)
+    elif kind == "sinusoids":
+        for ch, c in spec.channels.items():
+            if ch not in idx:
+                raise ScenarioError(f"reference.channels.{ch}", f"unknown channel; allowed: {', '.join(names)}")
+            i = idx[ch]
+            ref.poly(i, c.offset, c.rate)
+            for term in c.terms:
+                ref.sin(i, term.amplitude, term.frequency, term.phase)
+        if spec.heading == "tangent":
+            need("x", "y", "psi")
+            ref.heading = HEADING_TANGENT
+    elif kind in ("circle", "helix"):
+        need("x", "y")
+        if len(spec.center) != 2:
+            raise ScenarioError("reference.center", f"needs 2 values (x, y), got {len(spec.center)}")
+        if spec.omega == 0:
+            raise ScenarioError("reference.omega", "must be non-zero (rad/s)")
+        ix, iy = idx["x"], idx["y"]
+        ref.poly(ix, spec.center[0])
+        ref.sin(ix, spec.radius, spec.omega, spec.phase + math.pi / 2)
+        ref.poly(iy, spec.center[1])
+        ref.sin(iy, spec.radius, spec.omega, spec.phase)
+        if "z" in idx:
+            if kind == "circle":
+                ref.poly(idx["z"], spec.depth)
+            else:
+                ref.poly(idx["z"], spec.z0, spec.climb_rate)
+        elif kind == "helix":
+            raise ScenarioError("reference.kind", f"helix needs DOF z; {veh.model} has {', '.join(names)}")
+        if "psi" in idx:
+            if spec.heading == "tangent":
+                psi0 = math.atan2(math.sin(spec.phase + math.copysign(math.pi / 2, spec.omega)),
+                                  math.cos(spec.phase + math.copysign(math.pi / 2, spec.omega)))
+                ref.poly(idx["psi"], psi0, spec.omega)
+            else:
+                ref.poly(idx["psi"], spec.psi)
+    elif kind == "table":
+        values = {}
+        for ch, v in spec.values.items():
+            if ch not in idx:
+                raise ScenarioError(f"reference.values.{ch}", f"unknown channel; allowed: {', '.join(names)}")
+            values[idx[ch]] = np.asarray(v, float)
+        ref.table(np.asarray(spec.t, float), values)
+        if spec.heading == "tangent":
+            need("x", "y", "psi")
+            ref.heading = HEADING_TANGENT
+    elif kind == "path":
+        need("x", "y")
+        from marinesmc.stages.paths import RoundedPath
+
+        try:
+            path = RoundedPath(spec.waypoints, spec.corner_radius, spec.closed)
+        except ValueError as exc:
+            raise ScenarioError("reference.waypoints", str(exc)) from None
+        step = min(0.05, 0.5 / spec.speed)  # at most 0.5 m between spline knots
+        tt = np.arange(0.0, duration + 4 * step, step)
+        px, py = path.point(spec.start + spec.speed * tt)
+        values = {idx["x"]: px, idx["y"]: py}
+        if "z" in idx:
+            values[idx["z"]] = np.full_like(tt, spec.depth)
+        ref.table(tt, values)
+        if "psi" in idx:
+            ref.heading = HEADING_TANGENT
+    if ref.heading == HEADING_TANGENT:
+        ref.ix, ref.iy, ref.ipsi = idx["x"], idx["y"], idx["psi"]
+    return ref

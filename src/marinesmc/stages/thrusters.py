@@ -23,9 +23,14 @@ channels (a surface vessel's X, Y, N) takes those rows of T: its wrench has ``nr
 from __future__ import annotations
 
 import math
+from typing import Literal
 
 import numpy as np
 from numba import njit, types
+
+from marinesmc.errors import ScenarioError
+from marinesmc.sections import PosFloat, Section
+from marinesmc.vehicles.models import Vehicle
 
 MODEL_IDEAL = 0
 MODEL_T200 = 1
@@ -297,3 +302,106 @@ def pwm_of_commands(u: np.ndarray, spec: dict) -> np.ndarray:
     b_l, b_r = (float(x) for x in spec.get("deadband_us", (1475.0, 1525.0)))
     s_r, s_l = 400.0 / (1900.0 - b_r), 400.0 / (b_l - 1100.0)
     return np.where(v > 1500.0, b_r + (v - 1500.0) / s_r, np.where(v < 1500.0, b_l + (v - 1500.0) / s_l, 1500.0))
+
+
+class ThrusterSpec(Section):
+    """Thruster allocation chain (see :mod:`marinesmc.stages.thrusters`): ``layout`` bluerov2_heavy or
+    custom ``positions``/``directions`` (body frame, m; x, y, z each, also on a surface vessel, whose
+    inputs X, Y, N take those rows of the wrench); ``f_max`` normalisation thrust (N);
+    ``model`` ideal (dead band + linear) or t200 (von Benzon polynomial); ``deadband_us`` the
+    compensator's dead band, ``plant_deadband_us`` the thrusters' own (a mismatch option)."""
+
+    layout: Literal["bluerov2_heavy", "custom"] = "bluerov2_heavy"
+    positions: list[list[float]] | None = None
+    directions: list[list[float]] | None = None
+    f_max: PosFloat = 40.0
+    #: ideal (dead band + linear), t200 (von Benzon polynomial) or quadratic (T = k n|n| in the propeller
+    #: speed n, rad/s; needs k_thrust)
+    model: Literal["ideal", "t200", "quadratic"] = "ideal"
+    #: the largest forward and reverse thrust (N, positive; one number or one per thruster; default f_max)
+    #: of the ideal and quadratic models
+    forward_max: PosFloat | list[PosFloat] | None = None
+    reverse_max: PosFloat | list[PosFloat] | None = None
+    #: thrust coefficient k of the quadratic model (N s^2 / rad^2), and in reverse (default: k_thrust)
+    k_thrust: PosFloat | None = None
+    k_thrust_reverse: PosFloat | None = None
+    deadband_us: list[float] = [1475.0, 1525.0]
+    plant_deadband_us: list[float] = [1475.0, 1525.0]
+    #: thrust dynamics per thruster: none, the T200 3rd-order lag (6136 s + 108700)/(s^3 + 89 s^2 + 9258 s
+    #: + 108700) (von Benzon eq. 19), or (quadratic model) a first-order lag of the propeller speed with
+    #: ``time_constant`` (s); each discretised exactly at the plant step
+    lag: Literal["none", "t200", "first_order"] = "none"
+    time_constant: PosFloat | None = None
+
+
+def build_thrusters(spec: ThrusterSpec, veh: Vehicle, dt: float, active: np.ndarray | None = None,
+                    names: list[str] | None = None) -> tuple[np.ndarray, list[str]]:
+    """Compile the ``[actuators.thrusters]`` section for a vehicle with body-wrench inputs: the packed thruster
+    chain (:func:`pack`) and the thruster names T1, T2, ...; ``dt`` the plant step (s), ``active`` the
+    controlled input channels, ``names`` the DOF names the controller sees (for errors)."""
+    inputs = veh.info.inputs
+    if not (veh.structure.body_frame and inputs and all(c in WRENCH for c in inputs)
+            and len(set(inputs)) == len(inputs)):
+        raise ScenarioError("actuators.thrusters", f"thruster allocation needs a vehicle whose inputs are body-wrench "
+                            f"channels ({', '.join(WRENCH)}); {veh.model} has {', '.join(inputs)}")
+    if spec.layout == "bluerov2_heavy":
+        if len(inputs) != 6:
+            raise ScenarioError("actuators.thrusters.layout", f"bluerov2_heavy is a 6-DOF layout; {veh.model} takes "
+                                f"{', '.join(inputs)}: give layout = custom with positions and directions")
+        pos, dirs = BLUEROV2_HEAVY_POSITIONS, BLUEROV2_HEAVY_DIRECTIONS
+    else:
+        if not spec.positions or not spec.directions:
+            raise ScenarioError("actuators.thrusters.positions", "a custom layout needs positions and directions")
+        pos, dirs = spec.positions, spec.directions
+    try:
+        T = allocation_matrix(pos, dirs)[[WRENCH.index(c) for c in inputs]]
+    except ValueError as exc:
+        fld = "directions" if "direction" in str(exc) else "positions"
+        raise ScenarioError(f"actuators.thrusters.{fld}", str(exc)) from None
+    nr = T.shape[0]
+    act = np.ones(nr, dtype=bool) if active is None else active
+    rank = np.linalg.matrix_rank(T[act])
+    if rank < int(np.sum(act)):
+        dof = names or veh.info.dof
+        # a DOF is not independently controllable where dropping it leaves the rank unchanged
+        weak = [dof[i] for i in np.flatnonzero(act)
+                if np.linalg.matrix_rank(T[act & (np.arange(nr) != i)]) == rank]
+        asked = "every DOF" if active is None else "controller.dofs"
+        raise ScenarioError("actuators.thrusters", f"the layout cannot act on {', '.join(weak)} independently "
+                            f"(allocation rank {rank} < {int(np.sum(act))} for {asked}); set controller.dofs to the "
+                            f"DOFs it controls")
+    for fld in ("deadband_us", "plant_deadband_us"):
+        lo, hi = getattr(spec, fld)
+        if not 1100 < lo <= 1500 <= hi < 1900:
+            raise ScenarioError(f"actuators.thrusters.{fld}", "needs 1100 < low <= 1500 <= high < 1900 (us)")
+    model = {"ideal": MODEL_IDEAL, "t200": MODEL_T200, "quadratic": MODEL_QUADRATIC}[spec.model]
+    m = T.shape[1]
+    maxima = []
+    for fld in ("forward_max", "reverse_max"):
+        v = getattr(spec, fld)
+        if isinstance(v, list) and len(v) != m:
+            raise ScenarioError(f"actuators.thrusters.{fld}", f"needs one value per thruster ({m}), got {len(v)}")
+        if v is not None and spec.model == "t200":
+            raise ScenarioError(f"actuators.thrusters.{fld}", "the t200 model has its own thrust curve; allowed "
+                                "with model = ideal or quadratic")
+        maxima.append(v)
+    if spec.model == "quadratic" and spec.k_thrust is None:
+        raise ScenarioError("actuators.thrusters.k_thrust", "model = quadratic needs the thrust coefficient k "
+                            "(N s^2/rad^2): T = k n|n|")
+    for fld in ("k_thrust", "k_thrust_reverse"):
+        if spec.model != "quadratic" and getattr(spec, fld) is not None:
+            raise ScenarioError(f"actuators.thrusters.{fld}", "only with model = quadratic")
+    lag = None
+    if spec.lag == "t200":
+        lag = (LAG_T200, lag_discretised(dt=dt))
+    elif spec.lag == "first_order":
+        if spec.model != "quadratic" or spec.time_constant is None:
+            raise ScenarioError("actuators.thrusters.lag", "first_order lags the propeller speed: it needs model "
+                                "= quadratic and time_constant (s)")
+        lag = (LAG_SPEED, speed_lag(spec.time_constant, dt))
+    if spec.time_constant is not None and spec.lag != "first_order":
+        raise ScenarioError("actuators.thrusters.time_constant", "only with lag = first_order")
+    tp = pack(T, spec.f_max, model, tuple(spec.deadband_us), tuple(spec.plant_deadband_us),
+                 thrust_max=tuple(maxima), active=active, k=spec.k_thrust or 0.0, lag=lag,
+                 k_reverse=spec.k_thrust_reverse)
+    return tp, [f"T{i + 1}" for i in range(T.shape[1])]

@@ -22,8 +22,15 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Annotated, Literal
 
 import numpy as np
+from pydantic import Field, ValidationInfo, field_validator
+
+from marinesmc.errors import ScenarioError
+from marinesmc.sections import NonNegInt, PosFloat, Section
+from marinesmc.vehicles import hydrofoil2
+from marinesmc.vehicles.models import Vehicle
 
 G = 9.81
 
@@ -139,3 +146,69 @@ def liu2019_foil_map(comp: WaveComponents, *, x_a: float, x_b: float, depth_a: f
             if amp > 0:
                 out.append((ch, float(amp), float(comp.omega_e[i]), float(np.angle(ph[i]))))
     return out
+
+
+#: the most components of an irregular sea (each costs a cosine per RK4 stage)
+MAX_WAVE_COMPONENTS = 10_000
+
+
+class WaveSpec(Section):
+    """Irregular sea (see :mod:`marinesmc.stages.waves`) mapped to a disturbance by ``map``.
+
+    ``chi_deg``: encounter angle between the forward speed and the wave direction (degrees, an edge
+    unit); ``speed``: forward speed (m/s; default: the vehicle's U_e); ``seed``: random phases
+    (default: the scenario seed). ``liu2019_foil``: the foil angle-of-attack map of the Liu spec
+    section 4 for the hydrofoil, foils at body x = foil_x (aft, bow) and depths foil_depth (m)."""
+
+    spectrum: Literal["pm_ittc", "pm", "jonswap"] = "pm_ittc"
+    Hs: PosFloat
+    Tp: PosFloat | None = None
+    gamma: Annotated[float, Field(ge=1)] = 3.3
+    omega_lo: PosFloat = 0.1
+    omega_hi: PosFloat = 1.5
+    d_omega: PosFloat = 0.04
+    chi_deg: float = 45.0
+    speed: float | None = None
+    seed: NonNegInt | None = None
+    map: Literal["liu2019_foil"] = "liu2019_foil"
+    foil_x: list[float] = [-8.93, 8.93]
+    foil_depth: list[PosFloat] = [2.0, 2.0]
+
+    @field_validator("omega_hi")
+    @classmethod
+    def _band(cls, hi: float, info: ValidationInfo) -> float:
+        lo = info.data.get("omega_lo")
+        if lo is not None and not hi > lo:
+            raise ValueError(f"must exceed omega_lo ({lo:g} rad/s), got {hi:g}")
+        return hi
+
+    @field_validator("d_omega")
+    @classmethod
+    def _components(cls, dw: float, info: ValidationInfo) -> float:
+        lo, hi = info.data.get("omega_lo"), info.data.get("omega_hi")
+        if lo is not None and hi is not None and (hi - lo) / dw > MAX_WAVE_COMPONENTS:
+            raise ValueError(f"{dw:g} rad/s gives {(hi - lo) / dw:.3g} wave components; at most "
+                             f"{MAX_WAVE_COMPONENTS} (raise d_omega)")
+        return dw
+
+
+def wave_terms(w: WaveSpec, veh: Vehicle, seed: int) -> list[tuple[int, float, float, float]]:
+    """The irregular sea as cosine terms of the disturbance (time-only, frame of nu): (channel, amplitude,
+    frequency in rad/s, phase in rad); ``seed`` draws the phases unless the waves give their own."""
+    if w.map == "liu2019_foil":
+        if veh.model != "hydrofoil_liu2019":
+            raise ScenarioError("disturbance.waves.map",
+                                f"liu2019_foil needs vehicle hydrofoil_liu2019, not {veh.model}")
+        if len(w.foil_x) != 2 or len(w.foil_depth) != 2 or w.foil_x[0] == w.foil_x[1]:
+            raise ScenarioError("disturbance.waves.foil_x", "needs two distinct foil positions (aft, bow)")
+    speed = w.speed if w.speed is not None else veh.params.get("U_e", 0.0)
+    try:
+        comp = discretise(w.spectrum, w.Hs, Tp=w.Tp, gamma=w.gamma, omega_lo=w.omega_lo, omega_hi=w.omega_hi,
+                          d_omega=w.d_omega, speed=speed, chi=math.radians(w.chi_deg),
+                          seed=seed if w.seed is None else w.seed)
+    except ValueError as exc:
+        raise ScenarioError("disturbance.waves.d_omega", str(exc)) from None
+    p = veh.pack()
+    D = p[hydrofoil2.H2_D:hydrofoil2.H2_D + 4].reshape(2, 2)
+    return list(liu2019_foil_map(comp, x_a=w.foil_x[0], x_b=w.foil_x[1], depth_a=w.foil_depth[0],
+                                 depth_b=w.foil_depth[1], a1=veh.params["a1"], b4=veh.params["b4"], D=D))

@@ -32,6 +32,7 @@ import numpy as np
 
 from marinesmc._pool import default_jobs
 from marinesmc.errors import ScenarioError
+from marinesmc.studies.evidence import fmt
 
 _FUNCS: dict[str, Callable[..., float]] = {"abs": abs, "min": min, "max": max, "sqrt": math.sqrt, "log": math.log}
 #: how many arguments each function takes: (fewest, most)
@@ -161,6 +162,9 @@ class TuneResult:
     trials: list[dict[str, Any]] = field(default_factory=list)
 
     def to_dict(self) -> dict[str, Any]:
+        """The result as plain JSON-ready data (as in ``tune.json``), with non-finite values (a failed trial's
+        inf) as None."""
+
         def fin(v: float) -> float | None:
             return v if math.isfinite(v) else None
 
@@ -169,11 +173,10 @@ class TuneResult:
                 "trials": [{**t, "value": fin(t["value"])} for t in self.trials]}
 
 
-def _target_scenarios(target: str | Path, overrides: dict[str, Any] | None = None) -> list[Any]:
+def target_scenarios(target: str | Path, overrides: dict[str, Any] | None = None) -> list[Any]:
     """The runs of a tuning target: what :func:`marinesmc.scenario.load.load_runs` gives, or for STUDY.VARIANT of a
     built-in study that variant's runs (all its Monte Carlo draws)."""
-    from marinesmc.scenario.load import load_runs, load_study
-    from marinesmc.scenario.ids import builtin_study_path
+    from marinesmc.scenario.ids import builtin_study_path, load_runs, load_study
 
     t = str(target)
     runs = load_runs(t, overrides)
@@ -201,11 +204,9 @@ def tune(target: str | Path, params: list[Param | str], objective: str, trials: 
         import optuna
     except ImportError:
         raise ScenarioError("tune", "needs Optuna: pip install 'marinesmc[tune]'") from None
-    import contextlib
-
     from marinesmc.scenario.load import apply_overrides, scenario_from_dict
-    from marinesmc.studies.engine import _one
-    from marinesmc.studies.executors import check_scheduler, executor
+    from marinesmc.studies.engine import open_pool, records_of
+    from marinesmc.studies.executors import check_scheduler
 
     if not (isinstance(trials, int) and 1 <= trials <= 100000):
         raise ScenarioError("--trials", f"a whole number from 1 to 100000, got {trials!r}")
@@ -220,7 +221,7 @@ def tune(target: str | Path, params: list[Param | str], objective: str, trials: 
         return {path.strip(): v for key, v in values.items() for path in key.split(",")}
 
     obj = Objective(objective)
-    base = _target_scenarios(target, overrides)
+    base = target_scenarios(target, overrides)
     if any(sc.fleet is not None for sc in base):
         raise ScenarioError("TARGET", "a fleet gives one result per vessel; tune one vessel's scenario instead")
     swept = {k for sc in base for k in (sc.options.get("sweep") or {}).get("point", {})}
@@ -247,19 +248,12 @@ def tune(target: str | Path, params: list[Param | str], objective: str, trials: 
     n_runs = len(datas)
 
     jobs = jobs or default_jobs()
-    serial = scheduler in (None, "processes") and jobs <= 1
-    with contextlib.nullcontext() if serial else executor(scheduler, jobs) as pool:
-        if pool is not None:  # compiled once in the workers, which keep it for every trial
-            from marinesmc.sim.warm import warm_up
-
-            warm_up(max(2, pool.workers), base, pool)
+    with open_pool(jobs, scheduler, base) as pool:
         width = 1 if pool is None else pool.workers
 
         def evaluate(batch_values: list[dict[str, float]]) -> list[float]:
             """The objective of each parameter set: its runs in the executor, then the statistic over them."""
-            datas_ = [sc.to_dict() for v in batch_values for sc in scenarios_for(v)]
-            outs = [_one(d, False) for d in datas_] if pool is None else \
-                list(pool.map(_one, datas_, [False] * len(datas_)))
+            outs = records_of([sc.to_dict() for v in batch_values for sc in scenarios_for(v)], pool)
             return [_statistic([obj.value(outs[j * n_runs + i][0]) for i in range(n_runs)], statistic)
                     for j in range(len(batch_values))]
 
@@ -337,8 +331,8 @@ def _write(out: Path, res: TuneResult, study: Any, best_scenarios: list[Any]) ->
     """tune.json, the convergence and importance figures, the best run's errors, and tune.html."""
     from marinesmc._io import write_text_atomic
     from marinesmc.analysis.plotting import pyplot, save
-    from marinesmc.sim.build import simulate
-    from marinesmc.studies.report import _CSS, _e, _f
+    from marinesmc.sim.runner import simulate
+    from marinesmc.studies.report import CSS, esc
 
     out.mkdir(parents=True, exist_ok=True)
     (out / "figures").mkdir(exist_ok=True)
@@ -378,18 +372,18 @@ def _write(out: Path, res: TuneResult, study: Any, best_scenarios: list[Any]) ->
     axes[-1, 0].set_xlabel("t (s)")
     fig.suptitle(f"best trial on {best_scenarios[0].name}: tracking errors")
     save(fig, out / "figures" / "tune_best_errors.png")
-    rows = "".join(f"<tr><td>{t['number']}</td>" + "".join(f"<td class=num>{_f(t['params'].get(k))}</td>"
+    rows = "".join(f"<tr><td>{t['number']}</td>" + "".join(f"<td class=num>{fmt(t['params'].get(k))}</td>"
                                                             for k in res.best_params)
-                   + f"<td class=num>{_f(t['value'])}</td></tr>" for t in res.trials)
+                   + f"<td class=num>{fmt(t['value'])}</td></tr>" for t in res.trials)
     figs = "".join(f'<figure><img src="figures/{n}.png" alt="{n}"><figcaption>{n}</figcaption></figure>'
                    for n in ("tune_convergence", "tune_importance", "tune_best_errors")
                    if (out / "figures" / f"{n}.png").is_file())
-    page = (f"<!DOCTYPE html><html lang=en><head><meta charset=utf-8><title>marinesmc tune</title><style>{_CSS}"
-            f"</style></head><body><main><h1>Tuning {_e(res.target)}</h1><p>objective <code>{_e(res.objective)}"
-            f"</code> ({_e(res.statistic)} over {len(best_scenarios)} run(s)); {len(res.trials)} trials; best "
-            f"{_f(res.best_value)}; the target's own gains {_f(res.baseline)}.</p><h2>Best parameters</h2><table>"
-            + "".join(f"<tr><td>{_e(k)}</td><td class=num>{_f(v)}</td></tr>" for k, v in res.best_params.items())
+    page = (f"<!DOCTYPE html><html lang=en><head><meta charset=utf-8><title>marinesmc tune</title><style>{CSS}"
+            f"</style></head><body><main><h1>Tuning {esc(res.target)}</h1><p>objective <code>{esc(res.objective)}"
+            f"</code> ({esc(res.statistic)} over {len(best_scenarios)} run(s)); {len(res.trials)} trials; best "
+            f"{fmt(res.best_value)}; the target's own gains {fmt(res.baseline)}.</p><h2>Best parameters</h2><table>"
+            + "".join(f"<tr><td>{esc(k)}</td><td class=num>{fmt(v)}</td></tr>" for k, v in res.best_params.items())
             + f"</table>{figs}<h2>Trials</h2><table><tr><th>trial</th>"
-            + "".join(f"<th>{_e(k)}</th>" for k in res.best_params) + f"<th>value</th></tr>{rows}</table>"
+            + "".join(f"<th>{esc(k)}</th>" for k in res.best_params) + f"<th>value</th></tr>{rows}</table>"
             "</main></body></html>")
     write_text_atomic(out / "tune.html", page)

@@ -46,6 +46,7 @@ from typing import Any
 import numpy as np
 from numba import njit, types
 
+from marinesmc.blocks import NEED_CD, NEED_G, NEED_JDOT, NEEDS  # noqa: F401  (the flags structures read)
 from marinesmc.errors import ScenarioError
 
 # ---- the nominal model's matrices MX (N_MX x n x n) and vectors VC (N_VC x n) ----------------------
@@ -66,11 +67,6 @@ VC_N = 0  # n(eta, nu) = C(nu) nu + D(nu) nu + g(eta)
 VC_JDOT_NU = 1  # J_dot(eta, nu) nu
 VC_G = 2  # g(eta) (with NEED_G)
 N_VC = 3
-#: what a block may ask the vehicle's model for beyond J, J^-1, n and J_dot nu (a bit mask)
-NEED_JDOT = 1
-NEED_CD = 2
-NEED_G = 4
-NEEDS = {"jdot": NEED_JDOT, "cd": NEED_CD, "g": NEED_G}
 
 # ---- rows of the plant's scratch S (N_S x 2n) ------------------------------------------------------
 S_K1, S_K2, S_K3, S_K4, S_XT = 0, 1, 2, 3, 4  # RK4 slopes and the new state (2n)
@@ -178,19 +174,13 @@ def register_vehicle(structure: VehicleStructure) -> VehicleStructure:
     return structure
 
 
-def _builtins() -> None:
-    from marinesmc.vehicles import hydrofoil2, rigid6, surface3  # noqa: F401  (importing registers them)
-
-
 def models() -> dict[str, ModelInfo]:
     """The registered vehicle models by name."""
-    _builtins()
     return dict(_MODELS)
 
 
 def model_info(name: str, field_name: str = "vehicle.model") -> ModelInfo:
     """The registered model ``name``; an unknown name is a ScenarioError naming the registered ones."""
-    _builtins()
     info = _MODELS.get(name) if isinstance(name, str) else None
     if info is None:
         raise ScenarioError(field_name, f"unknown vehicle {name!r}; allowed: {', '.join(sorted(_MODELS))}")
@@ -208,7 +198,6 @@ def kernels(st: VehicleStructure, water: bool) -> tuple[Any, Any, Any, Any]:
 
 def structure(name: str) -> VehicleStructure:
     """The registered structure ``name`` (a KeyError names the registered ones)."""
-    _builtins()
     try:
         return _STRUCTURES[name]
     except KeyError:

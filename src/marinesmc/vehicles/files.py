@@ -63,7 +63,7 @@ def find(value: Any, base_dir: Path | None, field: str = "vehicle.file") -> Path
 
 def read(path: Path, field: str = "vehicle.file") -> tuple[dict[str, Any], str]:
     """(contents, SHA-256) of a vehicle file; unknown keys and a missing model are one-line errors."""
-    from marinesmc.scenario.load import parse_text, read_limited
+    from marinesmc._io import parse_text, read_limited
 
     text = read_limited(path, field)
     data = parse_text(text, path.suffix.lower(), str(path), field)

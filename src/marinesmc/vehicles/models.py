@@ -18,7 +18,7 @@ import numpy as np
 
 from marinesmc.errors import ScenarioError
 from marinesmc.vehicles import base
-from marinesmc.vehicles.base import ModelInfo, VehicleStructure, model_info
+from marinesmc.vehicles.base import MX_J, N_MX, ModelInfo, VehicleStructure, model_info
 
 base.models()  # the built-in structures register themselves
 #: the registered vehicle models by name, live: a plugin's register_vehicle adds to it (read only)
@@ -172,3 +172,12 @@ def _times(v: Any, f: float) -> Any:
 
 def _check_physical(veh: Vehicle, field_prefix: str = "vehicle.params") -> None:
     veh.structure.check(veh, field_prefix)
+
+
+def kinematics_matrix(veh: Vehicle, eta: np.ndarray, MX: np.ndarray | None = None) -> np.ndarray:
+    """J(eta), which maps body velocity to earth-frame rates, of a vehicle at the pose eta (m, rad), from its
+    structure's compiled kinematics: a view into ``MX`` (N_MX x n x n; a new buffer where not given)."""
+    if MX is None:
+        MX = np.zeros((N_MX, veh.n, veh.n))
+    veh.structure.kinematics(np.ascontiguousarray(eta, dtype=np.float64), MX)
+    return MX[MX_J]

@@ -16,6 +16,15 @@ from typing import Annotated, Any, Literal
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field
 
+from marinesmc.scenario.presets import register_preset, validate_preset
+from marinesmc.studies.evidence import Claim, Index, decide, fmt, total
+
+#: the preset's name, the paper's short title, what it is about, and its spec file (``shared/spec/``)
+NAME = "liu2019"
+TITLE = "Liu et al. 2019"
+SUBTITLE = ("Hydrofoil craft: modified adaptive complementary SMC with a nonlinear disturbance observer")
+SPEC = "liu2019_macsmc_ndob_hydrofoil.md"
+
 L_SETS = {"L1": (18.0, 9.0), "L2": (2.0, 3.0), "L3": (30.0, 20.0)}
 GAIN_SETS = {"Gain1": (0.4, 5.2), "Gain2": (0.4, 2.4), "Gain3": (1.5, 5.8)}
 #: the paper's proposed controller (its ``preset.controller`` value); the others are its baselines
@@ -74,6 +83,8 @@ class LiuPreset(BaseModel):
 
 
 def perturbation_factors(p: LiuPreset) -> dict[str, float]:
+    """The plant's mismatch factors (dimensionless) on the coefficients a1..a7, b1..b7: 1 + perturbation each
+    ("all_plus") or 1 +- perturbation with signs drawn from seed 0 ("random"); empty for the nominal plant."""
     if not p.perturbed:
         return {}
     if p.perturbation_signs == "all_plus":
@@ -83,6 +94,8 @@ def perturbation_factors(p: LiuPreset) -> dict[str, float]:
 
 
 def paper_values(p: LiuPreset) -> dict[str, float]:
+    """The published steady-state RMSE (Table 3) and mean |e| (Table 4) of heave (m) and pitch (deg) for the
+    case, keyed "metric.channel"; only for the L1/Gain1 gain sets, else empty."""
     if p.observer_gains != "L1" or p.controller_gains != "Gain1":
         return {}
     j = 1 if p.perturbed else 0
@@ -91,8 +104,9 @@ def paper_values(p: LiuPreset) -> dict[str, float]:
 
 
 def expand(preset: dict[str, Any]) -> dict[str, Any]:
-    from marinesmc.studies.papers import validate_preset
-
+    """Expand a ``liu2019`` preset table into scenario sections: the hydrofoil plant (nominal or perturbed),
+    the chosen controller and observer, the irregular-wave disturbance, timing, metrics (pitch in deg), paper
+    values and the ambiguity options A-n."""
     p = validate_preset(LiuPreset, preset)
     label = LABELS[p.controller]
     ctrl = {"kind": "complementary_smc", "variant": _VARIANT[p.controller], "eta": list(GAIN_SETS[p.controller_gains]),
@@ -236,3 +250,72 @@ def figures(results: dict[str, Any], outdir) -> list:
         fig.suptitle("Liu et al. 2019 — Figs 22-23: MACSMC-NDOB, nominal vs perturbed plant, χ = 45°")
         out.append(save(fig, outdir / "liu2019_fig22_23_perturbed.png"))
     return out
+
+
+# ------------------------------------------------------------------------------------- claims
+def claims(ix: Index) -> list[Claim]:
+    """This paper's claims, each decided from the metric records in ``ix`` (see
+    :func:`marinesmc.studies.evidence.decide`)."""
+    out: list[Claim] = []
+    names = {c: f"liu2019-chi45.{c}-nominal" for c in ("macsmc-ndob", "csmc-ndob", "csmc")}
+
+    def l1():
+        z = {c: ix.get(s, "ss_rmse", "z") for c, s in names.items()}
+        th = {c: ix.get(s, "ss_rmse", "theta") for c, s in names.items()}
+        ok = z["macsmc-ndob"] < z["csmc-ndob"] < z["csmc"] and th["macsmc-ndob"] < th["csmc-ndob"] < th["csmc"]
+        return ok, ("steady-state RMS heave (m) MACSMC-NDOB / CSMC-NDOB / CSMC: "
+                    + " / ".join(fmt(z[c]) for c in names) + "; pitch (deg): " + " / ".join(fmt(th[c]) for c in names))
+    out.append(decide(NAME, "MACSMC-NDOB < CSMC-NDOB < CSMC in heave and pitch error (χ = 45°, Tables 3–4)",
+                      ix, list(names.values()), l1))
+
+    rate = {(c, q): f"liu2019-control-rate.{c}-{q}" for c in names for q in ("nominal", "perturbed")}
+
+    def l_rate():
+        miss = []
+        for q in ("nominal", "perturbed"):
+            for m in ("ss_rmse", "ss_mae"):
+                for ch, unit in (("z", "m"), ("theta", "deg")):
+                    v = [ix.get(rate[(c, q)], m, ch) for c in names]
+                    if not v[0] < v[1] < v[2]:
+                        miss.append(f"{q} {'RMSE' if m == 'ss_rmse' else 'mean |e|'} {ch}: "
+                                    + " / ".join(fmt(x) for x in v) + f" {unit}")
+        return not miss, (f"{8 - len(miss)} of 8 orderings hold (RMSE and mean |e|, heave and pitch, nominal "
+                          "and perturbed)" + (("; missed: " + "; ".join(miss)) if miss else ""))
+    out.append(decide(NAME, "… the same ordering with the controllers sampled at 20 Hz instead of 1 kHz "
+                                 "(study liu2019-control-rate)", ix, list(rate.values()), l_rate))
+    servo = {c: f"liu2019-flap-servo.{c}-60dps" for c in names}
+    servo30 = {c: f"liu2019-flap-servo.{c}-30dps" for c in names}
+
+    def l_servo():
+        z = {c: ix.get(s, "ss_rmse", "z") for c, s in servo.items()}
+        th = {c: ix.get(s, "ss_rmse", "theta") for c, s in servo.items()}
+        th30 = {c: ix.get(s, "ss_rmse", "theta") for c, s in servo30.items()}
+        ok = all(z["macsmc-ndob"] < z[c] and th["macsmc-ndob"] < th[c] for c in ("csmc-ndob", "csmc"))
+        return ok, ("RMS heave (m) MACSMC-NDOB / CSMC-NDOB / CSMC: " + " / ".join(fmt(z[c]) for c in names)
+                    + "; pitch (deg): " + " / ".join(fmt(th[c]) for c in names)
+                    + "; at 30 °/s the pitch ranking turns: " + " / ".join(fmt(th30[c]) for c in names))
+    out.append(decide(NAME, "… with a flap servo (±25°, 60 °/s, control at 100 Hz; study liu2019-flap-servo): "
+                                 "MACSMC-NDOB has the lowest heave and pitch error", ix,
+                      list(servo.values()) + list(servo30.values()), l_servo))
+
+    def l2():
+        a, b = ix.all(names["macsmc-ndob"], "chattering"), ix.all(names["csmc"], "chattering")
+        pk = ix.all(names["macsmc-ndob"], "max_abs_input")
+        ok = total(a) < total(b) and all(v is not None and v < 10.0 for v in pk.values())
+        return ok, (f"flap chattering MACSMC-NDOB {fmt(total(a))} vs CSMC {fmt(total(b))} deg/s; peak flap angles "
+                    + ", ".join(f"{k} {fmt(v)}°" for k, v in pk.items()))
+    out.append(decide(NAME, "MACSMC-NDOB is chattering-free and needs only a few degrees of flap", ix,
+                      [names["macsmc-ndob"], names["csmc"]], l2))
+    pert = "liu2019-chi45.macsmc-ndob-perturbed"
+
+    def l3():
+        rel = [abs(ix.get(pert, "ss_rmse", d) - ix.get(names["macsmc-ndob"], "ss_rmse", d))
+               / ix.get(names["macsmc-ndob"], "ss_rmse", d) for d in ("z", "theta")]
+        return max(rel) < 0.1, f"change of the RMS heave / pitch error under ±10 % parameters: " \
+                               f"{100 * rel[0]:.2g} % / {100 * rel[1]:.2g} %"
+    out.append(decide(NAME, "MACSMC-NDOB is robust to ±10 % model perturbation", ix, [pert, names["macsmc-ndob"]],
+                      l3))
+    return out
+
+
+register_preset(NAME, expand)

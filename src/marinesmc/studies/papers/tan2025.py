@@ -17,6 +17,14 @@ from typing import Annotated, Any, Literal
 from pydantic import BaseModel, ConfigDict, Field
 
 from marinesmc.analysis.plotting import plot_step
+from marinesmc.scenario.presets import register_preset, validate_preset
+from marinesmc.studies.evidence import Claim, Index, decide, fmt, total
+
+#: the preset's name, the paper's short title, what it is about, and its spec file (``shared/spec/``)
+NAME = "tan2025"
+TITLE = "Tan, Liu & Zhou 2025"
+SUBTITLE = ("Cybership II: fractional-order terminal SMC, lumped disturbance observer, potential-field avoidance")
+SPEC = "tan2025_afonftsmc_nldo_usv.md"
 
 #: plant and control rate of every case (Hz)
 RATE_HZ = 100.0
@@ -40,6 +48,9 @@ S3_BOATS = [("boat-1", [25.0, 0.0], [0.0, 0.3], 40.0), ("boat-2", [50.0, 0.0], [
 
 
 class TanPreset(BaseModel):
+    """Options of the Tan et al. 2025 cases (``s1``, ``s2``, ``s3``): the controller and the spec's ambiguity
+    choices A-n; defaults are the spec's recommended choices (NLDO gain ``l_d`` in 1/s, ``memory`` in s)."""
+
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     name: Literal["tan2025"]
@@ -75,8 +86,9 @@ def _reference(case: str) -> tuple[dict[str, Any], float]:
 
 
 def expand(preset: dict[str, Any]) -> dict[str, Any]:
-    from marinesmc.studies.papers import validate_preset
-
+    """Expand a ``tan2025`` preset table into scenario sections: Cybership II with the case's reference (and for
+    ``s3`` the patrol path, obstacles and a two-vessel fleet), the sinusoidal body-frame disturbance, the chosen
+    controller and observer, timing at RATE_HZ, metrics and the ambiguity options."""
     p = validate_preset(TanPreset, preset)
     label = LABELS[p.controller]
     ref, duration = _reference(p.case)
@@ -260,3 +272,64 @@ def figures(results: dict[str, Any], outdir) -> list:
             fig.suptitle(f"Tan et al. 2025 — Fig. {fig_no}: {kind} of both vessels, case S3 (dashed: reference)")
             out.append(save(fig, outdir / f"tan2025_fig{fig_no}_{kind}_s3.png"))
     return out
+
+
+# ------------------------------------------------------------------------------------- claims
+def claims(ix: Index) -> list[Claim]:
+    """This paper's claims, each decided from the metric records in ``ix`` (see
+    :func:`marinesmc.studies.evidence.decide`)."""
+    out: list[Claim] = []
+    def tpos(a, b, case, what):
+        def d():
+            x, y = ix.get(a, "ss_position_rmse", "xy"), ix.get(b, "ss_position_rmse", "xy")
+            return x < y, f"{case} RMS position error after 20 s: {what} {fmt(x)} m vs {fmt(y)} m"
+        return d
+    out.append(decide(NAME, "S1: AFONFTSMC tracks with lower position error than NTSMC", ix,
+                      ["tan2025-s1.afonftsmc", "tan2025-s1.ntsmc"],
+                      tpos("tan2025-s1.afonftsmc", "tan2025-s1.ntsmc", "S1", "AFONFTSMC vs NTSMC")))
+    out.append(decide(NAME, "S2: AFONFTSMC tracks with lower position error than backstepping", ix,
+                      ["tan2025-s2.afonftsmc", "tan2025-s2.backstepping"],
+                      tpos("tan2025-s2.afonftsmc", "tan2025-s2.backstepping", "S2", "AFONFTSMC vs backstepping")))
+    out.append(decide(NAME, "S2: the NLDO improves tracking (with vs without)", ix,
+                      ["tan2025-s2.afonftsmc", "tan2025-s2.afonftsmc-no-nldo"],
+                      tpos("tan2025-s2.afonftsmc", "tan2025-s2.afonftsmc-no-nldo", "S2", "with vs without NLDO")))
+
+    def tch():
+        a, b = ix.all("tan2025-s1.afonftsmc", "chattering"), ix.all("tan2025-s1.ntsmc", "chattering")
+        return total(a) < total(b), "S1 chattering index per input AFONFTSMC vs NTSMC: " + ", ".join(
+            f"{k} {fmt(a[k])} vs {fmt(b.get(k))}" for k in a)
+    out.append(decide(NAME, "AFONFTSMC chatters less than NTSMC", ix,
+                      ["tan2025-s1.afonftsmc", "tan2025-s1.ntsmc"], tch))
+
+    def tch_bl():
+        a, b = ix.all("tan2025-s1.afonftsmc-bl", "chattering"), ix.all("tan2025-s1.ntsmc-bl", "chattering")
+        pa = ix.get("tan2025-s1.afonftsmc-bl", "ss_position_rmse", "xy")
+        pb = ix.get("tan2025-s1.ntsmc-bl", "ss_position_rmse", "xy")
+        return total(a) < total(b) and pa < pb, (
+            f"sum over inputs {fmt(total(a))} vs {fmt(total(b))} (" + ", ".join(f"{k} {fmt(a[k])} vs {fmt(b.get(k))}"
+                                                                        for k in a)
+            + f"); position error {fmt(pa)} vs {fmt(pb)} m")
+    out.append(decide(NAME, "… with the same boundary layer sat(s/0.05) in both: AFONFTSMC chatters less and "
+                                 "still tracks better (A-8 variant)", ix,
+                      ["tan2025-s1.afonftsmc-bl", "tan2025-s1.ntsmc-bl"], tch_bl))
+    s3 = ["tan2025-s3.afonftsmc.USV1", "tan2025-s3.afonftsmc.USV2"]
+
+    def tcl():
+        cl = {(s, c): v for s in s3 for c, v in ix.all(s, "min_clearance").items()}
+        worst = min(cl.items(), key=lambda kv: kv[1])
+        return worst[1] > 0, (f"{len(cl)} clearances (obstacles and the other vessel), smallest "
+                              f"{fmt(worst[1])} m ({worst[0][0].rsplit('.', 1)[1]} to {worst[0][1]})")
+    out.append(decide(NAME, "S3: both vessels keep clear of every obstacle and of each other", ix, s3, tcl))
+
+    def trec():
+        rec = {(s, c): v for s in s3 for c, v in ix.all(s, "recovery_time").items()}
+        bad = [k for k, v in rec.items() if v is None or v > 25.0]
+        mx = max((v for v in rec.values() if v is not None), default=0.0)
+        return not bad, (f"{len(rec)} avoidance events; longest recovery to ‖e‖ < 0.2 m of the nominal path "
+                         f"{fmt(mx)} s (stated bound 25 s)" + (f"; not recovered: {bad}" if bad else ""))
+    out.append(decide(NAME, "S3: tracking recovers (error < 0.2 m) within 25 s after each avoidance", ix, s3,
+                      trec))
+    return out
+
+
+register_preset(NAME, expand)

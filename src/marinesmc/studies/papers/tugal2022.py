@@ -16,6 +16,15 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from marinesmc.scenario.presets import register_preset, validate_preset
+from marinesmc.studies.evidence import Claim, Index, decide, fmt
+
+#: the preset's name, the paper's short title, what it is about, and its spec file (``shared/spec/``)
+NAME = "tugal2022"
+TITLE = "Tugal et al. 2022"
+SUBTITLE = ("BlueROV2 Heavy: SMC with time-delay estimation vs PID")
+SPEC = "tugal2022_smc_tde_bluerov2.md"
+
 #: the paper's proposed controller (its ``preset.controller`` value); the others are its baselines
 PROPOSED = "smc-tde"
 LABELS = {"smc-tde": "SMC-TDE", "pid": "PID"}
@@ -27,6 +36,10 @@ TABLE2 = {("circle", "pid"): 6.8349, ("circle", "smc-tde"): 3.9051, ("vertical",
 
 
 class TugalPreset(BaseModel):
+    """Options of the Tugal et al. 2022 experiments (``circle``, ``vertical``): the controller, where the
+    communication delay sits (in 30 Hz samples), the wave model (height m, period s, ramp s), the thruster
+    model (f_max N, dead band in microseconds), the model set and measurement noise; defaults are the spec's."""
+
     model_config = ConfigDict(extra="forbid", allow_inf_nan=False, strict=True)
 
     name: Literal["tugal2022"]
@@ -60,8 +73,9 @@ class TugalPreset(BaseModel):
 
 
 def expand(preset: dict[str, Any]) -> dict[str, Any]:
-    from marinesmc.studies.papers import validate_preset
-
+    """Expand a ``tugal2022`` preset table into scenario sections: the BlueROV2 Heavy with the experiment's
+    reference and wave environment, SMC-TDE or PID (Table I gains), the sensor and actuation delays, thrusters,
+    noise, 30 Hz control on a 990 Hz plant, the Table II error norm as paper value and the ambiguity options."""
     p = validate_preset(TugalPreset, preset)
     label = LABELS[p.controller]
     if p.experiment == "circle":
@@ -187,3 +201,59 @@ def figures(results: dict[str, Any], outdir) -> list:
         fig.suptitle(f"Tugal et al. 2022 — Fig. {figs[1]}: commanded body wrench, {what}")
         out.append(save(fig, outdir / f"tugal2022_fig{figs[1]}_effort_{exp}.png"))
     return out
+
+
+# ------------------------------------------------------------------------------------- claims
+def claims(ix: Index) -> list[Claim]:
+    """This paper's claims, each decided from the metric records in ``ix`` (see
+    :func:`marinesmc.studies.evidence.decide`)."""
+    out: list[Claim] = []
+    def t_norm(exp):
+        p, s = f"tugal2022-{exp}.pid", f"tugal2022-{exp}.smc-tde"
+
+        def d():
+            a, b = ix.get(s, "error_norm", "all"), ix.get(p, "error_norm", "all")
+            return a < b, f"error norm SMC-TDE {fmt(a)} vs PID {fmt(b)} (Table II: " + (
+                "3.91 vs 6.83)" if exp == "circle" else "5.27 vs 7.85)")
+        return d, [p, s]
+    d, need = t_norm("circle")
+    out.append(decide(NAME, "Exp. 1 (circle, progressive wave): SMC-TDE tracks better than PID", ix, need, d))
+    d, need = t_norm("vertical")
+    out.append(decide(NAME, "Exp. 2 (vertical, extreme waves after 20 s): SMC-TDE tracks better than PID",
+                      ix, need, d))
+
+    def t3():
+        a = ix.get("tugal2022-vertical.smc-tde", "control_effort", "all")
+        b = ix.get("tugal2022-vertical.pid", "control_effort", "all")
+        return a <= b, f"control effort Σ‖τ‖² SMC-TDE {fmt(a)} vs PID {fmt(b)}"
+    out.append(decide(NAME, "SMC-TDE needs no more control effort than PID (Exp. 2)", ix,
+                      ["tugal2022-vertical.smc-tde", "tugal2022-vertical.pid"], t3))
+
+    ext = {(c, v): f"tugal2022-extreme.{c}-node-limit-t200{v}" for c in ("pid", "smc-tde") for v in ("", "-lag")}
+
+    def t_ext():
+        ok, parts = True, []
+        for v, what in (("", "T200"), ("-lag", "T200 + lag")):
+            s, p = ext[("smc-tde", v)], ext[("pid", v)]
+            a, b = ix.get(s, "error_norm", "all"), ix.get(p, "error_norm", "all")
+            ea, eb = ix.get(s, "control_effort", "all"), ix.get(p, "control_effort", "all")
+            fa, fb = ix.get(s, "saturation_fraction", "all"), ix.get(p, "saturation_fraction", "all")
+            ok &= a < b and ea <= eb
+            parts.append(f"{what}: error norm {fmt(a)} vs {fmt(b)}, effort {fmt(ea)} vs {fmt(eb)}, saturated "
+                         f"{100 * fa:.2g} % vs {100 * fb:.2g} % of samples")
+        scan = [(v, ix.get(f"tugal2022-extreme-scan.smc-tde-x{v}", "error_norm", "all"),
+                 ix.get(f"tugal2022-extreme-scan.pid-x{v}", "error_norm", "all"))
+                for v in ("1.3", "1.45", "1.7", "1.85")]
+        scan = [x for x in scan if x[1] is not None and x[2] is not None]
+        if scan:
+            parts.append("antinode 1.30–1.85 m away instead of 1.56 m (tugal2022-extreme-scan): SMC-TDE ahead in "
+                         f"{sum(a < b for _, a, b in scan)} of {len(scan)} (" + ", ".join(
+                             f"{v} m: {fmt(a)} vs {fmt(b)}" for v, a, b in scan) + ")")
+        return ok, "SMC-TDE vs PID, " + "; ".join(parts) + " (below saturation PID leads under every wave tried)"
+    out.append(decide(NAME, "… Exp. 2 in saturating waves (standing wave at its limiting steepness, "
+                                   "vehicle at a node, T200 thrusters; study tugal2022-extreme): SMC-TDE tracks "
+                                   "better with no more effort", ix, list(ext.values()), t_ext))
+    return out
+
+
+register_preset(NAME, expand)

@@ -15,6 +15,15 @@ from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field
 
+from marinesmc.scenario.presets import register_preset, validate_preset
+from marinesmc.studies.evidence import Claim, Index, decide, fmt, total
+
+#: the preset's name, the paper's short title, what it is about, and its spec file (``shared/spec/``)
+NAME = "zhou2024"
+TITLE = "Zhou & Mu 2024"
+SUBTITLE = ("6-DOF ROV: fast sliding-mode control with a fixed-time disturbance observer")
+SPEC = "zhou2024_fsmc_fdo.md"
+
 DOF = ("x", "y", "z", "phi", "theta", "psi")
 
 # Zhou & Mu 2024 section 4 (spec 3.1, 3.3)
@@ -118,6 +127,9 @@ def disturbance(p: ZhouPreset) -> dict[str, Any]:
 
 
 def reference(p: ZhouPreset) -> dict[str, Any]:
+    """The ``[reference]`` section of the case (earth frame, m, rad): case 1 a constant 0.5 in every DOF (a step
+    from rest), case 2 sinusoids of 0.1 rad/s with a 0.1 m/s z ramp, case 3 a helix of radius 1 m at 0.05 rad/s
+    climbing 0.1 m/s in z."""
     if p.case == 1:
         return {"kind": "constant", "value": {d: 0.5 for d in DOF}}
     if p.case == 2:
@@ -133,6 +145,8 @@ def reference(p: ZhouPreset) -> dict[str, Any]:
 
 
 def controller(p: ZhouPreset) -> tuple[dict[str, Any], dict[str, Any]]:
+    """The ``[controller]`` and ``[observer]`` sections: the fast-law SMC (FSMC, with the FDO for ``fsmc-fdo``)
+    or the exponential-law CSMC with scaled gains and no observer."""
     beta = [b * 10.0 ** p.beta_exponent for b in BETA_MANTISSA]
     if p.controller == "csmc":
         ctrl = {"kind": "smc", "law": "exponential", "gamma": list(GAMMA), "k": [k * p.csmc_k_scale for k in K],
@@ -149,6 +163,8 @@ def controller(p: ZhouPreset) -> tuple[dict[str, Any], dict[str, Any]]:
 
 
 def paper_values(p: ZhouPreset) -> dict[str, float]:
+    """The published values keyed "metric.channel": case 1 the Table 2 overshoot per DOF (%), case 3 the Table
+    3 MAE and RMSE of x, y, z (m; the y-MAE cells swapped unless ``table3_y_mae = "printed"``); else empty."""
     if p.controller not in TABLE2:
         return {}
     if p.case == 1:
@@ -163,8 +179,9 @@ def paper_values(p: ZhouPreset) -> dict[str, float]:
 
 
 def expand(preset: dict[str, Any]) -> dict[str, Any]:
-    from marinesmc.studies.papers import validate_preset
-
+    """Expand a ``zhou2024`` preset table into scenario sections: the 6-DOF ROV (restoring arm, plant scale),
+    the case's reference, body-frame disturbance and duration, controller and observer, actuator lag, metrics,
+    paper values and the ambiguity options A-n."""
     p = validate_preset(ZhouPreset, preset)
     duration = {1: 20.0, 2: 100.0, 3: p.case3_duration}[p.case]
     ctrl, obs = controller(p)
@@ -319,3 +336,49 @@ def figures(results: dict[str, Any], outdir) -> list:
             fig.tight_layout()
             out.append(save(fig, outdir / "zhou2024_fig10_12_disturbance.png"))
     return out
+
+
+# ------------------------------------------------------------------------------------- claims
+def claims(ix: Index) -> list[Claim]:
+    """This paper's claims, each decided from the metric records in ``ix`` (see
+    :func:`marinesmc.studies.evidence.decide`)."""
+    out: list[Claim] = []
+    dofs6 = ("x", "y", "z", "phi", "theta", "psi")
+    f2, c2 = "zhou2024-case2.fsmc-fdo", "zhou2024-case2.csmc"
+
+    def z1():
+        worse = [d for d in dofs6 if not ix.get(f2, "ss_rmse", d) < ix.get(c2, "ss_rmse", d)]
+        ev = ", ".join(f"{d}: {fmt(ix.get(f2, 'ss_rmse', d))} vs {fmt(ix.get(c2, 'ss_rmse', d))}" for d in dofs6)
+        return not worse, f"RMS error 30–70 s, FSMC-FDO vs CSMC: {ev}"
+    out.append(decide(NAME, "FSMC-FDO tracks with lower error than CSMC under the case-2 disturbance "
+                                  "(every DOF)", ix, [f2, c2], z1))
+
+    def z2():
+        parts, ok = [], True
+        for c in (1, 2, 3):
+            a, b = total(ix.all(f"zhou2024-case{c}.fsmc-fdo", "chattering")), total(
+                ix.all(f"zhou2024-case{c}.csmc", "chattering"))
+            ok &= a < b
+            parts.append(f"case {c}: {fmt(a)} vs {fmt(b)}")
+        return ok, "chattering index (sum over inputs, N/s), FSMC-FDO vs CSMC: " + "; ".join(parts)
+    out.append(decide(NAME, "FSMC-FDO chatters less than CSMC", ix,
+                      [f"zhou2024-case{c}.{v}" for c in (1, 2, 3) for v in ("fsmc-fdo", "csmc")], z2))
+    f3, c3 = "zhou2024-case3.fsmc-fdo", "zhou2024-case3.csmc"
+
+    def z3():
+        ok = all(ix.get(f3, "rmse", d) < ix.get(c3, "rmse", d) for d in ("x", "y"))
+        ev = ", ".join(f"{d}: {fmt(ix.get(f3, 'rmse', d))} vs {fmt(ix.get(c3, 'rmse', d))} m" for d in ("x", "y"))
+        return ok, f"case-3 RMSE FSMC-FDO vs CSMC: {ev} (Table 3: x 0.0022 vs 0.0066, y 0.0040 vs 0.0118)"
+    out.append(decide(NAME, "Case 3: FSMC-FDO has lower x and y RMSE than CSMC (Table 3)", ix, [f3, c3], z3))
+    f1, c1 = "zhou2024-case1.fsmc-fdo", "zhou2024-case1.csmc"
+
+    def z4():
+        of = max(ix.all(f1, "overshoot").values(), default=0.0) or 0.0
+        oc = max(ix.all(c1, "overshoot").values(), default=0.0) or 0.0
+        return of > 1.0 and oc > 1.0, (f"largest step overshoot over the 6 DOF: FSMC-FDO {fmt(of)} %, CSMC {fmt(oc)} % "
+                                       "(Table 2: several %; no candidate in zhou2024-overshoot reaches 2 %)")
+    out.append(decide(NAME, "Case 1: the step responses overshoot by a few percent (Table 2)", ix, [f1, c1], z4))
+    return out
+
+
+register_preset(NAME, expand)

@@ -1,0 +1,63 @@
+"""Actuator limits and dynamics (the ``[actuators]`` section): per-channel saturation, actuation delay
+(control samples), a first-order lag (s), rate limits (units of the input per s) and an optional thruster
+chain (:mod:`marinesmc.stages.thrusters`). :func:`build_limits` and :func:`build_rates` turn the section into
+the loop's per-input arrays."""
+
+from __future__ import annotations
+
+from typing import Annotated
+
+import numpy as np
+from pydantic import Field
+
+from marinesmc.blocks import per_dof
+from marinesmc.errors import ScenarioError
+from marinesmc.sections import NonNegInt, PosFloat, Section
+from marinesmc.stages.thrusters import ThrusterSpec
+
+
+class ActuatorSpec(Section):
+    """Per-channel input saturation (units of the plant input), actuation delay (samples), an
+    optional first-order actuator lag with time constant ``time_constant`` (s, 0 = none) and an
+    optional rate limit per channel (units/s)."""
+
+    #: per input channel (a table by name, or a list of every channel in order); empty table: no limits
+    limit: dict[str, PosFloat] | Annotated[list[PosFloat], Field(min_length=1)] = {}
+    lower: dict[str, float] = {}
+    upper: dict[str, float] = {}
+    delay: NonNegInt = 0
+    time_constant: Annotated[float, Field(ge=0)] = 0.0
+    #: maximum rate of the applied input per channel (units/s), applied per plant step; none by default
+    rate_limit: dict[str, PosFloat] = {}
+    thrusters: ThrusterSpec | None = None
+
+
+def build_limits(a: ActuatorSpec, inputs: tuple[str, ...], active: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
+    """The lower and upper limit of every input channel (units of the input; +-inf where none is given); a
+    channel the controller does not drive (``active`` False) gets [0, 0]."""
+    u_lo = np.full(len(inputs), -np.inf)
+    u_hi = np.full(len(inputs), np.inf)
+    if a.limit:
+        lim = per_dof(a.limit, inputs, "actuators.limit", default=np.inf)
+        u_lo, u_hi = -lim, lim
+    for side, arr, fld in (("lower", u_lo, a.lower), ("upper", u_hi, a.upper)):
+        for k, val in fld.items():
+            if k not in inputs:
+                raise ScenarioError(f"actuators.{side}.{k}", f"unknown input channel; allowed: {', '.join(inputs)}")
+            arr[inputs.index(k)] = val
+    if np.any(u_lo >= u_hi):
+        raise ScenarioError("actuators", "every lower limit must be below its upper limit")
+    if active is not None:  # a passive channel: limits [0, 0], and the control update zeroes its command
+        u_lo[~active] = 0.0
+        u_hi[~active] = 0.0
+    return u_lo, u_hi
+
+
+def build_rates(a: ActuatorSpec, inputs: tuple[str, ...]) -> np.ndarray:
+    """The rate limit of every input channel (units of the input per s; inf where none is given)."""
+    rate = np.full(len(inputs), np.inf)
+    for k, val in a.rate_limit.items():
+        if k not in inputs:
+            raise ScenarioError(f"actuators.rate_limit.{k}", f"unknown input channel; allowed: {', '.join(inputs)}")
+        rate[inputs.index(k)] = val
+    return rate

@@ -1,0 +1,446 @@
+"""Benchmarks printed by ``marinesmc bench`` (never asserted by tests).
+
+Figures:
+
+* compile cost of the closed loop on first use (fresh, empty numba cache, in a subprocess) and
+  with the numba cache warm (second subprocess on the same cache), both including the import;
+* the 100 s run of the 6-DOF ROV under PID at a 1 ms plant step, fully logged
+  (``rov6-pid-station``): wall time of the compiled loop and of the whole ``simulate`` call;
+* per plant step: the Zhou & Mu case-2 FSMC-FDO loop (fully logged, and logging every 100th
+  sample), and the C reference's own workload (its reference, no disturbance) in our loop,
+  against ``shared/bench/rov6_ref.c`` compiled with ``gcc -O2``, timed interleaved in the same
+  invocation (best of ``repeats``; the ratio is the figure to read, not the absolute times);
+* ``Controller.step`` from Python, in units of the C reference's step;
+* study throughput: the runs of ``tugal2022-circle-mc`` (BlueROV2, waves, 8 thrusters, noise) through
+  ``run_many`` on every core, in vehicle-steps per second and as a fraction of the physical limit
+  (one C loop per core);
+* the allocation guard: no per-step kernel's LLVM IR calls ``NRT_MemInfo_alloc`` (or counts references), and
+  the loop allocates no array, for 5 steps or for 100 (numba's allocation statistics).
+
+Every figure is printed against its target (:data:`TARGETS`). ``marinesmc bench --check`` exits 1
+where a checked figure misses its strict target; ``--lenient`` checks the lenient ones instead (what CI
+runs: shared machines vary by 2x). A figure that could not be measured (no C compiler, no C
+reference) fails a strict check and is skipped by a lenient one.
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import shutil
+import subprocess
+import sys
+import tempfile
+import time
+from dataclasses import dataclass
+from pathlib import Path
+
+from rich.console import Console
+
+from marinesmc._version import __version__
+from marinesmc.scenario.ids import load_scenario, load_study
+from marinesmc.sim.runner import simulate
+from marinesmc.sim.runtime import Controller
+from marinesmc.studies.engine import run_many
+
+
+@dataclass(frozen=True)
+class Target:
+    """A figure's target: ``value <= strict`` (``upper``) or ``value >= strict``; ``lenient`` likewise; checked by
+    ``--check`` only where ``checked``. ``figure``: its key in :func:`run_bench`'s figures; ``passfail``: a
+    figure that is 1 (pass) or 0 (fail)."""
+
+    figure: str
+    strict: float
+    lenient: float
+    upper: bool = True
+    checked: bool = True
+    unit: str = ""
+    passfail: bool = False
+
+    def met(self, value: float, lenient: bool = False) -> bool:
+        """Whether ``value`` meets the strict (or, where ``lenient``, the lenient) limit: at most it for an
+        ``upper`` target, at least it otherwise."""
+        lim = self.lenient if lenient else self.strict
+        return value <= lim if self.upper else value >= lim
+
+
+#: the speed targets (strict) and what CI accepts on a shared machine (lenient)
+TARGETS: dict[str, Target] = {
+    "loop / C (zhou2024-case2 FSMC-FDO, every 100th sample logged)":
+        Target("ratio_case2_fsmc_fdo_vs_c", 2.0, 5.0, unit="x C"),
+    "Controller.step / C step (tugal2022-circle SMC-TDE, 8 thrusters, PWM)":
+        Target("controller_step_over_c", 40.0, 150.0, unit="C steps"),
+    "study throughput / one C loop per core (tugal2022-circle-mc)":
+        Target("throughput_over_c_limit", 1.5 / 2.8, 0.15, upper=False),
+    "allocation guard (per-step kernels and the loop allocate nothing per step)":
+        Target("allocation_guard", 1.0, 1.0, upper=False, passfail=True),
+    "first use of one scenario, empty numba cache": Target("compile_cold_s", 10.0, 60.0, checked=False, unit="s"),
+    "tan2025-s2 full fractional memory / 10 s window":
+        Target("tan2025_full_over_10s_window", 3.0, 6.0, checked=False),
+}
+
+_COMPILE_SNIPPET = r"""
+import time
+t0 = time.perf_counter()
+import marinesmc
+r = marinesmc.simulate("rov6-pid-station", {"timing.duration": 0.01})
+print("SECONDS", time.perf_counter() - t0)
+"""
+
+
+def _subprocess_seconds(env: dict[str, str]) -> float:
+    out = subprocess.run([sys.executable, "-c", _COMPILE_SNIPPET], env=env, capture_output=True, text=True,
+                         check=True)
+    m = re.search(r"SECONDS ([0-9.eE+-]+)", out.stdout)
+    if not m:  # pragma: no cover - the snippet always prints
+        raise RuntimeError(out.stdout + out.stderr)
+    return float(m.group(1))
+
+
+_GUARD_SNIPPET = r"""
+import json, re
+import marinesmc
+from marinesmc.sim import precompile, warm
+from marinesmc.sim.loop import run_loop
+from marinesmc.scenario.ids import load_scenario
+from marinesmc.sim.build import build
+from marinesmc.sim.runner import Runner
+
+# compile everything in this process: its IR stays inspectable
+precompile.start_beside_loop = lambda built, stages: None
+from numba.core.runtime import _nrt_python, rtsys
+
+_nrt_python.memsys_enable_stats()
+out = {"kernels": {}, "loop_allocs": []}
+faults = [{"kind": "thruster_loss", "thruster": "T1", "start": 0.02}, {"kind": "command_loss", "start": 0.1},
+          {"kind": "sensor_bias", "channels": "eta.x", "bias": 0.1, "start": 0.0},
+          {"kind": "delay_jitter", "signals": ["eta"], "max_delay": 0.002, "start": 0.0}]
+scenarios = [dict(warm.WARM_SCENARIO, faults=faults, sensors={"delay": {"eta": 2}}),
+             marinesmc.load_study("zhou2024-case2")[0].to_dict(), "otter-ilos-pid"]
+entries = {}
+for spec in scenarios:
+    sc = load_scenario(spec, {"timing.duration": 10.0})  # at least 105 control steps at every rate here
+    runner = Runner(build(sc))
+    _, kernels, _ = runner._loop()
+    for fn in (run_loop, *kernels):  # the loop and what it calls through pointers: every per-step kernel
+        entries[f"{fn.py_func.__module__}.{fn.__name__}"] = fn  # is linked into one of their modules
+    counts = []
+    for k0, k1 in ((0, 5), (5, 105)):  # 5 steps, then 100: none in either (the caller allocates the scratch)
+        before = rtsys.get_allocation_stats().alloc
+        runner.step(k0, k1)
+        counts.append(rtsys.get_allocation_stats().alloc - before)
+    out["loop_allocs"].append([sc.name, counts])
+for key, fn in entries.items():
+    n = rc = 0
+    for sig, ir in fn.inspect_llvm().items():
+        n += len(re.findall(r"call [^\n]*@NRT_MemInfo_alloc", ir))
+        # the kernels' own functions, not numba's Python and C-callable wrappers around them
+        body = "\n".join(f for f in re.split(r"\n(?=define )", ir) if f.startswith("define")
+                         and not re.search(r"@(?:_ZN7cpython|cfunc\.|NRT_)", f.split("\n", 1)[0]))
+        rc += len(re.findall(r"call [^\n]*@NRT_(?:incref|decref)\(", body))
+    out["kernels"][key] = (n, rc)
+print("GUARD", json.dumps(out), flush=True)
+import os
+os._exit(0)  # numba's teardown after reading IR can abort; everything is printed
+"""
+
+def allocation_guard(env: dict[str, str]) -> tuple[bool, list[str], dict]:
+    """Compile the loop and three scenarios' kernels in a fresh process (empty cache, so that their LLVM IR
+    can be read: the loop and the kernels it calls through pointers, each module with the kernels it calls
+    linked in) and check that (a) none calls ``NRT_MemInfo_alloc``, (b) none calls ``NRT_incref`` /
+    ``NRT_decref`` (atomic reference counts: the kernels are compiled with ``_nrt=False``) and (c) the loop
+    allocates no array, for 5 steps or for 100 (its caller hands it the scratch arrays). Returns (passed, the
+    offenders, details)."""
+    import json
+
+    proc = subprocess.run([sys.executable, "-c", _GUARD_SNIPPET], env=env, capture_output=True, text=True)
+    m = re.search(r"^GUARD (.*)$", proc.stdout, re.M)
+    if proc.returncode != 0 or not m:  # e.g. a kernel compiled with _nrt=False that allocates: numba refuses it
+        lines = (proc.stderr or proc.stdout).strip().splitlines()
+        what = [ln.strip() for ln in lines if "No implementation of function" in ln]
+        # numba's typing trace, innermost call first: the kernel that allocates ("typing of call at FILE (LINE)")
+        where = [ln.strip() for ln in lines if "typing of call at" in ln and "marinesmc" in ln
+                 and "site-packages" not in ln]
+        msg = " | ".join(dict.fromkeys(what[:1] + where[:1] + lines[-1:]))
+        return False, [f"the guard's process failed: {msg}"], {}
+    got = json.loads(m.group(1))
+    bad = [f"{k}: {n} call(s) of NRT_MemInfo_alloc" for k, (n, _) in got["kernels"].items() if n]
+    bad += [f"{k}: {rc} reference-count call(s) (NRT_incref/NRT_decref): compile it with _nrt=False"
+            for k, (_, rc) in got["kernels"].items() if rc]
+    bad += [f"run_loop allocates in {name}: {a} arrays for 5 steps, {b} for 100 (it should allocate none)"
+            for name, (a, b) in got["loop_allocs"] if a or b]
+    return not bad, bad, got
+
+
+def throughput(study: str = "tugal2022-circle-mc", jobs: int = 0) -> tuple[float, int, float]:
+    """(vehicle-steps per second, runs, wall s) of a study's runs through ``run_many`` on ``jobs`` processes
+    (0: one per core), with the numba cache warm (a first call compiles); a vehicle-step is one plant step
+    of one run."""
+    from marinesmc.sim.build import build
+
+    scs = load_study(study)
+    steps = 0
+    for sc in scs:
+        b = build(sc)
+        steps += b.n_steps * b.n_sub
+    jobs = jobs or usable_cores()
+    run_many(scs[:jobs], jobs=jobs)  # compiled (or loaded) into the cache first
+    t0 = time.perf_counter()
+    batch = run_many(scs, jobs=jobs)
+    wall = time.perf_counter() - t0
+    if batch.failures:
+        raise RuntimeError(f"{study}: runs failed: {batch.failures}")
+    return steps / wall, len(scs), wall
+
+
+def usable_cores() -> int:
+    """The cores this process may run on (its affinity, not the host's count), at most 8: the default job
+    count of run_many, reproduce and tune (marinesmc._pool.default_jobs)."""
+    from marinesmc._pool import default_jobs
+
+    return default_jobs()
+
+
+def find_c_reference(path: Path | None = None) -> Path | None:
+    """Locate rov6_ref.c: the given path, $MARINESMC_C_REF, or shared/bench beside a parent folder."""
+    if path is not None:
+        return path if path.exists() else None
+    env = os.environ.get("MARINESMC_C_REF")
+    if env and Path(env).exists():
+        return Path(env)
+    for base in [Path.cwd(), *Path.cwd().parents, Path(__file__).resolve().parent, *Path(__file__).resolve().parents]:
+        for cand in (base / "shared" / "bench" / "rov6_ref.c", base.parent / "shared" / "bench" / "rov6_ref.c"):
+            if cand.exists():
+                return cand
+    return None
+
+
+def compile_c_reference(src: Path) -> Path:
+    """Compile the C reference with gcc -O2 into a temporary directory; return the executable."""
+    cc = shutil.which("gcc") or shutil.which("cc")
+    if cc is None:
+        raise RuntimeError("no C compiler (gcc) on PATH")
+    exe = Path(tempfile.mkdtemp(prefix="marinesmc-bench-")) / "rov6_ref"
+    subprocess.run([cc, "-O2", "-o", str(exe), str(src), "-lm"], check=True, capture_output=True)
+    return exe
+
+
+def run_c_reference(exe: Path, steps: int) -> tuple[float, str]:
+    """Run the compiled reference; (ns per step, its sanity line)."""
+    out = subprocess.run([str(exe), str(steps)], check=True, capture_output=True, text=True).stdout
+    m = re.search(r"ns_per_step ([0-9.]+)", out)
+    if m is None:
+        raise RuntimeError(f"unexpected output of the C reference: {out!r}")
+    return float(m.group(1)), out.splitlines()[0]
+
+
+def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | None = None) -> dict[str, float]:
+    """Measure the figures of the module docstring, printing each to ``console`` as it comes, and return
+    them by key (s, ns per plant step, us per call, ratios; :data:`TARGETS` names the checked ones).
+    ``c_ref``: the C reference's source (default: see :func:`find_c_reference`); timings are the best
+    (``Controller.step``: the median) of ``repeats``."""
+    from marinesmc.sim.build import build
+    from marinesmc.sim.runner import run_built
+
+    con = console or Console(highlight=False, soft_wrap=True)
+
+    def say(msg: str) -> None:
+        con.print(msg, markup=False)
+
+    figures: dict[str, float] = {}
+    say(f"marinesmc {__version__} bench (python {sys.version.split()[0]}; {cpu_name()}, "
+        f"{usable_cores()} usable cores)")
+
+    # 1. compile cost: cold (empty cache) and warm cache, each in a fresh process
+    with tempfile.TemporaryDirectory() as cache:
+        env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+        cold = _subprocess_seconds(env)
+        warm = _subprocess_seconds(env)
+    figures["compile_cold_s"] = cold
+    figures["compile_warm_cache_s"] = warm
+    say(f"first use of one scenario (rov6-pid-station), empty numba cache (import + compile + 10 ms run): "
+        f"{cold:8.2f} s")
+    say(f"first use, numba cache warm  (import + load   + 10 ms run): {warm:8.2f} s")
+    with tempfile.TemporaryDirectory() as cache:
+        ok, bad, got = allocation_guard(dict(os.environ, NUMBA_CACHE_DIR=cache))
+    figures["allocation_guard"] = 1.0 if ok else 0.0
+    n_k = len(got.get("kernels", {}))
+    allocs = ", ".join(f"{name}: {a} / {b}" for name, (a, b) in got.get("loop_allocs", []))
+    say(f"allocation guard: {n_k} compiled kernels' LLVM IR read; arrays allocated by the loop for 5 / 100 steps: "
+        f"{allocs or '-'}: {'pass' if ok else 'FAIL'}")
+    for line in bad:
+        say(f"  {line}")
+
+    # 2. the loops, timed interleaved with the C reference (best of `repeats`, so that machine
+    # noise hits both alike)
+    src = find_c_reference(c_ref)
+    c_exe = None
+    if src is None:
+        say("C reference rov6_ref.c not found (give --c-ref PATH or set MARINESMC_C_REF); ratios skipped")
+    else:
+        try:
+            c_exe = compile_c_reference(src)
+        except (RuntimeError, subprocess.CalledProcessError) as exc:
+            say(f"C reference could not be built: {exc}; ratios skipped")
+    if c_exe is not None:
+        try:
+            run_c_reference(c_exe, 1000)
+        except (RuntimeError, OSError, subprocess.CalledProcessError) as exc:  # e.g. a noexec temporary folder
+            say(f"C reference could not run: {exc}; ratios skipped")
+            c_exe = None
+    c_workload = {"timing.log_every": 100, "disturbance.channels": {},
+                  "reference.channels.z": {"terms": [{"amplitude": 2.0, "frequency": 0.1}]},
+                  "reference.channels.phi.terms": [{"amplitude": 0.2, "frequency": 0.1}],
+                  "reference.channels.psi.terms": [{"amplitude": 0.2, "frequency": 0.1}]}
+    loops = {
+        "rov6-pid-station (PID, 100 s, fully logged)": load_scenario("rov6-pid-station"),
+        "zhou2024-case2 FSMC-FDO (100 s, fully logged)": load_study("zhou2024-case2")[0],
+        "zhou2024-case2 FSMC-FDO (100 s, every 100th sample logged)":
+            load_study("zhou2024-case2", {"timing.log_every": 100})[0],
+        "C reference's own workload in our loop (no disturbance, its reference)":
+            load_study("zhou2024-case2", c_workload)[0],
+    }
+    built = {k: build(sc) for k, sc in loops.items()}
+    for b in built.values():
+        run_built(b)  # compiled (or loaded) before timing
+    best = {k: float("inf") for k in built}
+    best_total = float("inf")
+    c_best = float("inf")
+    c_line = ""
+    pid = loops["rov6-pid-station (PID, 100 s, fully logged)"]
+    for _ in range(repeats):
+        if c_exe is not None:
+            ns, c_line = run_c_reference(c_exe, 200_000)
+            c_best = min(c_best, ns)
+        for k, b in built.items():
+            best[k] = min(best[k], run_built(b).provenance["wall_time_s"] / (b.n_steps * b.n_sub))
+        t0 = time.perf_counter()
+        simulate(pid)
+        best_total = min(best_total, time.perf_counter() - t0)
+    pid_key = next(iter(built))
+    b = built[pid_key]
+    figures.update(rov6_pid_loop_s=best[pid_key] * b.n_steps * b.n_sub, rov6_pid_simulate_s=best_total)
+    say(f"rov6-pid-station, 100 s at 1 ms, fully logged: compiled loop {figures['rov6_pid_loop_s']:.3f} s, "
+        f"whole simulate() {best_total:.3f} s (best of {repeats})")
+    say("per plant step (1 ms RK4; controller and observer every step):")
+    for k, v in best.items():
+        ns = 1e9 * v
+        figures[k] = ns
+        ratio = f"   {ns / c_best:5.2f} x C" if c_exe is not None else ""
+        say(f"  {k:70s} {ns:7.0f} ns{ratio}")
+    if c_exe is not None:
+        figures["c_ref_ns_per_step"] = c_best
+        say(f"  {'C reference ' + src.name + ' (gcc -O2, FSMC-FDO step, no logging)':70s} {c_best:7.0f} ns   "
+            f"[{c_line}]")
+        ratio = 1e9 * best["zhou2024-case2 FSMC-FDO (100 s, every 100th sample logged)"] / c_best
+        full = 1e9 * best["zhou2024-case2 FSMC-FDO (100 s, fully logged)"] / c_best
+        figures["ratio_case2_fsmc_fdo_vs_c"] = ratio
+        figures["ratio_case2_fsmc_fdo_fully_logged_vs_c"] = full
+        say(f"ratio zhou2024-case2 FSMC-FDO loop / C reference = {ratio:.2f} (target <= 2; the C program logs "
+            f"nothing, so this is the run logging every 100th sample; fully logged: {full:.2f})")
+
+    # 3. the runtime controller: median cost of Controller.step from Python (FSMC-FDO; on the BlueROV2,
+    # SMC-TDE with its 8 thrusters, which adds the allocation and PWM)
+    import statistics
+
+    import numpy as np
+
+    for label, sid in (("zhou2024-case2 FSMC-FDO", "zhou2024-case2.fsmc-fdo"),
+                       ("tugal2022-circle SMC-TDE (8 thrusters, PWM)", "tugal2022-circle.smc-tde")):
+        ctrl = Controller.from_scenario(sid)
+        eta, nu = np.full(ctrl.n, 0.05), np.full(ctrl.n, 0.01)
+        for k in range(200):
+            ctrl.step(k * ctrl.Tc, eta, nu)
+        samples = []
+        for _ in range(repeats):
+            ctrl.reset()
+            t0 = time.perf_counter()
+            for k in range(2000):
+                ctrl.step(k * ctrl.Tc, eta, nu)
+            samples.append((time.perf_counter() - t0) / 2000)
+        us = 1e6 * statistics.median(samples)
+        figures[f"controller_step_us {label}"] = us
+        per_c = f" = {1e3 * us / c_best:5.1f} C steps" if c_exe is not None else ""
+        say(f"Controller.step from Python, {label}: {us:6.1f} us per call{per_c} (median of {repeats} x 2000)")
+    if c_exe is not None:
+        figures["controller_step_over_c"] = 1e3 * figures[
+            "controller_step_us tugal2022-circle SMC-TDE (8 thrusters, PWM)"] / c_best
+
+    # 3b. study throughput: a Monte Carlo study through run_many on every core
+    cores = usable_cores()
+    rate, n_runs, wall = throughput(jobs=cores)
+    figures["throughput_vehicle_steps_per_s"] = rate
+    limit = ""
+    if c_exe is not None:  # the physical limit: one C loop per core
+        figures["throughput_over_c_limit"] = frac = rate * c_best * 1e-9 / cores
+        limit = f", {frac:.2f} of one C loop per core ({cores / (c_best * 1e-9) / 1e6:.2f} M/s)"
+    say(f"study throughput, tugal2022-circle-mc ({n_runs} runs, run_many on {cores} cores): {rate / 1e6:.3f} M "
+        f"vehicle-steps/s ({wall:.2f} s){limit}")
+
+    # 4. fractional memory: Tan S2 (AFONFTSMC + NLDO) over 200 s at 10 ms, full history vs windows
+    frac = {"full memory": None, "30 s window": 30.0, "10 s window": 10.0, "1 s window": 1.0}
+    fb = {k: build(load_scenario("tan2025-s2.afonftsmc", {"timing.duration": 200.0,
+                                                                      "preset.memory": m}))
+          for k, m in frac.items()}
+    for b in fb.values():
+        run_built(b)
+    fbest = {k: float("inf") for k in fb}
+    for _ in range(repeats):
+        for k, b in fb.items():
+            fbest[k] = min(fbest[k], run_built(b).provenance["wall_time_s"])
+    say("tan2025-s2 AFONFTSMC + NLDO, 200 s at 10 ms (20 000 control steps, 6 fractional sums per step):")
+    for k, v in fbest.items():
+        figures[f"tan2025_s2_200s_{k.replace(' ', '_')}_s"] = v
+        say(f"  {k:12s} {v:7.3f} s   ({1e6 * v / 20000:6.1f} us per control step)")
+    r = fbest["full memory"] / fbest["10 s window"]
+    figures["tan2025_full_over_10s_window"] = r
+    figures["tan2025_full_over_30s_window"] = fbest["full memory"] / fbest["30 s window"]
+    say(f"  full / 30 s window = {figures['tan2025_full_over_30s_window']:.2f}, full / 10 s window = {r:.2f}, "
+        f"full / 1 s window = {fbest['full memory'] / fbest['1 s window']:.2f}")
+    return figures
+
+
+def verdicts(figures: dict[str, float], lenient: bool = False) -> list[tuple[str, float | None, Target, bool | None]]:
+    """(target name, value or None where not measured, target, met: True/False, None where not measured)."""
+    out = []
+    for name, tgt in TARGETS.items():
+        v = figures.get(tgt.figure)
+        out.append((name, v, tgt, None if v is None else tgt.met(v, lenient)))
+    return out
+
+
+def report_targets(figures: dict[str, float], console: Console, lenient: bool = False) -> bool:
+    """Print every figure against its target; return whether every checked one is met (a figure not measured
+    fails a strict check and is skipped by a lenient one)."""
+    ok = True
+    console.print(f"targets ({'lenient' if lenient else 'strict'}; CPU: {cpu_name()}):", markup=False)
+    for name, v, tgt, met in verdicts(figures, lenient):
+        lim = tgt.lenient if lenient else tgt.strict
+        rel = "<=" if tgt.upper else ">="
+        if tgt.passfail:
+            shown, want = ("-" if v is None else ("pass" if v else "FAIL")), "pass"
+        else:
+            shown, want = ("-" if v is None else f"{v:.3g}"), f"{rel} {lim:.3g} {tgt.unit}".rstrip()
+        verdict = "not measured" if met is None else ("met" if met else "MISSED")
+        if not tgt.checked:
+            verdict += " (not checked)"
+        elif met is False or (met is None and not lenient):
+            ok = False
+        console.print(f"  {name:78s} {shown:>8s}  target {want:16s} {verdict}", markup=False)
+    return ok
+
+
+def cpu_name() -> str:
+    """/proc/cpuinfo's model name and whether the CPU has AVX2 / AVX-512 (the ratio to C moves between CPUs)."""
+    try:
+        info = Path("/proc/cpuinfo").read_text()
+    except OSError:
+        import platform
+
+        return platform.processor() or platform.machine()
+    m = re.search(r"^model name\s*:\s*(.*)$", info, re.M)
+    f = re.search(r"^flags\s*:\s*(.*)$", info, re.M)
+    flags = set(f.group(1).split()) if f else set()
+    simd = "AVX-512" if any(f.startswith("avx512") for f in flags) else ("AVX2" if "avx2" in flags else "no AVX2")
+    return f"{m.group(1).strip() if m else 'unknown'} ({simd})"

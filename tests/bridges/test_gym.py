@@ -1,0 +1,326 @@
+"""The Gymnasium environments: API conformance, the offline run reproduced with a zero residual, seeding,
+the vector environment against single ones, the reward formula, episode ends and bad input."""
+
+from __future__ import annotations
+
+import math
+import warnings
+
+import numpy as np
+import pytest
+
+import marinesmc
+from marinesmc.errors import ScenarioError
+from marinesmc.scenario.ids import load_runs
+
+gymnasium = pytest.importorskip("gymnasium")
+mg = pytest.importorskip("marinesmc.bridges.gym")
+
+SHORT = {"timing.duration": 2.0}
+NOISY = {**SHORT, "sensors.noise.eta": {"x": 0.01}, "sensors.noise.nu": {"u": 0.005},
+         "sensors.delay": {"eta": 1, "nu": 1}}  # with a delay the Plant measures as the loop does (Plant.latency)
+
+
+@pytest.fixture(scope="module")
+def rov():
+    return marinesmc.load_scenario("bluerov2-pid-circle", SHORT)
+
+
+@pytest.fixture(scope="module")
+def tugal():
+    """Thrusters, waves, a 6-sample pose delay, SMC-TDE."""
+    return next(s for s in load_runs("tugal2022-circle", SHORT) if s.name.endswith(".smc-tde"))
+
+
+@pytest.fixture(scope="module")
+def noisy():
+    return marinesmc.load_scenario("bluerov2-pid-circle", NOISY)
+
+
+def _wrap(e, ang):
+    e = np.array(e, dtype=float)
+    e[ang] = np.remainder(e[ang] + math.pi, 2 * math.pi) - math.pi
+    return e
+
+
+def _episode(env, seed=None, actions=None):
+    obs, info = env.reset(seed=seed)
+    out = [(obs, 0.0, info)]
+    k = 0
+    while True:
+        a = np.zeros(env.action_space.shape) if actions is None else actions[k]
+        obs, r, term, trunc, info = env.step(a)
+        out.append((obs, r, info))
+        k += 1
+        if term or trunc:
+            return out, term, trunc
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("which", ["rov", "tugal"])
+def test_check_env_passes(which, request):
+    from gymnasium.utils.env_checker import check_env
+
+    env = mg.TrackingEnv(request.getfixturevalue(which))
+    with warnings.catch_warnings():
+        warnings.filterwarnings("ignore", message=".*infinity.*")  # an unbounded observation is meant
+        check_env(env, skip_render_check=True)
+
+
+@pytest.mark.parametrize("which", ["rov", "tugal"])
+def test_zero_residual_reproduces_the_offline_run(which, request):
+    sc = request.getfixturevalue(which)
+    res = marinesmc.simulate(sc)
+    env = mg.TrackingEnv(sc)
+    steps, term, trunc = _episode(env)
+    assert trunc and not term and len(steps) == env.plant.n_steps + 1
+    eta = np.array([info["eta"] for _, _, info in steps])
+    assert eta.shape == res.eta.shape
+    np.testing.assert_allclose(eta, res.eta, rtol=0, atol=1e-12)
+    # the observation is what the controller had: the measurement the loop logged
+    n = len(env.dof)
+    ang = np.asarray(res.angles, dtype=bool)
+    for k in (0, 1, 17, len(res.t) - 2):
+        obs, _, info = steps[k]
+        np.testing.assert_allclose(info["eta_meas"], res.eta_meas[k], atol=1e-12)
+        np.testing.assert_allclose(obs[n:2 * n], res.nu_meas[k].astype(np.float32), rtol=1e-6, atol=1e-6)
+        np.testing.assert_allclose(obs[:n], _wrap(res.eta_ref[k] - res.eta_meas[k], ang), rtol=1e-5, atol=1e-6)
+        np.testing.assert_array_equal(info["tau_base"], res.tau_cmd[k].clip(env.plant._built.u_lo,
+                                                                             env.plant._built.u_hi))
+
+
+def test_thruster_default_scale_is_the_thrusters_full_wrench(tugal, rov):
+    env = mg.TrackingEnv(tugal)
+    assert env.residual_scale[0] == pytest.approx(4 * 40 / math.sqrt(2))  # four 45-degree thrusters in surge
+    assert env.residual_scale[2] == pytest.approx(160.0)  # four vertical thrusters
+    np.testing.assert_array_equal(mg.TrackingEnv(rov).residual_scale, [113, 113, 160, 35, 19, 30])
+
+
+def test_reset_seed_is_reproducible_and_sets_the_scenario_seed(noisy):
+    rng = np.random.default_rng(0)
+    acts = rng.uniform(-0.3, 0.3, size=(80, 6))
+    a, b = mg.TrackingEnv(noisy), mg.TrackingEnv(noisy)
+    ea, _, _ = _episode(a, seed=7, actions=acts)
+    eb, _, _ = _episode(b, seed=7, actions=acts)
+    for (oa, ra, ia), (ob, rb, ib) in zip(ea, eb, strict=True):
+        np.testing.assert_array_equal(oa, ob)
+        assert ra == rb
+        np.testing.assert_array_equal(ia["eta"], ib["eta"])
+    again, _, _ = _episode(a, seed=7, actions=acts)
+    np.testing.assert_array_equal(np.array([o for o, _, _ in again]), np.array([o for o, _, _ in ea]))
+    # reset(seed=s) is the scenario with seed s: its offline run, with a zero action
+    steps, _, _ = _episode(a, seed=3)
+    res = marinesmc.simulate(marinesmc.load_scenario(noisy, {"seed": 3}))
+    np.testing.assert_allclose(np.array([i["eta"] for _, _, i in steps]), res.eta, rtol=0, atol=1e-12)
+    np.testing.assert_allclose(np.array([i["eta_meas"] for _, _, i in steps])[:-1], res.eta_meas[:-1], atol=1e-12)
+    assert steps[0][2]["scenario_seed"] == 3
+    # reset() after a seeded reset draws the next scenario seed reproducibly
+    a.reset(seed=11)
+    s1 = a.reset()[1]["scenario_seed"]
+    a.reset(seed=11)
+    assert a.reset()[1]["scenario_seed"] == s1 != 11
+
+
+def test_first_unseeded_reset_runs_the_scenarios_own_seed(noisy):
+    env = mg.TrackingEnv(marinesmc.load_scenario(noisy, {"seed": 42}))
+    assert env.reset()[1]["scenario_seed"] == 42
+
+
+def test_a_seed_change_changes_a_noisy_scenarios_observations(noisy, rov):
+    env = mg.TrackingEnv(noisy)
+    o1, _ = env.reset(seed=1)
+    o2, _ = env.reset(seed=2)
+    assert not np.array_equal(o1, o2)
+    assert set(env._plants) >= {1, 2}  # one plant per seed, kept
+    n1 = env.step(np.zeros(6))[0]
+    o1b, _ = env.reset(seed=1)
+    np.testing.assert_array_equal(o1, o1b)
+    assert not np.array_equal(n1, env.step(np.zeros(6))[0])
+    # without noise the seed does not matter
+    quiet = mg.TrackingEnv(rov)
+    np.testing.assert_array_equal(quiet.reset(seed=1)[0], quiet.reset(seed=2)[0])
+
+
+@pytest.mark.slow
+def test_observation_layout_and_disturbance_estimate(rov):
+    sc = marinesmc.load_scenario(rov, {"observer": {"kind": "ndob", "L": 2.0}})
+    env = mg.TrackingEnv(sc, dtype=np.float64)
+    n = len(env.dof)
+    assert env.observation_space.shape == (3 * n,) and env.observation_space.dtype == np.float64
+    assert env.obs_names[:2] == ("e.x", "e.y") and env.obs_names[n] == "nu.u" and env.obs_names[2 * n] == "dhat.u"
+    env.reset(seed=0)
+    ang = np.asarray(env.plant._built.nominal.info.angles, dtype=bool)
+    for _ in range(20):
+        obs, _, _, _, info = env.step(np.full(6, 0.2))
+    np.testing.assert_array_equal(obs[:n], _wrap(info["eta_ref"] - info["eta_meas"], ang))
+    np.testing.assert_array_equal(obs[n:2 * n], info["nu_meas"])
+    np.testing.assert_array_equal(obs[2 * n:], env.controller.disturbance_estimate)
+    assert np.any(obs[2 * n:] != 0.0)  # the observer sees the residual as a disturbance
+    # without an observer, or without a base controller, d_hat is zero
+    assert not np.any(mg.TrackingEnv(rov).reset()[0][2 * n:])
+    assert not np.any(mg.TrackingEnv(sc, base="none").reset()[0][2 * n:])
+
+
+def test_reward_is_the_documented_formula(rov):
+    w = {"x": 2.0, "y": 1.0, "z": 0.5, "psi": 3.0}
+    env = mg.TrackingEnv(rov, weights=w, action_weight=0.05)
+    np.testing.assert_array_equal(env.weights, [2.0, 1.0, 0.5, 0.0, 0.0, 3.0])
+    env.reset(seed=0)
+    for _ in range(5):
+        env.step(np.zeros(6))
+    a = np.array([0.5, -0.2, 0.1, 0.0, 0.3, 1.7])  # 1.7 is clipped to 1
+    _, r, term, trunc, info = env.step(a)
+    ang = np.asarray(env.plant._built.nominal.info.angles, dtype=bool)
+    e = _wrap(info["eta_ref"] - info["eta"], ang)
+    ac = np.clip(a, -1, 1)
+    expect = -(2.0 * e[0] ** 2 + 1.0 * e[1] ** 2 + 0.5 * e[2] ** 2 + 3.0 * e[5] ** 2) - 0.05 * float(ac @ ac)
+    assert r == pytest.approx(expect, rel=1e-12, abs=1e-15)
+    np.testing.assert_array_equal(info["residual"], ac * env.residual_scale)
+    # default weights: the scenario's metric channels
+    np.testing.assert_array_equal(mg.TrackingEnv(rov).weights, [1, 1, 1, 0, 0, 1])
+
+
+def test_residual_adds_to_the_base_command_and_without_base_is_the_input(rov):
+    env = mg.TrackingEnv(rov, residual_scale={"X": 10.0, "N": 1.0})
+    _, info0 = env.reset()
+    a = np.array([0.5, 0.5, 0, 0, 0, -1.0])
+    _, _, _, _, info = env.step(a)
+    scale = np.array([10.0, 113, 160, 35, 19, 1.0])
+    np.testing.assert_array_equal(info["tau"], info0["tau_base"] + a * scale)
+    bare = mg.TrackingEnv(rov, base="none")
+    bare.reset()
+    _, _, _, _, info = bare.step(a)
+    np.testing.assert_array_equal(info["tau"], a * bare.residual_scale)
+    np.testing.assert_array_equal(info["tau_base"], np.zeros(6))
+    np.testing.assert_array_equal(bare.plant.result().tau_cmd[0], a * bare.residual_scale)
+
+
+def test_vector_env_equals_single_envs_with_next_step_autoreset(noisy):
+    N = 3
+    venv = mg.TrackingVectorEnv(noisy, num_envs=N)
+    assert venv.metadata["autoreset_mode"] == gymnasium.vector.AutoresetMode.NEXT_STEP
+    assert venv.observation_space.shape == (N, 18) and venv.action_space.shape == (N, 6)
+    singles = [mg.TrackingEnv(noisy) for _ in range(N)]
+    vo, vinfo = venv.reset(seed=10)
+    for i, e in enumerate(singles):
+        o, info = e.reset(seed=10 + i)
+        np.testing.assert_array_equal(vo[i], o)
+        assert vinfo["scenario_seed"][i] == 10 + i
+    rng = np.random.default_rng(1)
+    ended = [False] * N
+    infos: list = [None] * N
+    steps = singles[0].max_steps + 5  # past the end: one autoreset each
+    for _ in range(steps):
+        acts = rng.uniform(-1, 1, size=(N, 6)).astype(np.float32)
+        vo, vr, vterm, vtrunc, vinfo = venv.step(acts)
+        for i, e in enumerate(singles):
+            if ended[i]:
+                o, info = e.reset()
+                r, term, trunc = 0.0, False, False
+            else:
+                o, r, term, trunc, info = e.step(acts[i])
+            ended[i] = term or trunc
+            np.testing.assert_array_equal(vo[i], o)
+            assert vr[i] == r and vterm[i] == term and vtrunc[i] == trunc
+            infos[i] = info
+        # infos batched as Gymnasium's own VectorEnv._add_info does it
+        expect: dict = {}
+        for i, info in enumerate(infos):
+            expect = venv._add_info(expect, info, i)
+        assert expect.keys() == vinfo.keys()
+        for k, v in expect.items():
+            assert v.dtype == vinfo[k].dtype and np.array_equal(v, vinfo[k]), k
+    assert vr.dtype == np.float64 and vterm.dtype == np.bool_
+
+
+def test_vector_env_same_step_autoreset_and_a_list_of_scenarios(rov, tugal):
+    venv = mg.TrackingVectorEnv([rov, tugal], autoreset_mode="SameStep", max_episode_steps=3)
+    assert venv.num_envs == 2
+    venv.reset(seed=0)
+    z = np.zeros((2, 6))
+    for _ in range(2):
+        venv.step(z)
+    obs, _, _, trunc, info = venv.step(z)
+    assert trunc.all() and info["_final_obs"].all()
+    first = mg.TrackingEnv(rov).reset()[0]
+    np.testing.assert_array_equal(obs[0], first)  # reset at once: the next episode's first observation
+    assert info["final_obs"][0].shape == (18,)
+    with pytest.raises(ScenarioError, match="num_envs"):
+        mg.TrackingVectorEnv([rov, tugal], num_envs=3)
+    with pytest.raises(ScenarioError, match="other spaces"):
+        mg.TrackingVectorEnv([rov, marinesmc.load_scenario("cybership2-pid-circle", SHORT)], residual_scale=1.0)
+
+
+def test_registered_id_and_make_vec(rov):
+    env = gymnasium.make(mg.ENV_ID, scenario=rov)
+    obs, _ = env.reset(seed=0)
+    assert obs.shape == (18,)
+    env2 = gymnasium.make("marinesmc.bridges.gym:marinesmc/Tracking-v0", scenario=rov, max_episode_steps=4)
+    env2.reset()
+    for _ in range(3):
+        assert not env2.step(np.zeros(6, dtype=np.float32))[3]
+    assert env2.step(np.zeros(6, dtype=np.float32))[3]
+    venv = gymnasium.make_vec(mg.ENV_ID, num_envs=2, scenario=rov)
+    assert isinstance(venv.unwrapped, mg.TrackingVectorEnv) and venv.reset(seed=0)[0].shape == (2, 18)
+    with pytest.raises(TypeError):
+        gymnasium.make(mg.ENV_ID)  # scenario= is required
+
+
+def test_error_bound_and_numerical_failure_terminate(rov):
+    env = mg.TrackingEnv(rov, max_error=0.02, residual_scale={"X": 113.0})
+    env.reset()
+    for _ in range(100):
+        _, r, term, trunc, info = env.step(np.array([1.0, 0, 0, 0, 0, 0]))
+        if term or trunc:
+            break
+    assert term and not trunc
+    ang = np.asarray(env.plant._built.nominal.info.angles, dtype=bool)
+    e = _wrap(info["eta_ref"] - info["eta"], ang)
+    assert np.max(np.abs(e[~ang])) > 0.02
+    cost = float(env.weights @ (e * e)) + 0.01
+    assert r == pytest.approx(-cost - (env.max_steps - env._k + 1) * env.step_cost_bound)
+    with pytest.raises(RuntimeError, match="reset"):
+        env.step(np.zeros(6))
+    sc = marinesmc.load_scenario(rov, {"timing.max_abs_state": 2.0, "actuators.limit.X": 5000.0})
+    bad = mg.TrackingEnv(sc, base="none", max_error=None, failure_penalty=123.0)
+    obs0, _ = bad.reset()
+    obs, r, term, trunc, info = bad.step(np.array([1.0, 0, 0, 0, 0, 0]))
+    assert term and not trunc and r == -123.0 and "numerical failure" in info["failure"]
+    np.testing.assert_array_equal(obs, obs0)  # the last good observation
+    assert bad.observation_space.contains(obs)
+    bad.reset()  # a fresh start after a failure
+
+
+def test_bad_input_is_refused(rov):
+    env = mg.TrackingEnv(rov)
+    env.reset()
+    with pytest.raises(ValueError, match="6 values"):
+        env.step(np.zeros(5))
+    with pytest.raises(ValueError, match="6 values"):
+        env.step(np.zeros((2, 6)))
+    with pytest.raises(ValueError, match="not finite"):
+        env.step(np.array([0, 0, np.nan, 0, 0, 0]))
+    with pytest.raises(ValueError, match="not finite"):
+        env.step(np.array([0, 0, np.inf, 0, 0, 0]))
+    venv = mg.TrackingVectorEnv(rov, num_envs=2)
+    venv.reset()
+    with pytest.raises(ValueError, match="shape"):
+        venv.step(np.zeros(6))
+    with pytest.raises(ScenarioError, match="scenario"):
+        mg.TrackingEnv("no-such-scenario")
+    with pytest.raises(ScenarioError, match="residual_scale.*X, Y, N"):
+        mg.TrackingEnv(marinesmc.load_scenario("cybership2-pid-circle", SHORT))  # no limits, no thrusters
+    with pytest.raises(ScenarioError, match="residual_scale.Q"):
+        mg.TrackingEnv(rov, residual_scale={"Q": 1.0})
+    with pytest.raises(ScenarioError, match="residual_scale"):
+        mg.TrackingEnv(rov, residual_scale=[1.0, -2.0, 1, 1, 1, 1])
+    with pytest.raises(ScenarioError, match="residual_scale"):
+        mg.TrackingEnv(rov, residual_scale=[1.0, 2.0])
+    with pytest.raises(ScenarioError, match="base"):
+        mg.TrackingEnv(rov, base="lqr")
+    with pytest.raises(ScenarioError, match="weights.q"):
+        mg.TrackingEnv(rov, weights={"q": 1.0})
+    with pytest.raises(ScenarioError, match="max_error"):
+        mg.TrackingEnv(rov, max_error=-1.0)
+    with pytest.raises(ScenarioError, match="autoreset_mode"):
+        mg.TrackingVectorEnv(rov, autoreset_mode="sometimes")

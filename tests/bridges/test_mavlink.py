@@ -1,0 +1,326 @@
+"""The MAVLink bridge on the loopback: controller and simulated vehicle against each other, the offline run
+as the reference, and the safety behaviour against a scripted vehicle."""
+
+from __future__ import annotations
+
+import math
+import os
+import signal
+import socket
+import subprocess
+import sys
+import threading
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+pytest.importorskip("pymavlink")
+
+import marinesmc as m  # noqa: E402
+from marinesmc.analysis.metrics import compute_metrics  # noqa: E402
+from marinesmc.bridges import mavlink as mv  # noqa: E402
+from marinesmc.scenario.ids import load_runs  # noqa: E402
+
+
+def _port() -> int:
+    s = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+    s.bind(("127.0.0.1", 0))
+    p = s.getsockname()[1]
+    s.close()
+    return p
+
+
+def _tugal(duration: float) -> m.Scenario:
+    sc = next(s for s in load_runs("tugal2022-circle") if s.name.endswith(".pid"))
+    return m.load_scenario(sc.to_dict(), {"timing.duration": duration})
+
+
+def _error_norm(res) -> float:
+    return next(r["value"] for r in compute_metrics(res) if r["metric"] == "error_norm")
+
+
+def _norm(res, k: int) -> float:
+    """Tugal's error norm over the first k samples: sqrt of the summed squared errors of x, y, z, psi."""
+    e = res.error()[:k]
+    return float(np.sqrt(np.sum(e[:, [0, 1, 2, 5]] ** 2)))
+
+
+def _pair(sc, lockstep: bool, tmp: Path, odometry: bool = True, **kw):
+    """Simulator in a thread, controller here; (control report, simulator result)."""
+    port = _port()
+    box: dict = {}
+    ready = threading.Event()
+
+    def sim() -> None:
+        box["res"] = mv.run_sim(sc, f"udpout:127.0.0.1:{port}", lockstep=lockstep, odometry=odometry, ready=ready,
+                                idle_timeout=30.0, out=tmp / "sim")
+
+    th = threading.Thread(target=sim, daemon=True)
+    th.start()
+    ready.wait(60)
+    rep = mv.run_control(sc, f"udpin:127.0.0.1:{port}", lockstep=lockstep, out=tmp / "ctl", **kw)
+    th.join(30)
+    assert not th.is_alive()
+    return rep, box["res"]
+
+
+@pytest.fixture(scope="module")
+def warm():
+    """Compile both ends once (the plant with PWM input, the controller's step)."""
+    sc = _tugal(20.0)
+    m.Plant(sc, input="pwm")
+    c = m.Controller.from_scenario(sc)
+    c.step(0.0, np.zeros(6), np.zeros(6))
+    return sc
+
+
+@pytest.mark.realtime
+def test_realtime_loopback_matches_offline(warm, tmp_path):
+    """Tugal's circle through the bridge for 20 s of real time at 30 Hz: error norm within 10 % of the offline
+    run of the same scenario, no control period later than one period, the whole exchange within 40 s."""
+    sc = warm
+    off = m.simulate(sc)
+    t0 = time.perf_counter()
+    rep, res = _pair(sc, False, tmp_path)
+    wall = time.perf_counter() - t0
+    assert wall < 40.0
+    assert rep.ticks == 600 and rep.reason == "duration reached"
+    assert rep.missed == 0 and rep.max_late_s < 1 / 30
+    assert rep.timeouts == 0
+    e_bridge, e_off = _error_norm(res), _error_norm(off)
+    assert abs(e_bridge - e_off) <= 0.10 * e_off, (e_bridge, e_off)
+    # what the controller logged is what the simulator applied (PWM rounded to whole microseconds)
+    ctl = m.read_result(tmp_path / "ctl" / "mavlink-control.parquet")
+    k = res.t.shape[0]
+    kc = min(k, ctl.t.shape[0])
+    for nm in ctl.internals:
+        if nm.startswith("thruster.pwm."):
+            sent = np.round(ctl.internals[nm][:kc])
+            applied = res.internals[nm][:kc]
+            assert np.mean(sent == applied) > 0.95  # the same command at (nearly) every step
+    assert ctl.disturbance is None and ctl.provenance["mavlink"]["missed_periods"] == 0
+
+
+@pytest.mark.slow
+def test_lockstep_cli_equals_offline_without_odometry(warm, tmp_path):
+    """Both ends as console commands in lockstep, the state carried by ATTITUDE and LOCAL_POSITION_NED only:
+    the simulated run equals the offline run up to MAVLink's rounding; the tlog holds both directions."""
+    sc = _tugal(3.0)
+    port = _port()
+    env = dict(os.environ)
+    sim = subprocess.Popen([sys.executable, "-m", "marinesmc", "mavlink-sim", "tugal2022-circle.pid", "--set",
+                            "timing.duration=3.0", "--connect", f"udpout:127.0.0.1:{port}", "--lockstep",
+                            "--no-odometry", "--out", str(tmp_path / "sim")], env=env)
+    try:
+        ctl = subprocess.run([sys.executable, "-m", "marinesmc", "mavlink-control", "tugal2022-circle.pid", "--set",
+                              "timing.duration=3.0", "--connect", f"udpin:127.0.0.1:{port}", "--lockstep",
+                              "--out", str(tmp_path / "ctl")], env=env, capture_output=True, text=True, timeout=120)
+        assert ctl.returncode == 0, ctl.stderr
+        assert sim.wait(60) == 0
+    finally:
+        if sim.poll() is None:
+            sim.kill()
+    res = m.read_result(tmp_path / "sim" / "mavlink-sim.parquet")
+    off = m.simulate(sc)
+    k = res.t.shape[0]
+    assert k >= 89
+    assert np.max(np.abs(res.eta[:k, :3] - off.eta[:k, :3])) < 5e-3
+    assert abs(_norm(res, k) - _norm(off, k)) < 0.01 * _norm(off, k)
+    mu = mv.mavutil()
+    log = mu.mavlink_connection(str(tmp_path / "ctl" / "mavlink.tlog"))
+    kinds: dict[str, int] = {}
+    while (msg := log.recv_match()) is not None:
+        kinds[msg.get_type()] = kinds.get(msg.get_type(), 0) + 1
+    assert kinds.get("RC_CHANNELS_OVERRIDE", 0) >= 90  # sent
+    assert kinds.get("ATTITUDE", 0) >= 90 and kinds.get("LOCAL_POSITION_NED", 0) >= 90  # received
+    assert "ODOMETRY" not in kinds and kinds.get("COMMAND_ACK", 0) >= 2
+
+
+@pytest.mark.slow
+def test_manual_control_path(tmp_path):
+    """Without a thruster chain the wrench goes as MANUAL_CONTROL, scaled by the actuator limits."""
+    sc = m.load_scenario("bluerov2-pid-circle", {"timing.duration": 2.0})
+    rep, res = _pair(sc, True, tmp_path)
+    off = m.simulate(sc)
+    k = res.t.shape[0]
+    assert rep.ticks == 60 and k >= 59
+    lim = np.array([113, 113, 160, 35, 19, 30.0])
+    ctl = m.read_result(tmp_path / "ctl" / "mavlink-control.parquet")
+    # the wrench applied is the one sent, each channel rounded to 1/1000 (z: 1/500) of its limit
+    kc = min(k, ctl.t.shape[0])
+    assert np.all(np.abs(res.tau_applied[:kc] - ctl.tau_applied[:kc]) <= lim / 1000 + 1e-9)
+    assert np.max(np.abs(res.eta[:k] - off.eta[:k])) < 5e-3
+    assert abs(_norm(res, k) - _norm(off, k)) < 0.01 * _norm(off, k)
+
+
+class _ScriptedVehicle:
+    """A vehicle that answers arming, mode and parameter requests, and sends ``n_meas`` measurements once
+    armed (then none)."""
+
+    def __init__(self, port: int, n_meas: int, servo_function: int | None = None):
+        self.conn = mv.connect(f"udpout:127.0.0.1:{port}", source_system=1, source_component=1)
+        self.n_meas = n_meas
+        self.servo_function = servo_function
+        self.stop = threading.Event()
+        self.rc: list[list[int]] = []
+        self.disarmed = False
+        self.armed_ever = False
+        self.disarm_sent = False
+        self.th = threading.Thread(target=self.run, daemon=True)
+        self.th.start()
+
+    def run(self) -> None:
+        ml = mv.mavutil().mavlink
+        sent = 0
+        armed = False
+        next_hb = 0.0
+        while not self.stop.is_set():
+            now = time.monotonic()
+            if now >= next_hb:
+                base = ml.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED | (ml.MAV_MODE_FLAG_SAFETY_ARMED if armed else 0)
+                self.conn.mav.heartbeat_send(ml.MAV_TYPE_SUBMARINE, ml.MAV_AUTOPILOT_ARDUPILOTMEGA, base, 19, 4)
+                next_hb = now + 0.2
+            if not armed or sent < self.n_meas:  # at rest; once armed n_meas measurements, then silence
+                mv.send_state(self.conn, now, np.array([0, 0, 0.5, 0, 0, math.pi / 2]), np.zeros(6), 6)
+                sent += armed
+            msg = self.conn.recv_match(blocking=True, timeout=1 / 30)
+            while msg is not None:
+                kind = msg.get_type()
+                if kind == "COMMAND_LONG":
+                    if msg.command == ml.MAV_CMD_COMPONENT_ARM_DISARM:
+                        armed = msg.param1 > 0.5
+                        self.armed_ever = self.armed_ever or armed
+                        self.disarm_sent = self.disarm_sent or not armed
+                        self.disarmed = self.disarmed or not armed
+                    self.conn.mav.command_ack_send(msg.command, ml.MAV_RESULT_ACCEPTED)
+                elif kind == "PARAM_REQUEST_READ" and self.servo_function is not None:
+                    pid = msg.param_id if isinstance(msg.param_id, str) else msg.param_id.decode()
+                    self.conn.mav.param_value_send(pid.encode(), self.servo_function, ml.MAV_PARAM_TYPE_INT16, 16, 0)
+                elif kind == "RC_CHANNELS_OVERRIDE":
+                    self.rc.append([getattr(msg, f"chan{i}_raw") for i in range(1, 9)])
+                msg = self.conn.recv_match(blocking=False)
+
+    def close(self) -> None:
+        self.stop.set()
+        self.th.join(5)
+        mv.close(self.conn)
+
+
+@pytest.mark.realtime
+def test_telemetry_timeout_sends_neutral_and_disarms(warm, tmp_path):
+    """The vehicle goes silent after a few measurements: the controller sends 1500 us on every thruster from
+    the timeout on, records those ticks, and disarms at the end."""
+    port = _port()
+    veh = _ScriptedVehicle(port, n_meas=12)
+    try:
+        rep = mv.run_control(_tugal(1.0), f"udpin:127.0.0.1:{port}", timeout=0.2, out=tmp_path,
+                             check_params=False, pwm_range=(1300, 1650), reverse=("T1", "T6"))
+    finally:
+        veh.close()
+    assert rep.ticks == 30
+    assert rep.timeouts >= 15
+    res = m.read_result(tmp_path / "mavlink-control.parquet")
+    flags = res.internals["mavlink.timeout"] > 0
+    pwm = np.array([v for k, v in res.internals.items() if k.startswith("thruster.pwm.")]).T
+    assert np.all(pwm[flags] == 1500)
+    assert np.all((pwm >= 1300) & (pwm <= 1650))  # the clamp, after mirroring the reversed thruster
+    assert np.any(pwm[~flags] != 1500)
+    assert np.all(np.asarray(veh.rc[-1]) == 0)  # overrides released at the end
+    assert veh.disarmed
+
+
+@pytest.mark.realtime
+def test_refuses_to_arm_without_rc_passthrough(warm, tmp_path):
+    """ArduSub's outputs set to motors (SERVOn_FUNCTION = 33...), not RC passthrough: no arming, exit code 1."""
+    from marinesmc.cli import main
+
+    port = _port()
+    veh = _ScriptedVehicle(port, n_meas=1000, servo_function=33)
+    try:
+        rc = main(["mavlink-control", "tugal2022-circle.pid", "--connect", f"udpin:127.0.0.1:{port}", "--duration",
+                   "1", "--out", str(tmp_path)])
+    finally:
+        veh.close()
+    assert rc == 1
+    assert not veh.armed_ever and not veh.disarm_sent
+    assert all(v in (1500, 0, 65535) for r in veh.rc for v in r)  # nothing but neutral or released
+
+
+@pytest.mark.parametrize("args, field", [
+    (["--pwm-min", "1600"], "--pwm-range"),
+    (["--reverse", "T9"], "--reverse"),
+    (["--channels", "1,2,3"], "--channels"),
+    (["--mode", "FLY"], "--mode"),
+    (["--rate", "-3"], "--rate"),
+    (["--connect", "nowhere"], "--connect"),
+])
+def test_bad_options_exit_2(args, field, capsys):
+    from marinesmc.cli import main
+
+    rc = main(["mavlink-control", "tugal2022-circle.pid", *args])
+    err = capsys.readouterr().err
+    assert rc == 2 and field in err and "Traceback" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_vehicle_without_a_mavlink_pose_is_refused(capsys):
+    from marinesmc.cli import main
+
+    assert main(["mavlink-sim", "hydrofoil-pid-station"]) == 2
+    assert "vehicle" in capsys.readouterr().err
+
+
+@pytest.mark.realtime
+def test_ctrl_c_disarms_and_writes_the_log(warm, tmp_path):
+    """SIGINT to the controller mid-run: exit 130, the vehicle disarmed (the simulator ends on it), both logs
+    written."""
+    port = _port()
+    sim = subprocess.Popen([sys.executable, "-m", "marinesmc", "mavlink-sim", "tugal2022-circle.pid", "--connect",
+                            f"udpout:127.0.0.1:{port}", "--out", str(tmp_path / "sim")])
+    # SIGINT as a terminal delivers it: a test run launched in the background by a non-interactive shell
+    # ignores SIGINT, and its children would inherit that (Python then installs no handler)
+    ctl = subprocess.Popen([sys.executable, "-m", "marinesmc", "mavlink-control", "tugal2022-circle.pid",
+                            "--connect", f"udpin:127.0.0.1:{port}", "--out", str(tmp_path / "ctl")],
+                           stderr=subprocess.PIPE, text=True,
+                           preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
+    try:
+        deadline = time.monotonic() + 90
+        while time.monotonic() < deadline and not (tmp_path / "ctl" / "mavlink.tlog").exists():
+            time.sleep(0.2)
+        time.sleep(4.0)  # imports, compilation, arming, then some control
+        ctl.send_signal(signal.SIGINT)
+        err = ctl.communicate(timeout=30)[1]
+        assert ctl.returncode == 130, err
+        assert sim.wait(30) == 0
+    finally:
+        for p in (sim, ctl):
+            if p.poll() is None:
+                p.kill()
+    res = m.read_result(tmp_path / "ctl" / "mavlink-control.parquet")
+    assert res.provenance["mavlink"]["stop"] == "interrupted" and res.t.shape[0] > 0
+    simres = m.read_result(tmp_path / "sim" / "mavlink-sim.parquet")
+    assert 0 < simres.t.shape[0] < 62.8 * 30 - 10  # ended at the disarm, long before the scenario's end
+
+
+def test_manual_control_heave_is_throttle_up_for_a_negative_z():
+    """ArduSub's z is throttle (above 500: up); FRD's Z is down: a downward force sends z below 500."""
+
+    class Capture:
+        def __init__(self):
+            self.sent = None
+
+        def manual_control_send(self, *a):
+            self.sent = a
+
+    conn = type("C", (), {"mav": Capture()})()
+    inputs = ("X", "Y", "Z", "K", "M", "N")
+    lim = np.array([100.0, 100, 100, 10, 10, 10])
+    back = mv._send_manual(conn, 1, np.array([50.0, -20, 40, 0, 0, 5]), lim, inputs)
+    _, x, y, z, r = conn.mav.sent[:5]
+    assert (x, y, z, r) == (500, -200, 300, 500)
+    np.testing.assert_allclose(back, [50, -20, 40, 0, 0, 5])
+    msg = type("M", (), {"x": x, "y": y, "z": z, "r": r, "s": 0, "t": 0, "enabled_extensions": 3})()
+    out = np.zeros(6)
+    mv._manual_to_wrench(msg, inputs, lim, out)
+    np.testing.assert_allclose(out, [50, -20, 40, 0, 0, 5])

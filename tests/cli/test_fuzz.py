@@ -1,0 +1,150 @@
+"""Property: whatever a shipped scenario is mutated into, `marinesmc run` ends with exit 0, 1 or 2, says
+what went wrong in one line without a traceback, prints no warning, and writes nothing non-finite.
+
+Hypothesis mutates one field of a shipped scenario (a new value of any type, a deleted field, an unknown
+field), written as a JSON file or given as a `--set` override. The seed is fixed (derandomised), so every
+CI run tries the same 300 examples; runs are short (0.05 s of simulated time, a 50 MB memory budget)."""
+
+from __future__ import annotations
+
+import contextlib
+import io
+import json
+import math
+import shutil
+import warnings
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+hypothesis = pytest.importorskip("hypothesis")
+from hypothesis import HealthCheck, given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+
+import marinesmc  # noqa: E402
+from marinesmc.cli import main  # noqa: E402
+
+BASES = ("rov6-pid-station", "bluerov2-pid-circle", "cybership2-pid-circle", "hydrofoil-pid-track",
+         "zhou2024-case2.fsmc-fdo", "tugal2022-circle.smc-tde", "tan2025-s2.afonftsmc")
+SHORT = {"timing.duration": 0.05}
+
+
+def _base(sid: str) -> dict[str, Any]:
+    d = marinesmc.load_scenario(sid, SHORT).to_dict()
+    d.pop("plugins", None)
+    return d
+
+
+@pytest.fixture(scope="module")
+def bases() -> dict[str, dict[str, Any]]:
+    out = {sid: _base(sid) for sid in BASES}
+    for sid in BASES:  # compiled (or loaded) once here, not inside the examples
+        marinesmc.simulate(sid, SHORT)
+    return out
+
+
+def _leaves(d: Any, prefix: str = "") -> list[str]:
+    out = []
+    if isinstance(d, dict):
+        for k, v in d.items():
+            out += _leaves(v, f"{prefix}{k}.")
+    elif isinstance(d, list) and d:
+        for i, v in enumerate(d[:3]):
+            out += _leaves(v, f"{prefix}{i}.")
+    if prefix:
+        out.append(prefix[:-1])
+    return out
+
+
+def _mutate(d: dict[str, Any], path: str, op: str, value: Any) -> dict[str, Any]:
+    d = json.loads(json.dumps(d))
+    parts = path.split(".")
+    node: Any = d
+    for p in parts[:-1]:
+        node = node[int(p)] if isinstance(node, list) else node[p]
+    last: Any = int(parts[-1]) if isinstance(node, list) else parts[-1]
+    if op == "delete":
+        del node[last]
+    elif op == "unknown" and isinstance(node, dict):
+        node[f"{last}_x"] = value
+    else:
+        node[last] = value
+    return d
+
+
+NASTY = st.one_of(
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.sampled_from([0, -1, 1, 0.5, -0.0, 1e308, -1e308, 5e-324, 2**63, 10**30, 1e9, 12345.678]),
+    st.integers(-(10**6), 10**6),
+    st.booleans(),
+    st.none(),
+    st.text(max_size=12),
+    st.lists(st.floats(-10, 10), max_size=7),
+    st.dictionaries(st.sampled_from(["x", "y", "psi", "kind", "a", ""]), st.floats(-5, 5), max_size=3),
+)
+
+
+def _finite_json(path: Path) -> None:
+    def bad(c: str) -> None:
+        raise AssertionError(f"{path.name} holds {c}")
+
+    json.loads(path.read_text(encoding="utf-8"), parse_constant=bad)
+
+
+def _check_outputs(out: Path) -> None:
+    import numpy as np
+    import pyarrow.parquet as pq
+
+    for p in out.glob("*.json"):
+        _finite_json(p)
+    for p in out.glob("*.parquet"):
+        t = pq.read_table(p)
+        for name in t.column_names:
+            assert np.all(np.isfinite(t.column(name).to_numpy())), f"{p.name}: {name} not finite"
+
+
+def _run(argv: list[str]) -> tuple[int, str]:
+    err = io.StringIO()
+    with warnings.catch_warnings(record=True) as caught, contextlib.redirect_stderr(err), \
+            contextlib.redirect_stdout(io.StringIO()):
+        warnings.simplefilter("always")
+        rc = main(argv)
+    shown = [w for w in caught if issubclass(w.category, RuntimeWarning | UserWarning)]
+    assert not shown, f"warnings: {[str(w.message) for w in shown]}"
+    return rc, err.getvalue()
+
+
+@settings(max_examples=300, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
+                                 HealthCheck.data_too_large])
+@pytest.mark.slow
+@given(data=st.data())
+def test_any_mutation_ends_cleanly(bases, tmp_path_factory, data):
+    sid = data.draw(st.sampled_from(BASES), label="base")
+    base = bases[sid]
+    path = data.draw(st.sampled_from(sorted(_leaves(base))), label="path")
+    op = data.draw(st.sampled_from(["replace", "replace", "replace", "delete", "unknown"]), label="op")
+    value = data.draw(NASTY, label="value")
+    out = Path(tmp_path_factory.getbasetemp()) / "fuzz-out"
+    shutil.rmtree(out, ignore_errors=True)
+    via_set = op == "replace" and data.draw(st.booleans(), label="via --set")
+    if via_set:  # the same mutation as a command-line override (a TOML literal; none for None, NaN, inf)
+        literal = json.dumps(value)
+        if value is None or (isinstance(value, float) and not math.isfinite(value)):
+            literal = "nan" if value is not None and math.isnan(value) else ("inf" if value else "''")
+        argv = ["run", sid, "--set", "timing.duration=0.05", "--set", f"{path}={literal}"]
+    else:
+        f = Path(tmp_path_factory.getbasetemp()) / "fuzz.json"
+        f.write_text(json.dumps(_mutate(base, path, op, value)), encoding="utf-8")
+        argv = ["run", str(f)]
+    rc, err = _run([*argv, "--max-memory", "0.05", "--out", str(out)])
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert rc in (0, 1, 2), (rc, err)
+    assert "Traceback" not in err, err
+    if rc == 0:
+        assert not lines, err
+    else:
+        assert len(lines) == 1 and lines[0].startswith("error: "), err
+    if out.exists():
+        _check_outputs(out)

@@ -1,0 +1,48 @@
+"""The public face: the names it gives, none shadowing a module, and the registries it fills."""
+
+from __future__ import annotations
+
+import importlib.util
+import types
+
+import marinesmc
+from marinesmc import blocks
+from marinesmc.scenario.presets import presets
+from marinesmc.studies.papers import PAPERS
+from marinesmc.vehicles.base import models
+
+#: the 21 names of the first public API, then what the layered package adds
+API = {"Batch", "Command", "Controller", "Linearization", "Measurement", "NumericalError", "Plant", "Result",
+       "Scenario", "ScenarioError", "__version__", "build", "compute_metrics", "linearize", "load_scenario",
+       "load_study", "read_result", "run_many", "simulate", "summarize", "tune"}
+ADDED = {"run_built", "simulate_fleet", "load_runs", "register_controller", "register_observer", "register_preset",
+         "register_vehicle"}
+
+
+def test_the_face_gives_the_public_names():
+    assert len(API) == 21
+    assert set(marinesmc.__all__) == API | ADDED
+    for name in marinesmc.__all__:
+        assert hasattr(marinesmc, name), name
+
+
+def test_no_name_of_the_face_shadows_a_module():
+    for name in marinesmc.__all__:
+        obj = getattr(marinesmc, name)
+        if importlib.util.find_spec(f"marinesmc.{name}") is not None:
+            assert isinstance(obj, types.ModuleType), f"marinesmc.{name} is a module hidden by {obj!r}"
+
+
+def test_the_face_registered_every_built_in():
+    assert {"pid", "smc", "smc_tde", "complementary_smc", "afonftsmc", "ntsmc", "backstepping", "super_twisting",
+            "open_loop", "none", "external"} <= set(blocks.controllers())
+    assert {"fdo", "ndob", "none"} <= set(blocks.observers())
+    assert {"zhou2024_rov", "bluerov2_heavy", "cybership2", "hydrofoil_liu2019", "fossen6", "fossen3"} <= set(models())
+    assert set(presets()) == set(PAPERS) == {"zhou2024", "liu2019", "tugal2022", "tan2025"}
+
+
+def test_each_paper_module_holds_what_the_report_reads():
+    for name, mod in PAPERS.items():
+        assert mod.NAME == name
+        for attr in ("TITLE", "SUBTITLE", "SPEC", "PROPOSED", "expand", "claims", "figures"):
+            assert hasattr(mod, attr), (name, attr)

@@ -1,0 +1,130 @@
+"""The contract over the registries, as Gymnasium's check_env runs over every registered environment: every
+registered controller x observer x vehicle structure that may be combined builds, runs 10 control steps
+with finite states and allocates nothing in the compiled loop. A combination that may not be combined is
+refused as bad input: one line that names the field.
+
+The candidate specs of each block are those the shipped scenarios and studies use (and the bare ``kind``);
+each structure is represented by a shipped scenario of one of its models."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from numba.core.runtime import _nrt_python, rtsys
+
+import marinesmc
+from marinesmc import blocks
+from marinesmc.scenario.ids import builtin_scenarios, builtin_studies, load_runs
+from marinesmc.scenario.load import fleet_scenarios
+from marinesmc.sim.build import build
+from marinesmc.sim.runner import Runner
+from marinesmc.vehicles.base import model_info
+
+pytestmark = pytest.mark.slow
+
+#: one shipped scenario per vehicle structure: its vehicle, timing and reference
+BASES = {"rigid6": "bluerov2-pid-station", "surface3": "cybership2-pid-station", "hydrofoil2": "hydrofoil-pid-station"}
+STEPS = 10
+
+
+def _shipped_runs() -> list[marinesmc.Scenario]:
+    return [vs for sid in builtin_studies() + builtin_scenarios() for sc in load_runs(sid)
+            for vs in fleet_scenarios(sc)]
+
+
+def _candidates() -> tuple[dict[str, list[dict]], dict[str, list[dict]], dict[tuple[str, str, str], dict]]:
+    """Controller and observer specs by kind (shipped ones, then the bare kind), and one shipped run (plain data)
+    of each (controller, observer, structure) triple the shipped runs combine."""
+    ctrl: dict[str, list[dict]] = {k: [] for k in blocks.controllers()}
+    obs: dict[str, list[dict]] = {k: [] for k in blocks.observers()}
+    shipped: dict[tuple[str, str, str], dict] = {}
+    for sc in _shipped_runs():
+        d = sc.to_dict()
+        for table, sect in ((ctrl, "controller"), (obs, "observer")):
+            if d[sect] not in table[d[sect]["kind"]]:
+                table[d[sect]["kind"]].append(d[sect])
+        key = (sc.controller.kind, sc.observer.kind, model_info(sc.vehicle.model).structure)
+        if key not in shipped or (shipped[key].get("guidance") and not d.get("guidance")):  # prefer a plain run
+            shipped[key] = {**d, "timing": {**d["timing"], "duration": 1.0}}
+    for table in (ctrl, obs):
+        for k, specs in table.items():
+            if {"kind": k} not in specs:
+                specs.append({"kind": k})
+    return ctrl, obs, shipped
+
+
+def _combine(base: str, c: dict, o: dict) -> dict:
+    d = marinesmc.load_scenario(base).to_dict()
+    for drop in ("guidance", "avoidance", "fleet"):
+        d.pop(drop, None)
+    d["controller"], d["observer"] = c, o
+    d["timing"] = {**d["timing"], "duration": 1.0}
+    d["name"] = f"contract-{base}-{c['kind']}-{o['kind']}"
+    return d
+
+
+def _first_that_builds(base: str, cs: list[dict], os_: list[dict]) -> tuple[object | None, list[str]]:
+    """The first combination of the candidate specs that loads and builds, and the refusals met before it."""
+    refusals = []
+    for c in cs:
+        for o in os_:
+            try:
+                return build(marinesmc.load_scenario(_combine(base, c, o))), refusals
+            except marinesmc.ScenarioError as exc:
+                refusals.append(str(exc))
+    return None, refusals
+
+
+@pytest.fixture(scope="module")
+def combinations():
+    ctrl, obs, shipped = _candidates()
+    built, refused = {}, {}
+    for st, base in BASES.items():
+        for ck, cs in ctrl.items():
+            for ok, os_ in obs.items():
+                b, why = _first_that_builds(base, cs, os_)
+                if b is not None:
+                    built[(ck, ok, st)] = b
+                else:
+                    refused[(ck, ok, st)] = why
+    shipped_built = {}
+    for key, d in shipped.items():  # the shipped runs themselves (guidance, thrusters and faults included)
+        shipped_built[key] = build(marinesmc.load_scenario(d))
+    plain = {k for k, d in shipped.items() if not d.get("guidance")}  # what the contract's own scenarios can be
+    return built, refused, shipped_built, plain
+
+
+def test_every_block_and_structure_takes_part(combinations):
+    built, _, shipped, plain = combinations
+    assert len(shipped) >= 14  # the shipped runs combine at least these many (controller, observer, structure)
+    assert plain <= set(built), f"shipped combinations the contract's own scenarios miss: {plain - set(built)}"
+    for k in blocks.controllers():
+        if k != "external":  # a Python controller stepped through the Plant: no kernel of its own in the loop
+            assert any(c == k for c, _, _ in built), f"controller {k} builds with no observer and no structure"
+    for k in blocks.observers():
+        assert any(o == k for _, o, _ in built), f"observer {k} builds with no controller and no structure"
+    for st in BASES:
+        assert sum(s == st for _, _, s in built) >= 3
+
+
+def test_a_refused_combination_is_one_line_naming_the_field(combinations):
+    _, refused, _, _ = combinations
+    for key, msgs in refused.items():
+        for msg in msgs:
+            assert "\n" not in msg and ": " in msg and msg.split(": ", 1)[0], (key, msg)
+
+
+def test_every_combination_runs_ten_steps_finite_and_allocation_free(combinations):
+    built, _, shipped, _ = combinations
+    _nrt_python.memsys_enable_stats()
+    bad = []
+    runs = [(("contract", *k), b) for k, b in built.items()] + [(("shipped", *k), b) for k, b in shipped.items()]
+    for key, b in sorted(runs, key=lambda kb: kb[0]):
+        run = Runner(b)
+        run.step(0, 1)  # compiled (or loaded) here; the steps below only run
+        before = rtsys.get_allocation_stats().alloc
+        run.step(1, 1 + STEPS)
+        allocated = rtsys.get_allocation_stats().alloc - before
+        if allocated or not np.all(np.isfinite(run.x)):
+            bad.append((key, allocated, run.x.tolist()))
+    assert bad == []
