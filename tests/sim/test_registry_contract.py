@@ -3,8 +3,9 @@ registered controller x observer x vehicle structure that may be combined builds
 with finite states and allocates nothing in the compiled loop. A combination that may not be combined is
 refused as bad input: one line that names the field.
 
-The candidate specs of each block are those the shipped scenarios and studies use (and the bare ``kind``);
-each structure is represented by a shipped scenario of one of its models."""
+The candidate specs of each built-in block are those the shipped scenarios and studies use (and the bare
+``kind``); each structure is represented by a shipped scenario of one of its models. A plugin's block takes
+part in its own tests (tests/blocks/test_plugins.py): it builds only in a scenario that names its file."""
 
 from __future__ import annotations
 
@@ -27,6 +28,11 @@ BASES = {"rigid6": "bluerov2-pid-station", "surface3": "cybership2-pid-station",
 STEPS = 10
 
 
+def _builtin(table: dict) -> list[str]:
+    """The names of the package's own blocks (a plugin loaded by an earlier test builds only with its file)."""
+    return [k for k, b in table.items() if b.module.startswith("marinesmc.")]
+
+
 def _shipped_runs() -> list[marinesmc.Scenario]:
     return [vs for sid in builtin_studies() + builtin_scenarios() for sc in load_runs(sid)
             for vs in fleet_scenarios(sc)]
@@ -35,8 +41,8 @@ def _shipped_runs() -> list[marinesmc.Scenario]:
 def _candidates() -> tuple[dict[str, list[dict]], dict[str, list[dict]], dict[tuple[str, str, str], dict]]:
     """Controller and observer specs by kind (shipped ones, then the bare kind), and one shipped run (plain data)
     of each (controller, observer, structure) triple the shipped runs combine."""
-    ctrl: dict[str, list[dict]] = {k: [] for k in blocks.controllers()}
-    obs: dict[str, list[dict]] = {k: [] for k in blocks.observers()}
+    ctrl: dict[str, list[dict]] = {k: [] for k in _builtin(blocks.controllers())}
+    obs: dict[str, list[dict]] = {k: [] for k in _builtin(blocks.observers())}
     shipped: dict[tuple[str, str, str], dict] = {}
     for sc in _shipped_runs():
         d = sc.to_dict()
@@ -98,10 +104,9 @@ def test_every_block_and_structure_takes_part(combinations):
     built, _, shipped, plain = combinations
     assert len(shipped) >= 14  # the shipped runs combine at least these many (controller, observer, structure)
     assert plain <= set(built), f"shipped combinations the contract's own scenarios miss: {plain - set(built)}"
-    for k in blocks.controllers():
-        if k != "external":  # a Python controller stepped through the Plant: no kernel of its own in the loop
-            assert any(c == k for c, _, _ in built), f"controller {k} builds with no observer and no structure"
-    for k in blocks.observers():
+    for k in _builtin(blocks.controllers()):
+        assert any(c == k for c, _, _ in built), f"controller {k} builds with no observer and no structure"
+    for k in _builtin(blocks.observers()):
         assert any(o == k for _, o, _ in built), f"observer {k} builds with no controller and no structure"
     for st in BASES:
         assert sum(s == st for _, _, s in built) >= 3

@@ -16,6 +16,7 @@ from marinesmc.sections import NonNegInt, PosFloat, Section
 from marinesmc.stages.thrusters import ThrusterSpec
 
 
+# ---- the scenario's [actuators] section
 class ActuatorSpec(Section):
     """Per-channel input saturation (units of the plant input), actuation delay (samples), an
     optional first-order actuator lag with time constant ``time_constant`` (s, 0 = none) and an
@@ -32,6 +33,7 @@ class ActuatorSpec(Section):
     thrusters: ThrusterSpec | None = None
 
 
+# ---- compile: section + vehicle -> arrays
 def build_limits(a: ActuatorSpec, inputs: tuple[str, ...], active: np.ndarray | None) -> tuple[np.ndarray, np.ndarray]:
     """The lower and upper limit of every input channel (units of the input; +-inf where none is given); a
     channel the controller does not drive (``active`` False) gets [0, 0]."""

@@ -149,6 +149,7 @@ def clearances(t: np.ndarray, x: np.ndarray, y: np.ndarray, obs: np.ndarray) -> 
     return np.hypot(x[:, None] - ox, y[:, None] - oy) - obs[None, :, 4]
 
 
+# ---- the scenario's [avoidance] section
 class Obstacle(Section):
     """A circular obstacle in the horizontal plane: at ``position`` (x, y, m) at time ``time`` (s),
     moving at constant ``velocity`` (m/s, earth frame); ``radius`` in m."""
@@ -179,6 +180,7 @@ class AvoidanceSpec(Section):
     obstacles: list[Obstacle] = []
 
 
+# ---- compile: section + vehicle -> arrays
 def build_avoidance(a: AvoidanceSpec | None, veh: Vehicle, ref: CompiledReference) -> dict[str, Any]:
     """The loop's potential-field arrays of an ``[avoidance]`` section (empty without one): its parameters,
     the obstacle rows and names; points ``ref`` at the x, y (and psi) DOF that the field moves."""

@@ -115,6 +115,7 @@ class CompiledDisturbance:
         return out
 
 
+# ---- the scenario's [disturbance] section
 class DistTerm(Section):
     """One extra sinusoid of a disturbance channel: amplitude * f(frequency*t + phase), f = cos or sin, with
     amplitude in the channel's unit (N, N m, or m/s^2, rad/s^2), frequency in rad/s, phase in rad, active in
@@ -163,6 +164,7 @@ class DisturbanceSpec(Section):
     waves: WaveSpec | None = None
 
 
+# ---- compile: section + vehicle -> arrays
 def add_channels(dist: CompiledDisturbance, channels: dict, names: tuple[str, ...], field: str) -> None:
     """Add sinusoid and constant channels (``DistChannel`` by name; ``field`` names them in errors) to ``dist``."""
     for ch, c in channels.items():

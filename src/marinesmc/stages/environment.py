@@ -15,6 +15,7 @@ from marinesmc.sections import PosFloat, Section
 from marinesmc.vehicles.models import Vehicle
 
 
+# ---- the scenario's [environment] section
 class EnvironmentSpec(Section):
     """Water velocity field acting through relative-velocity damping and the inertial
     (Froude-Krylov + added-mass) force, for 6-DOF vehicles. ``airy_progressive``: deep-water wave
@@ -33,6 +34,7 @@ class EnvironmentSpec(Section):
     g: PosFloat = 9.81
 
 
+# ---- compile: section + vehicle -> arrays
 def build_environment(spec: EnvironmentSpec, plant: Vehicle) -> np.ndarray:
     """The packed water velocity field of a plant (empty for ``kind = none``), made by its structure."""
     if spec.kind == "none":

@@ -211,6 +211,7 @@ def guidance_log_ref(gp, gs, r):
     r[int(gp[G_IY])] = gs[GS_PY]
 
 
+# ---- the scenario's [guidance] section
 class GuidanceSpec(Section):
     """Path following by line of sight (see :mod:`marinesmc.stages.guidance`): a straight-line path through
     ``waypoints`` ([x, y] each, NED, m), a heading law (los, ilos, alos) with lookahead distance
@@ -243,6 +244,7 @@ class GuidanceSpec(Section):
         return self
 
 
+# ---- compile: section + vehicle -> arrays
 def build_guidance(g: GuidanceSpec | None, veh: Vehicle, avoidance: bool = False) -> np.ndarray:
     """The packed guidance of a ``[guidance]`` section (empty without one; ``avoidance``: the scenario
     has an ``[avoidance]`` section, which guidance cannot be combined with); checks that the vehicle has x, y and

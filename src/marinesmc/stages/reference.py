@@ -216,6 +216,7 @@ class CompiledReference:
         return R, Rd, Rdd
 
 
+# ---- the scenario's [reference] section
 class SinTerm(Section):
     """One sinusoid of a reference channel: amplitude*sin(frequency*t + phase), amplitude in the DOF's unit
     (m or rad), frequency in rad/s, phase in rad."""
@@ -318,6 +319,7 @@ Reference = Annotated[
 ]
 
 
+# ---- compile: section + vehicle -> arrays
 def window(t_on: float | None, t_off: float | None) -> tuple[float, float]:
     """The switching window (s) of a term: from ``t_on`` (None: always on) to ``t_off`` (None: never off)."""
     return (-math.inf if t_on is None else t_on, math.inf if t_off is None else t_off)

@@ -15,6 +15,7 @@ from marinesmc.errors import ScenarioError
 from marinesmc.sections import NonNegInt, Section
 
 
+# ---- the scenario's [sensors] section
 class SensorDelay(Section):
     """Measurement delays in control samples."""
 
@@ -50,6 +51,7 @@ class SensorSpec(Section):
     dropout: SensorDropout = SensorDropout()
 
 
+# ---- compile: section + vehicle -> arrays
 def build_sensors(spec: SensorSpec, names: tuple[str, ...], vel: tuple[str, ...], n_steps: int,
                   seed: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
     """The measurement noise of the pose and the velocity ((n_steps + 1) x n each, units of eta and nu; empty

@@ -304,6 +304,7 @@ def pwm_of_commands(u: np.ndarray, spec: dict) -> np.ndarray:
     return np.where(v > 1500.0, b_r + (v - 1500.0) / s_r, np.where(v < 1500.0, b_l + (v - 1500.0) / s_l, 1500.0))
 
 
+# ---- the scenario's [actuators.thrusters] section
 class ThrusterSpec(Section):
     """Thruster allocation chain (see :mod:`marinesmc.stages.thrusters`): ``layout`` bluerov2_heavy or
     custom ``positions``/``directions`` (body frame, m; x, y, z each, also on a surface vessel, whose
@@ -334,6 +335,7 @@ class ThrusterSpec(Section):
     time_constant: PosFloat | None = None
 
 
+# ---- compile: section + vehicle -> arrays
 def build_thrusters(spec: ThrusterSpec, veh: Vehicle, dt: float, active: np.ndarray | None = None,
                     names: list[str] | None = None) -> tuple[np.ndarray, list[str]]:
     """Compile the ``[actuators.thrusters]`` section for a vehicle with body-wrench inputs: the packed thruster

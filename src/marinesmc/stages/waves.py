@@ -152,6 +152,7 @@ def liu2019_foil_map(comp: WaveComponents, *, x_a: float, x_b: float, depth_a: f
 MAX_WAVE_COMPONENTS = 10_000
 
 
+# ---- the scenario's [disturbance.waves] section
 class WaveSpec(Section):
     """Irregular sea (see :mod:`marinesmc.stages.waves`) mapped to a disturbance by ``map``.
 
@@ -192,6 +193,7 @@ class WaveSpec(Section):
         return dw
 
 
+# ---- compile: section + vehicle -> arrays
 def wave_terms(w: WaveSpec, veh: Vehicle, seed: int) -> list[tuple[int, float, float, float]]:
     """The irregular sea as cosine terms of the disturbance (time-only, frame of nu): (channel, amplitude,
     frequency in rad/s, phase in rad); ``seed`` draws the phases unless the waves give their own."""
