@@ -5,7 +5,7 @@
 eta = [z] (m, NED: positive down), nu = [w] (m/s, body heave = earth rate at zero roll and pitch),
 u = [Z] (N, body heave force). It is the 6-DOF rigid body restricted to heave, which is exact there:
 at phi = theta = 0 with only w moving, C(nu) nu = 0 and the other restoring terms vanish, so this file
-and ``bluerov2_heavy`` give the same depth response (``tests/test_plugins.py`` checks it).
+and ``bluerov2_heavy`` give the same depth response (``tests/blocks/test_plugins.py`` checks it).
 
 Use it from a scenario with ``plugins = ["heave1.py"]`` and ``[vehicle] model = "heave1_bluerov2"``
 (``docs/writing-a-controller.md``, section "A vehicle of your own"). What a vehicle structure provides

@@ -1,4 +1,4 @@
-"""Actuator and sensor faults (marinesmc.faults): each kind checked against the logged series,
+"""Actuator and sensor faults (marinesmc.stages.faults): each kind checked against the logged series,
 seeded randomness, the schedule in the logs and provenance, bad input."""
 
 import json

@@ -179,7 +179,7 @@ def _compute_metrics(res: Result, controller: str | None = None) -> list[dict[st
 
 
 def _guidance_metrics(res: Result, wmask: np.ndarray, add) -> None:
-    """Path following (see marinesmc.guidance): cross-track error y_e over the run and the steady-state
+    """Path following (see marinesmc.stages.guidance): cross-track error y_e over the run and the steady-state
     window, its peak there, and the surge speed error u - u_d."""
     ye = res.internals["guidance.cross_track"]
     add("cross_track_rmse", "path", float(np.sqrt(np.mean(ye * ye))), "m")

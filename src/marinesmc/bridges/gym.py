@@ -232,7 +232,7 @@ class TrackingEnv(gymnasium.Env):
         self.Tc = plant.Tc
         n, n_u = len(self.dof), len(self.inputs)
         self._n = n
-        b = plant._built
+        b = plant.built
         self._ang = np.asarray(b.nominal.info.angles, dtype=bool)
         self._ang_i = tuple(int(i) for i in np.flatnonzero(self._ang))
         self._lin_i = tuple(int(i) for i in np.flatnonzero(~self._ang))
@@ -308,8 +308,8 @@ class TrackingEnv(gymnasium.Env):
             return
         cmd = c.step(m.t, m.eta, m.nu)
         self._tau_base = cmd.tau_limited
-        self._ref = c._r.copy()  # the reference this update tracked (potential field, guidance included)
-        self._dhat = c._dhat.copy()
+        self._ref = c.tracked_reference  # the reference this update tracked (potential field, guidance included)
+        self._dhat = c.disturbance_estimate
 
     def _observe(self, m: Any) -> np.ndarray:
         n = self._n

@@ -494,11 +494,11 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
                     sent = neutral()
                     cmd = None
                     eta, nu = (rows[-1][1], rows[-1][2]) if rows else (np.zeros(ctrl.n), np.zeros(ctrl.n))
-                    ref = ctrl.reference(t)[0].copy() if not ctrl._apf.shape[0] else ctrl._r.copy()
+                    ref = ctrl.reference(t)[0].copy() if not ctrl.built.apf_params.shape[0] else ctrl.tracked_reference
                 else:
                     _, eta, nu = smp
                     cmd = ctrl.step(t, eta, nu)
-                    ref = ctrl._r.copy()
+                    ref = ctrl.tracked_reference
                     if pwm_out:
                         p = np.where(rev, 2 * NEUTRAL_PWM - cmd.pwm, cmd.pwm)  # mirrored, then clamped
                         sent = np.clip(p, lo, hi)
@@ -570,8 +570,8 @@ def _disarm(conn: Any, tel: _Telemetry, target: tuple[int, int], say: Any, timeo
 
 def _manual_limits(ctrl: Any) -> np.ndarray:
     """Per-input scale of MANUAL_CONTROL (the scenario's actuator limits, symmetric: each channel sent needs one)."""
-    hi = np.asarray(ctrl._u_hi, float)
-    lo = np.asarray(ctrl._u_lo, float)
+    hi = np.asarray(ctrl.built.u_hi, float)
+    lo = np.asarray(ctrl.built.u_lo, float)
     names = ctrl.inputs
     for nm, a, b in zip(names, lo, hi, strict=True):
         if nm not in _MANUAL:
@@ -648,7 +648,7 @@ def _control_result(ctrl: Any, rows: list[tuple], rep: ControlReport, url: str, 
     from marinesmc.sim.build import provenance
     from marinesmc.sim.result import Result
 
-    b = ctrl._b
+    b = ctrl.built
     nom = b.nominal
     n_u = len(ctrl.inputs)
     k = len(rows)
@@ -707,7 +707,7 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
     chans = parse_channels(channels, m, plant.thrusters) if has_thr else []
     lim = None
     if not has_thr:  # MANUAL_CONTROL's scale: the actuator limits
-        b = plant._built
+        b = plant.built
         lim = np.minimum(np.abs(b.u_hi), np.abs(b.u_lo))
     mu = mavutil()
     ml = mu.mavlink

@@ -3,7 +3,8 @@ tells what an id names (:func:`classify`) and loads it: :func:`load_scenario`, :
 :func:`load_runs`.
 
 An id is a scenario or study file (``.toml``, ``.yaml``, ``.yml``, ``.json``), a built-in scenario, a built-in
-study, or ``STUDY.VARIANT`` (one run of a built-in study). A study's base may itself be a scenario id.
+study, or ``STUDY.VARIANT`` (one run of a built-in study). A study's base may itself be a scenario id, so
+:func:`load_study` and :func:`load_scenario` may call each other, here and nowhere else.
 """
 
 from __future__ import annotations
@@ -79,26 +80,30 @@ class Ident:
     variant: str | None = None
 
 
-def classify(ident: str | Path) -> Ident | None:
-    """What ``ident`` names, or None. A name with a file suffix is a file; then a built-in scenario, a built-in
-    study and ``STUDY.VARIANT`` come before a file or folder of that name without a suffix."""
+def classify(ident: str | Path, files_first: bool = True) -> Ident | None:
+    """What ``ident`` names, or None. With ``files_first`` (how a scenario or study is loaded) a name with a file
+    suffix, or of anything that exists, is a file before it is a built-in id; without it (how ``reproduce``
+    reads its ids) a built-in scenario or study comes first and a file must be a regular file. ``STUDY.VARIANT``
+    is a variant only where no file or built-in id of that name comes before it."""
     t = str(ident)
     p = Path(ident)
-    if p.suffix.lower() in FORMATS:
+    if files_first and (p.suffix.lower() in FORMATS or p.exists()):
         return Ident("file", p, t)
+    if not files_first and builtin_study_path(t) is not None:  # reproduce's order: studies, then scenarios
+        return Ident("study", builtin_study_path(t), t)
     bp = builtin_path(t)
     if bp is not None:
         return Ident("scenario", bp, t)
     sp = builtin_study_path(t)
     if sp is not None:
         return Ident("study", sp, t)
+    if not files_first:
+        return Ident("file", p, t) if p.is_file() else None
     if "." in t:
         study, variant = t.split(".", 1)
         sp = builtin_study_path(study)
         if sp is not None:
             return Ident("variant", sp, study, variant)
-    if p.exists():
-        return Ident("file", p, t)
     return None
 
 
@@ -162,17 +167,16 @@ def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None
 
 
 def load_runs(ident: str | Path, overrides: dict[str, Any] | None = None) -> list[Scenario] | None:
-    """The scenarios an id names: every run of a built-in study, a built-in scenario (or ``STUDY.VARIANT``), or
-    a study or scenario file of the user's (a file with ``variants`` is a study); None where it names none."""
-    it = classify(ident)
+    """The scenarios an id names: every run of a built-in study, a built-in scenario, or a study or scenario
+    file of the user's (a file with ``variants`` is a study); None where it names none of them (a
+    ``STUDY.VARIANT`` id names one run: :func:`load_scenario`)."""
+    it = classify(ident, files_first=False)
     if it is None:
         return None
     if it.kind == "study":
         return load_study(it.name, overrides)
-    if it.kind in ("scenario", "variant"):
-        return [load_scenario(str(ident), overrides)]
-    if not it.path.is_file():
-        return None
+    if it.kind == "scenario":
+        return [load_scenario(it.name, overrides)]
     data = read_file(it.path)
     return load_study(it.path, overrides) if "variants" in data else [load_scenario(it.path, overrides)]
 

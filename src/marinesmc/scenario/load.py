@@ -1,12 +1,9 @@
-"""Scenarios and studies: plain data, validated with pydantic, loaded from TOML or YAML.
-
-A **scenario** is one vehicle with one controller, a reference, a disturbance, sensors,
-actuators, timing and a seed. A **study** is a named list of scenarios that differ only where
-the comparison says: a base scenario plus, per variant, a dict of dotted-path overrides.
+"""From plain data to a validated :class:`~marinesmc.scenario.schema.Scenario`: dotted-path overrides
+(:func:`apply_overrides`, :func:`parse_set` for ``--set``), paper presets expanded (:func:`resolve`), plugin
+files imported, CSV tables read, and a fleet split into one scenario per vessel (:func:`fleet_scenarios`).
+Which file or id a scenario comes from is :mod:`marinesmc.scenario.ids`' business.
 
 Units: SI and radians everywhere in a scenario, except where a field name ends in ``_deg``.
-Per-DOF values are given as a table keyed by DOF name (``{x = 1.0, psi = 0.5}``; missing DOFs
-take the default) or as a full list in DOF order.
 """
 
 from __future__ import annotations
@@ -19,9 +16,7 @@ import tomllib
 from pathlib import Path
 from typing import Any
 
-from pydantic import (
-    ValidationError,
-)
+from pydantic import ValidationError
 
 from marinesmc import blocks
 from marinesmc._io import MAX_TABLE_BYTES, check_depth, read_limited
@@ -29,13 +24,6 @@ from marinesmc.errors import ScenarioError, validation_error
 from marinesmc.scenario.presets import expand_preset
 from marinesmc.scenario.schema import Scenario, block_spec
 from marinesmc.stages.faults import validate_faults
-
-# ------------------------------------------------------------------------------ vehicle
-
-# ------------------------------------------------------------------------------ reference
-
-# ------------------------------------------------------------------------------ disturbance
-
 
 # ------------------------------------------------------------------------------ loading
 #: the largest resolved scenario (as JSON, tables inlined): every result file embeds it, and a Parquet

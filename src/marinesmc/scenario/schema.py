@@ -200,7 +200,7 @@ class Scenario(Section):
     fleet: FleetSpec | None = None
     sensors: SensorSpec = SensorSpec()
     actuators: ActuatorSpec = ActuatorSpec()
-    #: timed actuator and sensor faults (``[[faults]]`` tables; see marinesmc.faults)
+    #: timed actuator and sensor faults (``[[faults]]`` tables; see marinesmc.stages.faults)
     faults: list[FaultSpec] = []
     metrics: MetricSpec = MetricSpec()
     output: OutputSpec = OutputSpec()

@@ -1,7 +1,7 @@
-"""Build the blocks of a scenario and run the compiled closed loop.
-
-``simulate(scenario) -> Result`` is a pure function of plain data: no global state, seeded
-randomness only, so the same scenario gives bit-identical arrays in any process.
+"""Build a validated scenario into the arrays of the compiled closed loop (:func:`build` -> :class:`Built`):
+the orchestrator. Each stage compiles its own section (``build_*`` in :mod:`marinesmc.stages`), the controller
+and observer pack their specs through their blocks, and the memory a run will take is checked first.
+:mod:`marinesmc.sim.runner` runs what this builds (``simulate``).
 """
 
 from __future__ import annotations
@@ -32,8 +32,6 @@ from marinesmc.stages.sensors import build_sensors
 from marinesmc.stages.thrusters import build_thrusters
 from marinesmc.vehicles import Vehicle, build_vehicle, perturbed
 from marinesmc.vehicles.models import kinematics_matrix
-
-_BIG = 1e300
 
 
 def _f8(a: np.ndarray) -> np.ndarray:
@@ -82,9 +80,9 @@ class Built:
     apf_params: np.ndarray
     apf_obstacles: np.ndarray
     obstacle_names: list[str]
-    #: path-following guidance parameters (empty: none; see marinesmc.guidance)
+    #: path-following guidance parameters (empty: none; see marinesmc.stages.guidance)
     guidance_params: np.ndarray
-    #: the fault events resolved into the loop's arrays (see marinesmc.faults)
+    #: the fault events resolved into the loop's arrays (see marinesmc.stages.faults)
     faults: CompiledFaults
 
     @property
@@ -271,7 +269,7 @@ def _env(sc: Scenario, plant: Vehicle) -> np.ndarray:
 
 def controlled_names(veh: Vehicle, guided: bool) -> list[str]:
     """The names of the DOFs as the controller sees them: the vehicle's, with x and y named by their speeds
-    (u, v) under guidance, whose controller tracks the speeds along the path (see marinesmc.guidance)."""
+    (u, v) under guidance, whose controller tracks the speeds along the path (see marinesmc.stages.guidance)."""
     names = list(veh.info.dof)
     if guided:
         for d in ("x", "y"):

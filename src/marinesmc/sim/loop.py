@@ -61,13 +61,13 @@ CONTROL_SIG = types.boolean(types.float64, types.float64, types.int64[::1], _f8,
                             _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8_3, _f8_2, _f8_2, _f8_2)
 CONTROL_TYPE = types.FunctionType(CONTROL_SIG)
 #: the signatures of the loop's optional stages, in the order of its arguments: sensor faults, command loss,
-#: actuator faults (marinesmc.faults), the thruster chain and its lag (marinesmc.thrusters), the potential field
-#: (marinesmc.apf). Each is a function pointer: the stage's kernel where the scenario has it, else a no-op that
-#: is never called (see :func:`stages`), so the loop's own compile includes none of them
+#: actuator faults (marinesmc.stages.faults), the thruster chain and its lag (marinesmc.stages.thrusters), the
+#: potential field (marinesmc.stages.avoidance). Each is a function pointer: the stage's kernel where the scenario
+#: has it, else a no-op that is never called (see :func:`stages`), so the loop's own compile includes none of them
 STAGE_SIGS = (_faults.SENSOR_SIG, _faults.COMMAND_SIG, _faults.ACTUATOR_SIG, _thr.APPLY_SIG, _thr.LAG_SIG,
               _apf.APF_SIG)
 #: the function-pointer types of the loop's arguments, in order after k_start, k_stop: the control update,
-#: the vehicle structure's four kernels (see marinesmc.vehicles.base), the guidance (marinesmc.guidance) and
+#: the vehicle structure's four kernels (see marinesmc.vehicles.base), the guidance (marinesmc.stages.guidance) and
 #: the optional stages (:data:`STAGE_SIGS`)
 FUNCTION_TYPES = (CONTROL_TYPE, RK4_TYPE, MODEL_TYPE, KIN_TYPE, TRUTH_TYPE, GUIDE_TYPE,
                   *(types.FunctionType(sig) for sig in STAGE_SIGS))
@@ -84,7 +84,7 @@ ALL_STAGES = ((_faults.sensor_faults, _faults.sensor_faults_none),
 
 def stages(fp: np.ndarray, tp: np.ndarray, ap: np.ndarray) -> tuple:
     """The loop's optional stages (dispatchers, in the order of :data:`STAGE_SIGS`) for fault rows ``fp``
-    (marinesmc.faults), thruster parameters ``tp`` (empty: no thruster chain) and potential-field parameters
+    (marinesmc.stages.faults), thruster parameters ``tp`` (empty: no thruster chain) and potential-field parameters
     ``ap`` (empty: no avoidance): each stage's kernel where the scenario has it, else its no-op."""
     sensor, _, command, actuator = fault_flags.py_func(fp)
     n_thr = int(tp[0]) if tp.shape[0] > 0 else 0
@@ -117,11 +117,11 @@ Timing = namedtuple("Timing", "n_steps dt n_sub log_every max_abs_state")
 #: true and nominal packed parameters, state x = [eta, nu], angle flags, environment, the nominal model's
 #: matrices and vectors (constant rows filled; see marinesmc.vehicles.base)
 Plant = namedtuple("Plant", "p p_nom x ang env MX VC")
-#: reference terms and table (see marinesmc.reference), heading mode, x/y/psi indices, potential field,
-#: path-following guidance parameters and state (empty: none; see marinesmc.guidance)
+#: reference terms and table (see marinesmc.stages.reference), heading mode, x/y/psi indices, potential field,
+#: path-following guidance parameters and state (empty: none; see marinesmc.stages.guidance)
 Reference = namedtuple("Reference", "terms tab_t tab_c tab_mask heading ix iy ipsi apf apf_obstacles apf_state "
                        "guidance guidance_state")
-#: disturbance frame, terms and table (see marinesmc.disturbance)
+#: disturbance frame, terms and table (see marinesmc.stages.disturbance)
 Disturbance = namedtuple("Disturbance", "frame terms tab_t tab_y")
 #: delay lines, seeded noise and dropouts; previous pose for a differenced velocity (empty: measured)
 Sensors = namedtuple("Sensors", "buf_eta buf_nu noise_eta noise_nu drop vel_st")
@@ -130,7 +130,7 @@ Actuators = namedtuple("Actuators", "u_lo u_hi buf_u lag_a u_lag du_max u_rl thr
 #: the controller's and the observer's parameters and state; number of controller internals; what they read of
 #: the nominal model (a vehicles.base NEED_* mask)
 Blocks = namedtuple("Blocks", "cp cs op os n_int need")
-#: fault rows, their state and random draws (see marinesmc.faults); whether thrusts are logged
+#: fault rows, their state and random draws (see marinesmc.stages.faults); whether thrusts are logged
 Faults = namedtuple("Faults", "fp fs rnd log_thrust")
 #: log array and what it holds; status and failure state (see the module docstring)
 Log = namedtuple("Log", "log log_meas log_dhat status fail")
@@ -324,7 +324,7 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, se
             nu_m[i] = buf_nu[rd_n, i]
         # ---- reference, observer, controller
         ref_eval(t, ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, r, rd, rdd)
-        if ap.shape[0] > 0:  # potential-field avoidance shifts the reference (see marinesmc.apf)
+        if ap.shape[0] > 0:  # potential-field avoidance shifts the reference (see marinesmc.stages.avoidance)
             apf_apply(t, Tc, ap, apf_obs, apf_st, heading, ix, iy, ipsi, r, rd, rdd)
         if vel_st.shape[0] > 0:  # velocity from differencing the (delayed, noisy) pose: nu = J^-1 d(eta)/dt
             if k == 0:  # no earlier pose: start from the measured velocity

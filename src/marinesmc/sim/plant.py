@@ -144,11 +144,17 @@ class Plant:
         self.n = b.nominal.n
         self._n_u = n_u
         self.reset()
-        self._run._loop()  # compiled (or loaded) now, not at the first step
+        self._run.compiled()  # compiled (or loaded) now, not at the first step
         if input == "pwm":
             from marinesmc.stages.thrusters import thrust_wrench_of_pwm
 
             thrust_wrench_of_pwm(self._tp, np.full(len(self.thrusters), 1500.0), self._f, self._w)
+
+    @property
+    def built(self) -> Any:
+        """The built blocks of the plant's loop (:class:`marinesmc.sim.build.Built`; its controller is the
+        outside one)."""
+        return self._built
 
     @property
     def command_size(self) -> int:

@@ -146,7 +146,7 @@ class Runner:
                       int(b.thruster_params[0]) if b.thruster_params.shape[0] else 0, int(self.n_int)),
         )
 
-    def _loop(self) -> tuple:
+    def compiled(self) -> tuple:
         """(compiled loop, its function pointers, the loop's named input groups), built on first use."""
         if self._compiled is None:
             from marinesmc.sim import loop as L
@@ -182,7 +182,7 @@ class Runner:
         if not 0 <= k0 <= k1 <= b.n_steps + 1:  # the compiled loop does not check: its log has n_steps + 1 rows
             raise ValueError(f"control steps {k0} .. {k1} outside 0 .. {b.n_steps + 1}")
         t0 = time.perf_counter()
-        entry, kernels, groups = self._loop()
+        entry, kernels, groups = self.compiled()
         for a in groups[-1]:  # the scratch arrays (loop.Scratch, the last group) start at zero in every call
             a.fill(0.0)
         try:
@@ -219,7 +219,7 @@ class Runner:
             for i, nm in enumerate(b.thruster_names):
                 internals[f"thruster.thrust_cmd.{nm}"] = log[:, layout["thrust_cmd"][0] + i].copy()
                 internals[f"thruster.thrust.{nm}"] = log[:, layout["thrust"][0] + i].copy()
-        if self.n_guid:  # the path-following signals (see marinesmc.guidance)
+        if self.n_guid:  # the path-following signals (see marinesmc.stages.guidance)
             from marinesmc.stages.guidance import LOG_NAMES
 
             for i, nm in enumerate(LOG_NAMES):

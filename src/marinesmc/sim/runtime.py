@@ -218,6 +218,18 @@ class Controller:
         return {nm: float(self._gst[i]) for nm, i in zip(LOG_NAMES, LOG_STATE, strict=True)}
 
     @property
+    def built(self) -> Any:
+        """The controller's built blocks (:class:`marinesmc.sim.build.Built`): its scenario, its input limits
+        ``u_lo``/``u_hi`` (units of the inputs), parameters and potential field."""
+        return self._b
+
+    @property
+    def tracked_reference(self) -> np.ndarray:
+        """The reference eta_d the last step tracked (earth frame: m, rad), after the potential field and the
+        guidance; a copy."""
+        return self._r.copy()
+
+    @property
     def disturbance_estimate(self) -> np.ndarray:
         """The observer's last estimate d_hat (frame of nu; zeros without an observer)."""
         return self._dhat.copy()

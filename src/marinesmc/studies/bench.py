@@ -122,7 +122,7 @@ entries = {}
 for spec in scenarios:
     sc = load_scenario(spec, {"timing.duration": 10.0})  # at least 105 control steps at every rate here
     runner = Runner(build(sc))
-    _, kernels, _ = runner._loop()
+    _, kernels, _ = runner.compiled()
     for fn in (run_loop, *kernels):  # the loop and what it calls through pointers: every per-step kernel
         entries[f"{fn.py_func.__module__}.{fn.__name__}"] = fn  # is linked into one of their modules
     counts = []

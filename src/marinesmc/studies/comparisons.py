@@ -76,7 +76,7 @@ CMP_HEADLINE = (("error_norm", "all", "error norm"), ("ss_position_rmse", "xy", 
                  ("chattering", "sum", "chattering, sum over DOFs"), ("control_effort", "all", "effort"))
 
 
-#: the headline of a path-following comparison (see marinesmc.guidance and the metrics it adds)
+#: the headline of a path-following comparison (see marinesmc.stages.guidance and the metrics it adds)
 PATH_HEADLINE = (("cross_track_rmse", "path", "cross-track RMSE (m)"),
                   ("ss_cross_track_rmse", "path", "last-leg cross-track RMSE (m)"),
                   ("rmse", "psi", "heading error RMSE (rad)"), ("surge_speed_rmse", "u", "surge speed RMSE (m/s)"),
@@ -86,7 +86,7 @@ PATH_HEADLINE = (("cross_track_rmse", "path", "cross-track RMSE (m)"),
 
 #: comparisons that no paper makes, each a shipped study: (study, what it compares, its table's columns).
 #: Their table is measurement only (no verdict); the controllers keep the gains their study gives them.
-#: A study's figures (marinesmc.beyond) are shown with its table.
+#: A study's figures (marinesmc.studies.comparisons) are shown with its table.
 COMPARISONS = (
     ("super-twisting-zhou2024-case2", "Super-twisting SMC (Levant 1993, k1 = 3, k2 = 4.4, no observer) against "
      "FSMC-FDO and CSMC on Zhou & Mu's case 2 (6-DOF ROV, sinusoidal disturbance)", CMP_HEADLINE),
@@ -217,7 +217,7 @@ def findings(records: list[dict[str, Any]], runs: list[dict[str, Any]],
     return out
 
 
-#: fault studies (see marinesmc.faults), each a shipped study whose variants are ``<controller>-<fault case>``
+#: fault studies (see marinesmc.stages.faults), each a shipped study whose variants are ``<controller>-<fault case>``
 #: (case ``nominal``: no fault): (study, what it compares). Measurement only, no verdict.
 FAULT_STUDIES = (
     ("faults-bluerov2", "PID and SMC-TDE on Tugal et al.'s Exp. 1 circle (BlueROV2 Heavy, 8 thrusters): thruster T1 "

@@ -368,7 +368,7 @@ def run_study(scenarios: list[Scenario], out: Path, jobs: int = 1, record_failur
 
 
 def figures_of(paper: str, names: list[str], out: str) -> list[str]:
-    """One paper's figures, or those of a study beyond the papers (marinesmc.beyond), from the Parquet
+    """One paper's figures, or those of a study beyond the papers (marinesmc.studies.comparisons), from the Parquet
     results just written (top level: runs in a worker)."""
     from collections.abc import Mapping
 

@@ -84,8 +84,8 @@ def fmt(v: Any) -> str:
     return f"{v:.3g}" if 1e-3 <= a < 1e4 else f"{v:.2e}"
 
 
-def decide(paper: str, text: str, idx: Index, need: list[str], decide) -> Claim:
-    """Decide one claim: "not run" unless every scenario in ``need`` has records; else call ``decide()``, which
+def decide(paper: str, text: str, idx: Index, need: list[str], rule) -> Claim:
+    """Decide one claim: "not run" unless every scenario in ``need`` has records; else call ``rule()``, which
     reads ``idx`` and returns (holds, evidence sentence). A missing value read (or an error from one) makes it
     "undecided"; a decided claim is re-decided on the sensitivity studies for its robustness."""
     if not idx.has(*need):
@@ -93,7 +93,7 @@ def decide(paper: str, text: str, idx: Index, need: list[str], decide) -> Claim:
                                                                                if not idx.has(n)) + ")")
     idx.used = []
     try:
-        holds, ev = decide()
+        holds, ev = rule()
         used = idx.used
     except (TypeError, KeyError, ValueError, ZeroDivisionError) as exc:  # a value missing or damaged
         used = idx.used
@@ -106,7 +106,7 @@ def decide(paper: str, text: str, idx: Index, need: list[str], decide) -> Claim:
         gone = sorted({f"{s} {m}.{c}" for s, m, c, v in used if v is None})
         return Claim(paper, text, None, f"undecided: no value for {', '.join(gone)}", used, "undecided")
     claim = Claim(paper, text, bool(holds), ev, used)
-    _robustness(claim, idx, need, decide)
+    _robustness(claim, idx, need, rule)
     return claim
 
 

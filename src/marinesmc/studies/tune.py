@@ -174,7 +174,7 @@ class TuneResult:
 
 
 def target_scenarios(target: str | Path, overrides: dict[str, Any] | None = None) -> list[Any]:
-    """The runs of a tuning target: what :func:`marinesmc.scenario.load.load_runs` gives, or for STUDY.VARIANT of a
+    """The runs of a tuning target: what :func:`marinesmc.scenario.ids.load_runs` gives, or for STUDY.VARIANT of a
     built-in study that variant's runs (all its Monte Carlo draws)."""
     from marinesmc.scenario.ids import builtin_study_path, load_runs, load_study
 

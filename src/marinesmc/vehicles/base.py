@@ -19,7 +19,7 @@ all arrays float64 and C-contiguous)::
         one RK4 step of x = [eta, nu] from t to t + dt under the input u (held) and the disturbance
         of rows j, j + 1, j + 2 of ``dstage`` (at t, t + dt/2, t + dt; earth frame where ``earth``,
         else the frame of nu). The new state goes to S[S_XT]; code 0 ok, 1 non-finite, 2 above
-        max_abs, 3 the attitude reached a singularity (see marinesmc.loop). S, J: scratch.
+        max_abs, 3 the attitude reached a singularity (see marinesmc.sim.loop). S, J: scratch.
     model(p, eta, nu, need, MX, VC) -> None
         the nominal model at a measurement: MX[MX_J], MX[MX_JINV], VC[VC_N] = n(eta, nu),
         VC[VC_JDOT_NU]; MX[MX_JDOT] with ``need & NEED_JDOT``, MX[MX_C], MX[MX_D] with NEED_CD,

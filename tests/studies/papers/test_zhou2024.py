@@ -1,7 +1,7 @@
 """Zhou & Mu 2024: reaching laws, fixed-time observer, the three cases and their claims.
 
 Defaults are the spec's recommended readings except two documented deviations
-(src/marinesmc/papers/zhou2024.py): A-5 CSMC switching gain 0.25 k and A-11 s0 floor 0.01.
+(src/marinesmc/studies/papers/zhou2024.py): A-5 CSMC switching gain 0.25 k and A-11 s0 floor 0.01.
 """
 
 import math
