@@ -326,10 +326,25 @@ def load_plugin(path: str | Path, field_name: str = "plugins") -> str:
         raise
     except Exception as exc:
         sys.modules.pop(name, None)
-        msg = str(exc).splitlines()[0] if str(exc) else ""
-        raise ScenarioError(field_name, f"plugin {path} failed to import: {type(exc).__name__}: {msg}") from None
+        raise ScenarioError(field_name, f"plugin {path} failed to import: {_import_failure(exc, p)}") from None
     _PLUGINS[key] = digest
     return digest
+
+
+def _import_failure(exc: BaseException, path: Path) -> str:
+    """An exception raised while importing the plugin ``path``, in one line with the plugin's file and line:
+    a syntax error where it is, any other error at the innermost frame of the plugin's own file."""
+    words = (exc.msg if isinstance(exc, SyntaxError) and exc.msg else str(exc).splitlines()[0] if str(exc) else "")
+    line = exc.lineno if isinstance(exc, SyntaxError) and exc.filename and Path(exc.filename).resolve() == path \
+        else None
+    if line is None:
+        tb = exc.__traceback__
+        while tb is not None:
+            if Path(tb.tb_frame.f_code.co_filename).resolve() == path:
+                line = tb.tb_lineno
+            tb = tb.tb_next
+    where = f"{path}:{line}: " if line is not None else ""
+    return f"{where}{type(exc).__name__}: {words}"
 
 
 def load_entry_points() -> None:
