@@ -11,6 +11,8 @@ import pytest
 
 from marinesmc.cli import main
 
+pytestmark = pytest.mark.slow  # each compiles (and fails to type) a plugin
+
 EXAMPLES = Path(__file__).resolve().parents[2] / "examples"
 
 #: (case, the line as the example has it, the line with the mistake, words the message must hold)

@@ -59,6 +59,7 @@ def test_page_has_every_section_and_the_claims_table(report_dir):
     assert page.count('class="notrun"') >= 3
 
 
+@pytest.mark.slow
 def test_report_rebuilds_from_saved_results(report_dir):
     page = report_dir / "index.html"
     before = page.read_text(encoding="utf-8")
@@ -73,6 +74,7 @@ def test_report_of_a_directory_without_results_is_a_clean_error(tmp_path, capsys
     assert "DIR" in err and "metrics.json" in err and "Traceback" not in err
 
 
+@pytest.mark.slow
 @pytest.mark.skipif(CHROMIUM is None and not os.environ.get("CI"), reason="chromium not installed (CI installs it)")
 def test_headless_browser_renders_everything(report_dir):
     """No script errors, every image loaded (naturalWidth > 0), sections and claims table in the

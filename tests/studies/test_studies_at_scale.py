@@ -186,6 +186,7 @@ def test_a_dask_cluster_gives_the_serial_records_bit_for_bit(tmp_path, client):
     assert _records(out) == serial.records
 
 
+@pytest.mark.slow
 def test_a_killed_dask_worker_loses_no_run(tmp_path, client):
     """A worker dies while it runs a simulation: Dask runs it again on a worker that lives (the nanny starts a
     new one), and every record is there, equal to the serial run's."""
