@@ -326,25 +326,25 @@ def load_plugin(path: str | Path, field_name: str = "plugins") -> str:
         raise
     except Exception as exc:
         sys.modules.pop(name, None)
-        raise ScenarioError(field_name, f"plugin {path} failed to import: {_import_failure(exc, p)}") from None
+        raise ScenarioError(field_name, f"plugin failed to import: {_import_failure(exc, p)}") from None
     _PLUGINS[key] = digest
     return digest
 
 
 def _import_failure(exc: BaseException, path: Path) -> str:
-    """An exception raised while importing the plugin ``path``, in one line with the plugin's file and line:
-    a syntax error where it is, any other error at the innermost frame of the plugin's own file."""
+    """An exception raised while importing the plugin ``path``, in one line that names the plugin's file and line:
+    a syntax error where it is (in the plugin or in a file it imports), any other error at the innermost frame
+    of the plugin's own file."""
     words = (exc.msg if isinstance(exc, SyntaxError) and exc.msg else str(exc).splitlines()[0] if str(exc) else "")
-    line = exc.lineno if isinstance(exc, SyntaxError) and exc.filename and Path(exc.filename).resolve() == path \
-        else None
-    if line is None:
-        tb = exc.__traceback__
-        while tb is not None:
-            if Path(tb.tb_frame.f_code.co_filename).resolve() == path:
-                line = tb.tb_lineno
-            tb = tb.tb_next
-    where = f"{path}:{line}: " if line is not None else ""
-    return f"{where}{type(exc).__name__}: {words}"
+    if isinstance(exc, SyntaxError) and exc.filename and exc.lineno:
+        return f"{Path(exc.filename).resolve()}:{exc.lineno}: {type(exc).__name__}: {words}"
+    line = None
+    tb = exc.__traceback__
+    while tb is not None:
+        if Path(tb.tb_frame.f_code.co_filename).resolve() == path:
+            line = tb.tb_lineno
+        tb = tb.tb_next
+    return f"{path}{f':{line}' if line is not None else ''}: {type(exc).__name__}: {words}"
 
 
 def load_entry_points() -> None:
@@ -359,8 +359,9 @@ def load_entry_points() -> None:
         try:
             ep.load()
         except Exception as exc:
+            words = str(exc).splitlines()[0] if str(exc) else ""
             raise ScenarioError("plugins", f"entry point {ep.name} ({ep.value}) failed to load: "
-                                f"{type(exc).__name__}: {exc}") from None
+                                f"{type(exc).__name__}: {words}") from None
 
 
 def loaded_plugins() -> dict[str, str]:

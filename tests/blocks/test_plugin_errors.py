@@ -22,7 +22,10 @@ MISTAKES = [
     ("array-into-element", "internals[i] = -e", "internals[i] = -cs", "`cs` is an array where a number is expected"),
     ("undefined-name", "acc = VC[VC_G, i]", "acc = VCX[VC_G, i]", "`VCX` is not defined"),
     ("syntax", "n = eta.shape[0]", "n = eta.shape[0", "SyntaxError"),
+    ("undefined-name-in-a-helper", "internals[i] = -e", "internals[i] = -_gain(e)", "`UNDEFINED_GAIN` is not defined"),
 ]
+#: a compiled helper of the plugin's own, for the case that calls it: its second line reads an undefined name
+HELPER = "@njit(cache=True)\ndef _gain(x):\n    return x * UNDEFINED_GAIN\n\n\n"
 
 
 def _planted(tmp_path: Path, case: str, good: str, bad: str) -> tuple[Path, Path, int]:
@@ -32,9 +35,12 @@ def _planted(tmp_path: Path, case: str, good: str, bad: str) -> tuple[Path, Path
     src = (EXAMPLES / "my_pd.py").read_text().replace('"my_pd"', f'"{kind}"')
     assert src.count(good) == 1
     src = src.replace(good, bad)
+    if "_gain(" in bad:
+        src = src.replace("@njit(cache=True)\ndef step(", HELPER + "@njit(cache=True)\ndef step(")
     plugin = tmp_path / f"{kind}.py"
     plugin.write_text(src)
-    line = next(i for i, text in enumerate(src.splitlines(), 1) if bad in text)
+    mark = "UNDEFINED_GAIN" if "_gain(" in bad else bad
+    line = next(i for i, text in enumerate(src.splitlines(), 1) if mark in text)
     toml = (EXAMPLES / "my_pd-rov6.toml").read_text().replace('"my_pd.py"', f'"{plugin.name}"')
     toml = re.sub(r'kind = "my_pd"', f'kind = "{kind}"', toml)
     scenario = tmp_path / f"{kind}.toml"
@@ -63,3 +69,16 @@ def test_the_unmodified_example_still_runs(tmp_path, capsys):
     plugin, scenario, _ = _planted(tmp_path, "unmodified", "n = eta.shape[0]", "n = eta.shape[0]")
     assert main(["run", str(scenario), "--set", "timing.duration=0.05", "--out", str(tmp_path / "out")]) == 0
     assert (tmp_path / "out" / "metrics.json").is_file()
+
+
+def test_an_error_of_the_packages_own_blocks_is_not_blamed_on_a_plugin():
+    """Where numba's text names no line of a user's file and no name a user's function reads, the error is
+    the package's own: it is raised as it is (block_compile_error gives None)."""
+    from marinesmc import blocks
+    from marinesmc.sim.diagnose import block_compile_error
+
+    pid, none = blocks.controller("pid"), blocks.observer("none")
+    text = ("Failed in nopython mode pipeline (step: nopython frontend)\nNameError: name 'np' is not defined\n"
+            "During: resolving callee type: type(CPUDispatcher(<function step at 0x7f00>))\n"
+            f"During: typing of call at {pid.module.replace('.', '/')}.py (40)\n")
+    assert block_compile_error(RuntimeError(text), [pid.step, none.output, none.update]) is None

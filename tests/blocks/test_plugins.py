@@ -100,7 +100,7 @@ def test_a_plugin_file_changed_in_the_same_process_is_refused(tmp_path):
 def test_a_broken_plugin_is_a_one_line_error(tmp_path):
     p = tmp_path / "broken.py"
     p.write_text("import numpy\nraise RuntimeError('boom')\n")
-    with pytest.raises(ScenarioError, match=r"plugins: plugin .* failed to import: .*RuntimeError: boom"):
+    with pytest.raises(ScenarioError, match=r"plugins: plugin failed to import: .*broken.py:2: RuntimeError: boom"):
         blocks.load_plugin(p)
 
 

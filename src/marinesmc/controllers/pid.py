@@ -25,7 +25,7 @@ from marinesmc.vehicles.base import MX_J
 
 
 class PIDSpec(ControllerSpec):
-    """PID on the earth-frame error: gains kp (N/m, N m/rad), ki (per s), kd (N s/m, N m s/rad) per DOF,
+    """PID on the earth-frame error: gains kp (N/m, N m/rad), ki (N/(m s), N m/(rad s)), kd (N s/m, N m s/rad) per DOF,
     integral clamp i_max (m s, rad s; default: none)."""
 
     kind: Literal["pid"]

@@ -148,10 +148,11 @@ def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None
     """The scenarios of a study (a built-in study id or a study file): its base with each variant's overrides
     (then ``overrides``); with ``variant`` only that one (so that ``overrides`` need only fit it)."""
     it = classify(name_or_path)
+    study = builtin_study_path(str(name_or_path))
     if it is not None and it.kind == "file":
         data, base_dir = _file(it.path)
-    elif it is not None and it.kind == "study":
-        data, base_dir = read_file(it.path), it.path.parent
+    elif study is not None:
+        data, base_dir = read_file(study), study.parent
     else:
         raise ScenarioError("study", f"{str(name_or_path)!r} is neither a file nor a built-in study id")
     try:

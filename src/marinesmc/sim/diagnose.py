@@ -12,18 +12,23 @@ from __future__ import annotations
 import ast
 import hashlib
 import inspect
+import os
 import re
+import sys
 import tempfile
 import textwrap
 from pathlib import Path
 from typing import Any
 
+from marinesmc._cache import CACHE_DIR
 from marinesmc.errors import ScenarioError
 
 #: numba's names of Python's operators, in the user's spelling
 _OPS = {"add": "+", "iadd": "+=", "sub": "-", "isub": "-=", "mul": "*", "imul": "*=", "truediv": "/", "itruediv": "/=",
         "floordiv": "//", "mod": "%", "pow": "**", "neg": "unary -", "pos": "unary +", "lt": "<", "le": "<=",
         "gt": ">", "ge": ">=", "eq": "==", "ne": "!=", "setitem": "[...] =", "getitem": "[...]"}
+#: colour codes numba may add to its text (NUMBA_COLOR_SCHEME)
+_ANSI = re.compile(r"\x1b\[[0-9;]*m")
 #: the arguments of the kernels a block defines that are numbers (every other argument is an array)
 _SCALARS = {"t", "Tc"}
 
@@ -118,45 +123,88 @@ def _in_words(text: str, line: str, params: list[str]) -> tuple[str, str]:
 
 
 def _log(text: str, stem: str) -> Path | None:
-    """numba's whole text in a log file (None where none can be written)."""
-    d = Path(tempfile.gettempdir()) / "marinesmc-errors"
-    try:
-        d.mkdir(parents=True, exist_ok=True)
-        path = d / f"{stem}-{hashlib.sha256(text.encode()).hexdigest()[:12]}.log"
-        path.write_text(text, encoding="utf-8")
-        return path
-    except OSError:
-        return None
+    """numba's whole text in a log file of this user's cache folder (the same failure, the same file; None
+    where none can be written)."""
+    key = hashlib.sha256(re.sub(r"0x[0-9a-fA-F]+", "0x", text).encode()).hexdigest()[:12]
+    for d in (Path(CACHE_DIR) / "errors", Path(tempfile.gettempdir()) / f"marinesmc-errors-{_uid()}"):
+        try:
+            d.mkdir(mode=0o700, parents=True, exist_ok=True)
+            if d.is_symlink() or (hasattr(os, "getuid") and d.stat().st_uid != os.getuid()):
+                continue
+            path = d / f"{stem}-{key}.log"
+            path.write_text(text, encoding="utf-8")
+            return path
+        except OSError:
+            continue
+    return None
+
+
+def _uid() -> int:
+    return os.getuid() if hasattr(os, "getuid") else 0
+
+
+def _user_functions(kernels: list[Any]) -> dict[Path, dict[str, Any]]:
+    """The compiled functions of the users' modules that define ``kernels`` (their helpers included), by file
+    and name."""
+    out: dict[Path, dict[str, Any]] = {}
+    for fn in kernels:
+        if not _is_users(fn):
+            continue
+        mod = sys.modules.get(getattr(getattr(fn, "py_func", fn), "__module__", "") or "")
+        members = [fn] + [v for v in vars(mod).values() if hasattr(v, "py_func")] if mod is not None else [fn]
+        for f in members:
+            if not _is_users(f):
+                continue
+            src = _source_of(f)
+            if src is not None:
+                out.setdefault(src[0], {})[getattr(f, "py_func", f).__name__] = f
+    return out
+
+
+def _containing(funcs: dict[str, Any], line: int) -> Any:
+    """The function of one file whose source holds ``line``, or None."""
+    for f in funcs.values():
+        src = _source_of(f)
+        if src is not None and src[1] <= line < src[1] + len(src[2]):
+            return f
+    return None
 
 
 def block_compile_error(exc: BaseException, kernels: list[Any]) -> ScenarioError | None:
     """The bad-input error for numba's ``exc`` while it compiled ``kernels`` (a block's step, output, update),
-    where one of them is a user's and the text names a line of its file or a name it reads; None otherwise
-    (then the error is the package's own and is raised as it is)."""
-    text = str(exc)
-    users = [(fn, src) for fn in kernels if _is_users(fn) and (src := _source_of(fn)) is not None]
-    if not users:
+    where the text names a line of a user's file, or a name that a user's function reads; None otherwise (then
+    the error is the package's own and is raised as it is)."""
+    text = _ANSI.sub("", str(exc))
+    files = _user_functions(kernels)
+    if not files:
         return None
-    files = {src[0]: (fn, src) for fn, src in users}
     where: tuple[Path, int] | None = None
-    for path, line in _locations(text):  # the innermost location in one of the user's files
-        hit = next((p for p in files if p == path.resolve() or (not path.is_absolute() and p.name == path.name)), None)
-        if hit is not None:
-            where = (hit, line)
-            break
-    if where is None:
-        m = re.search(r"NameError: name '(\w+)' is not defined", text)
-        for p, (_, src) in files.items():
-            line = _line_of_name(src, m.group(1)) if m else None
+    name_error = re.search(r"NameError: name '(\w+)' is not defined", text)
+    if name_error:  # numba names the call, not the line: the function it was typing when the name was read
+        callee = re.search(r"CPUDispatcher\(<function (\w+) at (0x[0-9a-fA-F]+)>", text[name_error.end():])
+        for path, funcs in files.items():
+            f = funcs.get(callee.group(1)) if callee else None
+            if f is not None and id(getattr(f, "py_func", f)) != int(callee.group(2), 16):
+                f = None  # a function of the same name elsewhere (a package block's own step)
+            line = _line_of_name(_source_of(f), name_error.group(1)) if f is not None else None
             if line is not None:
-                where = (p, line)
+                where = (path, line)
+                break
+    if where is None:
+        for path, line in _locations(text):  # the innermost location in one of the users' files
+            resolved = path.resolve()  # numba writes some paths relative to the working directory
+            if resolved in files:
+                where = (resolved, line)
                 break
     if where is None:
         return None
     path, line = where
-    fn, (_, first, lines) = files[path]
-    src_line = lines[line - first] if 0 <= line - first < len(lines) else ""
-    params = list(inspect.signature(getattr(fn, "py_func", fn)).parameters)
+    fn = _containing(files[path], line)
+    src_line, params = "", []
+    if fn is not None:
+        _, first, lines = _source_of(fn)
+        src_line = lines[line - first]
+        params = list(inspect.signature(getattr(fn, "py_func", fn)).parameters)
     words, hint = _in_words(text, src_line, params)
     log = _log(f"{type(exc).__name__}: {text}", path.stem)
     tail = f"; numba's full message: {log}" if log is not None else ""
