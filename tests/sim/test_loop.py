@@ -322,3 +322,18 @@ def test_forked_compile_helper_succeeds(monkeypatch):
     assert proc is not None
     proc.join(300)
     assert proc.exitcode == 0
+
+
+def test_a_run_in_chunks_equals_one_run_with_sinusoidal_disturbance():
+    """The cosine terms' phases persist between loop calls: 1, 7 or 600 chunks (not multiples of the 256-step
+    exact re-evaluation) give the same arrays bit for bit."""
+    from marinesmc.sim.build import build
+    from marinesmc.sim.runner import run_built
+
+    sc = marinesmc.load_scenario("bluerov2-pid-circle", {"timing.duration": 6.0, "disturbance": {
+        "channels": {"x": {"amplitude": 5.0, "frequency": 1.3}, "z": {"amplitude": 2.0, "frequency": 0.7}}}})
+    one = run_built(build(sc), chunks=1)
+    for chunks in (7, 600):
+        other = run_built(build(sc), chunks=chunks)
+        for name in ("eta", "nu", "tau_applied", "disturbance"):
+            np.testing.assert_array_equal(getattr(other, name), getattr(one, name), err_msg=f"{name}, {chunks} chunks")

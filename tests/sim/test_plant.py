@@ -112,3 +112,17 @@ def test_delay_jitter_is_flagged_inexact():
     p.reset()
     p.step(np.zeros(6))
     assert p.result().provenance["plant"]["inexact"] == p.inexact
+
+
+def test_an_earth_frame_disturbance_replays_bit_for_bit():
+    """A sinusoid in the earth frame that switches on mid-run, and one from the start: the Plant (one loop call
+    per control period) takes the very same disturbance phases as the offline run (one call)."""
+    sc = m.load_scenario("bluerov2-pid-circle", {"timing.duration": 3.0, "disturbance": {
+        "frame": "earth", "channels": {"x": {"amplitude": 4.0, "frequency": 2.0, "t_on": 1.0},
+                                       "y": {"amplitude": 3.0, "frequency": 1.0}}}})
+    off = m.simulate(sc)
+    res = _drive(m.Plant(sc), sc)
+    k = res.t.shape[0]
+    assert np.any(off.disturbance[:k] != 0.0)
+    for name in ("eta", "nu", "tau_applied", "disturbance"):
+        np.testing.assert_array_equal(getattr(res, name), getattr(off, name)[:k], err_msg=name)

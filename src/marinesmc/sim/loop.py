@@ -121,8 +121,9 @@ Plant = namedtuple("Plant", "p p_nom x ang env MX VC")
 #: path-following guidance parameters and state (empty: none; see marinesmc.stages.guidance)
 Reference = namedtuple("Reference", "terms tab_t tab_c tab_mask heading ix iy ipsi apf apf_obstacles apf_state "
                        "guidance guidance_state")
-#: disturbance frame, terms and table (see marinesmc.stages.disturbance)
-Disturbance = namedtuple("Disturbance", "frame terms tab_t tab_y")
+#: disturbance frame, terms and table (see marinesmc.stages.disturbance), and the cosine terms' phase state
+#: (n_terms x 2: cos, sin), which persists between calls
+Disturbance = namedtuple("Disturbance", "frame terms tab_t tab_y trig")
 #: delay lines, seeded noise and dropouts; previous pose for a differenced velocity (empty: measured)
 Sensors = namedtuple("Sensors", "buf_eta buf_nu noise_eta noise_nu drop vel_st")
 #: limits, actuation delay line, first-order lag, rate limit, thruster chain and its lag states
@@ -177,9 +178,10 @@ def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot
 
     The stage times of all control steps lie on one grid of spacing h = dt/2, so each cosine term
     is advanced by a rotation (cos, sin of omega h in ``rot``) instead of a new cos(); ``trig`` holds
-    (cos, sin) of its phase and is recomputed exactly where ``exact`` (at chunk starts and every
-    256 control steps: the rounding drift stays below 1e-12). On return ``trig`` is at t + n_sub dt,
-    the next control step's first stage."""
+    (cos, sin) of its phase and is recomputed exactly where ``exact`` (at every 256th control step, counted
+    from the start of the run: the rounding drift stays below 1e-12). On return ``trig`` is at t + n_sub dt,
+    the next control step's first stage; it persists between calls of the loop (the disturbance group), so
+    a run split into chunks takes the very same phases as one run."""
     n = tmp.shape[0]
     m = d_terms.shape[0]
     h = 0.5 * dt
@@ -213,7 +215,7 @@ def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot
 #: the loop's scratch arrays (zeros at every call; see :func:`scratch`): J (n x n), W (5 x n), S (N_S x 2n), the
 #: disturbance's RK4 stages, the rotations of its cosines, the n-vectors, input vectors, per-thruster vectors
 #: and the controller's internals
-Scratch = namedtuple("Scratch", "J W S dstage tr sv su st internals")
+Scratch = namedtuple("Scratch", "J W S dstage rot sv su st internals")
 
 #: rows of the scratch arrays: n-vectors, input vectors, per-thruster vectors
 _SV, _SU, _ST = 9, 5, 4
@@ -225,7 +227,7 @@ def scratch(n: int, n_sub: int, n_dist_terms: int, n_u: int, n_thr: int, n_int: 
     loop allocates nothing: its caller allocates these once and zeros them before every call
     (each array's ``fill(0.0)``), so a run split into chunks equals one run."""
     return Scratch(np.zeros((n, n)), np.zeros((5, n)), np.zeros((N_S, 2 * n)), np.zeros((2 * n_sub + 1, n)),
-                   np.zeros((2, n_dist_terms, 2)), np.zeros((_SV, n)), np.zeros((_SU, n_u)),
+                   np.zeros((n_dist_terms, 2)), np.zeros((_SV, n)), np.zeros((_SU, n_u)),
                    np.zeros((_ST, max(n_thr, 1))), np.zeros(max(n_int, 1)))
 
 
@@ -244,11 +246,11 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, se
     Compiled without reference counting (numba's ``_nrt=False``): it allocates nothing, so each view it
     takes costs no atomic increment and decrement (lock-prefixed instructions, a full memory barrier on
     most CPUs)."""
-    J, W, S, dstage, tr, sv, su, st, internals = scr
+    J, W, S, dstage, rot, sv, su, st, internals = scr
     n_steps, dt, n_sub, log_every, max_abs_state = timing
     p_plant, p_nom, x, ang, ep, MX, VC = plant
     ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, ap, apf_obs, apf_st, gp, gst = ref
-    d_frame, d_terms, d_tab_t, d_tab_y = dist
+    d_frame, d_terms, d_tab_t, d_tab_y, trig = dist
     buf_eta, buf_nu, noise_eta, noise_nu, drop, vel_st = sens
     u_lo, u_hi, buf_u, lag_a, u_lag, du_max, u_rl, tp, thr_x = act
     cp, cs, op, os, n_int, need = blocks
@@ -263,7 +265,6 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, se
     w6, u_cmd, u_sat, u_app, u_tgt = su[0], su[1], su[2], su[3], su[4]
     u_raw, f_thr, pwm, f_thr0 = st[0], st[1], st[2], st[3]  # f_thr0: the chain's thrust before a fault
     n_dt = d_terms.shape[0]
-    trig, rot = tr[0], tr[1]
     for q in range(n_dt):
         rot[q, 0] = math.cos(0.5 * dt * d_terms[q, 3])
         rot[q, 1] = math.sin(0.5 * dt * d_terms[q, 3])
@@ -387,7 +388,7 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, se
                 elif lag_a > 0.0:
                     u_app[i] = u_lag[i]
         if has_dist:
-            _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot, (k - k_start) % 256 == 0)
+            _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot, k % 256 == 0)
         # ---- log
         if k % log_every == 0:
             row = k // log_every

@@ -100,6 +100,9 @@ class Runner:
         self.u_rl = np.zeros(n_u)
         self.ref_args = b.reference.arrays()
         self.dist_args = b.disturbance.arrays()
+        # the cosine terms' phases, advanced by rotation between exact evaluations every 256 control steps: kept
+        # between calls, so that a run in chunks (a fleet's exchanges, a Plant's steps) equals one run bit for bit
+        self.dist_trig = np.zeros((self.dist_args[1].shape[0], 2))
         self.ang = np.asarray(nom.info.angles, dtype=np.int64)
         self.p_plant = b.plant.pack()
         self.p_nom = nom.pack()
@@ -134,7 +137,7 @@ class Runner:
             L.Plant(self.p_plant, self.p_nom, self.x, self.ang, b.env_params, self.MX, self.VC),
             L.Reference(terms, tab_t, tab_c, tab_mask, int(heading), int(ix), int(iy), int(ipsi), b.apf_params,
                         self.obstacles, self.apf_state, b.guidance_params, self.guidance_state),
-            L.Disturbance(*self.dist_args),
+            L.Disturbance(*self.dist_args, self.dist_trig),
             L.Sensors(self.buf_eta, self.buf_nu, b.noise_eta, b.noise_nu, b.dropout, self.vel_st),
             L.Actuators(b.u_lo, b.u_hi, self.buf_u, float(b.lag_a), self.u_lag, self.du_max, self.u_rl,
                         b.thruster_params, self.thr_x),
