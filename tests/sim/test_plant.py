@@ -22,7 +22,8 @@ def _drive(plant: m.Plant, sc: m.Scenario, pwm: bool = False) -> m.Result:
     while not plant.done:
         cmd = ctrl.step(meas.t, meas.eta, meas.nu)
         meas = plant.step(cmd.pwm if pwm else cmd.tau_limited)
-    return plant.result()
+    last = ctrl.step(meas.t, meas.eta, meas.nu)  # the command at the final instant, which simulate logs too
+    return plant.result(final_command=last.pwm if pwm else last.tau_limited)
 
 
 @pytest.mark.parametrize("pwm", [False, True])
@@ -33,7 +34,7 @@ def test_controller_on_plant_equals_the_offline_run(pwm):
     off = m.simulate(sc)
     res = _drive(m.Plant(sc, input="pwm" if pwm else "wrench"), sc, pwm)
     k = res.t.shape[0]
-    assert k == off.t.shape[0] - 1  # every control instant but the final state
+    assert k == off.t.shape[0]  # every control instant, the final state included
     for name in ("eta", "nu", "eta_meas", "nu_meas", "tau_applied", "disturbance"):
         np.testing.assert_array_equal(getattr(res, name), getattr(off, name)[:k], err_msg=name)
     if pwm:
@@ -126,3 +127,17 @@ def test_an_earth_frame_disturbance_replays_bit_for_bit():
     assert np.any(off.disturbance[:k] != 0.0)
     for name in ("eta", "nu", "tau_applied", "disturbance"):
         np.testing.assert_array_equal(getattr(res, name), getattr(off, name)[:k], err_msg=name)
+
+
+def test_the_result_has_simulates_samples_and_says_what_the_final_command_was():
+    sc = m.load_scenario("bluerov2-pid-circle", {"timing.duration": 0.5})
+    off = m.simulate(sc)
+    p = m.Plant(sc)
+    p.reset()
+    while not p.done:
+        p.step(np.zeros(p.command_size))
+    part = p.result()
+    assert part.t.shape[0] == off.t.shape[0] and part.t[-1] == off.t[-1]
+    assert part.provenance["plant"]["final_command"] == "the last command held again"
+    again = p.result(final_command=np.ones(p.command_size))  # logged once: the later command is ignored
+    np.testing.assert_array_equal(again.tau_cmd, part.tau_cmd)

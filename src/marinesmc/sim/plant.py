@@ -6,7 +6,8 @@
     while not plant.done:
         cmd = ctrl.step(m.t, m.eta, m.nu)
         m = plant.step(cmd.tau_limited)                     # or plant.step(cmd.pwm) with input="pwm"
-    result = plant.result()                                 # a Result like any simulated run
+    last = ctrl.step(m.t, m.eta, m.nu)                      # the command at the final instant
+    result = plant.result(final_command=last.tau_limited)   # a Result with simulate()'s samples
 
 ``Plant`` is the scenario's closed loop with the controller taken out: the same compiled loop steps
 the same vehicle in the same disturbance, measures it through the same sensor model (delay, noise,
@@ -199,6 +200,7 @@ class Plant:
             sensor_faults(0, 0.0, b.faults.fp, b.faults.fs.copy(), b.faults.rnd, eta, nu)
         self._commands: list[np.ndarray] = []
         self._meas: list[tuple[np.ndarray, np.ndarray]] = [(eta, nu)]
+        self._final_logged = False
         return Measurement(0.0, eta.copy(), nu.copy())
 
     def step(self, command: Any) -> Measurement:
@@ -207,23 +209,11 @@ class Plant:
         on a command of the wrong size or not finite, RuntimeError past the scenario's duration."""
         if self.done:
             raise RuntimeError(f"the scenario ends at {self.n_steps * self.Tc:g} s: reset() starts again")
-        c = np.asarray(command, dtype=np.float64).reshape(-1)
-        if c.shape[0] != self.command_size:
-            what = f"PWM per thruster ({', '.join(self.thrusters)})" if self.input == "pwm" else \
-                f"one per input channel ({', '.join(self.inputs)})"
-            raise ValueError(f"a command has {self.command_size} values, {what}; got {c.shape[0]}")
-        if not np.all(np.isfinite(c)):
-            raise ValueError(f"the command is not finite: {c.tolist()}")
+        c = self._command(command)
         self._commands.append(c.copy())
         run = self._run
         n_u, n = self._n_u, self.n
-        if self.input == "pwm":
-            from marinesmc.stages.thrusters import thrust_wrench_of_pwm
-
-            thrust_wrench_of_pwm(self._tp, c, self._f, self._w)
-            run.cs[:n_u] = self._w
-        else:
-            run.cs[:n_u] = c
+        self._hold(c)
         run.step(self.k, self.k + 1)
         self.k += 1
         # the block's copy of the loop's measurement, or the true state where the sensor is ideal
@@ -232,13 +222,46 @@ class Plant:
         self._meas.append((eta, nu))
         return Measurement(self.k * self.Tc, eta.copy(), nu.copy())
 
-    def result(self) -> Result:
+    def _command(self, command: Any) -> np.ndarray:
+        """A command as float64, checked: its size (one value per input channel, or per thruster for PWM) and
+        finite values (ValueError otherwise)."""
+        c = np.asarray(command, dtype=np.float64).reshape(-1)
+        if c.shape[0] != self.command_size:
+            what = f"PWM per thruster ({', '.join(self.thrusters)})" if self.input == "pwm" else \
+                f"one per input channel ({', '.join(self.inputs)})"
+            raise ValueError(f"a command has {self.command_size} values, {what}; got {c.shape[0]}")
+        if not np.all(np.isfinite(c)):
+            raise ValueError(f"the command is not finite: {c.tolist()}")
+        return c
+
+    def _hold(self, c: np.ndarray) -> None:
+        """Hand the command to the loop's outside controller (PWM through the thruster model first)."""
+        n_u = self._n_u
+        if self.input == "pwm":
+            from marinesmc.stages.thrusters import thrust_wrench_of_pwm
+
+            thrust_wrench_of_pwm(self._tp, c, self._f, self._w)
+            self._run.cs[:n_u] = self._w
+        else:
+            self._run.cs[:n_u] = c
+
+    def result(self, final_command: Any = None) -> Result:
         """The run so far as a :class:`Result`: the true state, the scenario's reference, the
         measurement the controller had at each control instant (``eta_meas``, ``nu_meas``), the plant
         input the loop received (``tau_cmd``; with PWM input the thrusters' wrench) and delivered
         (``tau_applied``), the true disturbance; with PWM input the PWM per thruster as internals
         ``thruster.pwm.<name>``. Rows are the control instants 0 .. k-1 of the k steps taken (every
-        ``timing.log_every``-th)."""
+        ``timing.log_every``-th) and, once the run is :attr:`done`, the final instant too, as in
+        :func:`marinesmc.simulate`: there the command is ``final_command`` (the controller's command at
+        the last measurement, which no step holds; default: the last command held again, which the
+        provenance records). The final instant is logged once: a later ``final_command`` is ignored."""
+        if self.done and not self._final_logged and self.k > 0:
+            c = self._commands[-1] if final_command is None else self._command(final_command)
+            self._commands.append(c.copy())
+            self._final_command = "given" if final_command is not None else "the last command held again"
+            self._hold(c)
+            self._run.step(self.n_steps, self.n_steps + 1)
+            self._final_logged = True
         res = self._run.result()
         rows = res.t.shape[0]
         every = self.scenario.timing.log_every
@@ -256,7 +279,8 @@ class Plant:
                          "eta_ref": "the scenario's reference" + (
                              " (not the path-following guidance's: that belongs to the controller)"
                              if self.scenario.guidance is not None else ""),
-                         "loop_scenario": self._built.scenario.to_dict(), "steps": self.k}
+                         "loop_scenario": self._built.scenario.to_dict(), "steps": self.k,
+                         "final_command": self._final_command if self._final_logged else None}
         return dataclasses.replace(res, eta_meas=eta_m, nu_meas=nu_m, internals=internals, provenance=prov)
 
 
