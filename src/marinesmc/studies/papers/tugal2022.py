@@ -48,7 +48,8 @@ class TugalPreset(BaseModel):
     # A-10: where the 0.2 s round trip (6 samples at 30 Hz) sits
     delay_mode: Literal["position_only", "full_state", "split_sense_act", "none"] = "position_only"
     delay_samples: Annotated[int, Field(ge=0)] = 6
-    # section 4 / A-6: waves; "standing" is the spec's Exp. 2 model, "progressive" its Exp. 1 model
+    # section 4 / A-6: waves; "spec" is the spec's model of each experiment (Exp. 1 a progressive wave, Exp. 2 a
+    # standing wave), "none" still water, "progressive_growing" Exp. 2's extreme waves as a growing progressive wave
     waves: Literal["spec", "none", "progressive_growing"] = "spec"
     wave_height: Annotated[float, Field(ge=0)] | None = None  # H (m); default 0.4 circle, 0.45 vertical
     wave_period: Annotated[float, Field(gt=0)] = 2.0
