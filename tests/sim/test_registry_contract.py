@@ -9,6 +9,9 @@ part in its own tests (tests/blocks/test_plugins.py): it builds only in a scenar
 
 from __future__ import annotations
 
+import copy
+import functools
+
 import numpy as np
 import pytest
 from numba.core.runtime import _nrt_python, rtsys
@@ -59,8 +62,14 @@ def _candidates() -> tuple[dict[str, list[dict]], dict[str, list[dict]], dict[tu
     return ctrl, obs, shipped
 
 
+@functools.cache
+def _base(base: str) -> dict:
+    """A shipped scenario's data, read once (each combination copies it)."""
+    return marinesmc.load_scenario(base).to_dict()
+
+
 def _combine(base: str, c: dict, o: dict) -> dict:
-    d = marinesmc.load_scenario(base).to_dict()
+    d = copy.deepcopy(_base(base))
     for drop in ("guidance", "avoidance", "fleet"):
         d.pop(drop, None)
     d["controller"], d["observer"] = c, o

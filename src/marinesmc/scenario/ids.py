@@ -89,14 +89,11 @@ def classify(ident: str | Path, files_first: bool = True) -> Ident | None:
     p = Path(ident)
     if files_first and (p.suffix.lower() in FORMATS or p.exists()):
         return Ident("file", p, t)
-    if not files_first and builtin_study_path(t) is not None:  # reproduce's order: studies, then scenarios
-        return Ident("study", builtin_study_path(t), t)
-    bp = builtin_path(t)
+    bp, sp = builtin_path(t), builtin_study_path(t)
+    if sp is not None and (bp is None or not files_first):  # reproduce's order: studies, then scenarios
+        return Ident("study", sp, t)
     if bp is not None:
         return Ident("scenario", bp, t)
-    sp = builtin_study_path(t)
-    if sp is not None:
-        return Ident("study", sp, t)
     if not files_first:
         return Ident("file", p, t) if p.is_file() else None
     if "." in t:

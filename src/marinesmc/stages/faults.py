@@ -61,18 +61,18 @@ from typing import Annotated, Any, Literal
 
 import numpy as np
 from numba import njit, types
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
+from pydantic import Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from marinesmc.errors import ScenarioError, validation_error
+from marinesmc.sections import Section
 from marinesmc.stages.thrusters import TP_HEAD, TP_NR
 
 # ------------------------------------------------------------------------------ schema
 Targets = int | str | list[int | str]
 
 
-class _Fault(BaseModel):
-    # strict (no string or bool for a number) and frozen, like the scenario's own sections
-    model_config = ConfigDict(extra="forbid", allow_inf_nan=False, validate_default=True, strict=True, frozen=True)
+class _Fault(Section):
+    # strict (no string or bool for a number) and frozen, as every scenario section
 
     #: label of the event in the logs (default "<index>-<kind>")
     name: Annotated[str, Field(pattern=r"^[A-Za-z0-9_.-]+$")] | None = None

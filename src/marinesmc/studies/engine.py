@@ -83,15 +83,17 @@ def run_many(scenarios: Iterable[Scenario | str | Path | dict[str, Any]], jobs: 
 
 
 @contextlib.contextmanager
-def open_pool(jobs: int, scheduler: Any, scenarios: list[Scenario]) -> Iterator[Any]:
-    """An executor kept open across several batches of runs (the trials of a tuning), its workers warmed up
-    with the kernels of ``scenarios``; None where the runs go in this process (the local default scheduler
-    and one job). Pass it to :func:`records_of`."""
+def open_pool(jobs: int, scheduler: Any, scenarios: list[Scenario] | None) -> Iterator[Any]:
+    """An executor of ``jobs`` workers (see :mod:`marinesmc.studies.executors`), its workers warmed up with the
+    kernels of ``scenarios`` (None: no warm-up, nothing will run), kept open across several batches of runs
+    (the trials of a tuning); None where the runs go in this process (the local default scheduler and one
+    job). Pass it to :func:`records_of`."""
     if scheduler in (None, "processes") and jobs <= 1:
         yield None
         return
     with executor(scheduler, jobs) as pool:
-        warm_up(max(2, pool.workers), scenarios, pool)  # compiled once in the workers, which keep it
+        if scenarios is not None:  # compiled once, side by side, in the workers, which keep it
+            warm_up(max(2, pool.workers), scenarios, pool)
         yield pool
 
 
@@ -251,10 +253,8 @@ def _dispatch(fn: Callable[..., Any], n: int, payload: Callable[[int], tuple], *
         if at_end is not None:
             at_end(None, [])
         return out
-    with executor(scheduler, jobs) as pool:
+    with open_pool(jobs, scheduler, warm() if n else None) as pool:
         n_workers = pool.workers
-        if n:  # compiled once, side by side, not in every worker at once
-            warm_up(max(2, n_workers) if scheduler not in (None, "processes") else n_workers, warm(), pool)
         order = sorted(range(n), key=lambda i: -cost[i]) if cost is not None else list(range(n))
         extra = at_start(pool) if at_start is not None else []
         nxt = 0
