@@ -34,7 +34,31 @@ Observer output and update::
     output(op, os, MX, VC, eta, nu, dhat, w1) -> None          # write dhat (frame of nu)
     update(op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2) -> None   # advance os by Tc
 
-``update`` is called after the controller with the input ``u`` that was sent (saturated).
+``update`` is called after the controller with ``u`` = the **deliverable** input (see below).
+
+Four signals, in the plant-input units (body wrench N, N m, or the vehicle's input channels):
+
+* **commanded** ``u_cmd``: what the controller's step wrote (logged as ``tau_cmd``);
+* **limited**: after the per-channel limits ``[u_lo, u_hi]`` and, with a thruster chain, the
+  per-thruster limits of the allocation (the allocated thrust demands mapped back, T f): where nothing
+  saturates it *is* the commanded input, bit for bit;
+* **deliverable**: what the controller's model of its actuators delivers for it: allocation,
+  per-thruster limits, dead zone, thrust curve and the thrust lag's output from the controller's own
+  lag state (:func:`marinesmc.stages.thrusters.deliverable`; logged as ``tau_deliverable``). Without a
+  thruster chain it is the limited input. Faults the controller does not know of are not in it: to the
+  controller they are a disturbance, which is what an observer estimates;
+* **applied**: what the plant received (after the actuation delay, faults, the true dead band and the
+  lags; logged as ``tau_applied``). Without delay, faults or a model mismatch it equals the deliverable.
+
+Controller feedback (optional, ``register_controller(..., feedback=...)``; same module as the step)::
+
+    feedback(cp, cs, Tc, MX, u_cmd, u_lim, u_dlv, internals, w1) -> None
+
+called once per step, after the step, with the nominal model ``MX`` of the step, the commanded, limited
+and deliverable input (n_u each) and a scratch n-vector ``w1``: the place for anti-windup (``u_lim !=
+u_cmd`` is exact saturation: see ``controllers/pid.py``) and for whatever a controller remembers of the
+input it applied (a time-delay estimate: ``controllers/smc_tde.py``). It may write ``cs`` and
+``internals``; nothing may be allocated.
 
 Plugins: a scenario's ``plugins = ["my_block.py"]`` (paths relative to the scenario file) are imported
 before it is validated, and so are the modules of the ``marinesmc.blocks`` entry-point group of any
@@ -157,6 +181,8 @@ class ControllerBlock(Block):
     signature of the module docstring)."""
 
     step: Any
+    #: the optional feedback kernel (see the module docstring): None where the controller has none
+    feedback: Any = None
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -203,15 +229,19 @@ def _check_needs(kind: str, needs: Any, what: str) -> tuple[str, ...]:
 
 
 def register_controller(kind: str, spec: type[ControllerSpec], pack: Callable[[Any, BlockContext], Packed],
-                        step: Any, needs: tuple[str, ...] = ()) -> ControllerBlock:
+                        step: Any, needs: tuple[str, ...] = (), feedback: Any = None) -> ControllerBlock:
     """Register a controller under ``kind`` (the name a scenario's ``controller.kind`` gives). ``needs``:
-    what it reads of the nominal model beyond J, J^-1, n and J_dot nu ("jdot", "cd", "g")."""
+    what it reads of the nominal model beyond J, J^-1, n and J_dot nu ("jdot", "cd", "g"). ``feedback``: an
+    optional kernel told, after each step, what the actuators make of the command (module docstring)."""
     module = getattr(step, "py_func", step).__module__
     _check_name(kind, _CONTROLLERS, "controller", module)
     _spec_kind(spec, kind, "controller")
-    if not hasattr(step, "py_func"):
-        raise TypeError(f"controller {kind!r}: step must be a numba @njit function")
-    blk = ControllerBlock(kind=kind, spec=spec, pack=pack, module=module, step=step,
+    for nm, f in (("step", step), ("feedback", feedback)):
+        if f is not None and not hasattr(f, "py_func"):
+            raise TypeError(f"controller {kind!r}: {nm} must be a numba @njit function")
+    if feedback is not None and feedback.py_func.__module__ != module:
+        raise TypeError(f"controller {kind!r}: feedback must be defined in the module of its step ({module})")
+    blk = ControllerBlock(kind=kind, spec=spec, pack=pack, module=module, step=step, feedback=feedback,
                           needs=_check_needs(kind, needs, "controller"))
     _CONTROLLERS[kind] = blk
     return blk

@@ -87,7 +87,7 @@ def test_pwm_thrust_matches_the_chain():
     for _ in range(20):
         tau = rng.normal(0, 40, 6)
         w, u, f, pwm = np.zeros(6), np.zeros(8), np.zeros(8), np.zeros(8)
-        thrusters_apply(tp, tau, w, u, f, pwm)
+        thrusters_apply(tp, tau, w, u, f, pwm, np.zeros(32), np.zeros((14, 8)))
         w2, f2 = np.zeros(6), np.zeros(8)
         thrust_wrench_of_pwm(tp, pwm, f2, w2)
         np.testing.assert_allclose(f2, f, rtol=0, atol=1e-12)

@@ -49,6 +49,7 @@ def test_replay_gives_the_loops_commands_bit_for_bit(key):
     for k in range(len(res.t)):
         cmd = ctrl.step(res.t[k], res.eta_meas[k], res.nu_meas[k])
         assert np.array_equal(cmd.tau, res.tau_cmd[k]), (sc.name, k)
+        assert np.array_equal(cmd.tau_deliverable, res.tau_deliverable[k]), (sc.name, k)
         if cmd.u_raw is not None:
             logged = np.array([res.internals[f"thruster.u.{nm}"][k] for nm in ctrl.thrusters])
             assert np.array_equal(cmd.u_raw, logged), (sc.name, k)

@@ -16,7 +16,8 @@ T = TH.allocation_matrix(TH.BLUEROV2_HEAVY_POSITIONS, TH.BLUEROV2_HEAVY_DIRECTIO
 def _apply(tau, tp=None):
     tp = TH.pack(T, 40.0, TH.MODEL_IDEAL) if tp is None else tp
     out, u = np.zeros(6), np.zeros(8)
-    sat = TH.thrusters_apply(tp, np.asarray(tau, float), out, u, np.zeros(8), np.zeros(8))
+    sat = TH.thrusters_apply(tp, np.asarray(tau, float), out, u, np.zeros(8), np.zeros(8), np.zeros(32),
+                             np.zeros((14, 8)))
     return out, u * 40.0, sat
 
 
@@ -125,8 +126,8 @@ def test_quadratic_thruster_with_a_first_order_speed_lag_follows_its_closed_form
     k, tau_c, dt = 0.02, 0.15, 1e-3
     tp = TH.pack(T, 40.0, TH.MODEL_QUADRATIC, thrust_max=([30.0], [20.0]), active=active, k=k,
                  lag=(TH.LAG_SPEED, TH.speed_lag(tau_c, dt)))
-    out, u_raw, f_cmd, pwm, xs = np.zeros(6), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(3)
-    assert not TH.thrusters_apply(tp, np.array([12.0, 0, 0, 0, 0, 0]), out, u_raw, f_cmd, pwm)
+    out, u_raw, f_cmd, pwm, xs, ws = np.zeros(6), np.zeros(1), np.zeros(1), np.zeros(1), np.zeros(4), np.zeros((7, 1))
+    assert not TH.thrusters_apply(tp, np.array([12.0, 0, 0, 0, 0, 0]), out, u_raw, f_cmd, pwm, xs, ws)
     assert f_cmd[0] == pytest.approx(12.0, rel=1e-15) and u_raw[0] == pytest.approx(12.0 / 30.0)
     n_cmd = math.sqrt(12.0 / k)
     for step in range(1, 301):
@@ -136,7 +137,7 @@ def test_quadratic_thruster_with_a_first_order_speed_lag_follows_its_closed_form
     TH.thruster_lag_output(tp, f_cmd, xs, out, False)
     assert out[0] == pytest.approx(k * xs[0] * abs(xs[0]), rel=1e-14)
     # saturation uses this thruster's own reverse maximum, and the reverse demand lags the same way
-    assert TH.thrusters_apply(tp, np.array([-50.0, 0, 0, 0, 0, 0]), out, u_raw, f_cmd, pwm)
+    assert TH.thrusters_apply(tp, np.array([-50.0, 0, 0, 0, 0, 0]), out, u_raw, f_cmd, pwm, xs, ws)
     assert f_cmd[0] == -20.0 and u_raw[0] == pytest.approx(-2.5)
 
 

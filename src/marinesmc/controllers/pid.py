@@ -4,11 +4,15 @@ by B_u^-1. The shortest block of the package, and the one to copy for your own (
 
     e = eta_d - eta (angles wrapped),  tau_eta = kp e + ki int(e) + kd e_dot,  u = B_u^-1 J^T tau_eta
 
-Anti-windup: conditional integration (the integral of a DOF is frozen while any controlled input
-channel saturates and the error would grow the integral further) plus a clamp |integral| <= i_max.
+Anti-windup: conditional integration (the integral of a DOF is frozen while the actuators limit any
+controlled input channel and the error would grow the integral further) plus a clamp |integral| <= i_max.
+"Limit" is the limited input of the block interface (``marinesmc.blocks``): the per-channel limits and,
+with thrusters, each thruster's range, so a command the thrusters cannot deliver stops the integral
+even inside ``actuators.limit``. The step computes the command; the feedback kernel, told what the
+actuators make of it, advances the integral.
 
-Parameters ``cp = [kp(n), ki(n), kd(n), i_max(n)]``; state ``cs = integral(n)``; internals
-``integral.<dof>``.
+Parameters ``cp = [kp(n), ki(n), kd(n), i_max(n)]``; state ``cs = [integral(n), error(n)]`` (the error of
+the last step, for its feedback); internals ``integral.<dof>``.
 """
 
 from __future__ import annotations
@@ -37,22 +41,21 @@ class PIDSpec(ControllerSpec):
 
 def pack(c: PIDSpec, ctx: BlockContext) -> Packed:
     """Turn the validated spec into its Packed arrays: parameters [kp, ki, kd, i_max] per DOF (no i_max:
-    1e300, no clamp; i_max <= 0 is a ScenarioError), a zero integral state (n) and the internals
+    1e300, no clamp; i_max <= 0 is a ScenarioError), a zero state [integral (n), error (n)] and the internals
     ``integral.<dof>``."""
     names = ctx.dof
     kp, ki, kd = (per_dof(getattr(c, f), names, f"controller.{f}") for f in ("kp", "ki", "kd"))
     imax = per_dof(c.i_max, names, "controller.i_max", default=1e300)
     if np.any(imax <= 0):
         raise ScenarioError("controller.i_max", "must be > 0")
-    return Packed(np.concatenate([kp, ki, kd, imax]), np.zeros(ctx.n), [f"integral.{nm}" for nm in names])
+    return Packed(np.concatenate([kp, ki, kd, imax]), np.zeros(2 * ctx.n), [f"integral.{nm}" for nm in names])
 
 
 @njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
     """Controller step kernel: earth-frame PID on e = eta_d - eta (angles wrapped), tau_eta = kp e +
-    ki int(e) + kd e_dot, written into ``u`` as the plant input B_u^-1 J^T tau_eta; then advances the
-    integral in ``cs`` by Tc e (conditional anti-windup, clamp i_max) and writes it [m s, rad s] into
-    ``internals``."""
+    ki int(e) + kd e_dot, written into ``u`` as the plant input B_u^-1 J^T tau_eta; keeps e in ``cs`` for
+    :func:`feedback`."""
     J = MX[MX_J]
     n = eta.shape[0]
     e, ed = w1, w2
@@ -60,19 +63,28 @@ def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, i
         ei, edi = tracking(i, eta, nu, r, rd, ang, J)
         e[i] = -ei  # desired minus actual
         ed[i] = -edi
+        cs[n + i] = e[i]
     # earth-frame generalised force, then the plant input
     for i in range(n):
         ed[i] = cp[i] * e[i] + cp[n + i] * cs[i] + cp[2 * n + i] * ed[i]
     earth_to_input(MX, ed, w3, u)
+
+
+@njit(cache=True, _nrt=False)
+def feedback(cp, cs, Tc, MX, u_cmd, u_lim, u_dlv, internals, w1):
+    """Controller feedback kernel: advances the integral in ``cs`` by Tc e (e of the step), frozen for a
+    DOF whose error would grow it while the limited input differs from the command in any channel
+    (conditional anti-windup), clamped to i_max; writes it [m s, rad s] into ``internals``."""
+    n = cs.shape[0] // 2
     saturated = False
-    for i in range(u.shape[0]):
-        passive = u_lo[i] == 0.0 and u_hi[i] == 0.0  # a channel outside controller.dofs (never sent)
-        if not passive and (u[i] > u_hi[i] or u[i] < u_lo[i]):
+    for i in range(u_cmd.shape[0]):
+        if u_lim[i] != u_cmd[i]:
             saturated = True
     for i in range(n):
-        grow = e[i] * cs[i] > 0.0 or cs[i] == 0.0
+        e = cs[n + i]
+        grow = e * cs[i] > 0.0 or cs[i] == 0.0
         if not (saturated and grow):
-            cs[i] += Tc * e[i]
+            cs[i] += Tc * e
         lim = cp[3 * n + i]
         if cs[i] > lim:
             cs[i] = lim
@@ -81,4 +93,4 @@ def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, i
         internals[i] = cs[i]
 
 
-register_controller("pid", PIDSpec, pack, step)
+register_controller("pid", PIDSpec, pack, step, feedback=feedback)

@@ -6,7 +6,10 @@
 
 L = one control period; eta_dd(t-L) is the backward difference of the measured J nu, optionally
 low-passed (first order, exact discretisation a = exp(-2 pi f_c L); a = 0: raw). tau = J^T tau_eta,
-u = B_u^-1 tau. DOFs with Kd = 0 get no force (roll and pitch left passive).
+u = B_u^-1 tau. DOFs with Kd = 0 get no force (roll and pitch left passive). tau_eta(t-L) is the force
+the actuators delivered, as far as the controller knows (its feedback kernel: J^-T B_u u_deliverable
+where that differs from the command, so a saturated thruster does not enter the estimate as force
+that was applied).
 
 Parameters ``[Kp, Ki, Kd, Mb](n) + [mu, beta, k_s, delta, delta_d, delta_c, a]``; state
 ``[int_e, Ups, tau_prev, etadot_1, etadot_2](n) + [steps] + [eta_dd_f](n)``; internals s (n), Ups (n),
@@ -25,7 +28,7 @@ from pydantic import Field
 from marinesmc.blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
 from marinesmc.controllers.common import earth_to_input, tracking
 from marinesmc.errors import ScenarioError
-from marinesmc.vehicles.base import MX_J
+from marinesmc.vehicles.base import MX_J, MX_JINV, input_map
 
 PosFloat = Annotated[float, Field(gt=0)]
 
@@ -112,4 +115,25 @@ def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, i
     earth_to_input(MX, w1, w2, u)
 
 
-register_controller("smc_tde", SMCTDESpec, pack, step)
+@njit(cache=True, _nrt=False)
+def feedback(cp, cs, Tc, MX, u_cmd, u_lim, u_dlv, internals, w1):
+    """Controller feedback kernel: where the deliverable input differs from the command, the remembered
+    force tau_eta(t - L) in ``cs`` becomes the earth-frame force it delivers, J^-T B_u u_dlv (N, N m), on
+    the DOFs the controller drives (Kd != 0)."""
+    same = True
+    for i in range(u_cmd.shape[0]):
+        if u_dlv[i] != u_cmd[i]:
+            same = False
+    if same:
+        return
+    n = w1.shape[0]
+    input_map(MX, u_dlv, w1)
+    for i in range(n):
+        if cp[2 * n + i] != 0.0:
+            acc = 0.0
+            for j in range(n):
+                acc += MX[MX_JINV, j, i] * w1[j]
+            cs[2 * n + i] = acc
+
+
+register_controller("smc_tde", SMCTDESpec, pack, step, feedback=feedback)

@@ -11,7 +11,7 @@ import math
 import os
 import platform
 from contextlib import contextmanager
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -84,6 +84,10 @@ class Built:
     guidance_params: np.ndarray
     #: the fault events resolved into the loop's arrays (see marinesmc.stages.faults)
     faults: CompiledFaults
+    #: the controller's model of the thruster chain (empty: none), from which the control update computes the
+    #: deliverable wrench (marinesmc.stages.thrusters.deliverable): the plant's chain with the dead band the
+    #: compensator assumes and the thrust lag discretised at the control period
+    ctrl_chain: np.ndarray = field(default_factory=lambda: np.zeros(0))
 
     @property
     def Tc(self) -> float:
@@ -229,11 +233,20 @@ def _build(sc: Scenario) -> Built:
     inputs = info.inputs
     a = sc.actuators
     u_lo, u_hi = build_limits(a, inputs, active)
-    tp = np.zeros(0)
+    tp = tc = np.zeros(0)
     thruster_names: list[str] = []
+    if a.thrusters is None:
+        for fld in ("allocation_weights", "thrust_rate_limit"):
+            if getattr(a, fld):
+                raise ScenarioError(f"actuators.{fld}", "needs a thruster chain (actuators.thrusters)")
+        if a.allocation != "pinv":
+            raise ScenarioError("actuators.allocation", "allocates thrusts: it needs a thruster chain "
+                                "(actuators.thrusters); allowed without one: pinv")
     if a.thrusters is not None:
         with _numeric("actuators.thrusters"):
-            tp, thruster_names = build_thrusters(a.thrusters, nominal, dt, active, ctl_names)
+            tp, tc, thruster_names = build_thrusters(a.thrusters, nominal, dt, active, ctl_names, Tc=dt * n_sub,
+                                                     allocation=a.allocation, weights=a.allocation_weights,
+                                                     rate=a.thrust_rate_limit)
         if a.thrusters.lag != "none" and (a.time_constant > 0 or a.rate_limit):
             raise ScenarioError("actuators.thrusters.lag", "cannot be combined with actuators.time_constant or "
                                 "actuators.rate_limit (the thrusters' own lag is the actuator dynamics)")
@@ -254,7 +267,7 @@ def _build(sc: Scenario) -> Built:
         u_lo=u_lo, u_hi=u_hi,
         delay_eta=sc.sensors.delay.eta, delay_nu=sc.sensors.delay.nu, delay_u=a.delay,
         lag_a=math.exp(-dt / a.time_constant) if a.time_constant > 0 else 0.0,
-        rate=rate, thruster_params=tp, thruster_names=thruster_names,
+        rate=rate, thruster_params=tp, thruster_names=thruster_names, ctrl_chain=tc,
         env_params=_env(sc, plant),
         noise_eta=noise_eta, noise_nu=noise_nu, dropout=drop, faults=faults,
         guidance_params=build_guidance(sc.guidance, nominal, sc.avoidance is not None),

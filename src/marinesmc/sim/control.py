@@ -3,9 +3,12 @@
 At every control instant the simulator's loop and the runtime :class:`~marinesmc.sim.runtime.Controller` do
 the same thing: evaluate the nominal model at the measurement (the vehicle structure's ``model``, see
 :mod:`marinesmc.vehicles.base`), ask the observer for its estimate, run the controller, saturate its
-input, and advance the observer with the input that was sent. :func:`control_update` returns that one
-compiled function for a controller and an observer, so the loop and the runtime controller call the very
-same machine code.
+input, compute what the actuators deliver for it (:func:`marinesmc.stages.thrusters.deliverable`: the
+limited and the deliverable wrench of the controller's model of its thruster chain; the saturated input
+itself without one), hand both to the controller's ``feedback`` kernel where it has one (anti-windup,
+the input a time-delay estimate remembers), and advance the observer with the deliverable wrench.
+:func:`control_update` returns that one compiled function for a controller and an observer, so the loop
+and the runtime controller call the very same machine code.
 
 The function is written into a small module (``<numba cache>/generated/``) that imports the two blocks'
 kernels by name, so numba compiles and caches it like any other kernel. Its name carries the SHA-256 of
@@ -35,17 +38,18 @@ import math
 
 from numba import njit
 
+from marinesmc.stages.thrusters import deliverable
 from {cmod} import {cstep} as controller_step
-from {omod} import {oout} as observer_output
+{feedback_import}from {omod} import {oout} as observer_output
 from {omod} import {oupd} as observer_update
 
 
 @njit(cache=True{nrt})
 def control_update(t, Tc, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat, dhat, internals,
-                   MX, VC, W, Ws):
-    """Observer estimate, controller, saturation and observer update at time t, with the nominal model
-    MX, VC already evaluated at the measurement; False (and the observer not advanced) where the
-    controller's input is not finite."""
+                   MX, VC, W, Ws, tc, tcx, u_lim, u_dlv, Wt):
+    """Observer estimate, controller, saturation, the deliverable wrench and the observer update at time t,
+    with the nominal model MX, VC already evaluated at the measurement; False (and nothing advanced after
+    the controller) where the controller's input is not finite."""
     observer_output(op, os, MX, VC, eta, nu, dhat, W[0])
     controller_step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u_cmd, internals,
                     W[0], W[1], W[2], Ws)
@@ -62,7 +66,9 @@ def control_update(t, Tc, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, 
             v = u_lo[i]
         u_sat[i] = v
     if finite:
-        observer_update(op, os, MX, VC, Tc, eta, nu, u_sat, dhat, W[3], W[4])
+        m = Wt.shape[0] - 9  # the controller's thruster chain: allocation scratch, then thrust, u_raw, pwm
+        deliverable(tc, tcx, u_sat, u_lim, u_dlv, Wt[m + 6], Wt[m + 7], Wt[m + 8], Wt)
+{feedback_call}        observer_update(op, os, MX, VC, Tc, eta, nu, u_dlv, dhat, W[3], W[4])
     return finite
 '''
 
@@ -82,12 +88,13 @@ from {vmod} import model as vehicle_model
 @njit(cache=True{nrt})
 def runtime_step(t, eta_in, nu_in, own_ref, Tc, pn, need, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo,
                  u_hi, u_cmd, u_sat, dhat, internals, MX, VC, W, Ws, ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask,
-                 heading, ix, iy, ipsi, ap, apf_obs, apf_st, gp, gst, eta_g, tp, w6, u_raw, f_thr, pwm, out):
+                 heading, ix, iy, ipsi, ap, apf_obs, apf_st, gp, gst, eta_g, tp, w6, u_raw, f_thr, pwm, xs, tc, tcx,
+                 u_lim, u_dlv, Wt, out):
     """One step of marinesmc.Controller in one call: the measurement copied in, the scenario's reference
     at t (with its potential field) unless ``own_ref``, the vehicle's nominal model at the measurement,
-    path-following guidance (where ``gp`` is not empty), the control update, the thruster chain, and out =
-    [tau, tau_limited, thrust, u (clipped), u_raw, pwm, internals]; False where the input is not finite
-    (then out holds tau only)."""
+    path-following guidance (where ``gp`` is not empty), the control update, the thruster chain (its state
+    ``xs``), and out = [tau, tau_limited, tau_deliverable, thrust, u (clipped), u_raw, pwm, internals]; False
+    where the input is not finite (then out holds tau only)."""
     n = eta.shape[0]
     for i in range(n):
         eta[i] = eta_in[i]
@@ -99,18 +106,19 @@ def runtime_step(t, eta_in, nu_in, own_ref, Tc, pn, need, ang, eta, nu, r, rd, r
     vehicle_model(pn, eta, nu, need, MX, VC)
     eta_ctl = eta
 {guide_call}    finite = control_update(t, Tc, ang, eta_ctl, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat,
-                            dhat, internals, MX, VC, W, Ws)
+                            dhat, internals, MX, VC, W, Ws, tc, tcx, u_lim, u_dlv, Wt)
 {guide_ref}
     n_u = u_cmd.shape[0]
     for i in range(n_u):
         out[i] = u_cmd[i]
         out[n_u + i] = u_sat[i]
+        out[2 * n_u + i] = u_dlv[i]
     if not finite:
         return False
-    c = 2 * n_u
+    c = 3 * n_u
     m = f_thr.shape[0] if tp.shape[0] > 0 else 0
     if m > 0:
-        thrusters_apply(tp, u_sat, w6, u_raw, f_thr, pwm)
+        thrusters_apply(tp, u_sat, w6, u_raw, f_thr, pwm, xs, Wt)
         for j in range(m):
             v = u_raw[j]
             out[c + j] = f_thr[j]
@@ -151,9 +159,13 @@ def control_source(cb: ControllerBlock, ob: ObserverBlock) -> tuple[str, str]:
     """(module name, source text) of the generated control update of a controller and an observer."""
     _, chash = module_source(cb.module)
     _, ohash = module_source(ob.module)
+    fb = cb.feedback
+    fb_import = f"from {cb.module} import {fb.__name__} as controller_feedback\n" if fb is not None else ""
+    fb_call = ("        controller_feedback(cp, cs, Tc, MX, u_cmd, u_lim, u_dlv, internals, W[0])\n"
+               if fb is not None else "")
     text = _TEMPLATE.format(ckind=cb.kind, cmod=cb.module, chash=chash, cstep=cb.step.__name__, okind=ob.kind,
                             omod=ob.module, ohash=ohash, oout=ob.output.__name__, oupd=ob.update.__name__,
-                            nrt=_nrt_option(cb.module, ob.module))
+                            nrt=_nrt_option(cb.module, ob.module), feedback_import=fb_import, feedback_call=fb_call)
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
     return f"marinesmc_control_{cb.kind}_{ob.kind}_{digest}", text
 
@@ -188,7 +200,7 @@ def control_update(cb: ControllerBlock, ob: ObserverBlock) -> Any:
     try:
         fn.compile(CONTROL_SIG)
     except Exception as exc:  # a user's block that numba cannot compile is bad input, named in its own file
-        err = block_compile_error(exc, [cb.step, ob.output, ob.update])
+        err = block_compile_error(exc, [f for f in (cb.step, cb.feedback, ob.output, ob.update) if f is not None])
         if err is None:
             raise
         raise err from None

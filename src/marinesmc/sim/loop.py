@@ -11,7 +11,9 @@ A digital controller meets a continuous plant: at every control instant t_k = k*
    observer for its estimate, runs the controller,
 4. saturates the input per channel, passes it through the actuation delay line, the optional
    first-order actuator lag (exact exponential update per plant step) and rate limit,
-5. updates the observer with the input that was sent,
+5. computes the deliverable input (the controller's model of its thruster chain, see
+   :func:`marinesmc.stages.thrusters.deliverable`), tells the controller's feedback kernel and updates the
+   observer with it,
 6. integrates the plant with fixed-step RK4 over ``n_sub`` plant steps (dt = Tc/n_sub) with the
    input held (zero-order hold); the disturbance is evaluated at every RK4 stage.
 
@@ -56,9 +58,10 @@ _f8_2 = types.float64[:, ::1]
 _f8_3 = types.float64[:, :, ::1]
 #: signature of the control update (see :mod:`marinesmc.sim.control`) that the loop calls at every control
 #: instant: (t, Tc, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat, dhat, internals,
-#: MX, VC, W, Ws) -> finite; one signature for every controller and observer
+#: MX, VC, W, Ws, tc, tcx, u_lim, u_dlv, Wt) -> finite; one signature for every controller and observer
 CONTROL_SIG = types.boolean(types.float64, types.float64, types.int64[::1], _f8, _f8, _f8, _f8, _f8, _f8, _f8,
-                            _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8_3, _f8_2, _f8_2, _f8_2)
+                            _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8, _f8_3, _f8_2, _f8_2, _f8_2, _f8, _f8, _f8, _f8,
+                            _f8_2)
 CONTROL_TYPE = types.FunctionType(CONTROL_SIG)
 #: the signatures of the loop's optional stages, in the order of its arguments: sensor faults, command loss,
 #: actuator faults (marinesmc.stages.faults), the thruster chain and its lag (marinesmc.stages.thrusters), the
@@ -129,8 +132,9 @@ Sensors = namedtuple("Sensors", "buf_eta buf_nu noise_eta noise_nu drop vel_st")
 #: limits, actuation delay line, first-order lag, rate limit, thruster chain and its lag states
 Actuators = namedtuple("Actuators", "u_lo u_hi buf_u lag_a u_lag du_max u_rl thrusters thr_x")
 #: the controller's and the observer's parameters and state; number of controller internals; what they read of
-#: the nominal model (a vehicles.base NEED_* mask)
-Blocks = namedtuple("Blocks", "cp cs op os n_int need")
+#: the nominal model (a vehicles.base NEED_* mask); the controller's model of the thruster chain and its state
+#: (empty: none; see marinesmc.stages.thrusters.deliverable)
+Blocks = namedtuple("Blocks", "cp cs op os n_int need chain chain_x")
 #: fault rows, their state and random draws (see marinesmc.stages.faults); whether thrusts are logged
 Faults = namedtuple("Faults", "fp fs rnd log_thrust")
 #: log array and what it holds; status and failure state (see the module docstring)
@@ -159,7 +163,7 @@ def log_layout(n: int, n_u: int, n_int: int, log_meas: bool = True, log_dhat: bo
     names = [("t", 1), ("eta", n), ("nu", n), ("eta_ref", n)]
     if log_meas:
         names += [("eta_meas", n), ("nu_meas", n)]
-    names += [("tau_cmd", n_u), ("tau_applied", n_u), ("disturbance", n)]
+    names += [("tau_cmd", n_u), ("tau_applied", n_u), ("tau_deliverable", n_u), ("disturbance", n)]
     if log_dhat:
         names += [("disturbance_estimate", n)]
     names += [("internals", n_int), ("thrusters", n_thr), ("thrust_cmd", n_thrust), ("thrust", n_thrust),
@@ -213,12 +217,13 @@ def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot
 
 
 #: the loop's scratch arrays (zeros at every call; see :func:`scratch`): J (n x n), W (5 x n), S (N_S x 2n), the
-#: disturbance's RK4 stages, the rotations of its cosines, the n-vectors, input vectors, per-thruster vectors
-#: and the controller's internals
-Scratch = namedtuple("Scratch", "J W S dstage rot sv su st internals")
+#: disturbance's RK4 stages, the rotations of its cosines, the n-vectors, input vectors, per-thruster vectors,
+#: the controller's internals and the thruster chains' scratch ((m + 9) x m: allocation, then the controller's
+#: chain's thrust, u_raw, pwm)
+Scratch = namedtuple("Scratch", "J W S dstage rot sv su st internals wt")
 
 #: rows of the scratch arrays: n-vectors, input vectors, per-thruster vectors
-_SV, _SU, _ST = 9, 5, 4
+_SV, _SU, _ST = 9, 7, 4
 
 
 def scratch(n: int, n_sub: int, n_dist_terms: int, n_u: int, n_thr: int, n_int: int) -> Scratch:
@@ -228,7 +233,7 @@ def scratch(n: int, n_sub: int, n_dist_terms: int, n_u: int, n_thr: int, n_int: 
     (each array's ``fill(0.0)``), so a run split into chunks equals one run."""
     return Scratch(np.zeros((n, n)), np.zeros((5, n)), np.zeros((N_S, 2 * n)), np.zeros((2 * n_sub + 1, n)),
                    np.zeros((n_dist_terms, 2)), np.zeros((_SV, n)), np.zeros((_SU, n_u)),
-                   np.zeros((_ST, max(n_thr, 1))), np.zeros(max(n_int, 1)))
+                   np.zeros((_ST, max(n_thr, 1))), np.zeros(max(n_int, 1)), np.zeros((n_thr + 9, max(n_thr, 1))))
 
 
 @njit(cache=True, _nrt=False)
@@ -246,14 +251,14 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, se
     Compiled without reference counting (numba's ``_nrt=False``): it allocates nothing, so each view it
     takes costs no atomic increment and decrement (lock-prefixed instructions, a full memory barrier on
     most CPUs)."""
-    J, W, S, dstage, rot, sv, su, st, internals = scr
+    J, W, S, dstage, rot, sv, su, st, internals, wt = scr
     n_steps, dt, n_sub, log_every, max_abs_state = timing
     p_plant, p_nom, x, ang, ep, MX, VC = plant
     ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, ap, apf_obs, apf_st, gp, gst = ref
     d_frame, d_terms, d_tab_t, d_tab_y, trig = dist
     buf_eta, buf_nu, noise_eta, noise_nu, drop, vel_st = sens
     u_lo, u_hi, buf_u, lag_a, u_lag, du_max, u_rl, tp, thr_x = act
-    cp, cs, op, os, n_int, need = blocks
+    cp, cs, op, os, n_int, need, tc, tcx = blocks
     fp, fs, f_rnd, log_thrust = faults
     log, log_meas, log_dhat, status, fail = lg
     n = x.shape[0] // 2
@@ -262,7 +267,7 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, se
     Tc = dt * n_sub
     tmp, d, r, rd, rdd, eta_m, nu_m, eta_g, dhat = sv[0], sv[1], sv[2], sv[3], sv[4], sv[5], sv[6], sv[7], sv[8]
     # eta_g: with guidance, the controller's pose (x, y replaced by the body distances)
-    w6, u_cmd, u_sat, u_app, u_tgt = su[0], su[1], su[2], su[3], su[4]
+    w6, u_cmd, u_sat, u_app, u_tgt, u_lim, u_dlv = su[0], su[1], su[2], su[3], su[4], su[5], su[6]
     u_raw, f_thr, pwm, f_thr0 = st[0], st[1], st[2], st[3]  # f_thr0: the chain's thrust before a fault
     n_dt = d_terms.shape[0]
     for q in range(n_dt):
@@ -347,7 +352,7 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, se
             guide(Tc, gp, gst, eta_m, nu_m, eta_g, r, rd, rdd, MX, VC)
             eta_ctl = eta_g
         if not control(t, Tc, ang, eta_ctl, nu_m, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, u_cmd, u_sat, dhat,
-                       internals, MX, VC, W, J):  # J: free scratch here
+                       internals, MX, VC, W, J, tc, tcx, u_lim, u_dlv, wt):  # J: free scratch here
             status[0] = 4
             status[1] = k
             fail[0] = t
@@ -368,7 +373,7 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, se
         for i in range(n_u):
             u_app[i] = buf_u[ru, i]
         if n_thr > 0:  # thruster chain: allocation, saturation, PWM, dead zones, thrust; T thrust
-            thrusters_apply(tp, u_app, w6, u_raw, f_thr, pwm)
+            thrusters_apply(tp, u_app, w6, u_raw, f_thr, pwm, thr_x, wt)
             if f_act:  # thruster faults on the static thrusts; the wrench again from them
                 for j in range(n_thr):
                     f_thr0[j] = f_thr[j]
@@ -411,7 +416,8 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, se
             for i in range(n_u):
                 log[row, c + i] = u_cmd[i]
                 log[row, c + n_u + i] = u_app[i]
-            c += 2 * n_u
+                log[row, c + 2 * n_u + i] = u_dlv[i]
+            c += 3 * n_u
             for i in range(n):
                 log[row, c + i] = d[i]
             c += n

@@ -132,7 +132,7 @@ class Plant:
                 raise ScenarioError("faults", f"{bad[0]} acts inside the allocation chain: not with PWM input")
             self._tp = b.thruster_params.copy()
             # the plant takes the wrench the thrusters deliver: no allocation, no limits on it
-            b = dataclasses.replace(b, thruster_params=np.zeros(0), thruster_names=[],
+            b = dataclasses.replace(b, thruster_params=np.zeros(0), thruster_names=[], ctrl_chain=np.zeros(0),
                                     u_lo=np.full(n_u, -np.inf), u_hi=np.full(n_u, np.inf))
             self._w = np.zeros(n_u)
             self._f = np.zeros(len(self.thrusters))

@@ -3,7 +3,9 @@
 Array shapes: ``t`` (n_samples,), pose-like arrays (n_samples, n_dof), input arrays
 (n_samples, n_inputs). Frames: ``eta``, ``eta_ref``, ``eta_meas`` earth frame; ``nu``,
 ``nu_meas`` body frame (hydrofoil: earth rates); ``tau_cmd`` is what the controller asked for,
-``tau_applied`` what reached the plant (after saturation and actuation delay), both in the
+``tau_applied`` what reached the plant (after saturation and actuation delay), ``tau_deliverable`` what
+the controller's model of its actuators delivers for its limited command (the input its observer and
+anti-windup were given; None in a record that has none, such as a real vehicle's), all in the
 plant-input units; ``disturbance`` is the ground truth that entered the dynamics (body frame),
 ``disturbance_estimate`` the observer's estimate (None without an observer). A record of a real vehicle
 (e.g. :mod:`marinesmc.bridges.mavlink`) has no ground truth: ``disturbance`` is None there. ``faults`` maps each
@@ -20,9 +22,9 @@ from typing import Any
 
 import numpy as np
 
-_ARRAYS = ("eta", "nu", "eta_ref", "eta_meas", "nu_meas", "tau_cmd", "tau_applied", "disturbance",
+_ARRAYS = ("eta", "nu", "eta_ref", "eta_meas", "nu_meas", "tau_cmd", "tau_applied", "tau_deliverable", "disturbance",
            "disturbance_estimate")
-_INPUT_ARRAYS = ("tau_cmd", "tau_applied")
+_INPUT_ARRAYS = ("tau_cmd", "tau_applied", "tau_deliverable")
 _VEL_ARRAYS = ("nu", "nu_meas")
 
 
@@ -52,6 +54,9 @@ class Result:
     provenance: dict[str, Any] = field(default_factory=dict)
     vel: tuple[str, ...] = ()
     faults: dict[str, np.ndarray] = field(default_factory=dict)
+    #: what the controller's model of its actuators delivers for its limited command (plant-input units;
+    #: None where the record has none)
+    tau_deliverable: np.ndarray | None = None
 
     def _names(self, k: str) -> tuple[str, ...]:
         if k in _INPUT_ARRAYS:
@@ -141,8 +146,10 @@ class Result:
             a = np.ascontiguousarray(a)
             typ = pa.uint8() if name.startswith("faults.") else pa.float64()
             head, _, tail = name.partition(".")
-            partner = f"{_STORED_ONCE[head]}.{tail}" if head in _STORED_ONCE else None
-            if partner in stored and np.array_equal(a.view(np.uint64), stored[partner].view(np.uint64)):
+            partner = next((p for p in (f"{h}.{tail}" for h in _STORED_ONCE.get(head, ()))
+                            if p in stored and p not in same_as
+                            and np.array_equal(a.view(np.uint64), stored[p].view(np.uint64))), None)
+            if partner is not None:
                 same_as[name] = partner
                 continue
             fields.append(pa.field(name, typ, metadata={b"unit": unit.encode()}))
@@ -190,7 +197,8 @@ class Result:
 
 
 #: column groups stored once where they equal their partner bit for bit (see Result.to_parquet)
-_STORED_ONCE = {"eta_meas": "eta", "nu_meas": "nu", "tau_applied": "tau_cmd"}
+_STORED_ONCE = {"eta_meas": ("eta",), "nu_meas": ("nu",), "tau_applied": ("tau_cmd",),
+                "tau_deliverable": ("tau_cmd", "tau_applied")}
 
 
 def read_result(path: str | Path) -> Result:
@@ -207,7 +215,8 @@ def read_result(path: str | Path) -> Result:
     for k in _ARRAYS:
         names = inputs if k in _INPUT_ARRAYS else (vel if k in _VEL_ARRAYS and vel else dof)
         if (k == "disturbance_estimate" and not meta["has_estimate"]) or (
-                k == "disturbance" and not meta.get("has_disturbance", True)):
+                k == "disturbance" and not meta.get("has_disturbance", True)) or (
+                names and f"{k}.{names[0]}" not in cols and k == "tau_deliverable"):  # a record without one
             kw[k] = None
             continue
         kw[k] = np.column_stack([cols[f"{k}.{nm}"] for nm in names]) if names else np.zeros((len(cols["t"]), 0))

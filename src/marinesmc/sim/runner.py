@@ -17,6 +17,7 @@ from marinesmc.sim import precompile
 from marinesmc.sim.build import Built, build, in_water, provenance
 from marinesmc.sim.loop import FAIL_REASONS, log_layout
 from marinesmc.sim.result import Result
+from marinesmc.stages.thrusters import XS_PER_THRUSTER
 from marinesmc.vehicles.base import model_view
 from marinesmc.vehicles.models import kinematics_matrix
 
@@ -116,7 +117,10 @@ class Runner:
         self.apf_state = np.zeros(AS_LEN)
         self.guidance_state = np.zeros(GS_LEN if self.n_guid else 0)
         n_thr = len(b.thruster_names)
-        self.thr_x = np.zeros(3 * n_thr)  # thruster lag states (used only with a lag)
+        # the chain's state: thruster lag states (used only with a lag) and the last allocation
+        self.thr_x = np.zeros(XS_PER_THRUSTER * n_thr)
+        # the controller's model of it: its own lag states and allocation (marinesmc.stages.thrusters.deliverable)
+        self.chain_x = np.zeros(XS_PER_THRUSTER * n_thr if b.ctrl_chain.shape[0] else 0)
         # previous measured pose, for a velocity differenced from it (empty: velocity measured)
         self.vel_st = np.zeros(n if sc.sensors.velocity == "differenced" else 0)
         self.wall = 0.0
@@ -142,7 +146,7 @@ class Runner:
             L.Actuators(b.u_lo, b.u_hi, self.buf_u, float(b.lag_a), self.u_lag, self.du_max, self.u_rl,
                         b.thruster_params, self.thr_x),
             L.Blocks(b.ctrl_params, self.cs, b.obs_params, self.os, int(self.n_int),
-                     int(b.controller.need_mask | b.observer.need_mask)),
+                     int(b.controller.need_mask | b.observer.need_mask), b.ctrl_chain, self.chain_x),
             L.Faults(b.faults.fp, self.fault_state, b.faults.rnd, bool(self.n_thrust)),
             L.Log(self.log, bool(self.log_meas), bool(self.log_dhat), self.status, self.fail),
             L.scratch(n, int(b.n_sub), int(self.dist_args[1].shape[0]), int(b.u_lo.shape[0]),
@@ -241,7 +245,7 @@ class Runner:
             angles=nom.info.angles,
             t=arrays["t"], eta=arrays["eta"], nu=arrays["nu"], eta_ref=arrays["eta_ref"],
             eta_meas=arrays["eta_meas"], nu_meas=arrays["nu_meas"],
-            tau_cmd=arrays["tau_cmd"], tau_applied=arrays["tau_applied"],
+            tau_cmd=arrays["tau_cmd"], tau_applied=arrays["tau_applied"], tau_deliverable=arrays["tau_deliverable"],
             disturbance=arrays["disturbance"], disturbance_estimate=arrays["disturbance_estimate"],
             internals=internals, provenance=provenance(b, self.wall),
             faults=b.faults.flags(log.shape[0], self.log_every),

@@ -30,8 +30,10 @@ class Command:
     """One control update's output.
 
     ``tau``: the controller's plant input before saturation (body wrench: N, N m, or the vehicle's
-    input channels); ``tau_limited``: after the per-channel limits (what the observer was told was
-    sent). With thrusters: ``thrust`` (N per thruster, from the thruster model at the PWM sent), ``u``
+    input channels); ``tau_limited``: after the per-channel limits (what is sent); ``tau_deliverable``: what
+    the controller's model of its actuators delivers for it (the input its observer and anti-windup were
+    given: with thrusters, after allocation, per-thruster limits, dead zone, thrust curve and lag; else
+    ``tau_limited``). With thrusters: ``thrust`` (N per thruster, from the thruster model at the PWM sent), ``u``
     (normalised command per thruster, clipped to [-1, 1]), ``u_raw`` (before clipping) and ``pwm``
     (us, after the inverse dead zone); otherwise None. ``internals``: the controller's logged
     internals by name (surface values, adaptive gains, ...)."""
@@ -44,6 +46,7 @@ class Command:
     u_raw: np.ndarray | None
     pwm: np.ndarray | None
     internals: dict[str, float]
+    tau_deliverable: np.ndarray | None = None
 
 
 class Controller:
@@ -92,9 +95,12 @@ class Controller:
         self._w6 = np.zeros(n_u)
         self._thr = (np.zeros(max(m, 1)), np.zeros(max(m, 1)), np.zeros(max(m, 1)))
         self._m = m
+        self._u_lim, self._u_dlv = np.zeros(n_u), np.zeros(n_u)
+        self._Wt = np.zeros((m + 9, max(m, 1)))  # the thruster chains' scratch
         self._names = tuple(b.internal_names)
-        # out = [tau, tau_limited, thrust, u, u_raw, pwm, internals] (see marinesmc.sim.control.runtime_step)
-        self._out = np.zeros(2 * n_u + 4 * m + len(self._names))
+        # out = [tau, tau_limited, tau_deliverable, thrust, u, u_raw, pwm, internals] (see
+        # marinesmc.sim.control.runtime_step)
+        self._out = np.zeros(3 * n_u + 4 * m + len(self._names))
         self.reset()
 
     @classmethod
@@ -132,6 +138,11 @@ class Controller:
         from marinesmc.stages.guidance import GS_LEN
 
         self._gst = np.zeros(GS_LEN if self._gp.shape[0] else 0)
+        from marinesmc.stages.thrusters import XS_PER_THRUSTER
+
+        # the chain's state (its last allocation) and the controller's model of it (lag states, allocation)
+        self._xs = np.zeros(XS_PER_THRUSTER * self._m)
+        self._chain_x = np.zeros(XS_PER_THRUSTER * self._m if b.ctrl_chain.shape[0] else 0)
         self._t0 = float(t0)
         self._last_t = -math.inf
         self._steps = 0
@@ -142,7 +153,8 @@ class Controller:
                       self._u_sat, self._dhat, self._internals, self._MX, self._VC, self._W, self._Ws, terms, tab_t,
                       tab_c, tab_mask, heading, ix, iy, ipsi, self._apf, self._obstacles, self._apf_state, self._gp,
                       self._gst, self._eta_g, self._tp,
-                      self._w6, u_raw, f_thr, pwm, self._out)
+                      self._w6, u_raw, f_thr, pwm, self._xs, b.ctrl_chain, self._chain_x, self._u_lim, self._u_dlv,
+                      self._Wt, self._out)
 
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
@@ -199,13 +211,13 @@ class Controller:
         if not finite:
             raise FloatingPointError(f"the controller's input is not finite at t = {t:g} s: {out[:n_u].tolist()}")
         m = self._m
-        c = 2 * n_u
+        c = 3 * n_u
         thrust = u = u_raw = pwm = None
         if m:
             thrust, u, u_raw, pwm = (out[c + i * m:c + (i + 1) * m] for i in range(4))
             c += 4 * m
         return Command(t, out[:n_u], out[n_u:2 * n_u], thrust, u, u_raw, pwm,
-                       dict(zip(self._names, out[c:].tolist(), strict=True)))
+                       dict(zip(self._names, out[c:].tolist(), strict=True)), out[2 * n_u:3 * n_u])
 
     @property
     def guidance(self) -> dict[str, float]:

@@ -5,7 +5,7 @@ the loop's per-input arrays."""
 
 from __future__ import annotations
 
-from typing import Annotated
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import Field
@@ -31,6 +31,17 @@ class ActuatorSpec(Section):
     #: maximum rate of the applied input per channel (units/s), applied per plant step; none by default
     rate_limit: dict[str, PosFloat] = {}
     thrusters: ThrusterSpec | None = None
+    #: how the thruster chain turns the wrench into thrusts: "pinv" the pseudo-inverse, each thrust clipped to
+    #: its thruster's range (the wrench leaves the commanded direction when one saturates); "constrained" the
+    #: thrusts within range that minimise the weighted wrench error sum_i w_i (tau_i - (T f)_i)^2 (equal to
+    #: pinv where nothing saturates). Needs ``thrusters``
+    allocation: Literal["pinv", "constrained"] = "pinv"
+    #: constrained allocation: the weight w_i of each wrench channel's error (1/N^2, 1/(N m)^2 as the channel's
+    #: unit; a table by channel name, a list in channel order or one number; default 1): the DOF priorities
+    allocation_weights: dict[str, Annotated[float, Field(ge=0)]] | list[Annotated[float, Field(ge=0)]] | None = None
+    #: constrained allocation: the largest rate of change of each thruster's allocated thrust (N/s; a table by
+    #: thruster name T1, T2, ..., or one number for all; default none)
+    thrust_rate_limit: dict[str, PosFloat] | PosFloat | None = None
 
 
 # ---- compile: section + vehicle -> arrays

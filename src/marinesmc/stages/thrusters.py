@@ -28,6 +28,7 @@ from typing import Literal
 import numpy as np
 from numba import njit, types
 
+from marinesmc.blocks import per_dof
 from marinesmc.errors import ScenarioError
 from marinesmc.sections import PosFloat, Section
 from marinesmc.vehicles.models import Vehicle
@@ -52,11 +53,18 @@ BLUEROV2_HEAVY_DIRECTIONS = (
     (0.0, 0.0, -1.0), (0.0, 0.0, -1.0), (0.0, 0.0, -1.0), (0.0, 0.0, -1.0),
 )
 
-# packed layout: [m, f_max, model, b0, b_r, b_l, s_r, s_l, p_r, p_l, F_fwd, F_rev, lag, k, nr, k_rev,
-#                 T (nr m), T+ (m nr), F_fwd per thruster (m), F_rev per thruster (m)]
+#: allocation (head entry TP_ALLOC): the clipped pseudo-inverse, or the constrained least-squares allocation
+ALLOC_PINV = 0
+ALLOC_CONSTRAINED = 1
+ALLOCATIONS = {"pinv": ALLOC_PINV, "constrained": ALLOC_CONSTRAINED}
+
+# packed layout: [m, f_max, model, b0, b_r, b_l, s_r, s_l, p_r, p_l, F_fwd, F_rev, lag, k, nr, k_rev, alloc,
+#                 offset of the allocation block, T (nr m), T+ (m nr), F_fwd per thruster (m), F_rev per thruster (m)]
 # + the lag's block (LAG_LEN values) where lag != LAG_NONE: T200 [Ad (3x3), Bd (3), C (3), D]; speed lag
 #   [a = exp(-dt / time_constant), 0, ...]
-TP_HEAD = 16
+# + with constrained allocation, its block: [H = T^T W T + eps I (m m), T^T W (m nr), largest thrust change per
+#   control step (m; inf: none)]
+TP_HEAD = 18
 TP_LAG = 12
 TP_K = 13
 #: rows of the wrench (6 for a 6-DOF body; 3 for a surface vessel's X, Y, N)
@@ -66,6 +74,12 @@ TP_KREV = 15
 #: the six channels of a body wrench, in the order of the rows of T
 WRENCH = ("X", "Y", "Z", "K", "M", "N")
 LAG_LEN = 16
+#: the allocation (ALLOC_PINV, ALLOC_CONSTRAINED) and the offset of its block (0: none)
+TP_ALLOC = 16
+TP_OA = 17
+#: the allocation state that follows the lag states (3 per thruster) in a chain's state array: the thrust
+#: each thruster was last allocated (N), for the rate limits of constrained allocation
+XS_PER_THRUSTER = 4
 
 #: T200 thrust lag H(s) = (6136 s + 108700)/(s^3 + 89 s^2 + 9258 s + 108700) (von Benzon eq. 19 via a
 #: secondary source, vehicles.md c); unit DC gain
@@ -104,13 +118,17 @@ def allocation_matrix(positions, directions) -> np.ndarray:
 
 def pack(T: np.ndarray, f_max: float, model: int, deadband=(1475.0, 1525.0), plant_deadband=(1475.0, 1525.0),
          thrust_max=(None, None), active: np.ndarray | None = None, k: float = 0.0,
-         lag: tuple[int, np.ndarray] | None = None, k_reverse: float | None = None) -> np.ndarray:
+         lag: tuple[int, np.ndarray] | None = None, k_reverse: float | None = None, allocation: int = ALLOC_PINV,
+         weights: np.ndarray | None = None, max_step: np.ndarray | None = None) -> np.ndarray:
     """Parameters of :func:`thrusters_apply`; thrust_max = (forward, reverse) maximum thrust (N, one number
     or one per thruster; default f_max) of the ideal and quadratic models; ``k`` the quadratic model's
     thrust coefficient (N s^2/rad^2), ``k_reverse`` in reverse (default k); ``lag`` (kind, block) the thrust
     dynamics. T has one row per wrench channel of the vehicle (6, or fewer: see :data:`WRENCH`).
     ``active``: the wrench channels that are allocated (default: all six); then T+ is the pseudo-inverse
-    of those rows of T, so the thrusts produce them exactly and the passive channels get what follows."""
+    of those rows of T, so the thrusts produce them exactly and the passive channels get what follows.
+    ``allocation`` ALLOC_CONSTRAINED: :func:`allocate_constrained` with the wrench weights ``weights`` (one per
+    row of T; a passive channel's is 0) and the largest change of each thruster's thrust per control step
+    ``max_step`` (N; inf: none)."""
     nr, m = T.shape
     if active is None or np.all(active):
         Tp = T.T @ np.linalg.inv(T @ T.T)
@@ -122,9 +140,22 @@ def pack(T: np.ndarray, f_max: float, model: int, deadband=(1475.0, 1525.0), pla
     Ff = np.broadcast_to(np.asarray(f_max if thrust_max[0] is None else thrust_max[0], float), (m,))
     Fr = np.broadcast_to(np.asarray(f_max if thrust_max[1] is None else thrust_max[1], float), (m,))
     kind, block = lag if lag is not None else (LAG_NONE, np.zeros(0))
+    alloc_block = np.zeros(0)
+    if allocation == ALLOC_CONSTRAINED:
+        w = np.ones(nr) if weights is None else np.asarray(weights, float)
+        if active is not None:
+            w = np.where(active, w, 0.0)
+        TW = T.T * w  # T^T W (m x nr)
+        G = TW @ T
+        # a small ridge: among allocations of the same weighted wrench error, the one of least thrust
+        eps = 1e-9 * max(float(np.trace(G)) / m, 1e-300)
+        H = G + eps * np.eye(m)
+        step = np.full(m, np.inf) if max_step is None else np.broadcast_to(np.asarray(max_step, float), (m,))
+        alloc_block = np.concatenate([H.ravel(), TW.ravel(), step])
+    o_alloc = TP_HEAD + 2 * nr * m + 2 * m + block.shape[0] if allocation == ALLOC_CONSTRAINED else 0
     head = [m, f_max, model, 1500.0, b_r, b_l, 400.0 / (1900.0 - b_r), 400.0 / (b_l - 1100.0), p_r, p_l, Ff[0], Fr[0],
-            kind, k, nr, k if k_reverse is None else k_reverse]
-    return np.concatenate([np.array(head, float), T.ravel(), Tp.ravel(), Ff, Fr, block])
+            kind, k, nr, k if k_reverse is None else k_reverse, allocation, o_alloc]
+    return np.concatenate([np.array(head, float), T.ravel(), Tp.ravel(), Ff, Fr, block, alloc_block])
 
 
 def speed_lag(time_constant: float, dt: float) -> np.ndarray:
@@ -159,11 +190,118 @@ def thrust_of_pwm(pwm: float, model: int, p_r: float, p_l: float, F_fwd: float, 
 
 
 @njit(cache=True, _nrt=False)
+def allocate_constrained(tp: np.ndarray, tau: np.ndarray, lo: np.ndarray, hi: np.ndarray, f: np.ndarray,
+                         ws: np.ndarray) -> None:
+    """Constrained allocation: the thrusts f (N) that minimise the weighted wrench error (T f - tau)^T W (T f -
+    tau) + eps |f|^2 under lo <= f <= hi (per thruster, N), by a primal active-set method on the free thrusts
+    (a Cholesky solve of at most m x m per iteration; finite for this strictly convex problem). ``f`` on entry
+    is the start (clipped into the box), on return the minimiser. ``ws``: scratch of at least (m + 6) x m.
+    Allocates nothing."""
+    m = int(tp[0])
+    nr = int(tp[TP_NR])
+    oH = int(tp[TP_OA])
+    oTW = oH + m * m
+    L = ws
+    g, c, st, fi = ws[m], ws[m + 1], ws[m + 2], ws[m + 3]
+    gmax = 0.0
+    for j in range(m):
+        acc = 0.0
+        for i in range(nr):
+            acc += tp[oTW + j * nr + i] * tau[i]
+        g[j] = acc
+        gmax = max(gmax, abs(acc))
+        v = f[j]
+        st[j] = 0.0
+        if v <= lo[j]:
+            v = lo[j]
+            st[j] = -1.0
+        elif v >= hi[j]:
+            v = hi[j]
+            st[j] = 1.0
+        f[j] = v
+    tol = 1e-12 * (gmax + 1.0)
+    for _ in range(8 * m + 8):
+        nf = 0
+        for j in range(m):
+            if st[j] == 0.0:
+                fi[nf] = j
+                nf += 1
+        # the minimiser over the free thrusts, the others held at their bounds: H_FF c = g_F - H_FB f_B
+        for a in range(nf):
+            ja = int(fi[a])
+            r = g[ja]
+            for jb in range(m):
+                if st[jb] != 0.0:
+                    r -= tp[oH + ja * m + jb] * f[jb]
+            c[a] = r
+        for a in range(nf):
+            ja = int(fi[a])
+            for b in range(a + 1):
+                s_ = tp[oH + ja * m + int(fi[b])]
+                for q in range(b):
+                    s_ -= L[a, q] * L[b, q]
+                if a == b:
+                    L[a, a] = math.sqrt(s_) if s_ > 0.0 else 1e-300
+                else:
+                    L[a, b] = s_ / L[b, b]
+        for a in range(nf):
+            s_ = c[a]
+            for q in range(a):
+                s_ -= L[a, q] * c[q]
+            c[a] = s_ / L[a, a]
+        for a in range(nf - 1, -1, -1):
+            s_ = c[a]
+            for q in range(a + 1, nf):
+                s_ -= L[q, a] * c[q]
+            c[a] = s_ / L[a, a]
+        # move towards it as far as the box lets: the first bound met joins the active set
+        alpha = 1.0
+        blk = -1
+        side = 0.0
+        for a in range(nf):
+            j = int(fi[a])
+            d = c[a] - f[j]
+            if c[a] > hi[j] and d > 0.0:
+                al = (hi[j] - f[j]) / d
+                if al < alpha:
+                    alpha, blk, side = al, j, 1.0
+            elif c[a] < lo[j] and d < 0.0:
+                al = (lo[j] - f[j]) / d
+                if al < alpha:
+                    alpha, blk, side = al, j, -1.0
+        for a in range(nf):
+            j = int(fi[a])
+            f[j] = c[a] if blk < 0 else f[j] + alpha * (c[a] - f[j])
+        if blk >= 0:
+            f[blk] = hi[blk] if side > 0.0 else lo[blk]
+            st[blk] = side
+            continue
+        # the minimum on this face: free the bound whose multiplier has the wrong sign by the most
+        worst = tol
+        wj = -1
+        for j in range(m):
+            if st[j] != 0.0 and hi[j] > lo[j]:
+                gr = -g[j]
+                for q in range(m):
+                    gr += tp[oH + j * m + q] * f[q]
+                viol = -gr if st[j] < 0.0 else gr
+                if viol > worst:
+                    worst = viol
+                    wj = j
+        if wj < 0:
+            return
+        st[wj] = 0.0
+
+
+@njit(cache=True, _nrt=False)
 def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.ndarray, f_cmd: np.ndarray,
-                    pwm_out: np.ndarray) -> bool:
+                    pwm_out: np.ndarray, xs: np.ndarray, ws: np.ndarray) -> bool:
     """Map a body wrench through the thruster chain; out = delivered wrench (without lag), u_raw =
-    unclipped normalised commands, f_cmd = static thrust per thruster (N), pwm_out = the PWM command
-    sent to each thruster (us, after the inverse dead zone). Returns True if any thruster saturated."""
+    unclipped normalised commands (of the pseudo-inverse's demand), f_cmd = static thrust per thruster (N),
+    pwm_out = the PWM command sent to each thruster (us, after the inverse dead zone); xs[3 m + j] = the
+    thrust allocated to thruster j (N; with constrained allocation also the start of its rate limit), ``ws``
+    scratch ((m + 6) x m). Returns True if any thruster's demand was limited (saturated, or held by its rate
+    limit)."""
     m = int(tp[0])
     nr = int(tp[TP_NR])
     f_max, model = tp[1], int(tp[2])
@@ -172,9 +310,11 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
     oT = TP_HEAD
     oP = TP_HEAD + nr * m
     oF = TP_HEAD + 2 * nr * m
+    oX = 3 * m
     for i in range(nr):
         out[i] = 0.0
     sat = False
+    # the pseudo-inverse's demand, normalised and clipped (kept in pwm_out until the PWM is known)
     for j in range(m):
         f = 0.0
         for i in range(nr):
@@ -191,14 +331,39 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
         elif u < -1.0:
             u = -1.0
             sat = True
+        pwm_out[j] = u
+    if int(tp[TP_ALLOC]) == ALLOC_CONSTRAINED:
+        oA = int(tp[TP_OA])
+        lo, hi, fa = ws[m + 4], ws[m + 5], f_cmd
+        for j in range(m):
+            F_fwd, F_rev = (tp[oF + j], tp[oF + m + j]) if model == MODEL_QUADRATIC else (f_max, f_max)
+            lo[j], hi[j] = -F_rev, F_fwd
+            step = tp[oA + m * m + m * nr + j]
+            if step < 1e300:  # the rate limit: within step of the last allocation
+                lo[j] = max(lo[j], xs[oX + j] - step)
+                hi[j] = min(hi[j], xs[oX + j] + step)
+            fa[j] = u_raw[j] * (F_fwd if u_raw[j] >= 0.0 else F_rev) if model == MODEL_QUADRATIC else u_raw[j] * f_max
+            if fa[j] < lo[j] or fa[j] > hi[j]:
+                sat = True
+        if sat:
+            allocate_constrained(tp, tau, lo, hi, fa, ws)
+            for j in range(m):
+                F_fwd, F_rev = (tp[oF + j], tp[oF + m + j]) if model == MODEL_QUADRATIC else (f_max, f_max)
+                u = fa[j] / F_fwd if fa[j] >= 0.0 else fa[j] / F_rev
+                pwm_out[j] = min(max(u, -1.0), 1.0)
+    for j in range(m):
+        u = pwm_out[j]
+        F_fwd, F_rev = tp[oF + j], tp[oF + m + j]
         if model == MODEL_QUADRATIC:  # the speed command delivers the clipped thrust exactly (static)
             pwm = 1500.0 + 400.0 * u
             thrust = u * F_fwd if u >= 0.0 else u * F_rev
             pwm_out[j] = pwm
             f_cmd[j] = thrust
+            xs[oX + j] = thrust
             for i in range(nr):
                 out[i] += tp[oT + i * m + j] * thrust
             continue
+        xs[oX + j] = u * f_max
         pwm = inverse_dead_zone(1500.0 + 400.0 * u, b0, b_r, b_l, s_r, s_l)
         pwm_out[j] = pwm
         thrust = thrust_of_pwm(pwm, model, p_r, p_l, F_fwd, F_rev)
@@ -206,6 +371,38 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
         for i in range(nr):
             out[i] += tp[oT + i * m + j] * thrust
     return sat
+
+
+@njit(cache=True, _nrt=False)
+def deliverable(tc: np.ndarray, xs: np.ndarray, u: np.ndarray, u_lim: np.ndarray, u_dlv: np.ndarray,
+                f: np.ndarray, u_raw: np.ndarray, pwm: np.ndarray, ws: np.ndarray) -> None:
+    """What the controller knows its actuators make of the limited command ``u`` (plant-input units): the
+    limited wrench ``u_lim`` (the allocated thrust demands T f_alloc; ``u`` itself where no thruster is
+    limited) and the deliverable wrench ``u_dlv`` (the chain ``tc``, see :func:`controller_chain`: allocation,
+    per-thruster limits, dead zone, thrust curve, and the thrust lag's output now from the controller's own lag
+    state in ``xs``, which then moves one control period). Without a thruster chain (``tc`` empty) both are
+    ``u``. ``f``, ``u_raw``, ``pwm`` (m) and ``ws`` ((m + 6) x m) are scratch. Faults are not in it: what the
+    controller does not know of is a disturbance to it."""
+    n_u = u.shape[0]
+    if tc.shape[0] == 0:
+        for i in range(n_u):
+            u_lim[i] = u[i]
+            u_dlv[i] = u[i]
+        return
+    sat = thrusters_apply(tc, u, u_dlv, u_raw, f, pwm, xs, ws)
+    m = int(tc[0])
+    nr = int(tc[TP_NR])
+    if sat:
+        for i in range(nr):
+            acc = 0.0
+            for j in range(m):
+                acc += tc[TP_HEAD + i * m + j] * xs[3 * m + j]
+            u_lim[i] = acc
+    else:
+        for i in range(n_u):
+            u_lim[i] = u[i]
+    if int(tc[TP_LAG]) != LAG_NONE:
+        thruster_lag_output(tc, f, xs, u_dlv, True)
 
 
 @njit(cache=True, _nrt=False)
@@ -247,14 +444,14 @@ def thruster_lag_output(tp: np.ndarray, f_cmd: np.ndarray, xs: np.ndarray, out: 
 # ---- the loop's thruster stages: function pointers of these signatures (marinesmc.sim.loop.run_loop), the kernels
 # above where a scenario has a thruster chain (and a thruster lag), else the no-ops below (never called)
 _f8 = types.float64[::1]
-#: thrusters_apply(tp, tau, out, u_raw, f_cmd, pwm_out) -> saturated
-APPLY_SIG = types.boolean(_f8, _f8, _f8, _f8, _f8, _f8)
+#: thrusters_apply(tp, tau, out, u_raw, f_cmd, pwm_out, xs, ws) -> limited
+APPLY_SIG = types.boolean(_f8, _f8, _f8, _f8, _f8, _f8, _f8, types.float64[:, ::1])
 #: thruster_lag_output(tp, f_cmd, xs, out, advance)
 LAG_SIG = types.void(_f8, _f8, _f8, _f8, types.boolean)
 
 
 @njit(cache=True, _nrt=False)
-def thrusters_none(tp, tau, out, u_raw, f_cmd, pwm_out):
+def thrusters_none(tp, tau, out, u_raw, f_cmd, pwm_out, xs, ws):
     """No thruster chain: the loop's thruster pointer where a scenario has none (never called)."""
     return False
 
@@ -337,10 +534,16 @@ class ThrusterSpec(Section):
 
 # ---- compile: section + vehicle -> arrays
 def build_thrusters(spec: ThrusterSpec, veh: Vehicle, dt: float, active: np.ndarray | None = None,
-                    names: list[str] | None = None) -> tuple[np.ndarray, list[str]]:
+                    names: list[str] | None = None, Tc: float | None = None, allocation: str = "pinv",
+                    weights: dict[str, float] | list[float] | None = None,
+                    rate: dict[str, float] | float | None = None) -> tuple[np.ndarray, np.ndarray, list[str]]:
     """Compile the ``[actuators.thrusters]`` section for a vehicle with body-wrench inputs: the packed thruster
-    chain (:func:`pack`) and the thruster names T1, T2, ...; ``dt`` the plant step (s), ``active`` the
-    controlled input channels, ``names`` the DOF names the controller sees (for errors)."""
+    chain (:func:`pack`) of the plant, the controller's model of it (:func:`controller_chain`) and the thruster
+    names T1, T2, ...; ``dt`` the plant step (s), ``Tc`` the control period (s, default dt), ``active`` the
+    controlled input channels, ``names`` the DOF names the controller sees (for errors). ``allocation``
+    ("pinv" or "constrained", the scenario's ``actuators.allocation``), ``weights`` (per wrench channel, the
+    scenario's ``actuators.allocation_weights``) and ``rate`` (N/s per thruster, ``actuators.thrust_rate_limit``)
+    choose the allocation."""
     inputs = veh.info.inputs
     if not (veh.structure.body_frame and inputs and all(c in WRENCH for c in inputs)
             and len(set(inputs)) == len(inputs)):
@@ -393,17 +596,41 @@ def build_thrusters(spec: ThrusterSpec, veh: Vehicle, dt: float, active: np.ndar
     for fld in ("k_thrust", "k_thrust_reverse"):
         if spec.model != "quadratic" and getattr(spec, fld) is not None:
             raise ScenarioError(f"actuators.thrusters.{fld}", "only with model = quadratic")
-    lag = None
-    if spec.lag == "t200":
-        lag = (LAG_T200, lag_discretised(dt=dt))
-    elif spec.lag == "first_order":
+    if spec.lag == "first_order":
         if spec.model != "quadratic" or spec.time_constant is None:
             raise ScenarioError("actuators.thrusters.lag", "first_order lags the propeller speed: it needs model "
                                 "= quadratic and time_constant (s)")
-        lag = (LAG_SPEED, speed_lag(spec.time_constant, dt))
     if spec.time_constant is not None and spec.lag != "first_order":
         raise ScenarioError("actuators.thrusters.time_constant", "only with lag = first_order")
-    tp = pack(T, spec.f_max, model, tuple(spec.deadband_us), tuple(spec.plant_deadband_us),
-                 thrust_max=tuple(maxima), active=active, k=spec.k_thrust or 0.0, lag=lag,
-                 k_reverse=spec.k_thrust_reverse)
-    return tp, [f"T{i + 1}" for i in range(T.shape[1])]
+    thr_names = [f"T{i + 1}" for i in range(m)]
+    Tc = dt if Tc is None else Tc
+    alloc = ALLOCATIONS[allocation]
+    w = None
+    step = None
+    if alloc == ALLOC_CONSTRAINED:
+        w = per_dof(weights if weights is not None else {}, inputs, "actuators.allocation_weights", default=1.0)
+        if np.any(w < 0) or not np.any(w[act] > 0):
+            raise ScenarioError("actuators.allocation_weights", "needs weights >= 0, at least one of a controlled "
+                                "channel > 0")
+        r = rate if rate is not None else {}
+        step = Tc * per_dof(r, thr_names, "actuators.thrust_rate_limit", default=np.inf)
+        if np.any(step <= 0):
+            raise ScenarioError("actuators.thrust_rate_limit", "needs rates > 0 (N/s)")
+    else:
+        for fld, v in (("allocation_weights", weights), ("thrust_rate_limit", rate)):
+            if v:
+                raise ScenarioError(f"actuators.{fld}", "only with actuators.allocation = \"constrained\"")
+
+    def packed(plant_band: tuple[float, float], lag_dt: float) -> np.ndarray:
+        lag = None
+        if spec.lag == "t200":
+            lag = (LAG_T200, lag_discretised(dt=lag_dt))
+        elif spec.lag == "first_order":
+            lag = (LAG_SPEED, speed_lag(spec.time_constant, lag_dt))
+        return pack(T, spec.f_max, model, tuple(spec.deadband_us), plant_band, thrust_max=tuple(maxima),
+                    active=active, k=spec.k_thrust or 0.0, lag=lag, k_reverse=spec.k_thrust_reverse,
+                    allocation=alloc, weights=w, max_step=step)
+
+    tp = packed(tuple(spec.plant_deadband_us), dt)
+    # the controller's model: the dead band it compensates is the thrusters' own, its lag steps one period
+    return tp, packed(tuple(spec.deadband_us), Tc), thr_names
