@@ -3,7 +3,6 @@ observer and its anti-windup; faults it does not know of stay a disturbance to i
 
 from __future__ import annotations
 
-import shutil
 from pathlib import Path
 
 import numpy as np
@@ -13,52 +12,10 @@ import marinesmc
 
 ROOT = Path(__file__).resolve().parents[2]
 
-#: the examples' 6-thruster ROV (three horizontal thrusters for X, Y, N; three vertical for Z, K, M), thrusters
+#: the examples' 6-thruster ROV (three horizontal thrusters for X, Y, N; three vertical for Z, K, M) with thrusters
 #: of 10 N: it cannot deliver the surge that FSMC asks for against a constant 8 N surge disturbance
-WEAK_SURGE = """
-name = "weak-surge"
-description = "FSMC-FDO (Zhou & Mu's gains) at 50 Hz on a 6-thruster ROV that cannot deliver the surge it is asked for"
-seed = 0
-[vehicle]
-file = "my_rov.toml"
-[timing]
-duration = 30.0
-plant_rate_hz = 500.0
-control_rate_hz = 50.0
-[reference]
-kind = "constant"
-value = { x = 5.0 }
-[disturbance.channels.x]
-amplitude = 8.0
-[controller]
-kind = "smc"
-gamma = [26.0, 5.0, 1.0, 15.0, 27.0, 16.0]
-k = [2.0, 2.0, 1.0, 4.0, 1.0, 1.0]
-alpha = [0.04, 0.01, 0.05, 0.01, 0.01, 0.01]
-beta = [400000.0, 400000.0, 500000.0, 400000.0, 500000.0, 500000.0]
-mu = [0.001, 0.001, 0.001, 0.001, 0.001, 0.001]
-s0_floor = 0.01
-[observer]
-kind = "fdo"
-z1 = [4.0, 3.0, 5.0, 4.0, 3.0, 5.0]
-z2 = [0.1, 0.1, 0.1, 0.1, 0.1, 0.1]
-z3 = [10.0, 10.0, 10.0, 10.0, 10.0, 10.0]
-z4 = [2.0, 1.0, 2.0, 2.0, 1.0, 2.0]
-[actuators.thrusters]
-layout = "custom"
-f_max = 10.0
-positions = [[0.2, 0.12, 0.0], [0.2, -0.12, 0.0], [-0.2, 0.0, 0.0],
-             [0.15, 0.15, -0.05], [0.15, -0.15, -0.05], [-0.2, 0.0, -0.05]]
-directions = [[0.7071, -0.7071, 0.0], [0.7071, 0.7071, 0.0], [0.0, 1.0, 0.0],
-              [0.0, 0.0, 1.0], [0.0, 0.0, 1.0], [0.0, 0.0, 1.0]]
-"""
+WEAK_SURGE = ROOT / "examples" / "weak-surge.toml"
 
-
-def _weak_surge(tmp_path: Path) -> Path:
-    shutil.copy(ROOT / "examples" / "my_rov.toml", tmp_path / "my_rov.toml")
-    p = tmp_path / "weak-surge.toml"
-    p.write_text(WEAK_SURGE, encoding="utf-8")
-    return p
 
 
 def _saturated(res) -> np.ndarray:
@@ -67,11 +24,11 @@ def _saturated(res) -> np.ndarray:
 
 
 @pytest.mark.slow
-def test_the_observer_of_a_saturated_vehicle_estimates_the_true_disturbance(tmp_path):
+def test_the_observer_of_a_saturated_vehicle_estimates_the_true_disturbance():
     """FSMC commands more surge than the thrusters deliver; fed the deliverable wrench, the FDO's estimate
     (averaged over its chatter) is the true 8 N in surge and about zero elsewhere. Fed the limited command it
     was 14 N in surge and -32 N in heave, where nothing disturbs."""
-    res = marinesmc.simulate(_weak_surge(tmp_path))
+    res = marinesmc.simulate(WEAK_SURGE)
     late = res.t > 10.0
     assert _saturated(res)[late].mean() > 0.9  # the case is a saturated one
     assert np.abs(res.tau_cmd[late, 0]).max() > 1.1 * np.abs(res.tau_deliverable[late, 0]).max()
@@ -133,3 +90,9 @@ def test_after_a_thruster_loss_the_pid_integral_stays_bounded_and_recovers():
     assert np.all(np.abs(integral[k]) <= np.abs(integral[k - 1]))
     e = res.error()[:, 5]
     assert np.abs(e[res.t >= 50.0]).max() < 0.05
+
+
+@pytest.mark.slow
+def test_a_plain_pid_winds_up_where_the_conditional_one_stops():
+    plain = marinesmc.simulate("bluerov2-6t-pid-circle", {**THRUSTER_LOSS, "controller.anti_windup": "none"})
+    assert np.abs(plain.internals["integral.psi"]).max() > 3.0

@@ -38,7 +38,20 @@ recovery_time  with avoidance, per avoidance event (an interval in which the pot
                Channel "event<k>@<start time>"; also
                max_deviation (m), the largest ||p - p_d|| during the event and its recovery.
 saturation_fraction  with thrusters: fraction of samples in which any thruster's normalised
-               command exceeded 1 (channel "all").
+               command exceeded 1 (channel "all"), and in which each one's did (channel = its name, T1 ...).
+wrench_shortfall RMS of tau_cmd - tau_deliverable per input channel (what the actuators, as the controller
+               knows them, could not deliver), and of ||tau_cmd - tau_deliverable|| (channel "all", mixed
+               units); where the record has the deliverable input.
+estimate_zigzag, estimate_chatter
+               with an observer: per DOF, the fraction of samples at which the estimate's increments change
+               sign (1: it flips every sample), and the median half-step |d_hat_k+1 - d_hat_k| / 2 at those
+               samples (units of the estimate; 0 where it never zig-zags); over the logged samples.
+disturbance_peak with an observer and a true disturbance: max |d| per DOF (0: a DOF nothing disturbs).
+flag           a finding about the run, present only where it holds (the report lists each): channel
+               "saturation" where saturation_fraction.all exceeds metrics.saturation_flag (value: the
+               fraction), "chatter.<dof>" where the estimate of a DOF without disturbance chatters:
+               estimate_zigzag >= 0.5 and estimate_chatter above metrics.chatter_threshold (value: the
+               amplitude).
 cross_track_rmse, ss_cross_track_rmse, max_abs_cross_track, ss_max_abs_cross_track
                with guidance: RMS and peak |y_e| of the cross-track error (m) over all samples and over
                the steady-state window (channel "path"); surge_speed_rmse the RMS of u - u_d (m/s,
@@ -85,6 +98,19 @@ def overshoot(eta: np.ndarray, r_final: float) -> float | None:
     if abs(d) < 1e-12:
         return None
     return float(100.0 * np.max(np.sign(d) * (eta - r_final)) / abs(d))
+
+
+def estimate_chatter(d: np.ndarray) -> tuple[float, float]:
+    """(zig-zag fraction, amplitude) of one estimate's series ``d``: the fraction of the interior samples at
+    which its increments change sign, and the median half-step |d_k+1 - d_k| / 2 there (units of ``d``; 0
+    where it never zig-zags). An estimate alternating +-a gives (1, a)."""
+    if d.shape[0] < 3:
+        return 0.0, 0.0
+    step = np.diff(d)
+    flip = step[1:] * step[:-1] < 0.0
+    if not np.any(flip):
+        return 0.0, 0.0
+    return float(np.mean(flip)), float(np.median(np.abs(step[1:][flip])) / 2.0)
 
 
 def compute_metrics(res: Result, controller: str | None = None) -> list[dict[str, Any]]:
@@ -168,11 +194,35 @@ def _compute_metrics(res: Result, controller: str | None = None) -> list[dict[st
             dd = res.disturbance[om] - res.disturbance_estimate[om]
             for i, ch in enumerate(res.dof):
                 add("estimate_rmse", ch, float(np.sqrt(np.mean(dd[:, i] ** 2))), "generalised force (N, N·m)")
+                add("disturbance_peak", ch, float(np.max(np.abs(res.disturbance[:, i]))), "generalised force (N, N·m)")
+    chatter_flags = []
+    if res.disturbance_estimate is not None:
+        for i, ch in enumerate(res.dof):
+            zz, amp = estimate_chatter(res.disturbance_estimate[:, i])
+            add("estimate_zigzag", ch, zz, "1")
+            add("estimate_chatter", ch, amp, "generalised force (N, N·m)")
+            calm = res.disturbance is not None and float(np.max(np.abs(res.disturbance[:, i]))) == 0.0
+            if calm and zz >= 0.5 and amp > mspec.get("chatter_threshold", 0.1):
+                chatter_flags.append((ch, amp))
     if sc.get("avoidance"):
         _avoidance_metrics(res, sc, add)
     thr = [v for k, v in res.internals.items() if k.startswith("thruster.u.")]
     if thr:
-        add("saturation_fraction", "all", float(np.mean(np.max(np.abs(np.column_stack(thr)), axis=1) > 1.0)), "1")
+        sat = np.abs(np.column_stack(thr)) > 1.0
+        add("saturation_fraction", "all", float(np.mean(np.any(sat, axis=1))), "1")
+        names = [k[len("thruster.u."):] for k in res.internals if k.startswith("thruster.u.")]
+        for j, nm in enumerate(names):
+            add("saturation_fraction", nm, float(np.mean(sat[:, j])), "1")
+        frac = float(np.mean(np.any(sat, axis=1)))
+        if frac > mspec.get("saturation_flag", 0.2):
+            add("flag", "saturation", frac, "1")
+    for ch, amp in chatter_flags:
+        add("flag", f"chatter.{ch}", amp, "generalised force (N, N·m)")
+    if res.tau_deliverable is not None:
+        gap = res.tau_cmd - res.tau_deliverable
+        for j, ch in enumerate(res.inputs):
+            add("wrench_shortfall", ch, float(np.sqrt(np.mean(gap[:, j] ** 2))), res.input_units[j])
+        add("wrench_shortfall", "all", float(np.sqrt(np.mean(np.sum(gap * gap, axis=1)))), "mixed (N, N·m)")
     if "guidance.cross_track" in res.internals:
         _guidance_metrics(res, wmask, add)
     return recs

@@ -11,8 +11,8 @@ with thrusters, each thruster's range, so a command the thrusters cannot deliver
 even inside ``actuators.limit``. The step computes the command; the feedback kernel, told what the
 actuators make of it, advances the integral.
 
-Parameters ``cp = [kp(n), ki(n), kd(n), i_max(n)]``; state ``cs = [integral(n), error(n)]`` (the error of
-the last step, for its feedback); internals ``integral.<dof>``.
+Parameters ``cp = [kp(n), ki(n), kd(n), i_max(n), anti_windup (1 conditional, 0 none)]``; state
+``cs = [integral(n), error(n)]`` (the error of the last step, for its feedback); internals ``integral.<dof>``.
 """
 
 from __future__ import annotations
@@ -30,25 +30,29 @@ from marinesmc.vehicles.base import MX_J
 
 class PIDSpec(ControllerSpec):
     """PID on the earth-frame error: gains kp (N/m, N m/rad), ki (N/(m s), N m/(rad s)), kd (N s/m, N m s/rad) per DOF,
-    integral clamp i_max (m s, rad s; default: none)."""
+    integral clamp i_max (m s, rad s; default: none), anti-windup conditional (default) or none."""
 
     kind: Literal["pid"]
     kp: PerDof = {}
     ki: PerDof = {}
     kd: PerDof = {}
     i_max: PerDof | None = None
+    #: "conditional": the integral of a DOF stops while the actuators limit the command (channel limits or a
+    #: thruster's range) and the error would grow it; "none": a plain PID (the clamp i_max still applies)
+    anti_windup: Literal["conditional", "none"] = "conditional"
 
 
 def pack(c: PIDSpec, ctx: BlockContext) -> Packed:
     """Turn the validated spec into its Packed arrays: parameters [kp, ki, kd, i_max] per DOF (no i_max:
-    1e300, no clamp; i_max <= 0 is a ScenarioError), a zero state [integral (n), error (n)] and the internals
-    ``integral.<dof>``."""
+    1e300, no clamp; i_max <= 0 is a ScenarioError) and the anti-windup flag, a zero state [integral (n),
+    error (n)] and the internals ``integral.<dof>``."""
     names = ctx.dof
     kp, ki, kd = (per_dof(getattr(c, f), names, f"controller.{f}") for f in ("kp", "ki", "kd"))
     imax = per_dof(c.i_max, names, "controller.i_max", default=1e300)
     if np.any(imax <= 0):
         raise ScenarioError("controller.i_max", "must be > 0")
-    return Packed(np.concatenate([kp, ki, kd, imax]), np.zeros(2 * ctx.n), [f"integral.{nm}" for nm in names])
+    aw = np.array([1.0 if c.anti_windup == "conditional" else 0.0])
+    return Packed(np.concatenate([kp, ki, kd, imax, aw]), np.zeros(2 * ctx.n), [f"integral.{nm}" for nm in names])
 
 
 @njit(cache=True, _nrt=False)
@@ -74,12 +78,14 @@ def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, i
 def feedback(cp, cs, Tc, MX, u_cmd, u_lim, u_dlv, internals, w1):
     """Controller feedback kernel: advances the integral in ``cs`` by Tc e (e of the step), frozen for a
     DOF whose error would grow it while the limited input differs from the command in any channel
-    (conditional anti-windup), clamped to i_max; writes it [m s, rad s] into ``internals``."""
+    (conditional anti-windup; never with anti_windup "none"), clamped to i_max; writes it [m s, rad s] into
+    ``internals``."""
     n = cs.shape[0] // 2
     saturated = False
-    for i in range(u_cmd.shape[0]):
-        if u_lim[i] != u_cmd[i]:
-            saturated = True
+    if cp[4 * n] != 0.0:
+        for i in range(u_cmd.shape[0]):
+            if u_lim[i] != u_cmd[i]:
+                saturated = True
     for i in range(n):
         e = cs[n + i]
         grow = e * cs[i] > 0.0 or cs[i] == 0.0

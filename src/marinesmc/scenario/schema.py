@@ -122,6 +122,13 @@ class MetricSpec(Section):
     observer_from: float | None = None
     #: report angle errors and angle-valued inputs in degrees (an edge conversion; default rad)
     angle_unit: Literal["rad", "deg"] = "rad"
+    #: a disturbance estimate chatters where it zig-zags (its increments change sign) on at least half of the
+    #: samples with a median half-step above this amplitude (units of the estimate: N, N m; the hydrofoil's
+    #: m/s^2, rad/s^2); the report flags such an estimate in a DOF without disturbance
+    chatter_threshold: PosFloat = 0.1
+    #: the report flags a run whose thrusters saturate (any one beyond its range) on more than this fraction of
+    #: the samples (1)
+    saturation_flag: Annotated[float, Field(ge=0, le=1)] = 0.2
 
     @field_validator("steady_state_window")
     @classmethod

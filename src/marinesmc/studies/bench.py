@@ -35,12 +35,14 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
+from numba import njit
 from rich.console import Console
 
 from marinesmc._version import __version__
 from marinesmc.scenario.ids import load_scenario, load_study
 from marinesmc.sim.runner import simulate
 from marinesmc.sim.runtime import Controller
+from marinesmc.stages.thrusters import thrusters_apply
 from marinesmc.studies.engine import run_many
 
 
@@ -73,6 +75,8 @@ TARGETS: dict[str, Target] = {
         Target("controller_step_over_c", 40.0, 150.0, unit="C steps"),
     "study throughput / one C loop per core (tugal2022-circle-mc)":
         Target("throughput_over_c_limit", 1.5 / 2.8, 0.15, upper=False),
+    "constrained thrust allocation, 8 thrusters, per control step":
+        Target("allocation_us_constrained", 5.0, 15.0, unit="us"),
     "allocation guard (per-step kernels and the loop allocate nothing per step)":
         Target("allocation_guard", 1.0, 1.0, upper=False, passfail=True),
     "first use of one scenario, empty numba cache": Target("compile_cold_s", 10.0, 60.0, checked=False, unit="s"),
@@ -116,7 +120,8 @@ out = {"kernels": {}, "loop_allocs": []}
 faults = [{"kind": "thruster_loss", "thruster": "T1", "start": 0.02}, {"kind": "command_loss", "start": 0.1},
           {"kind": "sensor_bias", "channels": "eta.x", "bias": 0.1, "start": 0.0},
           {"kind": "delay_jitter", "signals": ["eta"], "max_delay": 0.002, "start": 0.0}]
-scenarios = [dict(warm.WARM_SCENARIO, faults=faults, sensors={"delay": {"eta": 2}}),
+scenarios = [dict(warm.WARM_SCENARIO, faults=faults, sensors={"delay": {"eta": 2}},
+                  actuators={"thrusters": {"lag": "t200"}, "allocation": "constrained", "thrust_rate_limit": 500.0}),
              marinesmc.load_study("zhou2024-case2")[0].to_dict(), "otter-ilos-pid"]
 entries = {}
 for spec in scenarios:
@@ -398,7 +403,48 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
     figures["tan2025_full_over_30s_window"] = fbest["full memory"] / fbest["30 s window"]
     say(f"  full / 30 s window = {figures['tan2025_full_over_30s_window']:.2f}, full / 10 s window = {r:.2f}, "
         f"full / 1 s window = {fbest['full memory'] / fbest['1 s window']:.2f}")
+
+    # 5. thrust allocation: one pass of the 8-thruster chain per control step, pinv and constrained
+    for alloc in ("pinv", "constrained"):
+        us, frac_sat = allocation_cost(alloc, repeats=repeats)
+        figures[f"allocation_us_{alloc}"] = us
+        say(f"thruster chain, 8 thrusters (BlueROV2 Heavy, ideal model), {alloc} allocation: {us:.3f} us per "
+            f"control step ({100 * frac_sat:.0f} % of the wrenches saturate a thruster)")
     return figures
+
+
+@njit(cache=True, _nrt=False)
+def _chain_passes(tp, taus, out, u_raw, f, pwm, xs, ws) -> int:
+    """The thruster chain on each row of ``taus`` (a compiled loop, so that the time is the kernel's);
+    returns how many passes saturated a thruster."""
+    n_sat = 0
+    for k in range(taus.shape[0]):
+        if thrusters_apply(tp, taus[k], out, u_raw, f, pwm, xs, ws):
+            n_sat += 1
+    return n_sat
+
+
+def allocation_cost(allocation: str, n_calls: int = 20000, repeats: int = 5, seed: int = 0) -> tuple[float, float]:
+    """(us per pass, fraction saturated) of the BlueROV2 Heavy's 8-thruster chain (allocation, limits, PWM,
+    thrust; ideal model, f_max 40 N) with ``allocation`` "pinv" or "constrained", over ``n_calls`` random body
+    wrenches (N, N m; about half of them beyond a thruster's range); the best of ``repeats``."""
+    import numpy as np
+
+    from marinesmc.stages import thrusters as TH
+
+    T = TH.allocation_matrix(TH.BLUEROV2_HEAVY_POSITIONS, TH.BLUEROV2_HEAVY_DIRECTIONS)
+    tp = TH.pack(T, 40.0, TH.MODEL_IDEAL, allocation=TH.ALLOCATIONS[allocation])
+    scale = [60.0, 60.0, 60.0, 6.0, 6.0, 10.0]
+    taus = np.random.default_rng(seed).normal(0.0, scale, size=(n_calls, 6))
+    m = 8
+    args = (np.zeros(6), np.zeros(m), np.zeros(m), np.zeros(m), np.zeros(TH.XS_PER_THRUSTER * m), np.zeros((m + 6, m)))
+    n_sat = _chain_passes(tp, taus[:10], *args)
+    best = float("inf")
+    for _ in range(repeats):
+        t0 = time.perf_counter()
+        n_sat = _chain_passes(tp, taus, *args)
+        best = min(best, time.perf_counter() - t0)
+    return 1e6 * best / n_calls, n_sat / n_calls
 
 
 def verdicts(figures: dict[str, float], lenient: bool = False) -> list[tuple[str, float | None, Target, bool | None]]:

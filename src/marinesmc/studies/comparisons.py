@@ -365,3 +365,22 @@ def sweep_table(records: list[dict[str, Any]], runs: list[dict[str, Any]], study
         out.append({"variant": row["variant"], "point": row["point"], "n": row["n"], "failed": row["failed"],
                     "value": row["sum"] / row["n"] if row["n"] else None})
     return keys, mc, out
+
+
+def actuator_flags(records: list[dict[str, Any]]) -> list[dict[str, Any]]:
+    """The runs whose actuators or observers need a look, from the ``flag`` records of
+    :mod:`marinesmc.analysis.metrics`: one entry per run, {scenario, controller, saturation (the fraction
+    of samples with a thruster beyond its range, or None), chatter ({DOF: amplitude} of the estimates that
+    chatter in a DOF nothing disturbs)}, in the order of the records."""
+    out: dict[str, dict[str, Any]] = {}
+    for r in records:
+        if r.get("metric") != "flag" or r.get("value") is None:
+            continue
+        e = out.setdefault(r["scenario"], {"scenario": r["scenario"], "controller": r.get("controller", ""),
+                                           "saturation": None, "chatter": {}})
+        ch = str(r.get("channel", ""))
+        if ch == "saturation":
+            e["saturation"] = float(r["value"])
+        elif ch.startswith("chatter."):
+            e["chatter"][ch[len("chatter."):]] = float(r["value"])
+    return list(out.values())

@@ -29,6 +29,7 @@ from marinesmc.studies.comparisons import (
     FAULT_HEADLINE,
     FAULT_STUDIES,
     Finding,
+    actuator_flags,
     comparison_rows,
     fault_cases,
     fault_value,
@@ -219,6 +220,27 @@ def _findings_table(fs: list[Finding]) -> list[str]:
             f"{len({f.study for f in fs})} studies</summary>" + '<table id="findings-table"><tr><th>study'
             "</th><th>condition</th><th>metric</th><th>channel</th><th>proposed</th><th>value</th><th>better</th>"
             "<th>value</th><th>ratio</th></tr>" + rows + "</table></details>"]
+
+
+def _flags_section(flags: list[dict[str, Any]]) -> list[str]:
+    """The runs whose thrusters saturate on more than metrics.saturation_flag of the samples, or whose observer
+    chatters in a DOF that nothing disturbs: findings, not numbers left in a table."""
+    if not flags:
+        return []
+    rows = []
+    for f in flags:
+        sat = "" if f["saturation"] is None else f"{100 * f['saturation']:.0f} % of samples"
+        chat = ", ".join(f"{d}: ±{fmt(a)}" for d, a in f["chatter"].items())
+        rows.append(f"<tr><td>{esc(f['scenario'])}</td><td>{esc(f['controller'])}</td><td>{esc(sat)}</td>"
+                    f"<td>{esc(chat)}</td></tr>")
+    return ['<h2 id="flags">Saturation and chattering observers</h2><p class=small>Runs whose thrusters are beyond '
+            "their range on more than 20 % of the samples (a scenario's <code>metrics.saturation_flag</code>), and "
+            "observers whose estimate zig-zags on at least half of the samples, at an amplitude above "
+            "<code>metrics.chatter_threshold</code>, in a DOF that nothing disturbs: their tracking metrics do "
+            "not show it. Metrics <code>saturation_fraction</code>, <code>wrench_shortfall</code>, "
+            "<code>estimate_zigzag</code> and <code>estimate_chatter</code> give the numbers of every run.</p>"
+            "<table><tr><th>run</th><th>controller</th><th>thrusters saturated</th>"
+            "<th>chattering estimate (DOF: amplitude)</th></tr>", *rows, "</table>"]
 
 
 def _faults_section(records: list[dict[str, Any]]) -> list[str]:
@@ -445,6 +467,8 @@ def render(out: Path) -> Path:
         else ""
     fault_parts = _faults_section(records)
     fault_link = '<a href="#faults">Faults</a>' if fault_parts else ""
+    flag_parts = _flags_section(actuator_flags(records))
+    fault_link += '<a href="#flags">Saturation</a>' if flag_parts else ""
     parts.append("<nav>" + "".join(f'<a href="#{p}">{esc(PAPERS[p].TITLE)}</a>' for p in PAPERS) + mc_link
                  + fault_link + '<a href="#runs">Runs</a></nav>')
     if damaged:
@@ -463,6 +487,7 @@ def render(out: Path) -> Path:
                      f"<td>{_status(c.holds, c.verdict)}</td><td>{_robust_cell(c)}</td><td>{esc(c.evidence)}</td></tr>")
     parts.append("</table>")
     parts.extend(_findings_table(findings(records, runs)))
+    parts.extend(flag_parts)
     cmp_summary, cmp_section = _comparison_parts(records, figs)
     if cmp_summary:
         parts.append('<table id="beyond-summary"><tr><th>study</th><th>what it compares</th><th>measured</th></tr>'
@@ -646,5 +671,6 @@ def write_claims(out: Path, cl: list[Claim], records: list[dict[str, Any]],
                                                             zip(head, vals, strict=True)}}
                                      for lab, vals in comparison_rows(records, st, head)]}
                            for st, what, head in COMPARISONS if comparison_rows(records, st, head)],
-           "tuned_comparisons": tuned_verdicts(records)}
+           "tuned_comparisons": tuned_verdicts(records),
+           "flags": actuator_flags(records)}
     return write_text_atomic(out / "claims.json", json.dumps(doc, indent=1, allow_nan=False))

@@ -71,6 +71,9 @@ class TugalPreset(BaseModel):
     noise: bool = False
     noise_velocity: Annotated[float, Field(ge=0)] = 0.0
     accel_filter_hz: Annotated[float, Field(ge=0)] | None = None
+    # eq. 3 is a plain PID; the package's PID stops its integral where the thrusters saturate
+    # ("conditional", as for every PID of the package), or not at all ("none", eq. 3 as printed)
+    pid_anti_windup: Literal["conditional", "none"] = "conditional"
 
 
 def expand(preset: dict[str, Any]) -> dict[str, Any]:
@@ -107,7 +110,7 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
     f_acc = (5.0 if noisy else 0.0) if p.accel_filter_hz is None else p.accel_filter_hz
     ctrl = ({"kind": "smc_tde", **SMC, "mu": 0.01, "beta": 1e-5, "k_s": p.k_s, "delta": 0.001,
              "delta_d": 200.0, "delta_c": 100.0, "accel_filter_hz": f_acc} if p.controller == "smc-tde"
-            else {"kind": "pid", **PID})
+            else {"kind": "pid", **PID, "anti_windup": p.pid_anti_windup})
     noise: dict[str, Any] = {}
     if p.noise:
         noise["eta"] = {"x": 0.01, "y": 0.01, "z": 0.01, "psi": math.radians(0.5)}
@@ -150,6 +153,7 @@ def expand(preset: dict[str, Any]) -> dict[str, Any]:
                                 "accel_filter_hz": f_acc if p.controller == "smc-tde" else None},
                         "A-10": {"delay_mode": p.delay_mode, "delay_samples": k,
                                  "eta_nu_actuation_samples": list(delay), "velocity": velocity},
+                        "pid_anti_windup": p.pid_anti_windup if p.controller == "pid" else None,
                         "plant_step": "1/990 s (1 ms does not divide 1/30 s)"}},
     }
 
