@@ -228,6 +228,51 @@ def _check_needs(kind: str, needs: Any, what: str) -> tuple[str, ...]:
     return needs
 
 
+#: the arguments of each kernel a block registers (module docstring), by block type and kernel
+KERNEL_ARGS = {
+    ("controller", "step"): "cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, "
+                            "w3, W",
+    ("controller", "feedback"): "cp, cs, Tc, MX, u_cmd, u_lim, u_dlv, internals, w1",
+    ("observer", "output"): "op, os, MX, VC, eta, nu, dhat, w1",
+    ("observer", "update"): "op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2",
+}
+
+
+class KernelSignatureError(TypeError):
+    """A block's kernel that does not take the arguments of its block type; ``filename`` and ``lineno`` name its
+    ``def`` line."""
+
+    def __init__(self, msg: str, filename: str | None = None, lineno: int | None = None):
+        super().__init__(msg)
+        self.filename = filename
+        self.lineno = lineno
+
+
+def _check_arity(what: str, kind: str, name: str, fn: Any) -> None:
+    """A kernel that cannot take the arguments it will be called with is refused at registration (numba would
+    say so at compile time, in a hundred lines)."""
+    import inspect
+
+    want = KERNEL_ARGS[(what, name)]
+    n_want = len(want.split(", "))
+    try:
+        params = inspect.signature(fn.py_func).parameters.values()
+    except (TypeError, ValueError):
+        return
+    n = len(params)
+    variadic = any(p.kind in (p.VAR_POSITIONAL, p.VAR_KEYWORD, p.KEYWORD_ONLY) for p in params)
+    if n != n_want or variadic:
+        code = fn.py_func.__code__
+        line = code.co_firstlineno  # the first decorator's line: move on to the def
+        try:
+            src, start = inspect.getsourcelines(fn.py_func)
+            line = start + next(i for i, ln in enumerate(src) if ln.lstrip().startswith("def "))
+        except (OSError, TypeError, StopIteration):
+            pass
+        raise KernelSignatureError(f"{what} {kind!r}: {name} takes {n} arguments{' (not all positional)' * variadic}; "
+                                   f"a {what} {name} takes {n_want}: ({want})", code.co_filename, line)
+
+
 def register_controller(kind: str, spec: type[ControllerSpec], pack: Callable[[Any, BlockContext], Packed],
                         step: Any, needs: tuple[str, ...] = (), feedback: Any = None) -> ControllerBlock:
     """Register a controller under ``kind`` (the name a scenario's ``controller.kind`` gives). ``needs``:
@@ -241,6 +286,9 @@ def register_controller(kind: str, spec: type[ControllerSpec], pack: Callable[[A
             raise TypeError(f"controller {kind!r}: {nm} must be a numba @njit function")
     if feedback is not None and feedback.py_func.__module__ != module:
         raise TypeError(f"controller {kind!r}: feedback must be defined in the module of its step ({module})")
+    _check_arity("controller", kind, "step", step)
+    if feedback is not None:
+        _check_arity("controller", kind, "feedback", feedback)
     blk = ControllerBlock(kind=kind, spec=spec, pack=pack, module=module, step=step, feedback=feedback,
                           needs=_check_needs(kind, needs, "controller"))
     _CONTROLLERS[kind] = blk
@@ -256,6 +304,7 @@ def register_observer(kind: str, spec: type[ObserverSpec], pack: Callable[[Any, 
     for nm, f in (("output", output), ("update", update)):
         if not hasattr(f, "py_func"):
             raise TypeError(f"observer {kind!r}: {nm} must be a numba @njit function")
+        _check_arity("observer", kind, nm, f)
     blk = ObserverBlock(kind=kind, spec=spec, pack=pack, module=module, output=output, update=update,
                         estimates=estimates, needs=_check_needs(kind, needs, "observer"))
     _OBSERVERS[kind] = blk
@@ -366,7 +415,7 @@ def _import_failure(exc: BaseException, path: Path) -> str:
     a syntax error where it is (in the plugin or in a file it imports), any other error at the innermost frame
     of the plugin's own file."""
     words = (exc.msg if isinstance(exc, SyntaxError) and exc.msg else str(exc).splitlines()[0] if str(exc) else "")
-    if isinstance(exc, SyntaxError) and exc.filename and exc.lineno:
+    if isinstance(exc, SyntaxError | KernelSignatureError) and exc.filename and exc.lineno:
         return f"{Path(exc.filename).resolve()}:{exc.lineno}: {type(exc).__name__}: {words}"
     line = None
     tb = exc.__traceback__

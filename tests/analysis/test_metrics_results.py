@@ -165,3 +165,38 @@ def test_chunked_run_equals_single_run():
     c = run_built(b, progress=lambda d, t: calls.append(d), chunks=7)
     assert len(calls) == 7 and calls[-1] == b.n_steps + 1
     assert _digest(a) == _digest(c)
+
+
+def test_saturation_shortfall_and_chatter_metrics_and_their_flags():
+    """Analytic series: a thruster beyond its range on 30 % of the samples, a deliverable short of the command
+    by 2 N, an estimate alternating +-0.5 N where nothing disturbs and a smooth one where something does."""
+    from marinesmc.analysis.metrics import estimate_chatter
+
+    n = 1000
+    t = np.linspace(0.0, 10.0, n)
+    z = np.zeros((n, 2))
+    tau = np.ones((n, 1)) * 5.0
+    d = np.column_stack([np.zeros(n), np.sin(t)])
+    dhat = np.column_stack([0.5 * (-1.0) ** np.arange(n), np.sin(t)])
+    u1 = np.where(np.arange(n) < 300, 1.5, 0.2)
+    res = Result(dof=("x", "y"), inputs=("X",), dof_units=("m", "m"), input_units=("N",), angles=(False, False),
+                 t=t, eta=z, nu=z, eta_ref=z, eta_meas=z, nu_meas=z, tau_cmd=tau, tau_applied=tau - 2.0,
+                 tau_deliverable=tau - 2.0, disturbance=d, disturbance_estimate=dhat,
+                 internals={"thruster.u.T1": u1, "thruster.u.T2": np.zeros(n)},
+                 provenance={"scenario": {"name": "a", "controller": {"kind": "pid"}, "reference": {"kind": "x"}}})
+    recs = compute_metrics(res)
+    assert _get(recs, "saturation_fraction", "all") == pytest.approx(0.3)
+    assert _get(recs, "saturation_fraction", "T1") == pytest.approx(0.3)
+    assert _get(recs, "saturation_fraction", "T2") == 0.0
+    assert _get(recs, "wrench_shortfall", "X") == pytest.approx(2.0)
+    assert _get(recs, "wrench_shortfall", "all") == pytest.approx(2.0)
+    assert _get(recs, "estimate_zigzag", "x") == 1.0 and _get(recs, "estimate_chatter", "x") == pytest.approx(0.5)
+    assert _get(recs, "estimate_zigzag", "y") < 0.01
+    assert _get(recs, "disturbance_peak", "x") == 0.0
+    flags = {r["channel"]: r["value"] for r in recs if r["metric"] == "flag"}
+    assert flags == {"saturation": pytest.approx(0.3), "chatter.x": pytest.approx(0.5)}
+    # above the thresholds only: a scenario may raise them
+    res.provenance["scenario"]["metrics"] = {"chatter_threshold": 1.0, "saturation_flag": 0.5}
+    assert not [r for r in compute_metrics(res) if r["metric"] == "flag"]
+    assert estimate_chatter(np.array([1.0, 2.0])) == (0.0, 0.0)
+    assert estimate_chatter(np.arange(10.0)) == (0.0, 0.0)

@@ -23,6 +23,8 @@ MISTAKES = [
     ("undefined-name", "acc = VC[VC_G, i]", "acc = VCX[VC_G, i]", "`VCX` is not defined"),
     ("syntax", "n = eta.shape[0]", "n = eta.shape[0", "SyntaxError"),
     ("undefined-name-in-a-helper", "internals[i] = -e", "internals[i] = -_gain(e)", "`UNDEFINED_GAIN` is not defined"),
+    ("an-argument-missing", "u, internals, w1, w2, w3, W):", "u, internals, w1, w2, w3):",
+     "step takes 20 arguments; a controller step takes 21"),
 ]
 #: a compiled helper of the plugin's own, for the case that calls it: its second line reads an undefined name
 HELPER = "@njit(cache=True)\ndef _gain(x):\n    return x * UNDEFINED_GAIN\n\n\n"
@@ -60,7 +62,8 @@ def test_a_mistake_in_a_plugin_is_exit_2_naming_its_file_and_line(tmp_path, caps
     assert words in err
     assert "Traceback" not in err
     log = re.search(r"numba's full message: (\S+\.log)", err)
-    if case != "syntax":  # a typing error keeps numba's whole text
+    if case not in ("syntax", "an-argument-missing"):  # a typing error keeps numba's whole text (the others
+        # are caught before numba sees the plugin)
         assert log is not None and "Failed in nopython mode" in Path(log.group(1)).read_text()
     assert not (tmp_path / "out" / "metrics.json").exists()
 

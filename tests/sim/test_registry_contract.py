@@ -54,7 +54,9 @@ def _candidates() -> tuple[dict[str, list[dict]], dict[str, list[dict]], dict[tu
                 table[d[sect]["kind"]].append(d[sect])
         key = (sc.controller.kind, sc.observer.kind, model_info(sc.vehicle.model).structure)
         if key not in shipped or (shipped[key].get("guidance") and not d.get("guidance")):  # prefer a plain run
-            shipped[key] = {**d, "timing": {**d["timing"], "duration": 1.0}}
+            # one second of it: the faults that start within it
+            shipped[key] = {**d, "timing": {**d["timing"], "duration": 1.0},
+                            "faults": [f for f in d.get("faults") or [] if f.get("start", 0.0) < 1.0]}
     for table in (ctrl, obs):
         for k, specs in table.items():
             if {"kind": k} not in specs:

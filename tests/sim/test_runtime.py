@@ -18,7 +18,7 @@ def _combinations() -> dict[tuple, marinesmc.Scenario]:
     for st in builtin_studies():
         cands.extend(marinesmc.load_study(st))
     for sc in cands:
-        if sc.fleet is not None or sc.options.get("expected_failure"):
+        if sc.fleet is not None or sc.options.get("expected_failure") or sc.faults:  # replayed for 1 s
             continue
         key = (sc.controller.kind, getattr(sc.controller, "variant", None), sc.observer.kind,
                sc.actuators.thrusters is not None)

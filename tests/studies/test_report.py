@@ -300,3 +300,19 @@ def test_tan_note_is_built_from_the_records():
     assert "0.129 m (S1) and 0.138 m (S2)" in note and "0.159 m on S1 against 0.013 m on S2" in note
     assert _paper_note("tan2025", recs[1:]) == ""  # a number missing: no note rather than a partial one
     assert _paper_note("zhou2024", recs) == ""
+
+
+def test_saturation_and_chattering_runs_are_findings_of_the_report():
+    from marinesmc.studies.comparisons import actuator_flags
+    from marinesmc.studies.report import _flags_section
+
+    recs = [{"scenario": "a", "controller": "pid", "metric": "flag", "channel": "saturation", "value": 0.42},
+            {"scenario": "a", "controller": "pid", "metric": "flag", "channel": "chatter.psi", "value": 8.2},
+            {"scenario": "b", "controller": "smc", "metric": "flag", "channel": "chatter.z", "value": 0.3},
+            {"scenario": "c", "controller": "smc", "metric": "rmse", "channel": "x", "value": 0.3}]
+    flags = actuator_flags(recs)
+    assert flags == [{"scenario": "a", "controller": "pid", "saturation": 0.42, "chatter": {"psi": 8.2}},
+                     {"scenario": "b", "controller": "smc", "saturation": None, "chatter": {"z": 0.3}}]
+    html = "".join(_flags_section(flags))
+    assert 'id="flags"' in html and "42 % of samples" in html and "psi: ±8.2" in html and ">c<" not in html
+    assert _flags_section([]) == []
