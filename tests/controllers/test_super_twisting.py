@@ -57,3 +57,17 @@ def test_super_twisting_study_chatters_far_less_than_both_papers_controllers():
                                                                 v("csmc", "chattering", ch))
     for d in ("x", "y", "z", "psi"):  # tracks better than CSMC on the case-2 disturbance
         assert v("super-twisting", "rmse", d) < v("csmc", "rmse", d)
+
+
+def test_z_stops_growing_while_the_actuators_limit_the_command():
+    """A surge limit of 20 N the step to x = 5 m saturates: z (logged as used, before its update) grows in
+    magnitude at no step whose command was limited; without the limit it keeps integrating k2 sgn(s)."""
+    over = {"reference.value": {"x": 5.0}, "timing.duration": 8.0}
+    lim = marinesmc.simulate(_sc(STA, **{**over, "actuators.limit": {"X": 20.0}}))
+    free = marinesmc.simulate(_sc(STA, **over))
+    sat = np.abs(lim.tau_cmd[:, 0]) > 20.0
+    assert sat.sum() > 50
+    z = lim.internals["z.x"]
+    k = np.flatnonzero(sat[:-1] & (z[:-1] != 0.0))
+    assert np.all(np.abs(z[k + 1]) <= np.abs(z[k]))
+    assert np.abs(z).max() < 0.5 * np.abs(free.internals["z.x"]).max()

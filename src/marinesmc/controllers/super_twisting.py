@@ -12,7 +12,12 @@ when k2 > L and k1^2 >= 4 L (k2 + L) / (k2 - L) (Levant 1993, sufficient); Moren
 strict Lyapunov functions for this structure with a convergence-time estimate. Give
 ``perturbation_bound`` (L per DOF, m/s^3 or rad/s^3) to have the gains checked against that condition.
 
-Parameters ``[Gamma, k1, k2](n)``; state ``z(n)``; internals s (n), z (n).
+Anti-windup: the feedback kernel advances z only where the actuators deliver the command (the limited
+input equals it) or the step shrinks |z|, as PID's conditional integration does; unsaturated, that is
+the plain law.
+
+Parameters ``[Gamma, k1, k2](n)``; state ``[z, dz](n)`` (dz the step's increment of z, for its feedback);
+internals s (n), z (n).
 
 This file is also the model of a user's own controller: a spec, a packing, a compiled ``step`` with
 the shared signature (see :mod:`marinesmc.blocks`) and one ``register_controller`` call.
@@ -66,15 +71,15 @@ def pack(c: SuperTwistingSpec, ctx: BlockContext) -> Packed:
                 raise ScenarioError(f"controller.k1.{nm}", f"must be >= {need:.6g} for perturbation_bound = {li:g} "
                                     f"and k2 = {k2:g} (Levant's condition; got {k1:g})")
     cp = np.concatenate([vals["gamma"], vals["k1"], vals["k2"]])
-    return Packed(cp, np.zeros(ctx.n), [f"s.{nm}" for nm in names] + [f"z.{nm}" for nm in names])
+    return Packed(cp, np.zeros(2 * ctx.n), [f"s.{nm}" for nm in names] + [f"z.{nm}" for nm in names])
 
 
 @njit(cache=True, _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
     """Controller step kernel: super-twisting law on s = gamma e + e_dot (e = eta_d - eta, earth frame),
     tau = n + M J^-1 (gamma e_dot + eta_dd_d - J_dot nu + k1 |s|^(1/2) sgn(s) + z) - d_hat, written into
-    ``u`` as B_u^-1 tau; advances z in ``cs`` by Tc k2 sgn(s) and writes s and z (the value used) into
-    ``internals``."""
+    ``u`` as B_u^-1 tau; keeps the increment Tc k2 sgn(s) of z in ``cs`` for :func:`feedback` and writes s
+    and z (the value used) into ``internals``."""
     J = MX[MX_J]
     nn = VC[VC_N]
     n = eta.shape[0]
@@ -86,7 +91,7 @@ def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, i
         s = gam * e + ed
         z = cs[i]
         w1[i] = gam * ed + rdd[i] - w3[i] + k1 * math.sqrt(abs(s)) * sgn(s) + z
-        cs[i] = z + Tc * k2 * sgn(s)
+        cs[n + i] = Tc * k2 * sgn(s)
         internals[i] = s
         internals[n + i] = z
     model_force(MX, w1, w2, w3)  # w3 = M J^-1 (...)
@@ -95,4 +100,19 @@ def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, i
     input_map_inv(MX, w1, u)
 
 
-register_controller("super_twisting", SuperTwistingSpec, pack, step)
+@njit(cache=True, _nrt=False)
+def feedback(cp, cs, Tc, MX, u_cmd, u_lim, u_dlv, internals, w1):
+    """Controller feedback kernel: z += dz (the step's increment), except where the limited input differs
+    from the command in any channel and dz would grow |z| (conditional anti-windup)."""
+    n = cs.shape[0] // 2
+    saturated = False
+    for i in range(u_cmd.shape[0]):
+        if u_lim[i] != u_cmd[i]:
+            saturated = True
+    for i in range(n):
+        dz = cs[n + i]
+        if not (saturated and (dz * cs[i] > 0.0 or cs[i] == 0.0)):
+            cs[i] += dz
+
+
+register_controller("super_twisting", SuperTwistingSpec, pack, step, feedback=feedback)
