@@ -38,8 +38,7 @@ import math
 
 from numba import njit
 
-from marinesmc.stages.thrusters import deliverable
-from {cmod} import {cstep} as controller_step
+{deliverable_import}from {cmod} import {cstep} as controller_step
 {feedback_import}from {omod} import {oout} as observer_output
 from {omod} import {oupd} as observer_update
 
@@ -66,9 +65,7 @@ def control_update(t, Tc, ang, eta, nu, r, rd, rdd, cp, cs, op, os, u_lo, u_hi, 
             v = u_lo[i]
         u_sat[i] = v
     if finite:
-        m = Wt.shape[0] - 9  # the controller's thruster chain: allocation scratch, then thrust, u_raw, pwm
-        deliverable(tc, tcx, u_sat, u_lim, u_dlv, Wt[m + 6], Wt[m + 7], Wt[m + 8], Wt)
-{feedback_call}        observer_update(op, os, MX, VC, Tc, eta, nu, u_dlv, dhat, W[3], W[4])
+{deliverable_call}{feedback_call}        observer_update(op, os, MX, VC, Tc, eta, nu, u_dlv, dhat, W[3], W[4])
     return finite
 '''
 
@@ -155,8 +152,18 @@ def _nrt_option(*modules: str) -> str:
     return ", _nrt=False" if all(m.startswith("marinesmc.") for m in modules) else ""
 
 
-def control_source(cb: ControllerBlock, ob: ObserverBlock) -> tuple[str, str]:
-    """(module name, source text) of the generated control update of a controller and an observer."""
+#: the deliverable input of a scenario with a thruster chain (marinesmc.stages.thrusters.deliverable), and of one
+#: without (the limited input itself: nothing of the chain is compiled)
+_DELIVERABLE = ("        m = Wt.shape[0] - 9  # the chain's scratch: allocation, then thrust, u_raw, pwm\n"
+                "        deliverable(tc, tcx, u_sat, u_lim, u_dlv, Wt[m + 6], Wt[m + 7], Wt[m + 8], Wt)\n")
+_NO_CHAIN = ("        for i in range(u_sat.shape[0]):  # no thruster chain: what is limited is delivered\n"
+             "            u_lim[i] = u_sat[i]\n"
+             "            u_dlv[i] = u_sat[i]\n")
+
+
+def control_source(cb: ControllerBlock, ob: ObserverBlock, chain: bool = False) -> tuple[str, str]:
+    """(module name, source text) of the generated control update of a controller and an observer, for a
+    scenario with a thruster chain (``chain``) or without one."""
     _, chash = module_source(cb.module)
     _, ohash = module_source(ob.module)
     fb = cb.feedback
@@ -165,9 +172,11 @@ def control_source(cb: ControllerBlock, ob: ObserverBlock) -> tuple[str, str]:
                if fb is not None else "")
     text = _TEMPLATE.format(ckind=cb.kind, cmod=cb.module, chash=chash, cstep=cb.step.__name__, okind=ob.kind,
                             omod=ob.module, ohash=ohash, oout=ob.output.__name__, oupd=ob.update.__name__,
-                            nrt=_nrt_option(cb.module, ob.module), feedback_import=fb_import, feedback_call=fb_call)
+                            nrt=_nrt_option(cb.module, ob.module), feedback_import=fb_import, feedback_call=fb_call,
+                            deliverable_import="from marinesmc.stages.thrusters import deliverable\n" if chain else "",
+                            deliverable_call=_DELIVERABLE if chain else _NO_CHAIN)
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
-    return f"marinesmc_control_{cb.kind}_{ob.kind}_{digest}", text
+    return f"marinesmc_control_{cb.kind}_{ob.kind}{'_thrusters' if chain else ''}_{digest}", text
 
 
 def _generated_module(name: str, text: str) -> Any:
@@ -186,16 +195,17 @@ def _generated_module(name: str, text: str) -> Any:
     return mod
 
 
-def control_update(cb: ControllerBlock, ob: ObserverBlock) -> Any:
+def control_update(cb: ControllerBlock, ob: ObserverBlock, chain: bool = False) -> Any:
     """The compiled control update of ``cb`` with ``ob`` (compiled, or loaded from the numba cache, for
-    :data:`marinesmc.sim.loop.CONTROL_SIG`)."""
-    key = (cb.module + ":" + cb.kind, ob.module + ":" + ob.kind)
+    :data:`marinesmc.sim.loop.CONTROL_SIG`), for a scenario with a thruster chain (``chain``: the deliverable
+    input is the chain's) or without one (it is the limited input, and no thruster kernel is compiled)."""
+    key = (cb.module + ":" + cb.kind, ob.module + ":" + ob.kind, bool(chain))
     fn = _LOADED.get(key)
     if fn is not None:
         return fn
     from marinesmc.sim.loop import CONTROL_SIG
 
-    name, text = control_source(cb, ob)
+    name, text = control_source(cb, ob, chain)
     fn = _generated_module(name, text).control_update
     try:
         fn.compile(CONTROL_SIG)
@@ -216,16 +226,18 @@ _GUIDE_REF = """    guidance_log_ref(gp, gst, r)
 """
 
 
-def runtime_step(cb: ControllerBlock, ob: ObserverBlock, structure: Any, guided: bool = False) -> Any:
+def runtime_step(cb: ControllerBlock, ob: ObserverBlock, structure: Any, guided: bool = False,
+                 chain: bool = False) -> Any:
     """The compiled one-call step of :class:`marinesmc.Controller` for ``cb`` with ``ob`` on a vehicle
     structure (the nominal model and the control update, the reference before them and the thruster chain
-    after, path-following guidance with ``guided``; compiled on first use). It imports the structure's model
+    after, path-following guidance with ``guided``, the deliverable input of a thruster chain with
+    ``chain``; compiled on first use). It imports the structure's model
     by name: no function pointer is converted per call."""
-    key = (cb.module + ":" + cb.kind, ob.module + ":" + ob.kind, structure.module, guided)
+    key = (cb.module + ":" + cb.kind, ob.module + ":" + ob.kind, structure.module, guided, bool(chain))
     fn = _RUNTIME.get(key)
     if fn is not None:
         return fn
-    cname = control_update(cb, ob).py_func.__module__
+    cname = control_update(cb, ob, chain).py_func.__module__
     _, vhash = module_source(structure.module)
     text = _RUNTIME_TEMPLATE.format(ckind=cb.kind, okind=ob.kind, vname=structure.name, vmod=structure.module,
                                     vhash=vhash, cname=cname, guide_import=_GUIDE_IMPORT if guided else "",
@@ -233,6 +245,8 @@ def runtime_step(cb: ControllerBlock, ob: ObserverBlock, structure: Any, guided:
                                     nrt=_nrt_option(cb.module, ob.module, structure.module))
     digest = hashlib.sha256(text.encode()).hexdigest()[:16]
     g = "_guided" if guided else ""
-    fn = _generated_module(f"marinesmc_runtime_{cb.kind}_{ob.kind}_{structure.name}{g}_{digest}", text).runtime_step
+    c = "_thrusters" if chain else ""
+    fn = _generated_module(f"marinesmc_runtime_{cb.kind}_{ob.kind}_{structure.name}{g}{c}_{digest}",
+                           text).runtime_step
     _RUNTIME[key] = fn
     return fn

@@ -41,7 +41,8 @@ def _cached(dispatcher: Any) -> bool:
         return True
 
 
-def _compile_beside(structure: str, water: bool, cb: Any, ob: Any, guided: bool, stages: tuple) -> None:
+def _compile_beside(structure: str, water: bool, cb: Any, ob: Any, guided: bool, stages: tuple,
+                    chain: bool = False) -> None:
     """In the forked helper: the vehicle structure's kernels (the loop's largest callees), the control update,
     the loop's optional stages (and the guidance, if the run has one)."""
     from marinesmc._pool import worker_init
@@ -51,7 +52,7 @@ def _compile_beside(structure: str, water: bool, cb: Any, ob: Any, guided: bool,
     worker_init()  # Ctrl-C is the parent's; end with the parent
     try:
         compile_vehicle(structure, water=water)
-        control_update(cb, ob)
+        control_update(cb, ob, chain)
         compile_stages(stages)
         if guided:
             compile_guidance()
@@ -73,7 +74,8 @@ def start_beside_loop(built: Any, stages: tuple) -> Any:
     proc = multiprocessing.get_context("fork").Process(target=_compile_beside,
                                                        args=(built.nominal.info.structure, in_water(built.scenario),
                                                              built.controller, built.observer,
-                                                             built.guidance_params.shape[0] > 0, stages),
+                                                             built.guidance_params.shape[0] > 0, stages,
+                                                             built.ctrl_chain.shape[0] > 0),
                                                        daemon=True)
     proc.start()
     return proc

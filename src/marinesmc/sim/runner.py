@@ -178,7 +178,7 @@ class Runner:
             guide = guidance_apply if b.guidance_params.shape[0] else guidance_none
             L.ensure_compiled(guide, GUIDE_SIG)
             L.compile_stages(stages)
-            self._compiled = (entry, (control_update(b.controller, b.observer),
+            self._compiled = (entry, (control_update(b.controller, b.observer, b.ctrl_chain.shape[0] > 0),
                                       *kernels(b.nominal.structure, in_water(b.scenario)), guide, *stages), groups)
         return self._compiled
 

@@ -69,7 +69,8 @@ class Controller:
                                 "or give Controller.from_scenario(..., duration=T) for a run of at most T s")
         self._capacity = pk.capacity
         self._rebase = pk.rebase
-        self._fn = runtime_step(b.controller, b.observer, nom.structure, guided=b.guidance_params.shape[0] > 0)
+        self._fn = runtime_step(b.controller, b.observer, nom.structure, guided=b.guidance_params.shape[0] > 0,
+                                chain=b.ctrl_chain.shape[0] > 0)
         self._need = int(b.controller.need_mask | b.observer.need_mask)
         self._pn = nom.pack()
         self._ang = np.asarray(nom.info.angles, dtype=np.int64)

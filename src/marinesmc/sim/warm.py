@@ -28,7 +28,7 @@ WARM_SCENARIO = {
     "controller": {"kind": "pid", "kp": {"x": 1.0}},
 }
 
-Combo = tuple[str, str, tuple[str, ...]]  # controller kind, observer kind, plugin files
+Combo = tuple[str, str, tuple[str, ...], bool]  # controller kind, observer kind, plugin files, a thruster chain
 
 
 def compile_loop() -> str:
@@ -84,10 +84,10 @@ def compile_controls(combos: list[Combo]) -> str:
     from marinesmc import blocks
     from marinesmc.sim.control import control_update
 
-    for ck, ok, plugins in combos:
+    for ck, ok, plugins, chain in combos:
         for p in plugins:
             blocks.load_plugin(p)
-        control_update(blocks.controller(ck), blocks.observer(ok))
+        control_update(blocks.controller(ck), blocks.observer(ok), chain)
     return "controls"
 
 
@@ -102,10 +102,10 @@ def structures_of(scenarios: Iterable) -> list[tuple[str, tuple[str, ...], bool]
 
 
 def combos_of(scenarios: Iterable) -> list[Combo]:
-    """The distinct (controller, observer, plugins) combinations of validated scenarios."""
+    """The distinct (controller, observer, plugins, thruster chain) combinations of validated scenarios."""
     out: dict[Combo, None] = {}
     for sc in scenarios:
-        out[(sc.controller.kind, sc.observer.kind, tuple(sc.plugins))] = None
+        out[(sc.controller.kind, sc.observer.kind, tuple(sc.plugins), sc.actuators.thrusters is not None)] = None
     return list(out)
 
 
