@@ -63,7 +63,7 @@ def output(op, os, MX, VC, eta, nu, dhat, w1):
 @njit(cache=True, _nrt=False)
 def update(op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2):
     """Observer update kernel: advances Upsilon in ``os`` by one explicit Euler step of Tc,
-    Upsilon_dot = B_u u - n(eta, nu) + d_hat with the sent (saturated) input u, g left out of n where
+    Upsilon_dot = B_u u - n(eta, nu) + d_hat with the deliverable input u (see marinesmc.blocks), g left out of n where
     include_g is false."""
     n = nu.shape[0]
     nn = VC[VC_N]

@@ -54,7 +54,7 @@ def output(op, os, MX, VC, eta, nu, dhat, w1):
 @njit(cache=True, _nrt=False)
 def update(op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2):
     """Observer update kernel: advances p in ``os`` by one explicit Euler step of Tc, p_dot = -L p -
-    L (B_u u - n(eta, nu) + L M nu) with the sent (saturated) input u."""
+    L (B_u u - n(eta, nu) + L M nu) with the deliverable input u (see marinesmc.blocks)."""
     # p_dot = -L p - L (B_u u - n + L M nu)  =>  d_hat_dot = L (d - d_hat)
     n = nu.shape[0]
     nn = VC[VC_N]
