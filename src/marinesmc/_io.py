@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import stat
 import tomllib
 from collections.abc import Iterator
 from contextlib import contextmanager
@@ -15,13 +16,50 @@ import yaml
 
 from marinesmc.errors import ScenarioError
 
+#: (device, inode) of every file this process read as an input (scenario, study, vehicle, table, plugin, result)
+_INPUTS: set[tuple[int, int]] = set()
+
+
+def note_input(path: str | Path) -> None:
+    """Remember ``path`` as one of this process's inputs: :func:`check_output` never lets an output replace it."""
+    try:
+        st = os.stat(path)
+    except OSError:
+        return
+    _INPUTS.add((st.st_dev, st.st_ino))
+
+
+def check_output(path: str | Path, field: str = "--out") -> Path:
+    """``path`` as an output file: a new file, or an existing regular file that is none of this process's
+    inputs (:func:`note_input`). A directory, a symbolic link, a device, a FIFO or a socket is refused by name
+    (one-line ScenarioError naming ``field``), and so is an input."""
+    p = Path(path)
+    try:
+        st = os.lstat(p)
+    except FileNotFoundError:
+        return p
+    except OSError as exc:
+        raise ScenarioError(field, f"cannot write {p}: {exc.strerror or exc}") from None
+    mode = st.st_mode
+    if not stat.S_ISREG(mode):
+        what = ("a directory" if stat.S_ISDIR(mode) else "a symbolic link" if stat.S_ISLNK(mode)
+                else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a FIFO" if stat.S_ISFIFO(mode)
+                else "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
+        raise ScenarioError(field, f"{p} is {what}: an output is written only as a new or a regular file")
+    if (st.st_dev, st.st_ino) in _INPUTS:
+        raise ScenarioError(field, f"{p} is one of this command's inputs: write the output elsewhere")
+    return p
+
 
 @contextmanager
-def atomic_path(path: str | Path) -> Iterator[Path]:
+def atomic_path(path: str | Path, field: str = "--out") -> Iterator[Path]:
     """Yield a temporary path beside ``path`` (same suffix); on success it replaces ``path``, on any
-    error (an interrupt included) it is removed."""
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
+    error (an interrupt included) it is removed. ``path`` must be a valid output (:func:`check_output`)."""
+    path = check_output(path, field)
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise ScenarioError(field, f"cannot create {path.parent}: {exc.strerror or exc}") from None
     tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
     try:
         yield tmp
@@ -57,6 +95,7 @@ def read_limited(path: Path, field: str, limit: int = MAX_FILE_BYTES) -> str:
             raise ScenarioError(field, f"cannot read {path}: {what}")
         with open(path, "rb") as fh:
             raw = fh.read(limit + 1)
+        note_input(path)
     except OSError as exc:
         raise ScenarioError(field, f"cannot read {path}: {exc.strerror or exc}") from None
     if len(raw) > limit:
@@ -80,6 +119,9 @@ class _SafeYamlLoader(yaml.SafeLoader):
         seen = set()
         for key_node, _ in node.value:
             key = self.construct_object(key_node, deep=deep)
+            if not isinstance(key, str | int | float | bool):  # a list or a mapping as a key: nothing names it
+                raise yaml.YAMLError(f"a mapping key must be a string or a number, not a {type(key).__name__} "
+                                     f"(line {key_node.start_mark.line + 1})")
             if key in seen:
                 raise yaml.YAMLError(f"duplicate key {key!r} (line {key_node.start_mark.line + 1})")
             seen.add(key)

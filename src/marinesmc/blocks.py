@@ -79,6 +79,7 @@ from typing import Any
 import numpy as np
 from pydantic import BaseModel, ConfigDict
 
+from marinesmc._io import note_input
 from marinesmc.errors import ScenarioError
 
 #: what a block may ask the vehicle's nominal model for beyond J, J^-1, n and J_dot nu (bit flags; the
@@ -403,10 +404,12 @@ def load_plugin(path: str | Path, field_name: str = "plugins") -> str:
     except ScenarioError:
         sys.modules.pop(name, None)
         raise
-    except Exception as exc:
+    except (Exception, SystemExit, KeyboardInterrupt) as exc:  # a plugin that exits or is interrupted at import
+        # is bad input too: its command would otherwise end with that plugin's exit code and nothing written
         sys.modules.pop(name, None)
         raise ScenarioError(field_name, f"plugin failed to import: {_import_failure(exc, p)}") from None
     _PLUGINS[key] = digest
+    note_input(p)
     return digest
 
 
@@ -415,6 +418,10 @@ def _import_failure(exc: BaseException, path: Path) -> str:
     a syntax error where it is (in the plugin or in a file it imports), any other error at the innermost frame
     of the plugin's own file."""
     words = (exc.msg if isinstance(exc, SyntaxError) and exc.msg else str(exc).splitlines()[0] if str(exc) else "")
+    if isinstance(exc, SystemExit):
+        words = f"the plugin called sys.exit({exc.code!r}) while it was imported"
+    elif isinstance(exc, KeyboardInterrupt):
+        words = "interrupted while it was imported"
     if isinstance(exc, SyntaxError | KernelSignatureError) and exc.filename and exc.lineno:
         return f"{Path(exc.filename).resolve()}:{exc.lineno}: {type(exc).__name__}: {words}"
     line = None

@@ -20,7 +20,7 @@ from rich.console import Console
 from marinesmc._io import write_text_atomic
 from marinesmc._pool import default_jobs
 from marinesmc._version import __version__
-from marinesmc.errors import LinkError, NumericalError, ScenarioError
+from marinesmc.errors import LinkError, NumericalError, ScenarioError, SearchError
 
 # typer >= 0.2x vendors click; find its usage-error class without importing click itself
 _UsageError = next(c for c in typer.BadParameter.__mro__ if c.__name__ == "UsageError")
@@ -298,9 +298,9 @@ def export_cmd(
                                     "JSON beside it)")],
     out: Annotated[Path | None, typer.Option("--out", help="output file (mcap, csv) or bag directory (ros2bag); "
                                              "default: beside RESULT")] = None,
-    frame: Annotated[str, typer.Option("--frame", help="enu: REP 103 world ENU / body FLU, frame ids map and "
-                                       "base_link (default); ned: the package's NED / FRD values, map_ned and "
-                                       "base_link_frd")] = "enu",
+    frame: Annotated[str | None, typer.Option("--frame", help="enu: REP 103 world ENU / body FLU, frame ids map "
+                                              "and base_link (the default of mcap and ros2bag); ned: the package's "
+                                              "NED / FRD values, map_ned and base_link_frd (csv: always)")] = None,
 ) -> None:
     """Export a result to MCAP or a ROS 2 bag (nav_msgs/Odometry, wrenches, thruster commands, provenance) or
     to CSV with units in the header."""
@@ -447,7 +447,8 @@ def main(argv: list[str] | None = None) -> int:
     except NumericalError as exc:
         err_console.print(f"error: {exc}", markup=False)
         return 1
-    except (LinkError, FloatingPointError) as exc:  # a vehicle link failed; a controller's input not finite
+    except (LinkError, FloatingPointError, SearchError) as exc:  # a vehicle link failed; a controller's input
+        # not finite; a search with no finite trial
         err_console.print(f"error: {exc}", markup=False)
         return 1
     except _ClickException as exc:

@@ -15,12 +15,20 @@ class ScenarioError(ValueError):
     """Bad input. ``field`` is the dotted path of the offending field (``timing.plant_rate_hz``)."""
 
     def __init__(self, field: str, message: str):
-        self.field = field
-        self.message = message
-        super().__init__(f"{field}: {message}")
+        # one line, whatever a user's key or value holds: control characters (a newline in a key) are escaped
+        self.field = _one_line(str(field))
+        self.message = _one_line(str(message))
+        super().__init__(f"{self.field}: {self.message}")
 
     def __reduce__(self):  # picklable, so that a worker process can report it
         return (type(self), (self.field, self.message))
+
+
+def _one_line(text: str) -> str:
+    """``text`` with its control characters (newlines, tabs, escapes) written as Python escapes."""
+    if text.isprintable():
+        return text
+    return "".join(c if c.isprintable() else repr(c)[1:-1] for c in text)
 
 
 class NumericalError(RuntimeError):
@@ -40,6 +48,10 @@ class NumericalError(RuntimeError):
 
     def __reduce__(self):
         return (type(self), (self.reason, self.t, self.state, self.scenario))
+
+
+class SearchError(RuntimeError):
+    """A search (tuning) that found no finite objective value in any trial (exit code 1)."""
 
 
 class LinkError(RuntimeError):

@@ -351,7 +351,10 @@ def test_csv_has_the_parquet_columns_with_units_and_exact_values(six_obs, tmp_pa
             assert (np.array([float(v) for v in got]) == col).all(), name
         else:
             assert got == [str(int(v)) for v in col], name
-    assert json.loads((tmp_path / "r.provenance.json").read_text()) == json.loads(json.dumps(six_obs.provenance))
+    prov = json.loads((tmp_path / "r.provenance.json").read_text())
+    assert prov.pop("export") == {"format": "csv", "frame": "ned",
+                                  "convention": "Fossen/SNAME: earth NED, body FRD, zyx Euler angles"}
+    assert prov == json.loads(json.dumps(six_obs.provenance))
 
 
 def test_cli_export_and_errors(six, foil, tmp_path, capsys):

@@ -627,6 +627,16 @@ def write_ros2bag(res: Result, out: str | Path, frame: str = "enu", start_time: 
 # CSV
 
 
+def check_finite(res: Result) -> list[tuple[str, str, np.ndarray]]:
+    """The result's columns (:meth:`Result.columns`), each finite: no export format writes NaN or inf (a
+    ScenarioError names the first column that has one)."""
+    cols = res.columns()
+    for name, _, a in cols:
+        if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
+            raise ScenarioError("result", f"refusing to write non-finite values in column {name}")
+    return cols
+
+
 def csv_header(name: str, unit: str) -> str:
     """A CSV column title: ``name [unit]``, or the bare name for a column without a unit."""
     return f"{name} [{unit}]" if unit else name
@@ -640,12 +650,11 @@ def write_csv(res: Result, out: str | Path) -> Path:
     from marinesmc._io import atomic_path, write_text_atomic
 
     out = Path(out)
-    cols = res.columns()  # the Parquet file's columns, in its order
-    for name, _, a in cols:
-        if a.dtype.kind == "f" and not np.all(np.isfinite(a)):
-            raise ScenarioError("result", f"refusing to write non-finite values in column {name}")
+    cols = check_finite(res)
     try:
-        prov = json.dumps(res.provenance, indent=1, allow_nan=False)
+        prov = json.dumps({**res.provenance, "export": {"format": "csv", "frame": "ned", "convention":
+                                                        "Fossen/SNAME: earth NED, body FRD, zyx Euler angles"}},
+                          indent=1, allow_nan=False)
     except ValueError:
         raise ScenarioError("result", "its provenance holds a non-finite number; refusing to write NaN") from None
     with atomic_path(out) as tmp, open(tmp, "w", newline="", encoding="utf-8") as f:
@@ -666,16 +675,22 @@ def provenance_path(csv_path: str | Path) -> Path:
 # entry points
 
 
-def export(result_or_path: Result | str | Path, to: str, out: str | Path | None = None, *, frame: str = "enu",
+def export(result_or_path: Result | str | Path, to: str, out: str | Path | None = None, *, frame: str | None = None,
            start_time: float | int = 0.0, tf: bool = True) -> Path:
     """Export a result (or a result Parquet file) to ``to``: ``mcap`` (one file), ``ros2bag`` (a directory
     with ``metadata.yaml``) or ``csv`` (one file + provenance JSON). ``out``: the file or bag directory; an
     existing directory (mcap, csv) receives ``<name>.mcap`` / ``<name>.csv``; None: beside the Parquet file
-    (:func:`default_out`). ``frame``: ``enu`` (REP 103, ids ``map``/``base_link``) or ``ned`` (unchanged,
-    ``map_ned``/``base_link_frd``). ``start_time``: seconds since the Unix epoch of t = 0 (stamps are
-    start_time + t; default 0). ``tf``: also write ``/tf``. Returns the path written."""
+    (:func:`default_out`). ``frame``: ``enu`` (REP 103, ids ``map``/``base_link``; the default of mcap and
+    ros2bag) or ``ned`` (unchanged, ``map_ned``/``base_link_frd``; CSV is always ``ned``, recorded in its
+    provenance). ``start_time``: seconds since the Unix epoch of t = 0 (stamps are start_time + t; default 0).
+    ``tf``: also write ``/tf``. Non-finite values are refused in every format. Returns the path written."""
     check_format(to)
+    if frame is None:
+        frame = "ned" if to == "csv" else "enu"
     check_frame(frame)
+    if to == "csv" and frame != "ned":
+        raise ScenarioError("--frame", "CSV holds the package's own values (earth NED, body FRD) column by column: "
+                                       "allowed: ned (enu is for mcap and ros2bag)")
     if isinstance(result_or_path, Result):
         res = result_or_path
         if out is None:
@@ -691,6 +706,7 @@ def export(result_or_path: Result | str | Path, to: str, out: str | Path | None 
         return write_csv(res, out)
     if not mappable(res.dof, res.vel):
         raise _refusal(res.name, res.dof, res.vel, to)
+    check_finite(res)
     if to == "mcap":
         return write_mcap(res, out, frame, start_time, tf)
     return write_ros2bag(res, out, frame, start_time, tf)

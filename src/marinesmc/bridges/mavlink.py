@@ -55,6 +55,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import struct
 import threading
 import time
@@ -86,17 +87,43 @@ def mavutil() -> Any:
     return mu
 
 
+#: the network link kinds --connect takes (pymavlink's names)
+URL_KINDS = ("udpin", "udpout", "tcp", "tcpin")
+
+
+def check_url(url: Any) -> None:
+    """Refuse a --connect value before anything opens it: ``KIND:HOST:PORT`` with KIND one of :data:`URL_KINDS`,
+    a host and a port in 1..65535, or a serial device (``/dev/...`` or ``COMn``, optionally ``,BAUD``), which
+    needs pyserial."""
+    allowed = "udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, tcpin:HOST:PORT or a serial device (/dev/...)"
+    if not isinstance(url, str) or not url or any(c.isspace() for c in url) or len(url) > 4096:
+        raise ScenarioError("--connect", f"must be {allowed}, got {url!r}")
+    device = url.split(",", 1)[0]
+    if device.startswith("/dev/") or re.fullmatch(r"COM\d+", device):
+        if "," in url and not re.fullmatch(r"[1-9]\d{0,7}", url.split(",", 1)[1]):
+            raise ScenarioError("--connect", f"a serial device's baud rate is a positive integer: DEVICE,BAUD, got "
+                                             f"{url!r}")
+        import importlib.util
+
+        if importlib.util.find_spec("serial") is None:
+            raise ScenarioError("--connect", f"a serial device ({device}) needs pyserial: pip install pyserial")
+        return
+    parts = url.split(":")
+    if len(parts) != 3 or parts[0] not in URL_KINDS or not parts[1]:
+        raise ScenarioError("--connect", f"must be {allowed}, got {url!r}")
+    if not re.fullmatch(r"\d{1,5}", parts[2]) or not 1 <= int(parts[2]) <= 65535:
+        raise ScenarioError("--connect", f"the port must be an integer in 1..65535, got {parts[2]!r}")
+
+
 def connect(url: str, source_system: int, source_component: int = 0, tlog: Path | None = None) -> Any:
     """A pymavlink connection (``udpin:HOST:PORT``, ``udpout:HOST:PORT``, ``tcp:HOST:PORT``, a serial device)
     speaking MAVLink 2; with ``tlog`` every message received and sent is logged there with its time."""
     mu = mavutil()
-    if not isinstance(url, str) or ":" not in url and not url.startswith("/dev/"):
-        raise ScenarioError("--connect", f"must be udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT or a serial "
-                                         f"device, got {url!r}")
+    check_url(url)
     try:
         conn = mu.mavlink_connection(url, source_system=source_system, source_component=source_component,
                                      dialect="ardupilotmega")
-    except (OSError, ValueError) as exc:
+    except (OSError, ValueError, OverflowError) as exc:
         raise ScenarioError("--connect", f"cannot open {url}: {exc}") from None
     conn.mav.WIRE_PROTOCOL_VERSION = "2.0"
     conn.tlog = None
@@ -368,6 +395,7 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
     from marinesmc.scenario.ids import load_scenario
     from marinesmc.sim.runtime import Controller
 
+    check_url(url)
     over = dict(overrides or {})
     if rate is not None:
         if not (math.isfinite(rate) and rate > 0):
@@ -697,6 +725,9 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
     from marinesmc.scenario.ids import load_scenario
     from marinesmc.sim.plant import Plant
 
+    check_url(url)
+    if not (isinstance(idle_timeout, int | float) and math.isfinite(idle_timeout) and 0 < idle_timeout <= 1e6):
+        raise ScenarioError("--idle-timeout", f"must be a time in s, 0 < t <= 1e6, got {idle_timeout}")
     sc = load_scenario(scenario, overrides)
     has_thr = sc.actuators.thrusters is not None
     plant = Plant(sc, input="pwm" if has_thr else "wrench")

@@ -175,6 +175,11 @@ def _read_csv_table(path: Path, field: str) -> tuple[list[float], dict[str, list
     header = [h.strip() for h in rows[0]]
     if header[0] != "t":
         raise ScenarioError(field, f"{path}: first column must be 't' (s), got {header[0]!r}")
+    dup = next((h for i, h in enumerate(header) if h in header[:i]), None)
+    if dup is not None:  # which one would count? neither, silently
+        raise ScenarioError(field, f"{path}: column {dup!r} appears twice in the header")
+    if "" in header:
+        raise ScenarioError(field, f"{path}: a column of the header has no name")
     cols: list[list[float]] = [[] for _ in header]
     for ln, r in enumerate(rows[1:], start=2):
         if len(r) != len(header):

@@ -216,11 +216,17 @@ def expand(st: Study, base: dict[str, Any], base_dir: Path | None, overrides: di
     variant's, the point's, the draw's and then ``overrides`` applied in that order (a later layer wins);
     with ``variant`` only the run of that name (so that ``overrides`` need only fit it)."""
     mc = st.monte_carlo
-    points = sweep_points(st)
-    n_runs = len(st.variants) * len(points) * (mc.runs if mc is not None else 1)
+    if not st.variants:
+        raise ScenarioError("variants", "the study has no variants: give at least one [[variants]] table (a "
+                            "variant with set = {} runs the base scenario as it is)")
+    n_points = 1  # the grid's size before the grid is built
+    for axis in st.sweep.values():
+        n_points *= len(axis) if isinstance(axis, list) else int((axis.linspace or axis.logspace)[2])
+    n_runs = len(st.variants) * n_points * (mc.runs if mc is not None else 1)
     if n_runs > MAX_STUDY_RUNS:
         raise ScenarioError("sweep", f"the study expands to {n_runs} runs (variants x sweep points x Monte Carlo "
                             f"runs); at most {MAX_STUDY_RUNS}")
+    points = sweep_points(st)
     draws = monte_carlo_draws(mc) if mc is not None else [None]
     width = len(str(len(draws) - 1))
 

@@ -95,6 +95,9 @@ class Built:
         return self.dt * self.n_sub
 
 
+#: a run logged every log_every-th step (log_every > 1) logs at least this many intervals
+MIN_LOGGED = 10
+
 #: default memory budget of one run (GiB): the log, noise, dropouts and delay lines it allocates
 DEFAULT_MAX_MEMORY_GIB = 4.0
 
@@ -129,6 +132,14 @@ def run_memory(sc: Scenario, n: int, n_u: int, n_steps: int) -> tuple[float, str
         "sensors.delay.nu": (sc.sensors.delay.nu + 2.0) * n * 8.0,
         "actuators.delay": (a.delay + 2.0) * n_u * 8.0,
     }
+    Tc = 1.0 / sc.timing.control_rate_hz
+    for j, f in enumerate(sc.faults or ()):
+        kind = getattr(f, "kind", "")
+        if kind == "delay_jitter":  # the delay lines lengthen by the largest extra delay; one draw per step
+            extra = max(float(f.max_delay), 0.0) / Tc + 2.0
+            items[f"faults.{j}.max_delay"] = extra * n * 8.0 * len(f.signals) + (n_steps + 1.0) * 8.0
+        elif kind == "sensor_outliers":
+            items[f"faults.{j}"] = (n_steps + 1.0) * 8.0 * 2
     return sum(items.values()), max(items, key=items.get)
 
 
@@ -188,6 +199,11 @@ def _build(sc: Scenario) -> Built:
     n_steps = int(round(steps))
     if n_steps < 1:
         raise ScenarioError("timing.duration", f"shorter than one control period ({1 / tm.control_rate_hz:g} s)")
+    if tm.log_every > 1 and n_steps // tm.log_every < MIN_LOGGED:  # metrics from a handful of samples are not
+        # the run's metrics
+        raise ScenarioError("timing.log_every", f"logs {n_steps // tm.log_every + 1} samples of the run's {n_steps} "
+                            f"control steps; the metrics need at least {MIN_LOGGED + 1}: at most log_every = "
+                            f"{max(1, n_steps // MIN_LOGGED)}")
     check_memory(sc, n, len(info.inputs), n_steps)
     if sc.metrics.channels is not None:
         for c in sc.metrics.channels:

@@ -205,6 +205,10 @@ def read_result(path: str | Path) -> Result:
     """Read a Result written by :meth:`Result.to_parquet`."""
     import pyarrow.parquet as pq
 
+    from marinesmc._io import note_input
+
+    note_input(path)
+
     table = pq.read_table(path)
     meta = json.loads(table.schema.metadata[b"marinesmc"])
     cols = {name: table.column(name).to_numpy() for name in table.column_names}

@@ -21,6 +21,7 @@ from typing import Literal
 
 import numpy as np
 from numba import njit
+from pydantic import model_validator
 
 from marinesmc.errors import ScenarioError
 from marinesmc.sections import Section
@@ -128,6 +129,17 @@ class DistTerm(Section):
     t_on: float | None = None
     t_off: float | None = None
 
+    @model_validator(mode="after")
+    def _window(self) -> DistTerm:
+        _check_window(self.t_on, self.t_off)
+        return self
+
+
+def _check_window(t_on: float | None, t_off: float | None) -> None:
+    """A window [t_on, t_off) that holds no time would silently never apply: refused."""
+    if t_on is not None and t_off is not None and not t_off > t_on:
+        raise ValueError(f"t_off ({t_off:g} s) must be after t_on ({t_on:g} s)")
+
 
 class DistChannel(Section):
     """offset + amplitude*f(frequency*t + phase) + sum(terms), with f = cos or sin, active in
@@ -141,6 +153,11 @@ class DistChannel(Section):
     t_on: float | None = None
     t_off: float | None = None
     terms: list[DistTerm] = []
+
+    @model_validator(mode="after")
+    def _window(self) -> DistChannel:
+        _check_window(self.t_on, self.t_off)
+        return self
 
 
 class DistTable(Section):

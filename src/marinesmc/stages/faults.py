@@ -104,6 +104,8 @@ class ActuatorFault(_Fault):
         if (self.thruster is None) == (self.channel is None):
             raise ValueError("give exactly one of thruster (with actuators.thrusters) or channel (an input "
                              "channel name)")
+        if self.thruster == [] or self.channel == []:  # a fault on nothing would silently do nothing
+            raise ValueError("thruster / channel: give at least one target")
         return self
 
 

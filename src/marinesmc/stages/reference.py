@@ -226,6 +226,10 @@ class SinTerm(Section):
     phase: float = 0.0  # rad
 
 
+#: the most spline knots a path reference is sampled at (one per 0.5 m of path, at least 20 a second)
+MAX_PATH_KNOTS = 5e6
+
+
 class RefChannel(Section):
     """offset + rate*t + sum(amplitude*sin(frequency*t + phase))."""
 
@@ -406,6 +410,11 @@ def build_reference(spec: Reference, veh: Vehicle, duration: float) -> CompiledR
         except ValueError as exc:
             raise ScenarioError("reference.waypoints", str(exc)) from None
         step = min(0.05, 0.5 / spec.speed)  # at most 0.5 m between spline knots
+        knots = (duration + 4 * step) / step
+        if not knots <= MAX_PATH_KNOTS:
+            raise ScenarioError("reference.speed", f"{spec.speed:g} m/s over {duration:g} s is {knots:.3g} spline "
+                                f"knots (one per 0.5 m of path), above {MAX_PATH_KNOTS:.0e}: give a lower speed or "
+                                f"a shorter duration")
         tt = np.arange(0.0, duration + 4 * step, step)
         px, py = path.point(spec.start + spec.speed * tt)
         values = {idx["x"]: px, idx["y"]: py}

@@ -316,6 +316,10 @@ def _tuned_section(records: list[dict[str, Any]]) -> list[str]:
     return parts
 
 
+#: a swept value or metric at least this large is not put on a numeric axis (its ticks would overflow)
+HUGE_AXIS = 1e100
+
+
 def _sweep_figure(out: Path, study: str, keys: list[str], mc: tuple[str, str], rows: list[dict[str, Any]],
                   log_axes: list[str]) -> Path | None:
     """A metric against one swept value (a line per variant), or a heat map per variant for two."""
@@ -329,12 +333,20 @@ def _sweep_figure(out: Path, study: str, keys: list[str], mc: tuple[str, str], r
     if len(keys) == 1:
         k = keys[0]
         fig, ax = plt.subplots(figsize=(7, 4.5))
+        num = [r for r in rows if r["value"] is not None and isinstance(r["point"][k], int | float)
+               and not isinstance(r["point"][k], bool)]
+        # values beyond what an axis can span (a sweep over +-1e308): the points in order, labelled by value
+        huge = any(abs(r["point"][k]) >= HUGE_AXIS or abs(r["value"]) >= HUGE_AXIS for r in num)
+        order = sorted({r["point"][k] for r in num})
         for var in variants:
-            pts = sorted((r["point"][k], r["value"]) for r in rows if r["variant"] == var and r["value"] is not None
-                         and isinstance(r["point"][k], int | float))
+            pts = sorted((r["point"][k], r["value"]) for r in num if r["variant"] == var)
+            if huge:
+                pts = [(order.index(x), y) for x, y in pts if abs(y) < HUGE_AXIS]
             if pts:
                 ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", color=color(str(var)), label=str(var))
-        if k in log_axes:
+        if huge:
+            ax.set_xticks(range(len(order)), [f"{v:.3g}" for v in order], rotation=45)
+        elif k in log_axes:
             ax.set_xscale("log")
         ax.set_xlabel(k)
         ax.set_ylabel(label)
@@ -652,8 +664,38 @@ def load_results(out: Path) -> tuple[dict[str, Any], list[dict[str, Any]], list[
         if state:
             r["_file_state"] = state
             damaged.append(f"run {r['scenario']}: {state}")
+        if r.get("sweep") is not None:
+            why = _sweep_problem(r["sweep"])
+            if why is not None:  # its sweep section would be drawn from garbage: left out, and named
+                damaged.append(f"run {r['scenario']}: its sweep entry {why} (the run is not in the sweep section)")
+                r["sweep"] = None
         runs.append(r)
     return doc, records, runs, damaged
+
+
+def _sweep_problem(sw: Any) -> str | None:
+    """Why a run's ``sweep`` entry of metrics.json cannot be used, or None: a table with ``axes`` (axis ->
+    list of values), ``point`` (the same axes -> values), an integer ``index``, a ``variant`` name and
+    ``log_axes`` (a list of axes), as the study engine writes it."""
+    if not isinstance(sw, dict):
+        return "is not a table"
+    axes, point = sw.get("axes"), sw.get("point")
+    if not isinstance(axes, dict) or not axes or not all(isinstance(k, str) and isinstance(v, list) and v
+                                                          for k, v in axes.items()):
+        return "has no axes (axis -> list of values)"
+    if not isinstance(point, dict) or set(point) != set(axes):
+        return "has a point that is not one value per axis"
+    if not isinstance(sw.get("index"), int) or isinstance(sw.get("index"), bool):
+        return "has no integer index"
+    if not isinstance(sw.get("variant"), str | None):
+        return "has a variant that is not a name"
+    log_axes = sw.get("log_axes", [])
+    if not isinstance(log_axes, list) or not all(isinstance(a, str) for a in log_axes):
+        return "has log_axes that are not a list of axes"
+    metric = sw.get("metric")
+    if metric is not None and not isinstance(metric, str):
+        return "has a metric that is not a name"
+    return None
 
 
 def write_claims(out: Path, cl: list[Claim], records: list[dict[str, Any]],

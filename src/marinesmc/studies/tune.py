@@ -31,7 +31,7 @@ from typing import Any
 import numpy as np
 
 from marinesmc._pool import default_jobs
-from marinesmc.errors import ScenarioError
+from marinesmc.errors import ScenarioError, SearchError
 from marinesmc.studies.evidence import fmt
 
 _FUNCS: dict[str, Callable[..., float]] = {"abs": abs, "min": min, "max": max, "sqrt": math.sqrt, "log": math.log}
@@ -72,15 +72,37 @@ def parse_param(text: str) -> Param:
     return Param(path.strip(), lo, hi, log, len(parts) == 3 and parts[2] == "int")
 
 
+#: the largest objective expression taken: characters, syntax-tree nodes, nesting depth
+MAX_OBJECTIVE_CHARS = 2000
+MAX_OBJECTIVE_NODES = 500
+MAX_OBJECTIVE_DEPTH = 40
+
+
 class Objective:
     """A compiled objective expression over metric records (see the module docstring)."""
 
     def __init__(self, text: str):
+        if not isinstance(text, str) or len(text) > MAX_OBJECTIVE_CHARS:
+            n = len(text) if isinstance(text, str) else 0
+            raise ScenarioError("--objective", f"an expression of at most {MAX_OBJECTIVE_CHARS} characters, got {n}")
         self.text = text
         try:
             self.tree = ast.parse(text, mode="eval").body
         except SyntaxError as exc:
             raise ScenarioError("--objective", f"{text!r} is not an expression: {exc.msg}") from None
+        except (RecursionError, MemoryError):  # nested beyond what the parser takes
+            raise ScenarioError("--objective", f"nested deeper than Python parses (at most {MAX_OBJECTIVE_DEPTH} "
+                                               "levels are taken)") from None
+        # size and depth, counted without recursion, before the recursive check and evaluation
+        stack = [(self.tree, 1)]
+        n_nodes = 0
+        while stack:
+            node, depth = stack.pop()
+            n_nodes += 1
+            if depth > MAX_OBJECTIVE_DEPTH or n_nodes > MAX_OBJECTIVE_NODES:
+                raise ScenarioError("--objective", f"at most {MAX_OBJECTIVE_NODES} terms nested at most "
+                                                   f"{MAX_OBJECTIVE_DEPTH} deep")
+            stack.extend((c, depth + 1) for c in ast.iter_child_nodes(node))
         self.names: list[tuple[str, str]] = []
         self._check(self.tree)
 
@@ -247,20 +269,29 @@ def tune(target: str | Path, params: list[Param | str], objective: str, trials: 
     scenarios_for({p.path: (int(round((p.low + p.high) / 2)) if p.integer else (p.low + p.high) / 2) for p in ps})
     n_runs = len(datas)
 
+    name = study_name or f"marinesmc-{Path(str(target)).stem}"
+    study = _open_study(optuna, storage, name, seed)  # a bad storage is refused before any run
     jobs = jobs or default_jobs()
     with open_pool(jobs, scheduler, base) as pool:
         width = 1 if pool is None else pool.workers
 
+        failures: list[str] = []  # the first failed run's message, for a search that finds nothing finite
+
         def evaluate(batch_values: list[dict[str, float]]) -> list[float]:
             """The objective of each parameter set: its runs in the executor, then the statistic over them."""
             outs = records_of([sc.to_dict() for v in batch_values for sc in scenarios_for(v)], pool)
+            if not failures:
+                failures.extend(o[2] for o in outs if o[2])
             return [_statistic([obj.value(outs[j * n_runs + i][0]) for i in range(n_runs)], statistic)
                     for j in range(len(batch_values))]
 
         baseline = evaluate([{}])[0]
-        study = _run_study(optuna, evaluate, ps, trials, seed, storage,
-                           study_name or f"marinesmc-{Path(str(target)).stem}", width, _defaults(datas, ps))
+        _run_study(study, evaluate, ps, trials, width, _defaults(datas, ps))
     fin = [t for t in study.trials if t.state == optuna.trial.TrialState.COMPLETE]
+    if not any(math.isfinite(t.value) for t in fin):  # "best inf" is no result
+        why = f"the first failure: {failures[0]}" if failures else "no run failed: a metric it names is undefined"
+        raise SearchError(f"tune {target}: the objective {objective!r} is not finite in any of the {len(fin)} "
+                          f"trials, nor at the target's own values; {why}")
     best = min(fin, key=lambda t: t.value)
     res = TuneResult(target=str(target), objective=objective, statistic=statistic, best_params=dict(best.params),
                      best_value=float(best.value), baseline=baseline,
@@ -297,17 +328,25 @@ def _defaults(datas: list[dict[str, Any]], ps: list[Param]) -> dict[str, float] 
     return out
 
 
-def _run_study(optuna: Any, evaluate: Callable, ps: list[Param], trials: int, seed: int, storage: str | None,
-               name: str, width: int, first: dict[str, float] | None = None) -> Any:
-    """Ask and tell up to ``trials`` finished trials in batches of ``width`` (a stored study goes on); a new
-    study starts with the trial ``first`` (the target's own values) where given."""
+def _open_study(optuna: Any, storage: str | None, name: str, seed: int) -> Any:
+    """The Optuna study (seeded TPE, minimising), created or, in ``storage``, loaded; a storage that cannot be
+    opened (a malformed or unknown URL, a missing driver, an unwritable database) is a ScenarioError."""
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    if storage is not None and (not isinstance(storage, str) or not re.match(r"^[a-z][a-z0-9+]*://", storage)):
+        raise ScenarioError("--storage", f"a database URL such as sqlite:///tune.db, got {storage!r}")
     sampler = optuna.samplers.TPESampler(seed=seed)
     try:
-        study = optuna.create_study(direction="minimize", sampler=sampler, storage=storage, study_name=name,
-                                    load_if_exists=storage is not None)
-    except (ValueError, ImportError) as exc:  # a malformed storage URL, or its driver missing
-        raise ScenarioError("--storage", f"{storage!r}: {exc}") from None
+        return optuna.create_study(direction="minimize", sampler=sampler, storage=storage, study_name=name,
+                                   load_if_exists=storage is not None)
+    except Exception as exc:  # noqa: BLE001 - sqlalchemy's and the drivers' errors: all mean "cannot open it"
+        words = " ".join(str(exc).split())[:200]
+        raise ScenarioError("--storage", f"cannot open {storage!r}: {type(exc).__name__}: {words}") from None
+
+
+def _run_study(study: Any, evaluate: Callable, ps: list[Param], trials: int, width: int,
+               first: dict[str, float] | None = None) -> Any:
+    """Ask and tell up to ``trials`` finished trials in batches of ``width`` (a stored study goes on); a new
+    study starts with the trial ``first`` (the target's own values) where given."""
     done = len([t for t in study.trials if t.state.is_finished()])
     if first is not None and not study.trials:
         study.enqueue_trial(first)
