@@ -370,7 +370,9 @@ def mavlink_control_cmd(
                       mode=mode, check_params=not skip_param_check, lockstep=lockstep, out=_out_dir(out),
                       system=system, echo=lambda s: err_console.print(s, markup=False))
     console.print(f"{rep.ticks} control periods ({rep.reason}); latest tick {rep.max_late_s * 1e3:.1f} ms late, "
-                  f"{rep.missed} later than a period, {rep.timeouts} with stale telemetry (neutral)")
+                  f"{rep.missed} later than a period, {rep.timeouts} with stale telemetry (neutral); ignored "
+                  f"{rep.ignored_messages} messages not from the vehicle and {rep.ignored_datagrams} datagrams from "
+                  f"other addresses")
     console.print(f"wrote {', '.join(str(f) for f in rep.files)}")
 
 
@@ -389,6 +391,8 @@ def mavlink_sim_cmd(
                                                  "mavlink-control (default 1,2,...)")] = None,
     idle_timeout: Annotated[float, typer.Option("--idle-timeout", help="end when nothing arrives for this long "
                                                 "after arming (s)")] = 30.0,
+    gcs_system: Annotated[int, typer.Option("--gcs-system", min=1, max=255, help="the ground station's MAVLink "
+                                            "system id: commands and RC overrides from any other are ignored")] = 255,
     set_: Annotated[list[str] | None, typer.Option("--set", help="override a field: key=value")] = None,
     out: Annotated[Path, typer.Option("--out", help="output directory (mavlink-sim.parquet)")] = Path(
         "marinesmc-mavlink-sim"),
@@ -401,7 +405,7 @@ def mavlink_sim_cmd(
 
     out = _out_dir(out)
     res = run_sim(scenario, connect, overrides=parse_set(set_ or []) or None, lockstep=lockstep, odometry=odometry,
-                  out=out, system=system, idle_timeout=idle_timeout, channels=channels,
+                  out=out, system=system, idle_timeout=idle_timeout, channels=channels, gcs_system=gcs_system,
                   echo=lambda s: err_console.print(s, markup=False))
     steps = int(res.provenance["mavlink"]["steps"])
     console.print(f"{steps} control periods simulated" + (f"; wrote {out / 'mavlink-sim.parquet'}" if steps else

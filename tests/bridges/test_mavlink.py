@@ -324,3 +324,91 @@ def test_manual_control_heave_is_throttle_up_for_a_negative_z():
     out = np.zeros(6)
     mv._manual_to_wrench(msg, inputs, lim, out)
     np.testing.assert_allclose(out, [50, -20, 40, 0, 0, 5])
+
+
+class _Injector:
+    """A second process's worth of traffic from another port: fake ATTITUDE and HEARTBEAT (a stranger system
+    7, and the vehicle's own id 1 from the wrong address) and RC overrides of system 200, sent to ``port`` every
+    5 ms until stopped."""
+
+    def __init__(self, port: int):
+        self.port = port
+        self.stop = threading.Event()
+        self.locked = threading.Event()
+        self.sent = 0
+        self.th = threading.Thread(target=self._run, daemon=True)
+
+    def _run(self) -> None:
+        ml = mv.mavutil().mavlink
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        links = [ml.MAVLink(None, srcSystem=s, srcComponent=1) for s in (7, 1, 200)]
+        for mav in links:
+            mav.robust_parsing = True
+        while not self.stop.is_set():
+            for k, mav in enumerate(links):
+                msgs = [mav.attitude_encode(0, 1.0, -1.0, 2.0, 0.5, 0.5, 0.5)]
+                if k == 0 or self.locked.is_set():  # the vehicle's id from a stranger's address: once the
+                    # controller has found its vehicle (before that, nothing tells a spoofed heartbeat apart)
+                    msgs.append(mav.heartbeat_encode(ml.MAV_TYPE_SUBMARINE, ml.MAV_AUTOPILOT_ARDUPILOTMEGA, 0, 0, 0))
+                if k == 2:
+                    msgs = [mav.rc_channels_override_encode(1, 1, *([1900] * 8), *([0] * 10))]
+                for msg in msgs:
+                    sock.sendto(msg.pack(mav), ("127.0.0.1", self.port))
+                    self.sent += 1
+            time.sleep(0.005)
+        sock.close()
+
+    def __enter__(self) -> _Injector:
+        self.th.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.stop.set()
+        self.th.join(5)
+
+
+@pytest.mark.slow
+def test_the_controller_obeys_only_its_vehicle_and_the_vehicle_only_its_ground_station(warm, tmp_path):
+    """Lockstep, 3 s: a stranger on another port sends fake ATTITUDE and HEARTBEAT to the controller (as system
+    7, and as the vehicle's system 1) and RC overrides as system 200 to the simulated vehicle. The run is the
+    clean run bit for bit; each end counts what it ignored."""
+    sc = _tugal(3.0)
+    rep0, res0 = _pair(sc, True, tmp_path / "clean")
+    # the controller's end: the stranger writes to its listening port
+    port = _port()
+    box: dict = {}
+    ready = threading.Event()
+
+    def sim() -> None:
+        box["res"] = mv.run_sim(sc, f"udpout:127.0.0.1:{port}", lockstep=True, ready=ready, idle_timeout=30.0)
+
+    th = threading.Thread(target=sim, daemon=True)
+    th.start()
+    ready.wait(60)
+    with _Injector(port) as inj:
+        threading.Timer(2.0, inj.locked.set).start()  # the heartbeat spoof starts once the run is under way
+        rep1 = mv.run_control(sc, f"udpin:127.0.0.1:{port}", lockstep=True, out=tmp_path / "ctl")
+    th.join(30)
+    res1 = box["res"]
+    assert inj.sent > 100
+    assert rep1.ignored_messages + rep1.ignored_datagrams > 50
+    assert np.array_equal(res1.eta, res0.eta) and np.array_equal(res1.tau_applied, res0.tau_applied)
+    ctl = m.read_result(tmp_path / "ctl" / "mavlink-control.parquet")
+    assert ctl.provenance["mavlink"]["ignored_datagrams"] == rep1.ignored_datagrams
+    # the vehicle's end: it listens, the stranger sends it RC overrides as system 200
+    port2 = _port()
+    box2: dict = {}
+    ready2 = threading.Event()
+
+    def sim2() -> None:
+        box2["res"] = mv.run_sim(sc, f"udpin:127.0.0.1:{port2}", lockstep=True, ready=ready2, idle_timeout=30.0)
+
+    th2 = threading.Thread(target=sim2, daemon=True)
+    th2.start()
+    ready2.wait(60)
+    with _Injector(port2):
+        mv.run_control(sc, f"udpout:127.0.0.1:{port2}", lockstep=True)
+    th2.join(30)
+    res2 = box2["res"]
+    assert np.array_equal(res2.eta, res0.eta)
+    assert res2.provenance["mavlink"]["ignored_messages"] + res2.provenance["mavlink"]["ignored_datagrams"] > 50

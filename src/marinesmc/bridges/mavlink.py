@@ -126,6 +126,7 @@ def connect(url: str, source_system: int, source_component: int = 0, tlog: Path 
     except (OSError, ValueError, OverflowError) as exc:
         raise ScenarioError("--connect", f"cannot open {url}: {exc}") from None
     conn.mav.WIRE_PROTOCOL_VERSION = "2.0"
+    _guard_udp(conn)
     conn.tlog = None
     if tlog is not None:  # pymavlink's own log misses what a UDP link receives, and everything sent
         f = open(tlog, "wb")  # noqa: SIM115  (closed with the connection by close())
@@ -145,6 +146,48 @@ def connect(url: str, source_system: int, source_component: int = 0, tlog: Path 
         conn.recv_msg = recv_msg
         conn.mav.set_send_callback(write)
     return conn
+
+
+def _guard_udp(conn: Any) -> None:
+    """Give a UDP listener (``udpin``) a lock: once :func:`lock_peer` names its peer's address, every datagram
+    from another address is dropped before it is parsed (counted in ``conn.dropped_datagrams``) and the
+    connection sends to that address alone (pymavlink's listener sends to every address that ever sent it a
+    packet). Other links have one peer already."""
+    conn.locked_address = None
+    conn.last_rx_address = None
+    conn.dropped_datagrams = 0
+    if not getattr(conn, "udp_server", False):
+        return
+    import errno
+
+    def recv(n: int | None = None) -> Any:
+        try:
+            data, addr = conn.port.recvfrom(65535)
+        except OSError as exc:
+            if exc.errno in (errno.EAGAIN, errno.EWOULDBLOCK, errno.ECONNREFUSED):
+                return ""
+            raise
+        if conn.locked_address is not None and addr != conn.locked_address:
+            conn.dropped_datagrams += 1
+            return ""
+        conn.last_rx_address = addr
+        conn.clients.add(addr)
+        conn.clients_last_alive[addr] = time.time()
+        return data
+
+    conn.recv = recv
+
+
+def lock_peer(conn: Any, addr: Any = None) -> Any:
+    """Lock a connection onto ``addr`` (default: the address its newest datagram came from; a UDP listener, a
+    no-op for other links): from now on it reads and answers that peer only. Returns the address (None where
+    not UDP)."""
+    addr = addr if addr is not None else getattr(conn, "last_rx_address", None)
+    if getattr(conn, "udp_server", False) and addr is not None:
+        conn.locked_address = addr
+        conn.clients = {addr}
+        conn.clients_last_alive = {addr: time.time()}
+    return addr
 
 
 def close(conn: Any) -> None:
@@ -262,11 +305,20 @@ class _Telemetry:
         self.params: dict[str, float] = {}
         self.component: int | None = None  # the autopilot's, once its first heartbeat came
         self.beat: Any = None  # called on every pump: our own heartbeat
+        #: messages not taken: from another system, or (once locked) another component of the vehicle's
+        self.ignored = 0
+        self.address: Any = None
 
-    def take(self, msg: Any) -> None:
-        if msg.get_srcSystem() != self.system:
-            return
+    def take(self, msg: Any, address: Any = None) -> None:
+        """Take one message (from the UDP ``address`` it came from, where known): the vehicle's navigation,
+        heartbeat, acknowledgements and parameters; anything from another system or component is counted."""
         kind = msg.get_type()
+        if kind == "BAD_DATA":
+            return
+        if msg.get_srcSystem() != self.system or (self.component is not None
+                                                  and msg.get_srcComponent() != self.component):
+            self.ignored += 1
+            return
         now = time.monotonic()
         if kind == "ATTITUDE":
             self.att, self.t_att = msg, now
@@ -278,8 +330,8 @@ class _Telemetry:
             ml = mavutil().mavlink
             if msg.autopilot == ml.MAV_AUTOPILOT_INVALID or msg.type == ml.MAV_TYPE_GCS:
                 return  # a camera, gimbal or ground station of the same system, not the vehicle
-            if self.component is not None and msg.get_srcComponent() != self.component:
-                return
+            if self.heartbeat is None:
+                self.address = address  # where the vehicle's first heartbeat came from
             armed = bool(msg.base_mode & ml.MAV_MODE_FLAG_SAFETY_ARMED)
             if armed and not self.armed:  # what came before arming describes the vehicle at rest
                 self.att = self.lpos = self.odom = None
@@ -321,7 +373,7 @@ def _pump(conn: Any, tel: _Telemetry, timeout: float = 0.0) -> bool:
         if msg is None:
             return got
         got = True
-        tel.take(msg)
+        tel.take(msg, getattr(conn, "last_rx_address", None))
 
 
 # ---------------------------------------------------------------- the controller's end
@@ -340,6 +392,10 @@ class ControlReport:
     timeouts: int = 0
     stale: int = 0
     reason: str = ""
+    #: messages from anything but the vehicle (another system or component), and datagrams from another
+    #: address once locked onto the vehicle's: read, counted and ignored
+    ignored_messages: int = 0
+    ignored_datagrams: int = 0
 
 
 def _wait(conn: Any, tel: _Telemetry, cond: Any, timeout: float, what: str) -> Any:
@@ -472,8 +528,10 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
             _wait(conn, tel, lambda: tel.heartbeat, heartbeat_timeout, f"HEARTBEAT from system {system}'s autopilot "
                                                                        f"on {url}")
             target = (system, tel.heartbeat.get_srcComponent())
-            tel.component = target[1]
-            say(f"vehicle {system}: type {tel.heartbeat.type}, autopilot {tel.heartbeat.autopilot}")
+            tel.component = target[1]  # the vehicle: this system and component, from this address only
+            peer = lock_peer(conn, tel.address)
+            say(f"vehicle {system}: type {tel.heartbeat.type}, autopilot {tel.heartbeat.autopilot}"
+                + (f", at {peer[0]}:{peer[1]} (nothing else is read or answered)" if peer else ""))
             for msg_id in TELEMETRY.values():  # stream the navigation at the control rate
                 conn.mav.command_long_send(target[0], target[1], ml.MAV_CMD_SET_MESSAGE_INTERVAL, 0, msg_id,
                                            Tc * 1e6, 0, 0, 0, 0, 0)
@@ -562,6 +620,8 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
                     conn.mav.rc_channels_override_send(target[0], target[1], *([0] * 8 + [65534] * 10))
             except OSError:
                 pass
+            rep.ignored_messages = tel.ignored
+            rep.ignored_datagrams = int(getattr(conn, "dropped_datagrams", 0))
             rep.result = _control_result(ctrl, rows, rep, url, lockstep, params)
             if out is not None and rows:
                 files.append(rep.result.to_parquet(out / "mavlink-control.parquet"))
@@ -700,6 +760,7 @@ def _control_result(ctrl: Any, rows: list[tuple], rep: ControlReport, url: str, 
     prov["mavlink"] = {"end": "control", "connect": url, "lockstep": lockstep, **params,
                        "ticks": rep.ticks, "max_late_s": rep.max_late_s, "missed_periods": rep.missed,
                        "skipped_periods": rep.skipped, "timeouts": rep.timeouts, "stale_measurements": rep.stale,
+                       "ignored_messages": rep.ignored_messages, "ignored_datagrams": rep.ignored_datagrams,
                        "stop": rep.reason,
                        "note": "eta and nu are the vehicle's reported navigation (no ground truth); tau_applied is "
                                "the wrench sent (zero while timed out); thruster.pwm the PWM sent (clamped, "
@@ -718,7 +779,7 @@ def _control_result(ctrl: Any, rows: list[tuple], rep: ControlReport, url: str, 
 def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None, lockstep: bool = False,
             odometry: bool = True, out: Path | None = None, system: int = 1, stop: threading.Event | None = None,
             ready: threading.Event | None = None, idle_timeout: float = 30.0, channels: str | None = None,
-            echo: Any = None) -> Any:
+            echo: Any = None, gcs_system: int = 255) -> Any:
     """The scenario's simulated vehicle as a MAVLink vehicle (see the module's docstring) until it is
     disarmed after arming, the scenario ends, ``stop`` is set, or nothing arrives for ``idle_timeout`` s;
     returns the Plant's Result (written to ``out/mavlink-sim.parquet``)."""
@@ -726,6 +787,8 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
     from marinesmc.sim.plant import Plant
 
     check_url(url)
+    if not (isinstance(gcs_system, int) and not isinstance(gcs_system, bool) and 1 <= gcs_system <= 255):
+        raise ScenarioError("--gcs-system", f"a MAVLink system id in 1..255, got {gcs_system!r}")
     if not (isinstance(idle_timeout, int | float) and math.isfinite(idle_timeout) and 0 < idle_timeout <= 1e6):
         raise ScenarioError("--idle-timeout", f"must be a time in s, 0 < t <= 1e6, got {idle_timeout}")
     sc = load_scenario(scenario, overrides)
@@ -769,6 +832,8 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
 
     run_t0: float | None = None  # the wall time of the scenario's t = 0 (set by the first command)
     arm_wall = cmd_rx = 0.0
+    ignored = 0  # messages not from the ground station (gcs_system), or not parsed
+    gcs_peer: Any = None
     try:
         while True:
             if stop is not None and stop.is_set():
@@ -785,8 +850,15 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
                 wait = min(wait, max(run_t0 + (plant.k + 0.5) * Tc - now, 0.0))
             msg = conn.recv_match(blocking=wait > 0, timeout=wait) if wait > 0 else conn.recv_match(blocking=False)
             while msg is not None:
-                last_rx = time.monotonic()
                 kind = msg.get_type()
+                if kind == "BAD_DATA" or msg.get_srcSystem() != gcs_system:  # commands from its ground station
+                    # only, as ArduSub takes them
+                    ignored += 1
+                    msg = conn.recv_match(blocking=False)
+                    continue
+                if gcs_peer is None:  # the ground station found: answer its address only from now on
+                    gcs_peer = lock_peer(conn) or True
+                last_rx = time.monotonic()
                 if kind == "COMMAND_LONG" and msg.target_system in (0, system):
                     res = ml.MAV_RESULT_ACCEPTED
                     arm_now = False
@@ -868,7 +940,8 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
         close(conn)
     res = plant.result()
     res.provenance["mavlink"] = {"end": "sim", "connect": url, "lockstep": lockstep, "odometry": odometry,
-                                 "steps": plant.k}
+                                 "steps": plant.k, "gcs_system": gcs_system, "ignored_messages": ignored,
+                                 "ignored_datagrams": int(getattr(conn, "dropped_datagrams", 0))}
     if out is not None and plant.k > 0:
         Path(out).mkdir(parents=True, exist_ok=True)
         res.to_parquet(Path(out) / "mavlink-sim.parquet")
