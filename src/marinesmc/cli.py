@@ -355,6 +355,11 @@ def mavlink_control_cmd(
     lockstep: Annotated[bool, typer.Option("--lockstep", help="answer each measurement instead of ticking on the "
                                            "clock (with 'marinesmc mavlink-sim --lockstep')")] = False,
     system: Annotated[int, typer.Option("--system", min=1, max=255, help="the vehicle's MAVLink system id")] = 1,
+    max_late: Annotated[float, typer.Option("--max-late", min=0.0, max=1.0, help="warn when more than this fraction "
+                                            "of the ticks run on a measurement one period old")] = 0.05,
+    signing_key: Annotated[Path | None, typer.Option("--signing-key", help="MAVLink 2 signing: a file with the "
+                                                     "32-byte secret key (raw or 64 hex digits); unsigned messages "
+                                                     "are dropped")] = None,
     set_: Annotated[list[str] | None, typer.Option("--set", help="override a field: key=value")] = None,
     out: Annotated[Path, typer.Option("--out", help="output directory (mavlink.tlog, mavlink-control.parquet)")] = Path(
         "marinesmc-mavlink"),
@@ -362,13 +367,14 @@ def mavlink_control_cmd(
     """Run a scenario's controller on a MAVLink vehicle (ArduSub, ArduSub SITL or 'marinesmc mavlink-sim'):
     set the mode, arm, send each thruster's PWM (RC_CHANNELS_OVERRIDE) or the wrench (MANUAL_CONTROL) at the
     control rate, then neutral commands and disarm. pip install 'marinesmc[mavlink]'."""
-    from marinesmc.bridges.mavlink import run_control
+    from marinesmc.bridges.mavlink import read_signing_key, run_control
     from marinesmc.scenario.load import parse_set
 
     rep = run_control(scenario, connect, overrides=parse_set(set_ or []) or None, rate=rate, duration=duration,
                       timeout=timeout, pwm_range=(pwm_min, pwm_max), channels=channels, reverse=tuple(reverse or ()),
                       mode=mode, check_params=not skip_param_check, lockstep=lockstep, out=_out_dir(out),
-                      system=system, echo=lambda s: err_console.print(s, markup=False))
+                      system=system, echo=lambda s: err_console.print(s, markup=False), max_late=max_late,
+                      signing_key=read_signing_key(signing_key))
     console.print(f"{rep.ticks} control periods ({rep.reason}); latest tick {rep.max_late_s * 1e3:.1f} ms late, "
                   f"{rep.missed} later than a period, {rep.timeouts} with stale telemetry (neutral); ignored "
                   f"{rep.ignored_messages} messages not from the vehicle and {rep.ignored_datagrams} datagrams from "
@@ -393,6 +399,10 @@ def mavlink_sim_cmd(
                                                 "after arming (s)")] = 30.0,
     gcs_system: Annotated[int, typer.Option("--gcs-system", min=1, max=255, help="the ground station's MAVLink "
                                             "system id: commands and RC overrides from any other are ignored")] = 255,
+    max_late: Annotated[float, typer.Option("--max-late", min=0.0, max=1.0, help="warn when more than this fraction "
+                                            "of the steps hold a command one period old")] = 0.05,
+    signing_key: Annotated[Path | None, typer.Option("--signing-key", help="MAVLink 2 signing, as for "
+                                                     "mavlink-control (the same key on both ends)")] = None,
     set_: Annotated[list[str] | None, typer.Option("--set", help="override a field: key=value")] = None,
     out: Annotated[Path, typer.Option("--out", help="output directory (mavlink-sim.parquet)")] = Path(
         "marinesmc-mavlink-sim"),
@@ -400,12 +410,13 @@ def mavlink_sim_cmd(
     """Expose a scenario's simulated vehicle (its waves, sensors and thrusters) as a MAVLink vehicle that
     sends HEARTBEAT, ATTITUDE, LOCAL_POSITION_NED and ODOMETRY and obeys arming, mode, RC_CHANNELS_OVERRIDE
     and MANUAL_CONTROL, until it is disarmed or the scenario ends; write the run as DIR/mavlink-sim.parquet."""
-    from marinesmc.bridges.mavlink import run_sim
+    from marinesmc.bridges.mavlink import read_signing_key, run_sim
     from marinesmc.scenario.load import parse_set
 
     out = _out_dir(out)
     res = run_sim(scenario, connect, overrides=parse_set(set_ or []) or None, lockstep=lockstep, odometry=odometry,
                   out=out, system=system, idle_timeout=idle_timeout, channels=channels, gcs_system=gcs_system,
+                  max_late=max_late, signing_key=read_signing_key(signing_key),
                   echo=lambda s: err_console.print(s, markup=False))
     steps = int(res.provenance["mavlink"]["steps"])
     console.print(f"{steps} control periods simulated" + (f"; wrote {out / 'mavlink-sim.parquet'}" if steps else

@@ -412,3 +412,137 @@ def test_the_controller_obeys_only_its_vehicle_and_the_vehicle_only_its_ground_s
     res2 = box2["res"]
     assert np.array_equal(res2.eta, res0.eta)
     assert res2.provenance["mavlink"]["ignored_messages"] + res2.provenance["mavlink"]["ignored_datagrams"] > 50
+
+
+@pytest.mark.realtime
+def test_a_flood_of_malformed_packets_does_not_move_the_controller(warm, tmp_path):
+    """10 s of Tugal's circle in real time while a stranger floods the controller's port with random bytes and
+    truncated MAVLink frames (at most 60 000 datagrams): the error norm stays within 10 % of the offline run, no
+    control period is later than one period, and the flood is counted, not parsed."""
+    sc = _tugal(10.0)
+    off = m.simulate(sc)
+    port = _port()
+    box: dict = {}
+    ready = threading.Event()
+
+    def sim() -> None:
+        box["res"] = mv.run_sim(sc, f"udpout:127.0.0.1:{port}", ready=ready, idle_timeout=30.0)
+
+    stop = threading.Event()
+    sent = [0]
+
+    def flood() -> None:
+        rng = np.random.default_rng(0)
+        sock = socket.socket(socket.AF_INET, socket.SOCK_DGRAM)
+        frame = bytes([0xFD, 9, 0, 0, 0, 1, 1, 0, 0, 0])  # a MAVLink 2 header whose payload never comes
+        while not stop.is_set() and sent[0] < 60000:
+            junk = rng.integers(0, 256, int(rng.integers(1, 280)), dtype=np.uint8).tobytes()
+            for d in (junk, frame, frame + junk[:20]):
+                sock.sendto(d, ("127.0.0.1", port))
+                sent[0] += 1
+            time.sleep(0.0005)
+        sock.close()
+
+    th = threading.Thread(target=sim, daemon=True)
+    th.start()
+    ready.wait(60)
+    fl = threading.Thread(target=flood, daemon=True)
+    t0 = time.perf_counter()
+    timer = threading.Timer(1.0, fl.start)  # once the controller has locked onto its vehicle
+    timer.start()
+    try:
+        rep = mv.run_control(sc, f"udpin:127.0.0.1:{port}", out=tmp_path / "ctl")
+    finally:
+        stop.set()
+        timer.cancel()
+    th.join(30)
+    assert time.perf_counter() - t0 < 40.0
+    assert sent[0] > 1000 and rep.ignored_datagrams > 1000
+    assert rep.missed == 0
+    e_bridge, e_off = _error_norm(box["res"]), _error_norm(off)
+    assert abs(e_bridge - e_off) <= 0.10 * e_off, (e_bridge, e_off)
+
+
+@pytest.mark.slow
+def test_signed_links_take_only_signed_messages(warm, tmp_path):
+    """MAVLink 2 signing with --signing-key on both ends: the lockstep run is the unsigned one bit for bit; a
+    signing vehicle takes nothing from a controller without the key (no answer: the link fails, the vehicle is
+    never armed); a malformed key file is one line."""
+    sc = _tugal(2.0)
+    key = tmp_path / "key"
+    key.write_text("ab" * 32 + "\n")
+    k = mv.read_signing_key(key)
+    assert k == bytes([0xAB] * 32)
+    _, res0 = _pair(sc, True, tmp_path / "plain")
+    port = _port()
+    box: dict = {}
+    ready = threading.Event()
+    th = threading.Thread(target=lambda: box.update(res=mv.run_sim(sc, f"udpout:127.0.0.1:{port}", lockstep=True,
+                                                                   ready=ready, idle_timeout=30.0, signing_key=k)),
+                          daemon=True)
+    th.start()
+    ready.wait(60)
+    rep = mv.run_control(sc, f"udpin:127.0.0.1:{port}", lockstep=True, signing_key=k)
+    th.join(30)
+    assert rep.result.provenance["mavlink"]["signed"] and box["res"].provenance["mavlink"]["signed"]
+    assert np.array_equal(box["res"].eta, res0.eta)
+    # the vehicle signs; a controller without the key is not answered
+    port2 = _port()
+    stop = threading.Event()
+    box2: dict = {}
+    th2 = threading.Thread(target=lambda: box2.update(res=mv.run_sim(
+        sc, f"udpout:127.0.0.1:{port2}", lockstep=True, stop=stop, idle_timeout=30.0, signing_key=k)), daemon=True)
+    th2.start()
+    try:
+        with pytest.raises(m.errors.LinkError):
+            mv.run_control(sc, f"udpin:127.0.0.1:{port2}", lockstep=True, heartbeat_timeout=2.0)
+    finally:
+        stop.set()
+        th2.join(30)
+    assert box2["res"].provenance["mavlink"]["steps"] == 0
+    bad = tmp_path / "bad"
+    bad.write_text("not a key")
+    with pytest.raises(m.errors.ScenarioError, match="--signing-key"):
+        mv.read_signing_key(bad)
+
+
+@pytest.mark.slow
+def test_the_simulated_vehicle_lists_its_parameters_and_refuses_what_it_cannot_do(warm, tmp_path):
+    """A scripted ground station: PARAM_REQUEST_LIST gives SERVO1..16_FUNCTION (RCIN1..8 on the 8 thruster
+    outputs, 0 on the rest), an unknown flight mode is denied and a message interval is refused (it streams
+    once per control period), not acknowledged and ignored."""
+    sc = _tugal(2.0)
+    port = _port()
+    stop = threading.Event()
+    ready = threading.Event()
+    th = threading.Thread(target=lambda: mv.run_sim(sc, f"udpin:127.0.0.1:{port}", ready=ready, stop=stop,
+                                                    idle_timeout=30.0), daemon=True)
+    th.start()
+    ready.wait(60)
+    mu = mv.mavutil()
+    ml = mu.mavlink
+    gcs = mu.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=255, source_component=190)
+    try:
+        gcs.mav.heartbeat_send(ml.MAV_TYPE_GCS, ml.MAV_AUTOPILOT_INVALID, 0, 0, 0)
+        gcs.mav.param_request_list_send(1, 1)
+        gcs.mav.command_long_send(1, 1, ml.MAV_CMD_DO_SET_MODE, 0, ml.MAV_MODE_FLAG_CUSTOM_MODE_ENABLED, 99, 0, 0,
+                                  0, 0, 0)
+        gcs.mav.command_long_send(1, 1, ml.MAV_CMD_SET_MESSAGE_INTERVAL, 0, 30, 1e12, 0, 0, 0, 0, 0)
+        params, acks = {}, {}
+        deadline = time.monotonic() + 10.0
+        while time.monotonic() < deadline and (len(params) < 16 or len(acks) < 2):
+            msg = gcs.recv_match(blocking=True, timeout=0.5)
+            if msg is None:
+                continue
+            if msg.get_type() == "PARAM_VALUE":
+                pid = msg.param_id.decode() if isinstance(msg.param_id, bytes) else msg.param_id
+                params[pid] = int(msg.param_value)
+            elif msg.get_type() == "COMMAND_ACK":
+                acks[msg.command] = msg.result
+    finally:
+        stop.set()
+        th.join(30)
+        gcs.close()
+    assert params == {f"SERVO{i}_FUNCTION": (50 + i if i <= 8 else 0) for i in range(1, 17)}
+    assert acks[ml.MAV_CMD_DO_SET_MODE] == ml.MAV_RESULT_DENIED
+    assert acks[ml.MAV_CMD_SET_MESSAGE_INTERVAL] == ml.MAV_RESULT_UNSUPPORTED

@@ -115,7 +115,29 @@ def check_url(url: Any) -> None:
         raise ScenarioError("--connect", f"the port must be an integer in 1..65535, got {parts[2]!r}")
 
 
-def connect(url: str, source_system: int, source_component: int = 0, tlog: Path | None = None) -> Any:
+def read_signing_key(path: str | Path | None) -> bytes | None:
+    """The MAVLink 2 signing key in ``path`` (``--signing-key``): 32 raw bytes, or 64 hexadecimal digits (a
+    line of text); None for no signing. A file that is neither is a ScenarioError."""
+    if path is None:
+        return None
+    p = Path(path)
+    try:
+        if not p.is_file():
+            raise ScenarioError("--signing-key", f"{p}: no such file")
+        raw = p.read_bytes()[:200]
+    except OSError as exc:
+        raise ScenarioError("--signing-key", f"cannot read {p}: {exc.strerror or exc}") from None
+    if len(raw) == 32:
+        return raw
+    text = raw.decode("ascii", "replace").strip()
+    if re.fullmatch(r"[0-9a-fA-F]{64}", text):
+        return bytes.fromhex(text)
+    raise ScenarioError("--signing-key", f"{p} must hold the 32-byte secret key: 32 raw bytes or 64 hexadecimal "
+                                         "digits")
+
+
+def connect(url: str, source_system: int, source_component: int = 0, tlog: Path | None = None,
+            signing_key: bytes | None = None) -> Any:
     """A pymavlink connection (``udpin:HOST:PORT``, ``udpout:HOST:PORT``, ``tcp:HOST:PORT``, a serial device)
     speaking MAVLink 2; with ``tlog`` every message received and sent is logged there with its time."""
     mu = mavutil()
@@ -126,6 +148,8 @@ def connect(url: str, source_system: int, source_component: int = 0, tlog: Path 
     except (OSError, ValueError, OverflowError) as exc:
         raise ScenarioError("--connect", f"cannot open {url}: {exc}") from None
     conn.mav.WIRE_PROTOCOL_VERSION = "2.0"
+    if signing_key is not None:  # MAVLink 2 signing: ours signed, anything unsigned or signed otherwise dropped
+        conn.setup_signing(signing_key, sign_outgoing=True, allow_unsigned_callback=lambda *_: False)
     _guard_udp(conn)
     conn.tlog = None
     if tlog is not None:  # pymavlink's own log misses what a UDP link receives, and everything sent
@@ -361,19 +385,26 @@ class _Telemetry:
         return int(self.att.time_boot_ms), int(self.lpos.time_boot_ms)
 
 
+#: the most messages read per pump (the controller's per wait, the simulator's per loop): a flood of packets is
+#: read on later ticks, never all before the control period's work
+PUMP_LIMIT = 256
+
+
 def _pump(conn: Any, tel: _Telemetry, timeout: float = 0.0) -> bool:
-    """Read every message waiting (blocking up to ``timeout`` s for the first); True if any came."""
+    """Read the messages waiting, at most :data:`PUMP_LIMIT` (blocking up to ``timeout`` s for the first);
+    True if any came."""
     got = False
     deadline = time.monotonic() + timeout
     if tel.beat is not None:
         tel.beat()
-    while True:
+    for _ in range(PUMP_LIMIT):
         left = deadline - time.monotonic()
         msg = conn.recv_match(blocking=left > 0 and not got, timeout=max(left, 0.0) if not got else None)
         if msg is None:
             return got
         got = True
         tel.take(msg, getattr(conn, "last_rx_address", None))
+    return got
 
 
 # ---------------------------------------------------------------- the controller's end
@@ -396,6 +427,8 @@ class ControlReport:
     #: address once locked onto the vehicle's: read, counted and ignored
     ignored_messages: int = 0
     ignored_datagrams: int = 0
+    #: the fraction of ticks that ran on a measurement already used (one period old or older)
+    late_fraction: float = 0.0
 
 
 def _wait(conn: Any, tel: _Telemetry, cond: Any, timeout: float, what: str) -> Any:
@@ -443,7 +476,7 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
                 channels: str | None = None, reverse: tuple[str, ...] = (), mode: str = "MANUAL",
                 check_params: bool = True, lockstep: bool = False, out: Path | None = None,
                 system: int = 1, heartbeat_timeout: float = 15.0, stop: threading.Event | None = None,
-                echo: Any = None) -> ControlReport:
+                echo: Any = None, max_late: float = 0.05, signing_key: bytes | None = None) -> ControlReport:
     """Run a scenario's controller against a MAVLink vehicle (see the module's docstring) for ``duration``
     s (default: the scenario's; the controller is built for it) or until ``stop`` is set; write mavlink.tlog
     and mavlink-control.parquet in ``out``. ``rate`` (Hz) sets the scenario's control rate (the controller is
@@ -452,6 +485,8 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
     from marinesmc.sim.runtime import Controller
 
     check_url(url)
+    if not (isinstance(max_late, int | float) and 0.0 <= max_late <= 1.0):
+        raise ScenarioError("--max-late", f"a fraction of the ticks in [0, 1], got {max_late!r}")
     over = dict(overrides or {})
     if rate is not None:
         if not (math.isfinite(rate) and rate > 0):
@@ -493,7 +528,8 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
     if out is not None:
         out.mkdir(parents=True, exist_ok=True)
     tlog = out / "mavlink.tlog" if out is not None else None
-    conn = connect(url, source_system=255, source_component=190, tlog=tlog)  # 255/190: a ground station
+    conn = connect(url, source_system=255, source_component=190, tlog=tlog,  # 255/190: a ground station
+                   signing_key=signing_key)
     if tlog is not None:
         files.append(tlog)
     tel = _Telemetry(n, system)
@@ -522,7 +558,8 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
 
     params = {"duration_s": T, "rate_hz": 1 / Tc, "timeout_s": timeout, "pwm_range_us": [lo, hi],
               "rc_channels": chans, "reverse": list(reverse), "mode": mode.upper(), "check_params": check_params,
-              "system": system, "output": "RC_CHANNELS_OVERRIDE" if pwm_out else "MANUAL_CONTROL"}
+              "system": system, "output": "RC_CHANNELS_OVERRIDE" if pwm_out else "MANUAL_CONTROL",
+              "signed": signing_key is not None, "max_late": max_late}
     try:
         try:
             _wait(conn, tel, lambda: tel.heartbeat, heartbeat_timeout, f"HEARTBEAT from system {system}'s autopilot "
@@ -622,6 +659,11 @@ def run_control(scenario: Any, url: str, *, overrides: dict[str, Any] | None = N
                 pass
             rep.ignored_messages = tel.ignored
             rep.ignored_datagrams = int(getattr(conn, "dropped_datagrams", 0))
+            rep.late_fraction = rep.stale / rep.ticks if rep.ticks else 0.0
+            if rep.ticks and rep.late_fraction > max_late:  # the data are late: said, not only logged
+                say(f"warning: {rep.stale} of {rep.ticks} ticks ({100 * rep.late_fraction:.1f} %) ran on a "
+                    f"measurement one period old or older (more than --max-late {100 * max_late:g} %): the link or "
+                    "the vehicle's telemetry rate does not keep up with the control rate")
             rep.result = _control_result(ctrl, rows, rep, url, lockstep, params)
             if out is not None and rows:
                 files.append(rep.result.to_parquet(out / "mavlink-control.parquet"))
@@ -761,7 +803,7 @@ def _control_result(ctrl: Any, rows: list[tuple], rep: ControlReport, url: str, 
                        "ticks": rep.ticks, "max_late_s": rep.max_late_s, "missed_periods": rep.missed,
                        "skipped_periods": rep.skipped, "timeouts": rep.timeouts, "stale_measurements": rep.stale,
                        "ignored_messages": rep.ignored_messages, "ignored_datagrams": rep.ignored_datagrams,
-                       "stop": rep.reason,
+                       "late_fraction": rep.late_fraction, "stop": rep.reason,
                        "note": "eta and nu are the vehicle's reported navigation (no ground truth); tau_applied is "
                                "the wrench sent (zero while timed out); thruster.pwm the PWM sent (clamped, "
                                "mirrored where reversed)"}
@@ -779,7 +821,7 @@ def _control_result(ctrl: Any, rows: list[tuple], rep: ControlReport, url: str, 
 def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None, lockstep: bool = False,
             odometry: bool = True, out: Path | None = None, system: int = 1, stop: threading.Event | None = None,
             ready: threading.Event | None = None, idle_timeout: float = 30.0, channels: str | None = None,
-            echo: Any = None, gcs_system: int = 255) -> Any:
+            echo: Any = None, gcs_system: int = 255, max_late: float = 0.05, signing_key: bytes | None = None) -> Any:
     """The scenario's simulated vehicle as a MAVLink vehicle (see the module's docstring) until it is
     disarmed after arming, the scenario ends, ``stop`` is set, or nothing arrives for ``idle_timeout`` s;
     returns the Plant's Result (written to ``out/mavlink-sim.parquet``)."""
@@ -787,6 +829,8 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
     from marinesmc.sim.plant import Plant
 
     check_url(url)
+    if not (isinstance(max_late, int | float) and 0.0 <= max_late <= 1.0):
+        raise ScenarioError("--max-late", f"a fraction of the steps in [0, 1], got {max_late!r}")
     if not (isinstance(gcs_system, int) and not isinstance(gcs_system, bool) and 1 <= gcs_system <= 255):
         raise ScenarioError("--gcs-system", f"a MAVLink system id in 1..255, got {gcs_system!r}")
     if not (isinstance(idle_timeout, int | float) and math.isfinite(idle_timeout) and 0 < idle_timeout <= 1e6):
@@ -807,7 +851,7 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
     ml = mu.mavlink
     Tc = plant.Tc
     meas = plant.reset()
-    conn = connect(url, source_system=system, source_component=1)
+    conn = connect(url, source_system=system, source_component=1, signing_key=signing_key)
     cmd = np.full(m, float(NEUTRAL_PWM)) if has_thr else np.zeros(len(plant.inputs))
     armed = False
     was_armed = False
@@ -834,6 +878,8 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
     arm_wall = cmd_rx = 0.0
     ignored = 0  # messages not from the ground station (gcs_system), or not parsed
     gcs_peer: Any = None
+    cmd_new = False  # a command came since the last step
+    late_cmds = 0  # steps (real time) that held an earlier period's command
     try:
         while True:
             if stop is not None and stop.is_set():
@@ -849,12 +895,14 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
             if armed and not lockstep and run_t0 is not None:
                 wait = min(wait, max(run_t0 + (plant.k + 0.5) * Tc - now, 0.0))
             msg = conn.recv_match(blocking=wait > 0, timeout=wait) if wait > 0 else conn.recv_match(blocking=False)
+            n_read = 0
             while msg is not None:
+                n_read += 1
                 kind = msg.get_type()
                 if kind == "BAD_DATA" or msg.get_srcSystem() != gcs_system:  # commands from its ground station
                     # only, as ArduSub takes them
                     ignored += 1
-                    msg = conn.recv_match(blocking=False)
+                    msg = conn.recv_match(blocking=False) if n_read < PUMP_LIMIT else None
                     continue
                 if gcs_peer is None:  # the ground station found: answer its address only from now on
                     gcs_peer = lock_peer(conn) or True
@@ -873,8 +921,13 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
                             armed = False
                             say("disarmed")
                     elif msg.command == ml.MAV_CMD_DO_SET_MODE:
-                        mode = int(msg.param2)
-                    elif msg.command != ml.MAV_CMD_SET_MESSAGE_INTERVAL:
+                        if math.isfinite(msg.param2) and int(msg.param2) in ARDUSUB_MODES.values() \
+                                and msg.param2 == int(msg.param2):
+                            mode = int(msg.param2)
+                        else:  # a mode ArduSub does not have
+                            res = ml.MAV_RESULT_DENIED
+                    else:  # SET_MESSAGE_INTERVAL among them: the simulated vehicle streams its navigation once per
+                        # control period, whatever is asked, so it says no rather than yes and ignoring it
                         res = ml.MAV_RESULT_UNSUPPORTED
                     conn.mav.command_ack_send(msg.command, res)
                     if msg.command == ml.MAV_CMD_COMPONENT_ARM_DISARM:
@@ -888,14 +941,19 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
                         say("armed")
                 elif kind == "PARAM_REQUEST_READ" and msg.target_system in (0, system):
                     pid = msg.param_id.decode() if isinstance(msg.param_id, bytes) else str(msg.param_id)
+                    out_n = 0
                     if pid.startswith("SERVO") and pid.endswith("_FUNCTION"):
                         try:
                             out_n = int(pid[5:-9])
                         except ValueError:
                             out_n = 0
-                        if 1 <= out_n <= 16:  # output n drives thruster j where --channels gives it channel c_j
-                            fn = RCIN_FUNCTION_BASE + chans[out_n - 1] if out_n <= len(chans) else 0
-                            conn.mav.param_value_send(pid.encode(), fn, ml.MAV_PARAM_TYPE_INT16, 16, out_n - 1)
+                    elif pid == "" and 0 <= msg.param_index < 16:  # by index
+                        out_n = msg.param_index + 1
+                    if 1 <= out_n <= 16:  # output n drives thruster j where --channels gives it channel c_j
+                        _send_servo_param(conn, out_n, chans)
+                elif kind == "PARAM_REQUEST_LIST" and msg.target_system in (0, system):
+                    for out_n in range(1, 17):  # the parameters it has: SERVO1_FUNCTION .. SERVO16_FUNCTION
+                        _send_servo_param(conn, out_n, chans)
                 elif kind == "RC_CHANNELS_OVERRIDE" and has_thr and msg.target_system in (0, system):
                     for j, c in enumerate(chans):
                         v = getattr(msg, f"chan{c}_raw")
@@ -903,17 +961,17 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
                             cmd[j] = NEUTRAL_PWM
                         elif v not in (0, 65535):  # (0 on channels 9-18 and UINT16_MAX: ignore)
                             cmd[j] = float(v)
-                    fresh = True
+                    fresh = cmd_new = True
                     cmd_rx = last_rx
                 elif kind == "MANUAL_CONTROL" and not has_thr and msg.target in (0, system):
                     _manual_to_wrench(msg, plant.inputs, lim, cmd)
-                    fresh = True
+                    fresh = cmd_new = True
                     cmd_rx = last_rx
                 if lockstep and fresh and armed and not plant.done:  # one step per command, in order
                     fresh = False
                     meas = plant.step(cmd)
                     send_state(conn, stamp(), meas.eta, meas.nu, n, odometry)
-                msg = conn.recv_match(blocking=False)
+                msg = conn.recv_match(blocking=False) if n_read < PUMP_LIMIT else None
             if was_armed and not armed:
                 break  # disarmed after the run: done
             if not armed:
@@ -934,18 +992,34 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
                 continue
             elif time.monotonic() - last_rx > idle_timeout:
                 break
+            if not cmd_new:  # this step holds the command of an earlier period
+                late_cmds += 1
+            cmd_new = False
             meas = plant.step(cmd)
             send_state(conn, stamp(), meas.eta, meas.nu, n, odometry)
     finally:
         close(conn)
     res = plant.result()
+    late = late_cmds / plant.k if plant.k and not lockstep else 0.0
+    if late > max_late:
+        say(f"warning: {late_cmds} of {plant.k} steps ({100 * late:.1f} %) held a command one period old or older "
+            f"(more than --max-late {100 * max_late:g} %): the link or the controller does not keep up")
     res.provenance["mavlink"] = {"end": "sim", "connect": url, "lockstep": lockstep, "odometry": odometry,
                                  "steps": plant.k, "gcs_system": gcs_system, "ignored_messages": ignored,
-                                 "ignored_datagrams": int(getattr(conn, "dropped_datagrams", 0))}
+                                 "ignored_datagrams": int(getattr(conn, "dropped_datagrams", 0)),
+                                 "late_command_fraction": late, "signed": signing_key is not None}
     if out is not None and plant.k > 0:
         Path(out).mkdir(parents=True, exist_ok=True)
         res.to_parquet(Path(out) / "mavlink-sim.parquet")
     return res
+
+
+def _send_servo_param(conn: Any, out_n: int, chans: list[int]) -> None:
+    """PARAM_VALUE of SERVO<out_n>_FUNCTION (1..16): RCIN of the channel of the thruster on output n (as
+    --channels gives it), 0 (disabled) for an output without a thruster; the vehicle's 16 parameters."""
+    ml = mavutil().mavlink
+    fn = RCIN_FUNCTION_BASE + chans[out_n - 1] if out_n <= len(chans) else 0
+    conn.mav.param_value_send(f"SERVO{out_n}_FUNCTION".encode(), fn, ml.MAV_PARAM_TYPE_INT16, 16, out_n - 1)
 
 
 def _manual_to_wrench(msg: Any, inputs: tuple[str, ...], lim: np.ndarray, cmd: np.ndarray) -> None:
