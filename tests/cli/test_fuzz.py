@@ -26,13 +26,16 @@ import marinesmc  # noqa: E402
 from marinesmc.cli import main  # noqa: E402
 
 BASES = ("rov6-pid-station", "bluerov2-pid-circle", "cybership2-pid-circle", "hydrofoil-pid-track",
-         "zhou2024-case2.fsmc-fdo", "tugal2022-circle.smc-tde", "tan2025-s2.afonftsmc")
+         "zhou2024-case2.fsmc-fdo", "tugal2022-circle.smc-tde", "tan2025-s2.afonftsmc",
+         "otter-ilos-pid", "faults-bluerov2.pid-thruster-loss", "allocation-bluerov2.pid-constrained")
 SHORT = {"timing.duration": 0.05}
 
 
 def _base(sid: str) -> dict[str, Any]:
     d = marinesmc.load_scenario(sid, SHORT).to_dict()
     d.pop("plugins", None)
+    for f in d.get("faults") or []:  # within the short run
+        f["start"] = min(f.get("start", 0.0), 0.02)
     return d
 
 
@@ -40,26 +43,27 @@ def _base(sid: str) -> dict[str, Any]:
 def bases() -> dict[str, dict[str, Any]]:
     out = {sid: _base(sid) for sid in BASES}
     for sid in BASES:  # compiled (or loaded) once here, not inside the examples
-        marinesmc.simulate(sid, SHORT)
+        marinesmc.simulate(out[sid])
     return out
 
 
-def _leaves(d: Any, prefix: str = "") -> list[str]:
+def _leaves(d: Any, prefix: tuple[str, ...] = ()) -> list[tuple[str, ...]]:
+    """Every path into ``d`` (keys, and list indices as strings), a key with dots in it kept whole."""
     out = []
     if isinstance(d, dict):
         for k, v in d.items():
-            out += _leaves(v, f"{prefix}{k}.")
+            out += _leaves(v, (*prefix, str(k)))
     elif isinstance(d, list) and d:
         for i, v in enumerate(d[:3]):
-            out += _leaves(v, f"{prefix}{i}.")
+            out += _leaves(v, (*prefix, str(i)))
     if prefix:
-        out.append(prefix[:-1])
+        out.append(prefix)
     return out
 
 
-def _mutate(d: dict[str, Any], path: str, op: str, value: Any) -> dict[str, Any]:
+def _mutate(d: dict[str, Any], path: tuple[str, ...], op: str, value: Any) -> dict[str, Any]:
     d = json.loads(json.dumps(d))
-    parts = path.split(".")
+    parts = list(path)
     node: Any = d
     for p in parts[:-1]:
         node = node[int(p)] if isinstance(node, list) else node[p]
@@ -128,12 +132,12 @@ def test_any_mutation_ends_cleanly(bases, tmp_path_factory, data):
     value = data.draw(NASTY, label="value")
     out = Path(tmp_path_factory.getbasetemp()) / "fuzz-out"
     shutil.rmtree(out, ignore_errors=True)
-    via_set = op == "replace" and data.draw(st.booleans(), label="via --set")
+    via_set = op == "replace" and all("." not in p for p in path) and data.draw(st.booleans(), label="via --set")
     if via_set:  # the same mutation as a command-line override (a TOML literal; none for None, NaN, inf)
         literal = json.dumps(value)
         if value is None or (isinstance(value, float) and not math.isfinite(value)):
             literal = "nan" if value is not None and math.isnan(value) else ("inf" if value else "''")
-        argv = ["run", sid, "--set", "timing.duration=0.05", "--set", f"{path}={literal}"]
+        argv = ["run", sid, "--set", "timing.duration=0.05", "--set", f"{'.'.join(path)}={literal}"]
     else:
         f = Path(tmp_path_factory.getbasetemp()) / "fuzz.json"
         f.write_text(json.dumps(_mutate(base, path, op, value)), encoding="utf-8")
@@ -145,6 +149,58 @@ def test_any_mutation_ends_cleanly(bases, tmp_path_factory, data):
     if rc == 0:
         assert not lines, err
     else:
+        assert len(lines) == 1 and lines[0].startswith("error: "), err
+    if out.exists():
+        _check_outputs(out)
+
+
+#: a vehicle file (the examples' user ROV, as JSON) and a study with variants, a sweep and Monte Carlo draws
+#: around it: the other files a user writes
+STUDY = {"name": "fz", "base": "s.json", "variants": [{"name": "a", "set": {}},
+                                                     {"name": "b", "set": {"controller.kp.x": 20.0}}],
+         "sweep": {"controller.kd.x": [1.0, 2.0]},
+         "monte_carlo": {"runs": 2, "seed": 1, "vary": {"controller.kp.y": {"uniform": [1.0, 2.0]}}}}
+
+
+@pytest.fixture(scope="module")
+def files() -> dict[str, dict[str, Any]]:
+    import tomllib
+
+    root = Path(__file__).resolve().parents[2]
+    veh = tomllib.loads((root / "examples" / "my_rov.toml").read_text())
+    sc = {"name": "fzv", "vehicle": {"file": "v.json"}, "timing": {"duration": 0.05, "plant_rate_hz": 500.0,
+                                                                    "control_rate_hz": 50.0},
+          "reference": {"kind": "constant", "value": {"x": 1.0}},
+          "controller": {"kind": "pid", "kp": {"x": 10.0, "y": 10.0}, "kd": {"x": 5.0}}}
+    return {"vehicle": veh, "study": STUDY, "scenario": sc}
+
+
+@settings(max_examples=80, deadline=None, derandomize=True, database=None,
+          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
+                                 HealthCheck.data_too_large])
+@pytest.mark.slow
+@given(data=st.data())
+def test_any_mutation_of_a_vehicle_file_or_a_study_ends_cleanly(files, tmp_path_factory, data):
+    which = data.draw(st.sampled_from(["vehicle", "study"]), label="file")
+    base = files[which]
+    path = data.draw(st.sampled_from(sorted(_leaves(base))), label="path")
+    op = data.draw(st.sampled_from(["replace", "replace", "delete", "unknown"]), label="op")
+    value = data.draw(NASTY, label="value")
+    d = Path(tmp_path_factory.getbasetemp()) / "fuzz-files"
+    shutil.rmtree(d, ignore_errors=True)
+    d.mkdir()
+    out = d / "out"
+    vehicle = _mutate(base, path, op, value) if which == "vehicle" else files["vehicle"]
+    study = _mutate(base, path, op, value) if which == "study" else files["study"]
+    (d / "v.json").write_text(json.dumps(vehicle), encoding="utf-8")
+    (d / "s.json").write_text(json.dumps(files["scenario"]), encoding="utf-8")
+    (d / "st.json").write_text(json.dumps(study), encoding="utf-8")
+    argv = ["run", str(d / "s.json")] if which == "vehicle" else ["reproduce", str(d / "st.json"), "--jobs", "1"]
+    rc, err = _run([*argv, "--max-memory", "0.05", "--out", str(out)])
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert rc in (0, 1, 2), (rc, err)
+    assert "Traceback" not in err, err
+    if rc != 0:
         assert len(lines) == 1 and lines[0].startswith("error: "), err
     if out.exists():
         _check_outputs(out)
