@@ -201,3 +201,12 @@ def test_a_sweep_over_the_largest_floats_is_reported_and_garbage_sweep_entries_a
         assert main(["report", str(out)]) == 0, capsys.readouterr().err
         page = (out / "index.html").read_text()
         assert "its sweep entry has a point that is not one value per axis" in page
+
+
+def test_a_preset_on_another_vehicle_is_refused_not_recorded(tmp_path, capsys):
+    p = tmp_path / "p.toml"
+    p.write_text('name = "p"\npreset = { name = "liu2019" }\n[vehicle]\nmodel = "zhou2024_rov"\n[controller]\n'
+                 'kind = "pid"\nkp = { x = 1.0 }\n[reference]\nkind = "constant"\nvalue = { x = 1.0 }\n'
+                 '[disturbance]\n[observer]\nkind = "none"\n')
+    _bad(["run", p, "--out", tmp_path / "o"], capsys, "vehicle.model")
+    assert not (tmp_path / "o" / "metrics.json").exists()

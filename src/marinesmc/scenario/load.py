@@ -103,7 +103,16 @@ def resolve(data: dict[str, Any], overrides: dict[str, Any] | None = None) -> di
         return apply_overrides(data, post)
     data = dict(data)
     own_opts = data.get("options")
-    expanded = expand_preset(data.pop("preset"))
+    preset = data.pop("preset")
+    expanded = expand_preset(preset)
+    own_veh, pre_veh = data.get("vehicle"), expanded.get("vehicle")
+    if isinstance(own_veh, dict) and isinstance(pre_veh, dict) and (
+            own_veh.get("model", pre_veh.get("model")) != pre_veh.get("model") or "file" in own_veh):
+        # its options, paper values and claims describe its own vehicle
+        name = preset.get("name") if isinstance(preset, dict) else preset
+        raise ScenarioError("vehicle.model", f"the {name} preset is for vehicle {pre_veh.get('model')}: its options "
+                            f"and paper values would describe a run they do not apply to; give that vehicle, or "
+                            f"drop the preset and write the scenario's sections yourself")
     merged = {**expanded, **data}
     if isinstance(expanded.get("options"), dict) and isinstance(own_opts, dict):
         merged["options"] = {**expanded["options"], **own_opts}
