@@ -23,10 +23,11 @@ channels (a surface vessel's X, Y, N) takes those rows of T: its wrench has ``nr
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Annotated, Literal
 
 import numpy as np
 from numba import njit, types
+from pydantic import Field
 
 from marinesmc.blocks import per_dof
 from marinesmc.errors import ScenarioError
@@ -523,8 +524,9 @@ class ThrusterSpec(Section):
     #: thrust coefficient k of the quadratic model (N s^2 / rad^2), and in reverse (default: k_thrust)
     k_thrust: PosFloat | None = None
     k_thrust_reverse: PosFloat | None = None
-    deadband_us: list[float] = [1475.0, 1525.0]
-    plant_deadband_us: list[float] = [1475.0, 1525.0]
+    #: [low, high] of the dead band (us) the compensator assumes, and the thrusters' own
+    deadband_us: Annotated[list[float], Field(min_length=2, max_length=2)] = [1475.0, 1525.0]
+    plant_deadband_us: Annotated[list[float], Field(min_length=2, max_length=2)] = [1475.0, 1525.0]
     #: thrust dynamics per thruster: none, the T200 3rd-order lag (6136 s + 108700)/(s^3 + 89 s^2 + 9258 s
     #: + 108700) (von Benzon eq. 19), or (quadratic model) a first-order lag of the propeller speed with
     #: ``time_constant`` (s); each discretised exactly at the plant step
