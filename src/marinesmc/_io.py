@@ -16,17 +16,29 @@ import yaml
 
 from marinesmc.errors import ScenarioError
 
-#: (device, inode) of every file this process read as an input (scenario, study, vehicle, table, plugin, result)
-_INPUTS: set[tuple[int, int]] = set()
+#: the files the command under way read as inputs (scenario, study, vehicle, table, plugin, result): resolved
+#: path -> (device, inode); recorded only while a command tracks them (:func:`track_inputs`)
+_INPUTS: dict[str, tuple[int, int]] = {}
+_TRACKING = [False]
+
+
+def track_inputs(on: bool) -> None:
+    """Start (``on``) or end recording the inputs of one command (the command line does, around each command);
+    either way the record starts empty. Outside a command (the Python API) nothing is recorded."""
+    _INPUTS.clear()
+    _TRACKING[0] = bool(on)
 
 
 def note_input(path: str | Path) -> None:
-    """Remember ``path`` as one of this process's inputs: :func:`check_output` never lets an output replace it."""
+    """Remember ``path`` as one of the command's inputs: :func:`check_output` never lets an output replace it."""
+    if not _TRACKING[0]:
+        return
     try:
         st = os.stat(path)
-    except OSError:
+        key = str(Path(path).resolve())
+    except (OSError, RuntimeError):
         return
-    _INPUTS.add((st.st_dev, st.st_ino))
+    _INPUTS[key] = (st.st_dev, st.st_ino)
 
 
 def check_output(path: str | Path, field: str = "--out") -> Path:
@@ -46,7 +58,11 @@ def check_output(path: str | Path, field: str = "--out") -> Path:
                 else "a device" if stat.S_ISCHR(mode) or stat.S_ISBLK(mode) else "a FIFO" if stat.S_ISFIFO(mode)
                 else "a socket" if stat.S_ISSOCK(mode) else "not a regular file")
         raise ScenarioError(field, f"{p} is {what}: an output is written only as a new or a regular file")
-    if (st.st_dev, st.st_ino) in _INPUTS:
+    try:
+        key = str(p.resolve())
+    except (OSError, RuntimeError):
+        key = str(p)
+    if _INPUTS.get(key) == (st.st_dev, st.st_ino):  # the very file read (not one that took its inode since)
         raise ScenarioError(field, f"{p} is one of this command's inputs: write the output elsewhere")
     return p
 

@@ -314,7 +314,7 @@ def export_cmd(
 @app.command("bench")
 def bench_cmd(
     c_ref: Annotated[Path | None, typer.Option("--c-ref", help="path of shared/bench/rov6_ref.c")] = None,
-    repeats: Annotated[int, typer.Option("--repeats", min=1, help="timed repetitions (best is kept)")] = 9,
+    repeats: Annotated[int, typer.Option("--repeats", min=1, max=1000, help="timed repetitions (best is kept)")] = 9,
     check: Annotated[bool, typer.Option("--check", help="exit 1 where a checked figure misses its target")] = False,
     lenient: Annotated[bool, typer.Option("--lenient", help="with --check: the lenient targets (CI on shared "
                                           "machines); figures that cannot be measured are skipped")] = False,
@@ -448,6 +448,9 @@ def main(argv: list[str] | None = None) -> int:
     mem = os.environ.get("MARINESMC_MAX_MEMORY_GIB")  # --max-memory holds for this command only
     if threading.current_thread() is threading.main_thread():
         old = signal.signal(signal.SIGTERM, _on_sigterm)
+    from marinesmc._io import track_inputs
+
+    track_inputs(True)  # an output of this command never replaces a file it read
     try:
         rc = app(args=argv, standalone_mode=False)
     except KeyboardInterrupt:
@@ -476,6 +479,7 @@ def main(argv: list[str] | None = None) -> int:
         err_console.print("error: interrupted", markup=False)
         return 130
     finally:
+        track_inputs(False)
         if old is not None:
             signal.signal(signal.SIGTERM, old)
         if mem is None:

@@ -210,3 +210,31 @@ def test_a_preset_on_another_vehicle_is_refused_not_recorded(tmp_path, capsys):
                  '[disturbance]\n[observer]\nkind = "none"\n')
     _bad(["run", p, "--out", tmp_path / "o"], capsys, "vehicle.model")
     assert not (tmp_path / "o" / "metrics.json").exists()
+
+
+def test_what_the_review_found_stays_fixed(result_file, tmp_path, capsys):
+    """pymavlink's udp: and udpbcast: links are taken; outside a command nothing is an input (read a result,
+    write it back); rerunning a resolved scenario into its own directory is refused before anything runs,
+    leaving that directory's metrics as they were; constrained allocation is refused with per-thruster
+    maxima of the ideal model; a ros2 bag is not written through a symbolic link."""
+    from marinesmc.bridges.mavlink import check_url
+    from marinesmc.errors import ScenarioError
+
+    pytest.importorskip("pymavlink")
+    check_url("udp:0.0.0.0:14550")
+    check_url("udpbcast:192.168.2.255:14550")
+    res = marinesmc.read_result(result_file)
+    copy = tmp_path / "copy.parquet"
+    res.to_parquet(copy)
+    back = marinesmc.read_result(copy)
+    back.to_parquet(copy)  # the Python API: the same file read and written again
+    d = result_file.parent
+    before = (d / "metrics.json").read_bytes()
+    _bad(["run", d / "cli-test.scenario.json", "--out", d], capsys, "one of this command's inputs")
+    assert (d / "metrics.json").read_bytes() == before
+    with pytest.raises(ScenarioError, match="actuators.allocation"):
+        marinesmc.build(marinesmc.load_scenario("bluerov2-6t-pid-circle", {
+            "actuators.allocation": "constrained", "actuators.thrusters.forward_max": 30.0}))
+    (tmp_path / "real_bag").mkdir()
+    (tmp_path / "bag").symlink_to(tmp_path / "real_bag")
+    _bad(["export", result_file, "--to", "ros2bag", "--out", tmp_path / "bag"], capsys, "symbolic link")

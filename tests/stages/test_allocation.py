@@ -50,7 +50,24 @@ def test_constrained_allocation_is_the_bounded_least_squares_solution(seed):
         # the wrench is well determined (the thrusts only up to the tiny ridge along the layout's null space)
         np.testing.assert_allclose(T8 @ f, T8 @ ref, atol=1e-6)
         np.testing.assert_allclose(out, T8 @ f, atol=1e-9)  # the ideal model delivers the allocation
-        assert sat == bool(np.any(np.abs(u_raw) > 1.0))
+        # u_raw is what is commanded: the allocation, within range; limited only where the wrench is not met
+        np.testing.assert_array_equal(u_raw, f / 40.0)
+        r = T8 @ f - tau
+        met = np.sum(w * r * r) <= 1e-12 * np.sum(w * tau * tau)
+        assert sat == (not met)
+
+
+
+def test_a_wrench_the_redundant_thrusters_meet_is_not_limited():
+    """The pseudo-inverse asks 42.6 N of a 40 N thruster; the layout's redundancy meets the wrench within range:
+    constrained allocation delivers it and says nothing was limited (an anti-windup stays out of the way)."""
+    tau = np.array([-83.526, -13.536, -52.525, 8.011, 1.153, 6.257])
+    assert np.abs(np.linalg.pinv(T8) @ tau).max() > 42.0
+    out, f, sat, u_raw = _chain(TH.pack(T8, 40.0, TH.MODEL_IDEAL, allocation=TH.ALLOC_CONSTRAINED), tau)
+    assert not sat and np.all(np.abs(u_raw) <= 1.0)
+    np.testing.assert_allclose(out, tau, rtol=0, atol=1e-6)
+    out_p, _, sat_p, _ = _chain(TH.pack(T8, 40.0, TH.MODEL_IDEAL), tau)
+    assert sat_p and np.abs(out_p - tau).max() > 0.5
 
 
 def test_where_nothing_saturates_constrained_is_the_pseudo_inverse_bit_for_bit():

@@ -38,7 +38,9 @@ recovery_time  with avoidance, per avoidance event (an interval in which the pot
                Channel "event<k>@<start time>"; also
                max_deviation (m), the largest ||p - p_d|| during the event and its recovery.
 saturation_fraction  with thrusters: fraction of samples in which any thruster's normalised
-               command exceeded 1 (channel "all"), and in which each one's did (channel = its name, T1 ...).
+               command reached 1 in magnitude (the pseudo-inverse's demand at or beyond the thruster's range;
+               constrained allocation's command at it) (channel "all"), and in which each one's did
+               (channel = its name, T1 ...).
 wrench_shortfall RMS of tau_cmd - tau_deliverable per input channel (what the actuators, as the controller
                knows them, could not deliver), and of ||tau_cmd - tau_deliverable|| (channel "all", mixed
                units); where the record has the deliverable input.
@@ -208,7 +210,7 @@ def _compute_metrics(res: Result, controller: str | None = None) -> list[dict[st
         _avoidance_metrics(res, sc, add)
     thr = [v for k, v in res.internals.items() if k.startswith("thruster.u.")]
     if thr:
-        sat = np.abs(np.column_stack(thr)) > 1.0
+        sat = np.abs(np.column_stack(thr)) >= 1.0  # at or beyond its range (constrained allocation: at it)
         add("saturation_fraction", "all", float(np.mean(np.any(sat, axis=1))), "1")
         names = [k[len("thruster.u."):] for k in res.internals if k.startswith("thruster.u.")]
         for j, nm in enumerate(names):

@@ -592,6 +592,8 @@ def write_ros2bag(res: Result, out: str | Path, frame: str = "enu", start_time: 
 
     check_frame(frame)
     out = Path(out)
+    if out.is_symlink():  # replacing the bag would replace the link, not what it points to
+        raise ScenarioError("--out", f"{out} is a symbolic link: name the bag directory itself")
     if out.exists():
         if not out.is_dir():
             raise ScenarioError("--out", f"{out} exists and is not a directory (a ros2 bag is a directory)")

@@ -88,14 +88,15 @@ def mavutil() -> Any:
 
 
 #: the network link kinds --connect takes (pymavlink's names)
-URL_KINDS = ("udpin", "udpout", "tcp", "tcpin")
+URL_KINDS = ("udpin", "udpout", "udp", "udpbcast", "tcp", "tcpin")
 
 
 def check_url(url: Any) -> None:
     """Refuse a --connect value before anything opens it: ``KIND:HOST:PORT`` with KIND one of :data:`URL_KINDS`,
     a host and a port in 1..65535, or a serial device (``/dev/...`` or ``COMn``, optionally ``,BAUD``), which
     needs pyserial."""
-    allowed = "udpin:HOST:PORT, udpout:HOST:PORT, tcp:HOST:PORT, tcpin:HOST:PORT or a serial device (/dev/...)"
+    allowed = ("udpin:HOST:PORT (or udp:), udpout:HOST:PORT, udpbcast:HOST:PORT, tcp:HOST:PORT, tcpin:HOST:PORT or a "
+               "serial device (/dev/...)")
     if not isinstance(url, str) or not url or any(c.isspace() for c in url) or len(url) > 4096:
         raise ScenarioError("--connect", f"must be {allowed}, got {url!r}")
     device = url.split(",", 1)[0]
@@ -202,11 +203,19 @@ def _guard_udp(conn: Any) -> None:
     conn.recv = recv
 
 
-def lock_peer(conn: Any, addr: Any = None) -> Any:
-    """Lock a connection onto ``addr`` (default: the address its newest datagram came from; a UDP listener, a
-    no-op for other links): from now on it reads and answers that peer only. Returns the address (None where
-    not UDP)."""
-    addr = addr if addr is not None else getattr(conn, "last_rx_address", None)
+def _msg_address(conn: Any) -> Any:
+    """The UDP address the message just parsed came from, where that is certain: the parser has nothing left
+    over (else the message may be an earlier datagram's, parsed after a newer one was read); None otherwise."""
+    try:
+        clean = conn.mav.buf_len() == 0
+    except AttributeError:
+        clean = False
+    return getattr(conn, "last_rx_address", None) if clean else None
+
+
+def lock_peer(conn: Any, addr: Any) -> Any:
+    """Lock a UDP listener onto the peer ``addr`` (a no-op for other links, or for None): from now on it reads
+    and answers that peer only. Returns ``addr`` where it locked, else None."""
     if getattr(conn, "udp_server", False) and addr is not None:
         conn.locked_address = addr
         conn.clients = {addr}
@@ -354,8 +363,8 @@ class _Telemetry:
             ml = mavutil().mavlink
             if msg.autopilot == ml.MAV_AUTOPILOT_INVALID or msg.type == ml.MAV_TYPE_GCS:
                 return  # a camera, gimbal or ground station of the same system, not the vehicle
-            if self.heartbeat is None:
-                self.address = address  # where the vehicle's first heartbeat came from
+            if self.address is None:
+                self.address = address  # where a heartbeat of the vehicle certainly came from
             armed = bool(msg.base_mode & ml.MAV_MODE_FLAG_SAFETY_ARMED)
             if armed and not self.armed:  # what came before arming describes the vehicle at rest
                 self.att = self.lpos = self.odom = None
@@ -403,7 +412,7 @@ def _pump(conn: Any, tel: _Telemetry, timeout: float = 0.0) -> bool:
         if msg is None:
             return got
         got = True
-        tel.take(msg, getattr(conn, "last_rx_address", None))
+        tel.take(msg, _msg_address(conn))
     return got
 
 
@@ -904,8 +913,11 @@ def run_sim(scenario: Any, url: str, *, overrides: dict[str, Any] | None = None,
                     ignored += 1
                     msg = conn.recv_match(blocking=False) if n_read < PUMP_LIMIT else None
                     continue
-                if gcs_peer is None:  # the ground station found: answer its address only from now on
-                    gcs_peer = lock_peer(conn) or True
+                if gcs_peer is None and getattr(conn, "udp_server", False):  # the ground station found: answer its
+                    # address only from now on (once a message of it certainly came from that address)
+                    gcs_peer = lock_peer(conn, _msg_address(conn))
+                elif gcs_peer is None:
+                    gcs_peer = True
                 last_rx = time.monotonic()
                 if kind == "COMMAND_LONG" and msg.target_system in (0, system):
                     res = ml.MAV_RESULT_ACCEPTED

@@ -191,6 +191,15 @@ def thrust_of_pwm(pwm: float, model: int, p_r: float, p_l: float, F_fwd: float, 
 
 
 @njit(cache=True, _nrt=False)
+def _row_sq(tp: np.ndarray, oT: int, i: int, m: int) -> float:
+    """|T_i|^2, the squared norm of row i of the allocation matrix in the packed chain ``tp``."""
+    acc = 0.0
+    for j in range(m):
+        acc += tp[oT + i * m + j] * tp[oT + i * m + j]
+    return acc
+
+
+@njit(cache=True, _nrt=False)
 def allocate_constrained(tp: np.ndarray, tau: np.ndarray, lo: np.ndarray, hi: np.ndarray, f: np.ndarray,
                          ws: np.ndarray) -> None:
     """Constrained allocation: the thrusts f (N) that minimise the weighted wrench error (T f - tau)^T W (T f -
@@ -298,11 +307,13 @@ def allocate_constrained(tp: np.ndarray, tau: np.ndarray, lo: np.ndarray, hi: np
 def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.ndarray, f_cmd: np.ndarray,
                     pwm_out: np.ndarray, xs: np.ndarray, ws: np.ndarray) -> bool:
     """Map a body wrench through the thruster chain; out = delivered wrench (without lag), u_raw =
-    unclipped normalised commands (of the pseudo-inverse's demand), f_cmd = static thrust per thruster (N),
+    unclipped normalised commands (the pseudo-inverse's demand; with constrained allocation the allocated
+    command, within [-1, 1]), f_cmd = static thrust per thruster (N),
     pwm_out = the PWM command sent to each thruster (us, after the inverse dead zone); xs[3 m + j] = the
     thrust allocated to thruster j (N; with constrained allocation also the start of its rate limit), ``ws``
     scratch ((m + 6) x m). Returns True if any thruster's demand was limited (saturated, or held by its rate
-    limit)."""
+    limit) so that the wrench is not met; with constrained allocation, a wrench that the other thrusters meet
+    within 1e-6 (weighted, relative) is not limited."""
     m = int(tp[0])
     nr = int(tp[TP_NR])
     f_max, model = tp[1], int(tp[2])
@@ -348,10 +359,28 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
                 sat = True
         if sat:
             allocate_constrained(tp, tau, lo, hi, fa, ws)
+            # the allocation may meet the wrench exactly with the other thrusters: then nothing was limited
+            oTW = oA + m * m
+            err = 0.0
+            ref = 0.0
+            for i in range(nr):
+                w = 0.0
+                for j in range(m):
+                    w += tp[oTW + j * nr + i] * tp[oT + i * m + j]  # W_ii T_ij^2 summed: W_ii |T_i|^2
+                ti = 0.0
+                for j in range(m):
+                    ti += tp[oT + i * m + j] * fa[j]
+                wi = w / max(_row_sq(tp, oT, i, m), 1e-300)  # W_ii
+                err += wi * (ti - tau[i]) * (ti - tau[i])
+                ref += wi * tau[i] * tau[i]
+            if err <= 1e-12 * ref:
+                sat = False
             for j in range(m):
                 F_fwd, F_rev = (tp[oF + j], tp[oF + m + j]) if model == MODEL_QUADRATIC else (f_max, f_max)
                 u = fa[j] / F_fwd if fa[j] >= 0.0 else fa[j] / F_rev
-                pwm_out[j] = min(max(u, -1.0), 1.0)
+                u = min(max(u, -1.0), 1.0)
+                pwm_out[j] = u
+                u_raw[j] = u  # what is commanded: the allocation (within range), not the pseudo-inverse's demand
     for j in range(m):
         u = pwm_out[j]
         F_fwd, F_rev = tp[oF + j], tp[oF + m + j]
@@ -609,6 +638,9 @@ def build_thrusters(spec: ThrusterSpec, veh: Vehicle, dt: float, active: np.ndar
     alloc = ALLOCATIONS[allocation]
     w = None
     step = None
+    if alloc == ALLOC_CONSTRAINED and spec.model != "quadratic" and any(v is not None for v in maxima):
+        raise ScenarioError("actuators.allocation", "constrained allocation bounds each thrust by f_max: with "
+                            "forward_max / reverse_max allowed only for model = quadratic")
     if alloc == ALLOC_CONSTRAINED:
         w = per_dof(weights if weights is not None else {}, inputs, "actuators.allocation_weights", default=1.0)
         if np.any(w < 0) or not np.any(w[act] > 0):

@@ -312,6 +312,14 @@ def run_study(scenarios: list[Scenario], out: Path, jobs: int = 1, record_failur
         group = sc.paper or (sc.study if sc.study in FIGURES else None)  # whose figures it is in
         if figures and group:
             papers.setdefault(group, []).extend(vs.name for vs in vessels)
+    from marinesmc._io import check_output
+
+    for sc in scenarios:  # each run's files may be written where they go: checked before anything runs
+        for vs in fleet_scenarios(sc):
+            for suffix in (".scenario.json", ".parquet"):
+                check_output(Path(out) / f"{safe_name(vs.name)}{suffix}")
+    for name in ("metrics.json", "index.html", "claims.json", "summary.json"):
+        check_output(Path(out) / name)
     clear_reports(out)  # everything validated: from here on the old reports would describe stale runs
     if consume:  # this function holds the only list from here on
         given, scenarios = scenarios, list(scenarios)

@@ -233,8 +233,9 @@ def _flags_section(flags: list[dict[str, Any]]) -> list[str]:
         chat = ", ".join(f"{d}: ±{fmt(a)}" for d, a in f["chatter"].items())
         rows.append(f"<tr><td>{esc(f['scenario'])}</td><td>{esc(f['controller'])}</td><td>{esc(sat)}</td>"
                     f"<td>{esc(chat)}</td></tr>")
-    return ['<h2 id="flags">Saturation and chattering observers</h2><p class=small>Runs whose thrusters are beyond '
-            "their range on more than 20 % of the samples (a scenario's <code>metrics.saturation_flag</code>), and "
+    return ['<h2 id="flags">Saturation and chattering observers</h2><p class=small>Runs whose thrusters are at or '
+            "beyond their range on more of the samples than their scenario's <code>metrics.saturation_flag</code> "
+            "(20 % by default), and "
             "observers whose estimate zig-zags on at least half of the samples, at an amplitude above "
             "<code>metrics.chatter_threshold</code>, in a DOF that nothing disturbs: their tracking metrics do "
             "not show it. Metrics <code>saturation_fraction</code>, <code>wrench_shortfall</code>, "
@@ -320,6 +321,15 @@ def _tuned_section(records: list[dict[str, Any]]) -> list[str]:
 HUGE_AXIS = 1e100
 
 
+def _tick(v: Any) -> str:
+    """A swept number as a tick label (an integer beyond floats: its first digits and its length)."""
+    try:
+        return f"{v:.3g}"
+    except (OverflowError, ValueError):
+        text = str(v)
+        return f"{text[:4]}…({len(text)} digits)"
+
+
 def _sweep_figure(out: Path, study: str, keys: list[str], mc: tuple[str, str], rows: list[dict[str, Any]],
                   log_axes: list[str]) -> Path | None:
     """A metric against one swept value (a line per variant), or a heat map per variant for two."""
@@ -345,7 +355,7 @@ def _sweep_figure(out: Path, study: str, keys: list[str], mc: tuple[str, str], r
             if pts:
                 ax.plot([p[0] for p in pts], [p[1] for p in pts], marker="o", color=color(str(var)), label=str(var))
         if huge:
-            ax.set_xticks(range(len(order)), [f"{v:.3g}" for v in order], rotation=45)
+            ax.set_xticks(range(len(order)), [_tick(v) for v in order], rotation=45)
         elif k in log_axes:
             ax.set_xscale("log")
         ax.set_xlabel(k)
@@ -355,7 +365,7 @@ def _sweep_figure(out: Path, study: str, keys: list[str], mc: tuple[str, str], r
         kx, ky = keys
 
         def tag(v: Any) -> str:  # a hashable, readable label of any swept value (lists included)
-            return f"{v:.3g}" if isinstance(v, float) else json.dumps(v) if isinstance(v, list | dict) else str(v)
+            return _tick(v) if isinstance(v, float) else json.dumps(v) if isinstance(v, list | dict) else str(v)
 
         xs = list(dict.fromkeys(tag(r["point"][kx]) for r in rows))
         ys = list(dict.fromkeys(tag(r["point"][ky]) for r in rows))
