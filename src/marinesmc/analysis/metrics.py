@@ -211,11 +211,11 @@ def _compute_metrics(res: Result, controller: str | None = None) -> list[dict[st
     thr = [v for k, v in res.internals.items() if k.startswith("thruster.u.")]
     if thr:
         sat = np.abs(np.column_stack(thr)) >= 1.0  # at or beyond its range (constrained allocation: at it)
-        add("saturation_fraction", "all", float(np.mean(np.any(sat, axis=1))), "1")
+        frac = float(np.mean(np.any(sat, axis=1)))
+        add("saturation_fraction", "all", frac, "1")
         names = [k[len("thruster.u."):] for k in res.internals if k.startswith("thruster.u.")]
         for j, nm in enumerate(names):
             add("saturation_fraction", nm, float(np.mean(sat[:, j])), "1")
-        frac = float(np.mean(np.any(sat, axis=1)))
         if frac > mspec.get("saturation_flag", 0.2):
             add("flag", "saturation", frac, "1")
     for ch, amp in chatter_flags:

@@ -35,6 +35,25 @@ def sgn(x: float) -> float:
 
 
 @njit(cache=True, inline="always", _nrt=False)
+def differs(a: np.ndarray, b: np.ndarray) -> bool:
+    """Whether the vectors ``a`` and ``b`` differ in any entry, bit for bit (a controller's feedback: the
+    limited input ``u_lim`` differs from the command ``u_cmd`` exactly where the actuators limited it)."""
+    for i in range(a.shape[0]):
+        if a[i] != b[i]:
+            return True
+    return False
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def conditional_add(x: float, dx: float, limited: bool) -> float:
+    """Conditional integration (anti-windup): x + dx, but x itself while ``limited`` where dx would grow |x|
+    (or x is 0)."""
+    if limited and (dx * x > 0.0 or x == 0.0):
+        return x
+    return x + dx
+
+
+@njit(cache=True, inline="always", _nrt=False)
 def switch(x: float, phi: float) -> float:
     """sgn(x), or the saturation sat(x/phi) inside a boundary layer of half-width phi > 0."""
     if phi <= 0.0:

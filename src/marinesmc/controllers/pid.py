@@ -23,7 +23,7 @@ import numpy as np
 from numba import njit
 
 from marinesmc.blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
-from marinesmc.controllers.common import earth_to_input, tracking
+from marinesmc.controllers.common import conditional_add, differs, earth_to_input, tracking
 from marinesmc.errors import ScenarioError
 from marinesmc.vehicles.base import MX_J
 
@@ -81,16 +81,9 @@ def feedback(cp, cs, Tc, MX, u_cmd, u_lim, u_dlv, internals, w1):
     (conditional anti-windup; never with anti_windup "none"), clamped to i_max; writes it [m s, rad s] into
     ``internals``."""
     n = cs.shape[0] // 2
-    saturated = False
-    if cp[4 * n] != 0.0:
-        for i in range(u_cmd.shape[0]):
-            if u_lim[i] != u_cmd[i]:
-                saturated = True
+    limited = cp[4 * n] != 0.0 and differs(u_lim, u_cmd)
     for i in range(n):
-        e = cs[n + i]
-        grow = e * cs[i] > 0.0 or cs[i] == 0.0
-        if not (saturated and grow):
-            cs[i] += Tc * e
+        cs[i] = conditional_add(cs[i], Tc * cs[n + i], limited)
         lim = cp[3 * n + i]
         if cs[i] > lim:
             cs[i] = lim

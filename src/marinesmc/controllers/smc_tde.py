@@ -26,7 +26,7 @@ from numba import njit
 from pydantic import Field
 
 from marinesmc.blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
-from marinesmc.controllers.common import earth_to_input, tracking
+from marinesmc.controllers.common import differs, earth_to_input, tracking
 from marinesmc.errors import ScenarioError
 from marinesmc.vehicles.base import MX_J, MX_JINV, input_map
 
@@ -120,11 +120,7 @@ def feedback(cp, cs, Tc, MX, u_cmd, u_lim, u_dlv, internals, w1):
     """Controller feedback kernel: where the deliverable input differs from the command, the remembered
     force tau_eta(t - L) in ``cs`` becomes the earth-frame force it delivers, J^-T B_u u_dlv (N, N m), on
     the DOFs the controller drives (Kd != 0)."""
-    same = True
-    for i in range(u_cmd.shape[0]):
-        if u_dlv[i] != u_cmd[i]:
-            same = False
-    if same:
+    if not differs(u_dlv, u_cmd):
         return
     n = w1.shape[0]
     input_map(MX, u_dlv, w1)

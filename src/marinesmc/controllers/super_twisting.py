@@ -32,7 +32,7 @@ import numpy as np
 from numba import njit
 
 from marinesmc.blocks import BlockContext, ControllerSpec, Packed, PerDofOrScalar, per_dof, register_controller
-from marinesmc.controllers.common import model_force, sgn, tracking
+from marinesmc.controllers.common import conditional_add, differs, model_force, sgn, tracking
 from marinesmc.errors import ScenarioError
 from marinesmc.vehicles.base import MX_J, VC_N, input_map_inv, jdot_nu
 
@@ -105,14 +105,9 @@ def feedback(cp, cs, Tc, MX, u_cmd, u_lim, u_dlv, internals, w1):
     """Controller feedback kernel: z += dz (the step's increment), except where the limited input differs
     from the command in any channel and dz would grow |z| (conditional anti-windup)."""
     n = cs.shape[0] // 2
-    saturated = False
-    for i in range(u_cmd.shape[0]):
-        if u_lim[i] != u_cmd[i]:
-            saturated = True
+    limited = differs(u_lim, u_cmd)
     for i in range(n):
-        dz = cs[n + i]
-        if not (saturated and (dz * cs[i] > 0.0 or cs[i] == 0.0)):
-            cs[i] += dz
+        cs[i] = conditional_add(cs[i], cs[n + i], limited)
 
 
 register_controller("super_twisting", SuperTwistingSpec, pack, step, feedback=feedback)

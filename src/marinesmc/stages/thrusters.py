@@ -64,7 +64,7 @@ ALLOCATIONS = {"pinv": ALLOC_PINV, "constrained": ALLOC_CONSTRAINED}
 # + the lag's block (LAG_LEN values) where lag != LAG_NONE: T200 [Ad (3x3), Bd (3), C (3), D]; speed lag
 #   [a = exp(-dt / time_constant), 0, ...]
 # + with constrained allocation, its block: [H = T^T W T + eps I (m m), T^T W (m nr), largest thrust change per
-#   control step (m; inf: none)]
+#   control step (m; inf: none), the weights W (nr)]
 TP_HEAD = 18
 TP_LAG = 12
 TP_K = 13
@@ -152,7 +152,7 @@ def pack(T: np.ndarray, f_max: float, model: int, deadband=(1475.0, 1525.0), pla
         eps = 1e-9 * max(float(np.trace(G)) / m, 1e-300)
         H = G + eps * np.eye(m)
         step = np.full(m, np.inf) if max_step is None else np.broadcast_to(np.asarray(max_step, float), (m,))
-        alloc_block = np.concatenate([H.ravel(), TW.ravel(), step])
+        alloc_block = np.concatenate([H.ravel(), TW.ravel(), step, w])
     o_alloc = TP_HEAD + 2 * nr * m + 2 * m + block.shape[0] if allocation == ALLOC_CONSTRAINED else 0
     head = [m, f_max, model, 1500.0, b_r, b_l, 400.0 / (1900.0 - b_r), 400.0 / (b_l - 1100.0), p_r, p_l, Ff[0], Fr[0],
             kind, k, nr, k if k_reverse is None else k_reverse, allocation, o_alloc]
@@ -188,15 +188,6 @@ def thrust_of_pwm(pwm: float, model: int, p_r: float, p_l: float, F_fwd: float, 
     if pwm < p_l:
         return F_rev * (pwm - p_l) / (p_l - 1100.0)
     return 0.0
-
-
-@njit(cache=True, _nrt=False)
-def _row_sq(tp: np.ndarray, oT: int, i: int, m: int) -> float:
-    """|T_i|^2, the squared norm of row i of the allocation matrix in the packed chain ``tp``."""
-    acc = 0.0
-    for j in range(m):
-        acc += tp[oT + i * m + j] * tp[oT + i * m + j]
-    return acc
 
 
 @njit(cache=True, _nrt=False)
@@ -360,19 +351,15 @@ def thrusters_apply(tp: np.ndarray, tau: np.ndarray, out: np.ndarray, u_raw: np.
         if sat:
             allocate_constrained(tp, tau, lo, hi, fa, ws)
             # the allocation may meet the wrench exactly with the other thrusters: then nothing was limited
-            oTW = oA + m * m
+            oW = oA + m * m + m * nr + m
             err = 0.0
             ref = 0.0
             for i in range(nr):
-                w = 0.0
-                for j in range(m):
-                    w += tp[oTW + j * nr + i] * tp[oT + i * m + j]  # W_ii T_ij^2 summed: W_ii |T_i|^2
                 ti = 0.0
                 for j in range(m):
                     ti += tp[oT + i * m + j] * fa[j]
-                wi = w / max(_row_sq(tp, oT, i, m), 1e-300)  # W_ii
-                err += wi * (ti - tau[i]) * (ti - tau[i])
-                ref += wi * tau[i] * tau[i]
+                err += tp[oW + i] * (ti - tau[i]) * (ti - tau[i])
+                ref += tp[oW + i] * tau[i] * tau[i]
             if err <= 1e-12 * ref:
                 sat = False
             for j in range(m):

@@ -18,7 +18,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-from marinesmc._io import write_text_atomic
+from marinesmc._io import check_output, write_text_atomic
 from marinesmc._pool import default_jobs
 from marinesmc._version import __version__
 from marinesmc.errors import NumericalError, ScenarioError
@@ -305,6 +305,9 @@ def run_study(scenarios: list[Scenario], out: Path, jobs: int = 1, record_failur
     for sc in scenarios:  # validate and build everything before running anything
         vessels = fleet_scenarios(sc)
         steps = 0.0
+        for name in dict.fromkeys([sc.name] + [vs.name for vs in vessels]):  # its files may be written there
+            for suffix in (".scenario.json", ".parquet"):
+                check_output(Path(out) / f"{safe_name(name)}{suffix}")
         for vs in vessels:
             b = build(vs)
             steps += float(b.n_steps) * b.n_sub * (1.0 + len(b.internal_names) / 20.0)
@@ -312,12 +315,6 @@ def run_study(scenarios: list[Scenario], out: Path, jobs: int = 1, record_failur
         group = sc.paper or (sc.study if sc.study in FIGURES else None)  # whose figures it is in
         if figures and group:
             papers.setdefault(group, []).extend(vs.name for vs in vessels)
-    from marinesmc._io import check_output
-
-    for sc in scenarios:  # each run's files may be written where they go: checked before anything runs
-        for vs in fleet_scenarios(sc):
-            for suffix in (".scenario.json", ".parquet"):
-                check_output(Path(out) / f"{safe_name(vs.name)}{suffix}")
     for name in ("metrics.json", "index.html", "claims.json", "summary.json"):
         check_output(Path(out) / name)
     clear_reports(out)  # everything validated: from here on the old reports would describe stale runs
