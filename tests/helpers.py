@@ -1,4 +1,5 @@
-"""Shared test helpers: a small scenario as plain data, and a good scenario file's text."""
+"""Shared test helpers: a small scenario as plain data, a good scenario file's text, and the check of a
+command line's one-line error."""
 
 from __future__ import annotations
 
@@ -31,3 +32,18 @@ def scenario(model: str = "zhou2024_rov", **sections) -> dict:
     }
     d.update(sections)
     return d
+
+
+def one_line_error(argv: list, capsys, field: str, code: int = 2) -> str:
+    """Run the command line ``argv`` (items made strings); assert exit ``code``, one line on stderr naming
+    ``field`` and no traceback; return that line."""
+    from marinesmc.cli import main
+
+    rc = main([str(a) for a in argv])
+    err = capsys.readouterr().err
+    assert rc == code, err
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert len(lines) == 1, err
+    assert "Traceback" not in err
+    assert field in lines[0], lines[0]
+    return lines[0]

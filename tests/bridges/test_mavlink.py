@@ -47,19 +47,22 @@ def _norm(res, k: int) -> float:
     return float(np.sqrt(np.sum(e[:, [0, 1, 2, 5]] ** 2)))
 
 
+def _sim_thread(sc, url: str, **kw) -> tuple[threading.Thread, dict]:
+    """The simulated vehicle (``run_sim`` with ``kw``, a 30 s idle timeout) in a thread, ready: (the thread, a
+    dict whose "res" is its result once it ends)."""
+    box: dict = {}
+    ready = threading.Event()
+    th = threading.Thread(target=lambda: box.update(res=mv.run_sim(sc, url, ready=ready, idle_timeout=30.0, **kw)),
+                          daemon=True)
+    th.start()
+    ready.wait(60)
+    return th, box
+
+
 def _pair(sc, lockstep: bool, tmp: Path, odometry: bool = True, **kw):
     """Simulator in a thread, controller here; (control report, simulator result)."""
     port = _port()
-    box: dict = {}
-    ready = threading.Event()
-
-    def sim() -> None:
-        box["res"] = mv.run_sim(sc, f"udpout:127.0.0.1:{port}", lockstep=lockstep, odometry=odometry, ready=ready,
-                                idle_timeout=30.0, out=tmp / "sim")
-
-    th = threading.Thread(target=sim, daemon=True)
-    th.start()
-    ready.wait(60)
+    th, box = _sim_thread(sc, f"udpout:127.0.0.1:{port}", lockstep=lockstep, odometry=odometry, out=tmp / "sim")
     rep = mv.run_control(sc, f"udpin:127.0.0.1:{port}", lockstep=lockstep, out=tmp / "ctl", **kw)
     th.join(30)
     assert not th.is_alive()
@@ -376,15 +379,7 @@ def test_the_controller_obeys_only_its_vehicle_and_the_vehicle_only_its_ground_s
     rep0, res0 = _pair(sc, True, tmp_path / "clean")
     # the controller's end: the stranger writes to its listening port
     port = _port()
-    box: dict = {}
-    ready = threading.Event()
-
-    def sim() -> None:
-        box["res"] = mv.run_sim(sc, f"udpout:127.0.0.1:{port}", lockstep=True, ready=ready, idle_timeout=30.0)
-
-    th = threading.Thread(target=sim, daemon=True)
-    th.start()
-    ready.wait(60)
+    th, box = _sim_thread(sc, f"udpout:127.0.0.1:{port}", lockstep=True)
     with _Injector(port) as inj:
         threading.Timer(2.0, inj.locked.set).start()  # the heartbeat spoof starts once the run is under way
         rep1 = mv.run_control(sc, f"udpin:127.0.0.1:{port}", lockstep=True, out=tmp_path / "ctl")
@@ -397,15 +392,7 @@ def test_the_controller_obeys_only_its_vehicle_and_the_vehicle_only_its_ground_s
     assert ctl.provenance["mavlink"]["ignored_datagrams"] == rep1.ignored_datagrams
     # the vehicle's end: it listens, the stranger sends it RC overrides as system 200
     port2 = _port()
-    box2: dict = {}
-    ready2 = threading.Event()
-
-    def sim2() -> None:
-        box2["res"] = mv.run_sim(sc, f"udpin:127.0.0.1:{port2}", lockstep=True, ready=ready2, idle_timeout=30.0)
-
-    th2 = threading.Thread(target=sim2, daemon=True)
-    th2.start()
-    ready2.wait(60)
+    th2, box2 = _sim_thread(sc, f"udpin:127.0.0.1:{port2}", lockstep=True)
     with _Injector(port2):
         mv.run_control(sc, f"udpout:127.0.0.1:{port2}", lockstep=True)
     th2.join(30)
@@ -422,12 +409,6 @@ def test_a_flood_of_malformed_packets_does_not_move_the_controller(warm, tmp_pat
     sc = _tugal(10.0)
     off = m.simulate(sc)
     port = _port()
-    box: dict = {}
-    ready = threading.Event()
-
-    def sim() -> None:
-        box["res"] = mv.run_sim(sc, f"udpout:127.0.0.1:{port}", ready=ready, idle_timeout=30.0)
-
     stop = threading.Event()
     sent = [0]
 
@@ -443,9 +424,7 @@ def test_a_flood_of_malformed_packets_does_not_move_the_controller(warm, tmp_pat
             time.sleep(0.0005)
         sock.close()
 
-    th = threading.Thread(target=sim, daemon=True)
-    th.start()
-    ready.wait(60)
+    th, box = _sim_thread(sc, f"udpout:127.0.0.1:{port}")
     fl = threading.Thread(target=flood, daemon=True)
     t0 = time.perf_counter()
     timer = threading.Timer(1.0, fl.start)  # once the controller has locked onto its vehicle
@@ -475,13 +454,7 @@ def test_signed_links_take_only_signed_messages(warm, tmp_path):
     assert k == bytes([0xAB] * 32)
     _, res0 = _pair(sc, True, tmp_path / "plain")
     port = _port()
-    box: dict = {}
-    ready = threading.Event()
-    th = threading.Thread(target=lambda: box.update(res=mv.run_sim(sc, f"udpout:127.0.0.1:{port}", lockstep=True,
-                                                                   ready=ready, idle_timeout=30.0, signing_key=k)),
-                          daemon=True)
-    th.start()
-    ready.wait(60)
+    th, box = _sim_thread(sc, f"udpout:127.0.0.1:{port}", lockstep=True, signing_key=k)
     rep = mv.run_control(sc, f"udpin:127.0.0.1:{port}", lockstep=True, signing_key=k)
     th.join(30)
     assert rep.result.provenance["mavlink"]["signed"] and box["res"].provenance["mavlink"]["signed"]
@@ -489,10 +462,7 @@ def test_signed_links_take_only_signed_messages(warm, tmp_path):
     # the vehicle signs; a controller without the key is not answered
     port2 = _port()
     stop = threading.Event()
-    box2: dict = {}
-    th2 = threading.Thread(target=lambda: box2.update(res=mv.run_sim(
-        sc, f"udpout:127.0.0.1:{port2}", lockstep=True, stop=stop, idle_timeout=30.0, signing_key=k)), daemon=True)
-    th2.start()
+    th2, box2 = _sim_thread(sc, f"udpout:127.0.0.1:{port2}", lockstep=True, stop=stop, signing_key=k)
     try:
         with pytest.raises(m.errors.LinkError):
             mv.run_control(sc, f"udpin:127.0.0.1:{port2}", lockstep=True, heartbeat_timeout=2.0)
@@ -514,11 +484,7 @@ def test_the_simulated_vehicle_lists_its_parameters_and_refuses_what_it_cannot_d
     sc = _tugal(2.0)
     port = _port()
     stop = threading.Event()
-    ready = threading.Event()
-    th = threading.Thread(target=lambda: mv.run_sim(sc, f"udpin:127.0.0.1:{port}", ready=ready, stop=stop,
-                                                    idle_timeout=30.0), daemon=True)
-    th.start()
-    ready.wait(60)
+    th, _ = _sim_thread(sc, f"udpin:127.0.0.1:{port}", stop=stop)
     mu = mv.mavutil()
     ml = mu.mavlink
     gcs = mu.mavlink_connection(f"udpout:127.0.0.1:{port}", source_system=255, source_component=190)

@@ -119,9 +119,27 @@ def _run(argv: list[str]) -> tuple[int, str]:
     return rc, err.getvalue()
 
 
-@settings(max_examples=300, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
-                                 HealthCheck.data_too_large])
+#: every property's settings: fixed examples (derandomised, no database), no deadline
+SETTINGS = dict(deadline=None, derandomize=True, database=None,
+                suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
+                                       HealthCheck.data_too_large])
+
+
+def _ends_cleanly(rc: int, err: str, out: Path) -> None:
+    """Exit 0, 1 or 2; no traceback; nothing printed on success, else one ``error:`` line; the outputs
+    finite."""
+    lines = [ln for ln in err.splitlines() if ln.strip()]
+    assert rc in (0, 1, 2), (rc, err)
+    assert "Traceback" not in err, err
+    if rc == 0:
+        assert not lines, err
+    else:
+        assert len(lines) == 1 and lines[0].startswith("error: "), err
+    if out.exists():
+        _check_outputs(out)
+
+
+@settings(max_examples=300, **SETTINGS)
 @pytest.mark.slow
 @given(data=st.data())
 def test_any_mutation_ends_cleanly(bases, tmp_path_factory, data):
@@ -142,16 +160,7 @@ def test_any_mutation_ends_cleanly(bases, tmp_path_factory, data):
         f = Path(tmp_path_factory.getbasetemp()) / "fuzz.json"
         f.write_text(json.dumps(_mutate(base, path, op, value)), encoding="utf-8")
         argv = ["run", str(f)]
-    rc, err = _run([*argv, "--max-memory", "0.05", "--out", str(out)])
-    lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert rc in (0, 1, 2), (rc, err)
-    assert "Traceback" not in err, err
-    if rc == 0:
-        assert not lines, err
-    else:
-        assert len(lines) == 1 and lines[0].startswith("error: "), err
-    if out.exists():
-        _check_outputs(out)
+    _ends_cleanly(*_run([*argv, "--max-memory", "0.05", "--out", str(out)]), out)
 
 
 #: a vehicle file (the examples' user ROV, as JSON) and a study with variants, a sweep and Monte Carlo draws
@@ -175,9 +184,7 @@ def files() -> dict[str, dict[str, Any]]:
     return {"vehicle": veh, "study": STUDY, "scenario": sc}
 
 
-@settings(max_examples=80, deadline=None, derandomize=True, database=None,
-          suppress_health_check=[HealthCheck.function_scoped_fixture, HealthCheck.too_slow,
-                                 HealthCheck.data_too_large])
+@settings(max_examples=80, **SETTINGS)
 @pytest.mark.slow
 @given(data=st.data())
 def test_any_mutation_of_a_vehicle_file_or_a_study_ends_cleanly(files, tmp_path_factory, data):
@@ -196,11 +203,4 @@ def test_any_mutation_of_a_vehicle_file_or_a_study_ends_cleanly(files, tmp_path_
     (d / "s.json").write_text(json.dumps(files["scenario"]), encoding="utf-8")
     (d / "st.json").write_text(json.dumps(study), encoding="utf-8")
     argv = ["run", str(d / "s.json")] if which == "vehicle" else ["reproduce", str(d / "st.json"), "--jobs", "1"]
-    rc, err = _run([*argv, "--max-memory", "0.05", "--out", str(out)])
-    lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert rc in (0, 1, 2), (rc, err)
-    assert "Traceback" not in err, err
-    if rc != 0:
-        assert len(lines) == 1 and lines[0].startswith("error: "), err
-    if out.exists():
-        _check_outputs(out)
+    _ends_cleanly(*_run([*argv, "--max-memory", "0.05", "--out", str(out)]), out)

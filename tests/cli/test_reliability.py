@@ -15,26 +15,9 @@ import pytest
 import marinesmc
 from marinesmc.cli import main
 from tests.helpers import GOOD
+from tests.helpers import one_line_error as _bad
 
 BASE = GOOD  # a small valid scenario (Cybership II, PID, 2 s at 100 Hz)
-
-
-def _bad(argv, capsys, field):
-    rc = main(argv)
-    err = capsys.readouterr().err
-    assert rc == 2, err
-    lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert len(lines) == 1, err
-    assert "Traceback" not in err
-    assert field in lines[0], lines[0]
-    return lines[0]
-
-
-@pytest.fixture
-def base(tmp_path):
-    p = tmp_path / "base.toml"
-    p.write_text(BASE)
-    return p
 
 
 @pytest.mark.parametrize("setting, field", [

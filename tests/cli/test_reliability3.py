@@ -15,23 +15,7 @@ import pytest
 import marinesmc
 from marinesmc.cli import main
 from tests.helpers import GOOD
-
-
-def _bad(argv, capsys, field, code=2):
-    rc = main([str(a) for a in argv])
-    err = capsys.readouterr().err
-    assert rc == code, err
-    lines = [ln for ln in err.splitlines() if ln.strip()]
-    assert len(lines) == 1 and "Traceback" not in err, err
-    assert field in lines[0], lines[0]
-    return lines[0]
-
-
-@pytest.fixture
-def base(tmp_path):
-    p = tmp_path / "base.toml"
-    p.write_text(GOOD)
-    return p
+from tests.helpers import one_line_error as _bad
 
 
 @pytest.mark.parametrize("setting, field", [
