@@ -359,3 +359,104 @@ def test_bad_input_is_refused(rov):
         mg.TrackingEnv(rov, max_error=-1.0)
     with pytest.raises(ScenarioError, match="autoreset_mode"):
         mg.TrackingVectorEnv(rov, autoreset_mode="sometimes")
+
+
+def _assert_same(a, b, where=""):
+    """Equal bit for bit: arrays (dtype included, NaN equal to NaN), dicts key by key, anything else by ==."""
+    if isinstance(a, tuple):
+        assert isinstance(b, tuple) and len(a) == len(b), where
+        for j, (x, y) in enumerate(zip(a, b, strict=True)):
+            _assert_same(x, y, f"{where}[{j}]")
+    elif isinstance(a, dict):
+        assert isinstance(b, dict) and a.keys() == b.keys(), (where, sorted(a), sorted(b))
+        for k in a:
+            _assert_same(a[k], b[k], f"{where}.{k}")
+    elif isinstance(a, np.ndarray):
+        assert isinstance(b, np.ndarray) and a.dtype == b.dtype and a.shape == b.shape, where
+        if a.dtype == object:
+            for i, (x, y) in enumerate(zip(a, b, strict=True)):
+                _assert_same(x, y, f"{where}[{i}]")
+        else:
+            assert np.array_equal(a, b, equal_nan=a.dtype.kind == "f"), where
+    else:
+        assert a == b, where
+
+
+def _run_pair(scenario, n, steps, mode, seed, **kw):
+    """The same actions through a batched and a sequential vector environment: every output compared."""
+    fast = mg.TrackingVectorEnv(scenario, num_envs=n, autoreset_mode=mode, **kw)
+    slow = mg.TrackingVectorEnv(scenario, num_envs=n, autoreset_mode=mode, batched=False, **kw)
+    assert fast.batched and not slow.batched
+    _assert_same(fast.reset(seed=seed), slow.reset(seed=seed), "reset")
+    rng = np.random.default_rng(seed)
+    ends = 0
+    for k in range(steps):
+        acts = rng.uniform(-1.5, 1.5, size=(n, len(fast.envs[0].inputs))).astype(np.float32)
+        got, want = fast.step(acts), slow.step(acts)
+        for j, (x, y) in enumerate(zip(got, want, strict=True)):
+            _assert_same(x, y, f"step {k} output {j}")
+        ends += int(np.sum(got[2] | got[3]))
+    return fast, ends
+
+
+@pytest.mark.slow
+def test_batched_vector_env_equals_the_sequential_one_with_thrusters_terminations_and_same_step_resets():
+    # the default scenario (6 thrusters, allocation, PWM); a tight error bound ends episodes early, at different steps
+    sc = marinesmc.load_scenario(mg.DEFAULT_SCENARIO, {"timing.duration": 1.0, "sensors.noise.eta": {"x": 0.002}})
+    fast, ends = _run_pair(sc, 5, 70, "SameStep", 3, max_error=0.05)
+    assert ends >= 5  # terminations and truncations happened, each reset at once
+    _, ends = _run_pair(sc, 3, 40, "NextStep", 11, max_error=None, max_episode_steps=12)
+    assert ends >= 6
+
+
+def test_batched_vector_env_reports_numerical_failures_and_unbounded_commands_as_the_single_env_does(rov):
+    sc = marinesmc.load_scenario(rov, {"timing.max_abs_state": 2.0, "actuators.limit.X": 5000.0})
+    _, ends = _run_pair(sc, 3, 8, "NextStep", 0, base="none", max_error=None, failure_penalty=123.0)
+    assert ends >= 3
+    # a base controller whose command is not finite: the plant steps, the episode ends with the reason
+    huge = marinesmc.load_scenario(rov, {"timing.max_abs_state": 1e308, "actuators.limit.X": 1e308})
+    fast = mg.TrackingVectorEnv(huge, num_envs=2, base="none", max_error=None, residual_scale={"X": 1e308})
+    fast.reset(seed=0)
+    for _ in range(3):
+        _, r, term, _, info = fast.step(np.ones((2, 6)))
+        if term.any():
+            break
+    assert term.all() and all("numerical failure" in f or "not finite" in f for f in info["failure"])
+
+
+def test_batched_is_refused_with_the_reason_where_copies_differ(rov, tugal):
+    with pytest.raises(ScenarioError, match="batched.*copy 1"):
+        mg.TrackingVectorEnv([rov, tugal], batched=True)
+    mixed = mg.TrackingVectorEnv([rov, tugal])
+    assert not mixed.batched  # stepped one after the other instead
+    with pytest.raises(ScenarioError, match="batched"):
+        mg.TrackingVectorEnv(rov, num_envs=2, batched="yes")
+
+
+def test_the_sb3_adapter_follows_stable_baselines3s_vecenv_api_and_trains_ppo(rov):
+    pytest.importorskip("torch")
+    pytest.importorskip("stable_baselines3")
+    from stable_baselines3 import PPO
+    from stable_baselines3.common.env_checker import check_env as sb3_check_env
+
+    sb3_check_env(mg.TrackingEnv(rov), warn=False)
+    venv = mg.sb3_vec_env(rov, 4, max_episode_steps=5)
+    assert venv.venv.batched and venv.num_envs == 4
+    venv.seed(7)
+    obs = venv.reset()
+    assert obs.shape == (4, 18) and [d["scenario_seed"] for d in venv.reset_infos] == [7, 8, 9, 10]
+    single = mg.TrackingEnv(rov, max_episode_steps=5)
+    o1, _ = single.reset(seed=8)
+    np.testing.assert_array_equal(obs[1], o1)
+    z = np.zeros((4, 6), dtype=np.float32)
+    for k in range(5):
+        obs, rew, done, infos = venv.step(z)
+        o1, r1, term1, trunc1, info1 = single.step(z[1])
+        assert rew.dtype == np.float32 and rew[1] == np.float32(r1)
+    assert done.all() and all(d["TimeLimit.truncated"] for d in infos)
+    np.testing.assert_array_equal(infos[1]["terminal_observation"], o1)  # the episode's last observation
+    assert infos[1]["t"] == info1["t"] and venv.reset_infos[1]["t"] == 0.0  # reset at once
+    model = PPO("MlpPolicy", venv, n_steps=16, batch_size=32, n_epochs=1, seed=0, device="cpu")
+    model.learn(total_timesteps=64)
+    act, _ = model.predict(obs, deterministic=True)
+    assert act.shape == (4, 6)

@@ -101,6 +101,7 @@ where ``max_episode_steps`` is given to ``make``); ``gymnasium.make_vec`` uses
 from __future__ import annotations
 
 import math
+import time
 from collections import OrderedDict
 from typing import Any
 
@@ -117,7 +118,8 @@ except ImportError as exc:  # pragma: no cover - exercised only without the extr
 from marinesmc.blocks import PER_DOF_KEYS, per_dof_forms
 from marinesmc.errors import NumericalError, ScenarioError
 
-__all__ = ["DEFAULT_SCENARIO", "ENV_ID", "TrackingEnv", "TrackingVectorEnv", "default_residual_scale"]
+__all__ = ["DEFAULT_SCENARIO", "ENV_ID", "TrackingEnv", "TrackingVectorEnv", "default_residual_scale",
+           "env_steps_per_second", "sb3_vec_env"]
 
 #: the id registered on import
 ENV_ID = "marinesmc/Tracking-v0"
@@ -456,12 +458,25 @@ class TrackingVectorEnv(VectorEnv):
     ``info["final_info"]``) or disabled (reset it with ``reset(options={"reset_mask": mask})``). Infos
     are batched as Gymnasium's: one array per key and a mask ``_key``.
 
-    Each step runs the copies one after the other in this process (each step is already compiled code);
-    ``env.envs`` are the copies."""
+    **Batched stepping** (``batched``: None, the default, where the copies allow it; True: required, a
+    ScenarioError says why not; False: never). Copies that share one structure (one vehicle structure,
+    controller, observer and stages, equal array shapes, timing and environment settings: copies of one
+    scenario, whatever their seeds) are stepped in one compiled call per step (:class:`marinesmc.sim.lockstep.Lockstep`):
+    per copy the residual added, the plant's period, the measurement and the base controller's update, with the
+    rewards, flags, observations and infos computed for all copies at once, equal bit for bit to stepping each
+    :class:`TrackingEnv`. ``env.batched`` says which way it runs. Resets go through each copy's own TrackingEnv
+    (``env.envs``: their scenarios, seeds and spaces); in batched mode their ``plant`` and ``controller`` hold the
+    episode's start, not its progress (``env.envs[i].plant.result()`` is not kept: step a TrackingEnv, or
+    ``batched=False``, for an episode's Result). Without batching each step runs the copies one after the
+    other in this process; ``env.envs`` are then the live copies.
+
+    For both cores of a machine, run one vector environment per process (e.g. Stable-Baselines3's
+    ``SubprocVecEnv`` of two :func:`sb3_vec_env` halves, or two training processes)."""
 
     def __init__(self, scenario: Any = DEFAULT_SCENARIO, num_envs: int | None = None,
                  overrides: dict[str, Any] | None = None, *,
-                 autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP, **kwargs: Any):
+                 autoreset_mode: str | AutoresetMode = AutoresetMode.NEXT_STEP, batched: bool | None = None,
+                 **kwargs: Any):
         super().__init__()
         if isinstance(scenario, (list, tuple)):
             if not scenario:
@@ -505,6 +520,16 @@ class TrackingVectorEnv(VectorEnv):
         self._terminations = np.zeros(N, dtype=bool)
         self._truncations = np.zeros(N, dtype=bool)
         self._autoreset = np.zeros(N, dtype=bool)
+        if batched not in (None, True, False):
+            raise ScenarioError("batched", f"must be True, False or None (where the copies allow it), got {batched!r}")
+        why = self._unbatchable() if batched is not False else "batched=False"
+        if batched and why is not None:
+            raise ScenarioError("batched", f"these copies cannot be stepped in one call: {why}")
+        #: whether the copies are stepped in one compiled call (see the class's description)
+        self.batched = why is None
+        self._lock: Any = None
+        if self.batched:
+            self._init_batched()
 
     def reset(self, *, seed: int | list[int | None] | None = None, options: dict[str, Any] | None = None
               ) -> tuple[np.ndarray, dict[str, Any]]:
@@ -531,6 +556,8 @@ class TrackingVectorEnv(VectorEnv):
         for i in np.flatnonzero(mask):
             o, got[i] = self.envs[i].reset(seed=seeds[i], options=options)
             self._obs[i] = o
+            if self.batched:
+                self._take(int(i))
         infos = self._batch(got)
         self._terminations[mask] = False
         self._truncations[mask] = False
@@ -543,6 +570,8 @@ class TrackingVectorEnv(VectorEnv):
         N = self.num_envs
         if a.shape != (N, *self.single_action_space.shape):
             raise ValueError(f"actions need shape {(N, *self.single_action_space.shape)}, got {a.shape}")
+        if self.batched:
+            return self._step_batched(a)
         got: list[dict[str, Any] | None] = [None] * N
         final: list[dict[str, Any] | None] = [None] * N
         mode = self.autoreset_mode
@@ -569,6 +598,223 @@ class TrackingVectorEnv(VectorEnv):
         self._autoreset = self._terminations | self._truncations
         return (self._obs.copy(), self._rewards.copy(), self._terminations.copy(), self._truncations.copy(),
                 infos)
+
+    # -- batched stepping ------------------------------------------------------------------------------------
+    def _unbatchable(self) -> str | None:
+        """Why the copies cannot be stepped in one call (None: they can)."""
+        from marinesmc.sim.lockstep import incompatible
+
+        e0 = self.envs[0]
+        for i, e in enumerate(self.envs):
+            same = (e.base == e0.base and e.max_steps == e0.max_steps and e._dtype == e0._dtype
+                    and e.action_weight == e0.action_weight and e.max_error == e0.max_error
+                    and e.failure_penalty == e0.failure_penalty and e.step_cost_bound == e0.step_cost_bound
+                    and np.array_equal(e.weights, e0.weights) and np.array_equal(e.residual_scale, e0.residual_scale)
+                    and e._ang_i == e0._ang_i)
+            if not same:
+                return f"copy {i} has other environment settings than copy 0"
+        return incompatible([e.plant for e in self.envs], [e.controller for e in self.envs])
+
+    def _init_batched(self) -> None:
+        from marinesmc.sim.lockstep import Lockstep
+
+        e0 = self.envs[0]
+        N, n, n_u = self.num_envs, e0._n, len(e0.inputs)
+        self._lock = Lockstep([e.plant for e in self.envs], [e.controller for e in self.envs],
+                              control=e0.base != "none")
+        self._k = np.zeros(N, dtype=np.int64)
+        self._over = np.ones(N, dtype=bool)  # no episode under way until reset()
+        self._seeds = np.zeros(N, dtype=np.int64)
+        self._tau_base = np.zeros((N, n_u))
+        self._ref = np.zeros((N, n))
+        self._dhat = np.zeros((N, n))
+        self._m_t = np.zeros(N)
+        self._m_eta = np.zeros((N, n))
+        self._m_nu = np.zeros((N, n))
+        self._last_obs = np.zeros((N, 3 * n), dtype=e0._dtype)
+        self._w_cols = e0._w
+        self._lin = np.asarray(e0._lin_i, dtype=np.int64)
+
+    def _take(self, i: int) -> None:
+        """Copy i has just been reset through its TrackingEnv: the lockstep and the episode state take it in."""
+        e = self.envs[i]
+        self._lock.load(i, e.plant, e.controller)
+        self._k[i] = e._k
+        self._over[i] = e._over
+        self._seeds[i] = e._seed
+        self._tau_base[i] = e._tau_base
+        self._ref[i] = e._ref
+        self._dhat[i] = e._dhat
+        self._m_t[i] = e._m.t
+        self._m_eta[i] = e._m.eta
+        self._m_nu[i] = e._m.nu
+        self._last_obs[i] = e._obs
+
+    def _reset_one(self, i: int) -> tuple[np.ndarray, dict[str, Any]]:
+        o, info = self.envs[i].reset()
+        self._take(i)
+        return o, info
+
+    def _penalty(self, k: np.ndarray) -> np.ndarray:
+        e0 = self.envs[0]
+        if e0.failure_penalty is not None:
+            return np.full(k.shape[0], e0.failure_penalty)
+        return (e0.max_steps - k + 1) * e0.step_cost_bound
+
+    def _step_batched(self, a: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """One step of every copy in one compiled call (see the class's description)."""
+        from marinesmc.sim.lockstep import CONTROL_NOT_FINITE, PLANT_FAILED, STEPPED
+
+        e0 = self.envs[0]
+        N, n = self.num_envs, e0._n
+        mode = self.autoreset_mode
+        if mode == AutoresetMode.DISABLED and self._autoreset.any():
+            i = int(np.flatnonzero(self._autoreset)[0])
+            raise RuntimeError(f"environment {i} has ended: reset it (options={{'reset_mask': ...}})")
+        fresh = self._autoreset if mode == AutoresetMode.NEXT_STEP else np.zeros(N, dtype=bool)
+        run = ~fresh
+        if (self._over & run).any():
+            raise RuntimeError("the episode has ended (or never started): call reset()")
+        if not np.isfinite(a[run]).all():
+            i = int(np.flatnonzero(run & ~np.isfinite(a).all(axis=1))[0])
+            raise ValueError(f"the action of environment {i} is not finite: {a[i].tolist()}")
+        idx = np.flatnonzero(run)
+        # the residual and its cost, per copy in the order TrackingEnv.step sums them
+        v = np.clip(a, -1.0, 1.0)
+        cost = np.zeros(N)
+        for j in range(v.shape[1]):
+            cost = cost + v[:, j] * v[:, j]
+        cost = cost * e0.action_weight
+        residual = v * e0.residual_scale
+        tau = self._tau_base + residual
+        lock = self._lock
+        status = lock.step(idx, tau)
+        ok = status == STEPPED
+        bad = np.flatnonzero((status == PLANT_FAILED) | (status == CONTROL_NOT_FINITE))
+        self._k[ok] += 1
+        last = lock.ks >= lock.n_steps
+        base = e0.base != "none"
+        upd = ok & ~last & base
+        n_u = tau.shape[1]
+        self._tau_base[upd] = lock.out[upd, n_u:2 * n_u]
+        self._ref[ok] = lock.reference[ok]
+        if base:
+            self._dhat[upd] = lock.disturbance_estimate[upd]
+        x = lock.x
+        eta, nu = x[:, :n], x[:, n:]
+        err = self._ref - eta
+        for q in e0._ang_i:
+            err[:, q] = (err[:, q] + math.pi) % _TWO_PI - math.pi
+        reward = -cost
+        w = self._w_cols
+        for q in range(n):
+            reward = reward - w[q] * err[:, q] * err[:, q]
+        trunc = last | (self._k >= e0.max_steps)
+        term = np.zeros(N, dtype=bool)
+        if e0.max_error is not None and self._lin.shape[0]:
+            term = (np.abs(err[:, self._lin]) > e0.max_error).any(axis=1) & ok
+            reward = np.where(term, reward - self._penalty(self._k), reward)
+            trunc = trunc & ~term
+        obs = np.empty((N, 3 * n), dtype=e0._dtype)
+        meas_eta, meas_nu = lock.meas_eta, lock.meas_nu
+        e_obs = self._ref - meas_eta
+        for q in e0._ang_i:
+            e_obs[:, q] = (e_obs[:, q] + math.pi) % _TWO_PI - math.pi
+        obs[:, :n] = e_obs
+        obs[:, n:2 * n] = meas_nu
+        obs[:, 2 * n:] = self._dhat
+        t = lock.ks * e0.Tc
+        # the episode state of the copies stepped well
+        self._m_t[ok] = t[ok]
+        self._m_eta[ok] = meas_eta[ok]
+        self._m_nu[ok] = meas_nu[ok]
+        self._last_obs[ok] = obs[ok]
+        infos: dict[str, Any] = {}
+        keys = ("t", "eta", "nu", "eta_meas", "nu_meas", "eta_ref", "tau_base", "scenario_seed", "residual", "tau")
+        arrays = {"t": np.where(ok, t, 0.0), "eta": eta.copy(), "nu": nu.copy(), "eta_meas": meas_eta.copy(),
+                  "nu_meas": meas_nu.copy(), "eta_ref": self._ref.copy(), "tau_base": self._tau_base.copy(),
+                  "scenario_seed": self._seeds.copy(), "residual": residual, "tau": tau}
+        mask = ok.copy()
+        failures: dict[int, str] = {}
+        for i in bad.tolist():  # as TrackingEnv._fail: the last good observation, the penalty, the reason
+            if status[i] == PLANT_FAILED:
+                why = str(lock.failure(i, self.envs[i].plant.built))
+            else:
+                self._k[i] += 1
+                why = (f"the controller's input is not finite at t = {float(t[i]):g} s: "
+                       f"{lock.out[i, :n_u].tolist()}")
+            self._k[i] += 1
+            failures[i] = why
+            obs[i] = self._last_obs[i]
+            reward[i] = -self._penalty(self._k[i:i + 1])[0]
+            term[i], trunc[i] = True, False
+            arrays["t"][i] = self._m_t[i]
+            arrays["eta"][i] = np.nan
+            arrays["nu"][i] = np.nan
+            arrays["eta_meas"][i] = self._m_eta[i]
+            arrays["nu_meas"][i] = self._m_nu[i]
+            arrays["eta_ref"][i] = self._ref[i]
+            arrays["tau_base"][i] = self._tau_base[i]
+            mask[i] = True
+        self._over |= term | trunc
+        if mode == AutoresetMode.SAME_STEP:
+            ended = np.flatnonzero(run & (term | trunc)).tolist()
+        else:
+            ended = []
+        finals: dict[int, dict[str, Any]] = {}
+        for i in ended:  # reset at once: the step's observation and info go to final_obs, final_info
+            finals[i] = {"final_obs": obs[i].copy(), "final_info": self._one_info(arrays, i, failures.get(i))}
+        rinfo: dict[int, dict[str, Any]] = {}
+        for i in np.flatnonzero(fresh).tolist() + ended:
+            o, rinfo[i] = self._reset_one(i)
+            obs[i] = o
+            if i in failures:
+                del failures[i]
+        for i in np.flatnonzero(fresh).tolist():
+            reward[i], term[i], trunc[i] = 0.0, False, False
+        step_mask = mask.copy()
+        for i, info in rinfo.items():
+            step_mask[i] = False
+            for k in keys[:8]:
+                arrays[k][i] = info[k]
+        present = mask | np.isin(np.arange(N), list(rinfo))
+        for k in keys:
+            if k in ("residual", "tau"):
+                if not step_mask.any():
+                    continue
+                a_k = arrays[k]
+                a_k[~step_mask] = 0.0
+                infos[k], infos[f"_{k}"] = a_k, step_mask.copy()
+            else:
+                a_k = arrays[k]
+                a_k[~present] = 0
+                infos[k], infos[f"_{k}"] = a_k, present.copy()
+        if failures:
+            fa = np.full(N, None, dtype=object)
+            fm = np.zeros(N, dtype=bool)
+            for i, why in failures.items():
+                fa[i], fm[i] = why, True
+            infos["failure"], infos["_failure"] = fa, fm
+        for i, f in finals.items():
+            infos = self._add_info(infos, f, i)
+        self._obs = obs
+        self._rewards = reward
+        self._terminations = term
+        self._truncations = trunc
+        self._autoreset = term | trunc
+        return obs.copy(), reward.copy(), term.copy(), trunc.copy(), infos
+
+    def _one_info(self, arrays: dict[str, np.ndarray], i: int, failure: str | None) -> dict[str, Any]:
+        """Copy i's info of this step as TrackingEnv.step gives it."""
+        info: dict[str, Any] = {"t": float(arrays["t"][i])}
+        for k in ("eta", "nu", "eta_meas", "nu_meas", "eta_ref", "tau_base"):
+            info[k] = arrays[k][i].copy()
+        info["scenario_seed"] = int(arrays["scenario_seed"][i])
+        info["residual"] = arrays["residual"][i].copy()
+        info["tau"] = arrays["tau"][i].copy()
+        if failure is not None:
+            info["failure"] = failure
+        return info
 
     def _batch(self, infos: list[dict[str, Any] | None]) -> dict[str, Any]:
         """The per-copy infos as Gymnasium batches them (``VectorEnv._add_info``: per key an array over the
@@ -603,6 +849,149 @@ class TrackingVectorEnv(VectorEnv):
         """Close every copy (``env.envs``); called by :meth:`VectorEnv.close`."""
         for e in self.envs:
             e.close()
+
+
+def _throughput_worker(scenario: Any, num_envs: int, seconds: float, batched: bool | None, start: Any,
+                       out: Any) -> None:
+    """One process of :func:`env_steps_per_second`: warm up, wait for the others, step for ``seconds``."""
+    venv = TrackingVectorEnv(scenario, num_envs, batched=batched)
+    venv.reset(seed=0)
+    acts = np.random.default_rng(0).uniform(-1, 1, size=(64, *venv.action_space.shape))
+    for k in range(20):
+        venv.step(acts[k % 64])
+    start.wait()
+    steps, t0 = 0, time.perf_counter()
+    while True:
+        for k in range(16):
+            venv.step(acts[(steps + k) % 64])
+        steps += 16
+        dt = time.perf_counter() - t0
+        if dt >= seconds:
+            break
+    out.put((steps * num_envs / dt, venv.batched))
+
+
+def env_steps_per_second(scenario: Any = "bluerov2-pid-circle", num_envs: int = 64, processes: int = 1,
+                         seconds: float = 3.0, batched: bool | None = None) -> tuple[float, bool]:
+    """Environment steps per second of ``num_envs`` copies of a scenario with random actions, split over
+    ``processes`` processes (one :class:`TrackingVectorEnv` of ``num_envs / processes`` copies each, all stepping at
+    once after their warm-up); (the sum of their rates, whether they ran batched). A benchmark, printed by
+    ``marinesmc bench``."""
+    import multiprocessing as mp
+
+    if processes < 1 or num_envs % processes:
+        raise ValueError(f"num_envs ({num_envs}) must split evenly over processes ({processes})")
+    ctx = mp.get_context("spawn")
+    start = ctx.Barrier(processes)
+    out = ctx.Queue()
+    procs = [ctx.Process(target=_throughput_worker, args=(scenario, num_envs // processes, seconds, batched, start,
+                                                          out)) for _ in range(processes)]
+    for p in procs:
+        p.start()
+    try:
+        got = [out.get(timeout=600) for _ in procs]
+    finally:
+        for p in procs:
+            p.join(timeout=10)
+            if p.is_alive():
+                p.terminate()
+    return float(sum(r for r, _ in got)), all(b for _, b in got)
+
+
+_SB3_CLASS: Any = None
+
+
+def _sb3_class() -> Any:
+    """The Stable-Baselines3 adapter class (defined on first use: SB3 is an optional dependency)."""
+    global _SB3_CLASS
+    if _SB3_CLASS is not None:
+        return _SB3_CLASS
+    try:
+        from stable_baselines3.common.vec_env import VecEnv as SB3VecEnv
+    except ImportError as exc:
+        raise ImportError("sb3_vec_env needs Stable-Baselines3: pip install 'marinesmc[sb3]'") from exc
+
+    class TrackingSB3VecEnv(SB3VecEnv):
+        """A :class:`TrackingVectorEnv` (same-step autoreset) behind Stable-Baselines3's ``VecEnv`` API: ``reset()``
+        gives the observations, ``step`` the observations, rewards (float32), dones (terminated or truncated) and one
+        info dict per copy, with ``terminal_observation`` and ``TimeLimit.truncated`` where an episode ended (the
+        copy is then reset at once, its reset info in ``reset_infos``), as SB3's own ``DummyVecEnv`` does."""
+
+        def __init__(self, venv: TrackingVectorEnv):
+            self.venv = venv
+            super().__init__(venv.num_envs, venv.single_observation_space, venv.single_action_space)
+            self._actions: np.ndarray | None = None
+
+        def reset(self) -> np.ndarray:
+            seeds = list(self._seeds)
+            opts = self._options[0] if self._options and self._options[0] else None
+            obs, info = self.venv.reset(seed=None if all(x is None for x in seeds) else seeds, options=opts)
+            self.reset_infos = _unbatch(info, self.num_envs)
+            self._reset_seeds()
+            self._reset_options()
+            return obs
+
+        def step_async(self, actions: np.ndarray) -> None:
+            self._actions = np.asarray(actions)
+
+        def step_wait(self) -> tuple[np.ndarray, np.ndarray, np.ndarray, list[dict[str, Any]]]:
+            obs, rew, term, trunc, info = self.venv.step(self._actions)
+            done = term | trunc
+            infos = _unbatch(info, self.num_envs)
+            finals = info.get("final_info")
+            for i in np.flatnonzero(done).tolist():
+                self.reset_infos[i] = infos[i]
+                infos[i] = dict(_unbatch(finals, self.num_envs)[i]) if finals is not None else {}
+                infos[i]["terminal_observation"] = info["final_obs"][i]
+            for i in range(self.num_envs):
+                infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
+            return obs, rew.astype(np.float32), done, infos
+
+        def close(self) -> None:
+            self.venv.close()
+
+        def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
+            return [getattr(self.venv.envs[i], attr_name) for i in self._get_indices(indices)]
+
+        def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
+            for i in self._get_indices(indices):
+                setattr(self.venv.envs[i], attr_name, value)
+
+        def env_method(self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any
+                       ) -> list[Any]:
+            return [getattr(self.venv.envs[i], method_name)(*method_args, **method_kwargs)
+                    for i in self._get_indices(indices)]
+
+        def env_is_wrapped(self, wrapper_class: Any, indices: Any = None) -> list[bool]:
+            return [False for _ in self._get_indices(indices)]
+
+    _SB3_CLASS = TrackingSB3VecEnv
+    return _SB3_CLASS
+
+
+def _unbatch(info: dict[str, Any], n: int) -> list[dict[str, Any]]:
+    """Gymnasium's batched info (an array and a mask ``_key`` per key) as one dict per copy."""
+    out: list[dict[str, Any]] = [{} for _ in range(n)]
+    for k, v in info.items():
+        if k.startswith("_") or k in ("final_obs", "final_info"):
+            continue
+        mask = info.get(f"_{k}")
+        for i in range(n):
+            if mask is None or mask[i]:
+                out[i][k] = _unbatch(v, n)[i] if isinstance(v, dict) else v[i]
+    return out
+
+
+def sb3_vec_env(scenario: Any = DEFAULT_SCENARIO, num_envs: int = 8, overrides: dict[str, Any] | None = None,
+                **kwargs: Any) -> Any:
+    """``num_envs`` copies of a scenario as a Stable-Baselines3 ``VecEnv`` (``marinesmc[sb3]``): a
+    :class:`TrackingVectorEnv` (batched where the copies allow it, same-step autoreset; keywords as there)
+    behind SB3's API, e.g. ``PPO("MlpPolicy", sb3_vec_env("bluerov2-6t-pid-circle", 32))``. ``venv.venv`` is the
+    vector environment; ``venv.seed(s)`` seeds copy i with s + i at the next ``reset()``."""
+    if "autoreset_mode" in kwargs:
+        raise ScenarioError("autoreset_mode", "a Stable-Baselines3 VecEnv resets an ended copy at once (same step)")
+    return _sb3_class()(TrackingVectorEnv(scenario, num_envs, overrides, autoreset_mode=AutoresetMode.SAME_STEP,
+                                          **kwargs))
 
 
 if ENV_ID not in gymnasium.registry:

@@ -64,6 +64,25 @@ def loop_entry(groups: tuple) -> Any:
     return entry
 
 
+def loop_failure(b: Built, status: np.ndarray, fail: np.ndarray, x: np.ndarray,
+                 exc: BaseException | None = None) -> NumericalError:
+    """The NumericalError of a loop that stopped: from its status and failure state (see
+    :mod:`marinesmc.sim.loop`), or from ``exc``, an ArithmeticError a compiled kernel raised (then the status is set
+    to -1 and the failure state to the last good state ``x`` at the step under way)."""
+    if exc is not None:
+        status[0] = -1
+        fail[0] = int(status[1]) * b.Tc
+        fail[1:] = x
+        reason = (f"{type(exc).__name__} in a compiled block (controller, observer, guidance, vehicle or an "
+                  f"optional stage): {exc}")
+    else:
+        reason = FAIL_REASONS.get(int(status[0]), "")
+    nom = b.nominal
+    names = [f"eta.{d}" for d in nom.info.dof] + [f"nu.{d}" for d in nom.info.vel]
+    state = {nm: float(v) for nm, v in zip(names, fail[1:], strict=True)}
+    return NumericalError(reason, float(fail[0]), state, b.scenario.name)
+
+
 class Runner:
     """The loop's arrays for one built scenario, stepped in chunks of control steps."""
 
@@ -195,19 +214,11 @@ class Runner:
         try:
             entry(int(k0), int(k1), *kernels, *groups)
         except ArithmeticError as exc:  # a compiled kernel divided by zero (numba raises, never writes NaN)
-            self.status[0] = -1
-            self.fail[0] = int(self.status[1]) * b.Tc
-            self.fail[1:] = self.x
-            reason = (f"{type(exc).__name__} in a compiled block (controller, observer, guidance, vehicle or an "
-                      f"optional stage): {exc}")
-        else:
-            reason = FAIL_REASONS.get(int(self.status[0]), "")
+            self.wall += time.perf_counter() - t0
+            raise loop_failure(b, self.status, self.fail, self.x, exc) from None
         self.wall += time.perf_counter() - t0
         if self.status[0] != 0:
-            nom = b.nominal
-            names = [f"eta.{d}" for d in nom.info.dof] + [f"nu.{d}" for d in nom.info.vel]
-            state = {nm: float(v) for nm, v in zip(names, self.fail[1:], strict=True)}
-            raise NumericalError(reason, float(self.fail[0]), state, b.scenario.name)
+            raise loop_failure(b, self.status, self.fail, self.x)
 
     def result(self) -> Result:
         """The :class:`~marinesmc.sim.result.Result` of the steps run so far: the logged rows split into the

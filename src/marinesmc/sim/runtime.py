@@ -17,12 +17,27 @@ controller keeps its window; full fractional memory is refused without a ``durat
 from __future__ import annotations
 
 import math
+from collections import namedtuple
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 
 from marinesmc.errors import ScenarioError
+
+
+#: the arguments of the compiled one-call step (:func:`marinesmc.sim.control.runtime_step`) after
+#: ``(t, eta_in, nu_in, own_ref)``, by the names of its parameters: the control period Tc (s), the nominal model's
+#: packed parameters and need mask, the angle flags, the controller's copies of the measurement (NED pose: m, rad;
+#: body velocity: m/s, rad/s) and reference (earth frame), the blocks' parameters and state, the input limits and
+#: commands (units of the inputs), the disturbance estimate (frame of nu), the internals, the nominal model's
+#: matrices and vectors and scratch, the reference's terms and table, the potential field and guidance parameters
+#: and state, the thruster chain's parameters, state and outputs, the controller's model of that chain, the limited
+#: and deliverable input, the chains' scratch and ``out`` (see :class:`Controller`)
+ControllerArgs = namedtuple(
+    "ControllerArgs", "Tc pn need ang eta nu r rd rdd cp cs op os u_lo u_hi u_cmd u_sat dhat internals MX VC W Ws "
+    "ref_terms ref_tab_t ref_tab_c ref_tab_mask heading ix iy ipsi ap apf_obs apf_st gp gst eta_g tp w6 u_raw f_thr "
+    "pwm xs tc tcx u_lim u_dlv Wt out")
 
 
 @dataclass(frozen=True)
@@ -149,13 +164,13 @@ class Controller:
         self._steps = 0
         terms, tab_t, tab_c, tab_mask, heading, ix, iy, ipsi = self._ref
         f_thr, u_raw, pwm = self._thr
-        self._head = (self.Tc, self._pn, self._need, self._ang, self._eta, self._nu, self._r, self._rd,
-                      self._rdd, b.ctrl_params, self._cs, b.obs_params, self._os, self._u_lo, self._u_hi, self._u_cmd,
-                      self._u_sat, self._dhat, self._internals, self._MX, self._VC, self._W, self._Ws, terms, tab_t,
-                      tab_c, tab_mask, heading, ix, iy, ipsi, self._apf, self._obstacles, self._apf_state, self._gp,
-                      self._gst, self._eta_g, self._tp,
-                      self._w6, u_raw, f_thr, pwm, self._xs, b.ctrl_chain, self._chain_x, self._u_lim, self._u_dlv,
-                      self._Wt, self._out)
+        self._head = ControllerArgs(
+            self.Tc, self._pn, self._need, self._ang, self._eta, self._nu, self._r, self._rd, self._rdd,
+            b.ctrl_params, self._cs, b.obs_params, self._os, self._u_lo, self._u_hi, self._u_cmd, self._u_sat,
+            self._dhat, self._internals, self._MX, self._VC, self._W, self._Ws, terms, tab_t, tab_c, tab_mask,
+            heading, ix, iy, ipsi, self._apf, self._obstacles, self._apf_state, self._gp, self._gst, self._eta_g,
+            self._tp, self._w6, u_raw, f_thr, pwm, self._xs, b.ctrl_chain, self._chain_x, self._u_lim, self._u_dlv,
+            self._Wt, self._out)
 
 
     def reference(self, t: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
