@@ -6,6 +6,18 @@ import platform
 import re
 from pathlib import Path
 
+#: the vector extensions that decide how fast compiled numeric code runs, besides every ``avx512*`` subset
+#: (x86: avx, avx2, fma; Arm: asimd, sve, sve2)
+VECTOR_FLAGS = ("avx", "avx2", "fma", "asimd", "sve", "sve2")
+
+
+def _cpuinfo() -> str | None:
+    """/proc/cpuinfo's text, None where there is none (not Linux)."""
+    try:
+        return Path("/proc/cpuinfo").read_text()
+    except OSError:
+        return None
+
 
 def cpu_name() -> str:
     """/proc/cpuinfo's model name and whether the CPU has AVX2 / AVX-512 (the ratio to C moves between CPUs)."""
@@ -18,3 +30,30 @@ def cpu_name() -> str:
     flags = set(f.group(1).split()) if f else set()
     simd = "AVX-512" if any(f.startswith("avx512") for f in flags) else ("AVX2" if "avx2" in flags else "no AVX2")
     return f"{m.group(1).strip() if m else 'unknown'} ({simd})"
+
+
+def cpu_model() -> str:
+    """The CPU's model name (/proc/cpuinfo's ``model name``; the platform's processor or machine name where
+    /proc/cpuinfo has none, as on Arm or off Linux)."""
+    info = _cpuinfo()
+    m = re.search(r"^model name\s*:\s*(.*)$", info, re.M) if info else None
+    if m and m.group(1).strip():
+        return m.group(1).strip()
+    return platform.processor() or platform.machine() or "unknown"
+
+
+def cpu_vector_flags() -> tuple[str, ...]:
+    """The CPU's vector-extension flags, as /proc/cpuinfo spells them and in its order: those of
+    :data:`VECTOR_FLAGS` and every AVX-512 subset (``avx512f``, ``avx512dq``, ``avx512bw``, ``avx512vl``, ...);
+    empty where /proc/cpuinfo lists none or is absent."""
+    info = _cpuinfo()
+    m = re.search(r"^(?:flags|Features)\s*:\s*(.*)$", info, re.M) if info else None
+    flags = m.group(1).split() if m else []
+    return tuple(dict.fromkeys(f for f in flags if f in VECTOR_FLAGS or f.startswith("avx512")))
+
+
+def cpu_description() -> str:
+    """The CPU as every speed figure names it: its model and its vector flags, e.g. ``AMD EPYC [avx avx2 fma
+    avx512f avx512dq avx512bw avx512vl]`` (``[no vector flags known]`` where none are listed)."""
+    flags = cpu_vector_flags()
+    return f"{cpu_model()} [{' '.join(flags) if flags else 'no vector flags known'}]"

@@ -534,15 +534,19 @@ def plot_cmd(
 
 @app.command("bench")
 def bench_cmd(
-    c_ref: Annotated[Path | None, typer.Option("--c-ref", parser=_path, help="path of rov6_ref.c (default: "
-                                               "packaged copy)")] = None,
+    c_ref: Annotated[Path | None, typer.Option("--c-ref", parser=_path, help="the external C program (rov6_ref.c) "
+                                               "whose final state the packaged C reference must agree with "
+                                               "(default: $MARINESMC_C_REF, else the development checkout's; none "
+                                               "at hand: the agreement is not checked)")
+                     ] = None,
     repeats: Annotated[int, typer.Option("--repeats", min=1, max=1000, help="timed repetitions (best is kept)")] = 9,
     check: Annotated[bool, typer.Option("--check", help="exit 1 where a checked figure misses its target")] = False,
     lenient: Annotated[bool, typer.Option("--lenient", help="with --check: the lenient targets (CI on shared "
                                           "machines); figures that cannot be measured are skipped")] = False,
 ) -> None:
-    """Print speed figures against their targets: compile cost cold and warm, loop cost per step against the
-    C reference, Controller.step cost, study throughput, the allocation guard."""
+    """Print speed figures against their targets, each block under the CPU it ran on: compile cost cold and
+    warm, loop cost per step against the packaged C reference (and its agreement with the external program
+    where one is at hand), Controller.step cost, study throughput, the allocation guard."""
     from marinesmc.studies.bench import report_targets, run_bench
 
     if lenient and not check:

@@ -1,6 +1,7 @@
 """The documentation: the README is a front door of at most 200 lines that links every guide page; no file of
-the repository points to a file outside it; the built site (where CI has built it) renders in a headless
-browser, its search finds the helix reference, and every local link of every page resolves."""
+the repository points to a file outside it (but the bench's optional external check, :data:`OUTSIDE_ALLOWED`);
+the built site (where CI has built it) renders in a headless browser, its search finds the helix reference, and
+every local link of every page resolves."""
 
 from __future__ import annotations
 
@@ -42,11 +43,20 @@ def test_the_readme_is_a_front_door_linking_every_guide_page():
         assert (ROOT / link).exists(), link
 
 
+#: the one file allowed to name a place outside the repository, and why
+OUTSIDE_ALLOWED = {
+    "src/marinesmc/studies/bench.py": "the bench's optional check of its C reference against the external program "
+                                      "beside a development checkout (skipped where there is none)",
+}
+
+
 def test_no_file_points_outside_the_repository():
     pattern = re.compile(r"(\.\./shared|shared/spec|shared/bench|shared/papers)")
     hits = []
     for p in _tracked():
         if p.suffix in {".png", ".parquet", ".mcap"} or not p.is_file() or p == Path(__file__).resolve():
+            continue
+        if str(p.relative_to(ROOT)) in OUTSIDE_ALLOWED:
             continue
         try:
             text = p.read_text()

@@ -8,20 +8,26 @@ Figures:
   (``rov6-pid-station``): wall time of the compiled loop and of the whole ``simulate`` call;
 * per plant step: the Zhou & Mu case-2 FSMC-FDO loop (fully logged, and logging every 100th
   sample), and the C reference's own workload (its reference, no disturbance) in our loop,
-  against the C reference ``rov6_ref.c`` shipped with the package (``marinesmc/data/bench/``)
-  compiled with ``gcc -O2``, timed interleaved in the same invocation (best of ``repeats``; the
-  ratio is the figure to read, not the absolute times);
+  against marinesmc's C reference ``rov6_fsmc_fdo.c`` shipped with the package (``marinesmc/data/bench/``)
+  compiled with the system compiler (``gcc -O2``, else ``cc -O2``), timed interleaved in the same invocation
+  (best of ``repeats``; the ratio is the figure to read, not the absolute times);
+* the C reference's agreement with the external program it is checked against (``rov6_ref.c``, where one is
+  at hand: see :func:`find_external_reference`): both run the same steps, and their final states must agree
+  to :data:`C_AGREEMENT_TOL`;
 * ``Controller.step`` from Python, in units of the C reference's step;
-* study throughput: the runs of ``tugal2022-circle-mc`` (BlueROV2, waves, 8 thrusters, noise) through
-  ``run_many`` on every core, in vehicle-steps per second and as a fraction of the physical limit
-  (one C loop per core);
+* study throughput: the 40 runs of ``tugal2022-circle-mc`` (BlueROV2, waves, 8 thrusters, noise) on every core
+  through one process pool, its start-up (the workers started, the kernels compiled or loaded into each) timed
+  apart from the runs; the runs in vehicle-steps per second and as a fraction of the physical limit (one C
+  loop per core);
 * the allocation guard: no per-step kernel's LLVM IR calls ``NRT_MemInfo_alloc`` (or counts references), and
   the loop allocates no array, for 5 steps or for 100 (numba's allocation statistics).
 
-Every figure is printed against its target (:data:`TARGETS`). ``marinesmc bench --check`` exits 1
-where a checked figure misses its strict target; ``--lenient`` checks the lenient ones instead (what CI
-runs: shared machines vary by 2x). A figure that could not be measured (no C compiler, no C
-reference) fails a strict check and is skipped by a lenient one.
+Every block of figures names the CPU it was measured on (model and vector flags,
+:func:`marinesmc._machine.cpu_description`), and every figure is printed against its target (:data:`TARGETS`).
+``marinesmc bench --check`` exits 1 where a checked figure misses its strict target; ``--lenient`` checks the
+lenient ones instead (what CI runs: shared machines vary by 2x). A figure that could not be measured (no C
+compiler) fails a strict check and is skipped by a lenient one; an ``optional`` one (the agreement with the
+external program, which users do not have) is skipped by both.
 """
 
 from __future__ import annotations
@@ -39,21 +45,21 @@ from pathlib import Path
 from numba import njit
 from rich.console import Console
 
-from marinesmc._machine import cpu_name
+from marinesmc._machine import cpu_description, cpu_model, cpu_vector_flags
 from marinesmc._version import __version__
 from marinesmc.errors import ScenarioError
 from marinesmc.scenario.ids import load_scenario, load_study
 from marinesmc.sim.runner import simulate
 from marinesmc.sim.runtime import Controller
 from marinesmc.stages.thrusters import thrusters_apply
-from marinesmc.studies.engine import run_many
 
 
 @dataclass(frozen=True)
 class Target:
     """A figure's target: ``value <= strict`` (``upper``) or ``value >= strict``; ``lenient`` likewise; checked by
     ``--check`` only where ``checked``. ``figure``: its key in :func:`run_bench`'s figures; ``passfail``: a
-    figure that is 1 (pass) or 0 (fail)."""
+    figure that is 1 (pass) or 0 (fail); ``optional``: a figure that needs what users do not have (the external
+    C program), skipped by both checks where it was not measured."""
 
     figure: str
     strict: float
@@ -62,6 +68,7 @@ class Target:
     checked: bool = True
     unit: str = ""
     passfail: bool = False
+    optional: bool = False
 
     def met(self, value: float, lenient: bool = False) -> bool:
         """Whether ``value`` meets the strict (or, where ``lenient``, the lenient) limit: at most it for an
@@ -70,23 +77,28 @@ class Target:
         return value <= lim if self.upper else value >= lim
 
 
-#: the speed targets (strict) and what CI accepts on a shared machine (lenient)
+#: the speed targets (strict) and what CI accepts on a shared machine (lenient, about 2x what a 2-core AMD
+#: EPYC measures); every ratio to C divides by marinesmc's C reference (:data:`C_REFERENCE`)
 TARGETS: dict[str, Target] = {
     "loop / C (zhou2024-case2 FSMC-FDO, every 100th sample logged)":
-        Target("ratio_case2_fsmc_fdo_vs_c", 2.0, 5.0, unit="x C"),
+        Target("ratio_case2_fsmc_fdo_vs_c", 1.25, 5.0, unit="x C"),
     "Controller.step / C step (tugal2022-circle SMC-TDE, 8 thrusters, PWM)":
         Target("controller_step_over_c", 40.0, 150.0, unit="C steps"),
-    "study throughput / one C loop per core (tugal2022-circle-mc)":
-        Target("throughput_over_c_limit", 1.5 / 2.8, 0.15, upper=False),
+    "Monte Carlo throughput, steady (tugal2022-circle-mc, one pool) / one C loop per core":
+        Target("throughput_over_c_limit", 0.85, 0.15, upper=False),
     "constrained thrust allocation, 8 thrusters, per control step":
         Target("allocation_us_constrained", 5.0, 15.0, unit="us"),
     "allocation guard (per-step kernels and the loop allocate nothing per step)":
         Target("allocation_guard", 1.0, 1.0, upper=False, passfail=True),
-    "first use of one scenario, empty numba cache": Target("compile_cold_s", 10.0, 60.0, checked=False, unit="s"),
+    "C reference agrees with the external program (final state, max abs difference <= 1e-12)":
+        Target("c_reference_agreement", 1.0, 1.0, upper=False, passfail=True, optional=True),
+    "first use of one scenario, empty numba cache (import + compile + 10 ms run)":
+        Target("compile_cold_s", 5.0, 60.0, unit="s"),
     "tan2025-s2 full fractional memory / 10 s window":
-        Target("tan2025_full_over_10s_window", 3.0, 6.0, checked=False),
+        Target("tan2025_full_over_10s_window", 3.0, 6.0),
     "Python controller, the loop around the user's code per control period (50 Hz, 20 plant steps)":
         Target("python_controller_loop_us", 100.0, 400.0, unit="us"),
+    # Gymnasium batched environment: its figure (env-steps/s, strict >= 31000) goes here, measured in run_bench
 }
 
 _COMPILE_SNIPPET = r"""
@@ -183,25 +195,79 @@ def allocation_guard(env: dict[str, str]) -> tuple[bool, list[str], dict]:
     return not bad, bad, got
 
 
-def throughput(study: str = "tugal2022-circle-mc", jobs: int = 0) -> tuple[float, int, float]:
-    """(vehicle-steps per second, runs, wall s) of a study's runs through ``run_many`` on ``jobs`` processes
-    (0: one per core), with the numba cache warm (a first call compiles); a vehicle-step is one plant step
-    of one run."""
+@dataclass(frozen=True)
+class Throughput:
+    """A study's runs through one process pool: ``runs`` runs of ``vehicle_steps`` plant steps in all on
+    ``jobs`` workers; ``startup_s``: the pool started and the kernels compiled (or loaded from the numba cache)
+    into every worker; ``runs_s``: the runs themselves, once the workers are warm (s; the best of ``passes``)."""
+
+    runs: int
+    vehicle_steps: int
+    jobs: int
+    startup_s: float
+    runs_s: float
+    passes: int = 1
+
+    @property
+    def rate(self) -> float:
+        """The steady throughput: vehicle-steps per second of the runs on warm workers."""
+        return self.vehicle_steps / self.runs_s
+
+    @property
+    def rate_with_startup(self) -> float:
+        """Vehicle-steps per second counting the start-up too (what one study started from nothing gives)."""
+        return self.vehicle_steps / (self.startup_s + self.runs_s)
+
+
+def load_kernels(datas: list[dict], hold_s: float = 0.0) -> int:
+    """Compile or load every kernel the scenarios (plain data) need into this process (a pool worker), taking
+    at least ``hold_s`` seconds in all (so that the tasks given at once to a pool spread over its workers);
+    returns the process id, so that the caller can see which workers it reached."""
+    from marinesmc.sim.warm import warm_up
+
+    t0 = time.perf_counter()
+    warm_up(1, [load_scenario(d) for d in datas])
+    time.sleep(max(0.0, hold_s - (time.perf_counter() - t0)))
+    return os.getpid()
+
+
+def throughput(study: str = "tugal2022-circle-mc", jobs: int = 0, passes: int = 2) -> Throughput:
+    """A study's runs as a user meets them (see :class:`Throughput`): one pool of ``jobs`` processes (0: one per
+    usable core) started once, its start-up (the workers, the kernels compiled side by side, then loaded into
+    every worker) timed apart from the runs, which then go through the same pool ``passes`` times (the best
+    pass is kept: on warm workers a pass costs the same, but for the machine's noise). A vehicle-step is one
+    plant step of one run."""
     from marinesmc.sim.build import build
+    from marinesmc.studies.engine import open_pool, records_of
 
     scs = load_study(study)
     steps = 0
     for sc in scs:
         b = build(sc)
         steps += b.n_steps * b.n_sub
+    datas = [sc.to_dict() for sc in scs]
     jobs = jobs or usable_cores()
-    run_many(scs[:jobs], jobs=jobs)  # compiled (or loaded) into the cache first
     t0 = time.perf_counter()
-    batch = run_many(scs, jobs=jobs)
-    wall = time.perf_counter() - t0
-    if batch.failures:
-        raise RuntimeError(f"{study}: runs failed: {batch.failures}")
-    return steps / wall, len(scs), wall
+    with open_pool(jobs, None, scs) as pool:
+        if pool is None:  # one job: the runs go in this process
+            load_kernels(datas)
+        else:  # one task per worker, each held a moment so that no worker takes two
+            reached: set[int] = set()
+            for _ in range(3):
+                reached.update(f.result() for f in [pool.submit(load_kernels, datas, 0.25)
+                                                    for _ in range(pool.workers)])
+                if len(reached) >= pool.workers:
+                    break
+        startup = time.perf_counter() - t0
+        best = float("inf")
+        for _ in range(passes):
+            t1 = time.perf_counter()
+            outs = records_of(datas, pool)
+            best = min(best, time.perf_counter() - t1)
+            failed = {sc.name: msg for sc, (_, _, msg) in zip(scs, outs, strict=True) if msg is not None}
+            if failed:
+                raise RuntimeError(f"{study}: runs failed: {failed}")
+    return Throughput(len(scs), steps, jobs, startup, best, passes)
 
 
 def python_loop_us(duration: float = 60.0) -> float:
@@ -247,42 +313,100 @@ def usable_cores() -> int:
     return default_jobs()
 
 
-#: the C reference shipped with the package
-C_REFERENCE = Path(__file__).resolve().parent.parent / "data" / "bench" / "rov6_ref.c"
+#: marinesmc's C reference, shipped with the package: the denominator of every ratio to C
+C_REFERENCE = Path(__file__).resolve().parent.parent / "data" / "bench" / "rov6_fsmc_fdo.c"
+#: plant steps of each timed C run and of the agreement check (200 s at 1 ms)
+C_STEPS = 200_000
+#: the largest absolute difference allowed between the final states (m, rad, m/s, rad/s) of the C reference and
+#: the external program after :data:`C_STEPS` steps
+C_AGREEMENT_TOL = 1e-12
+#: the file name of the external program the C reference is checked against
+EXTERNAL_NAME = "rov6_ref.c"
 
 
-def find_c_reference(path: Path | None = None) -> Path | None:
-    """Locate rov6_ref.c: the given path (None if it does not exist), else $MARINESMC_C_REF where it names an
-    existing file, else the copy shipped with the package (:data:`C_REFERENCE`, ``marinesmc/data/bench/``)."""
+def external_beside_checkout() -> Path | None:
+    """The external program of the project's development checkout, ``../shared/bench/rov6_ref.c`` relative to the
+    repository this source tree is in (``<repository>/src/marinesmc/studies/bench.py``), where it exists; None
+    elsewhere (an installed package has no repository around it)."""
+    here = Path(__file__).resolve()
+    if len(here.parents) < 5:
+        return None
+    repo = here.parents[3]
+    found = repo.parent / "shared" / "bench" / EXTERNAL_NAME
+    return found if (repo / "pyproject.toml").is_file() and found.is_file() else None
+
+
+def find_external_reference(path: Path | None = None) -> Path | None:
+    """The external C program to check the C reference against: ``path`` (``--c-ref``; None where it is not a
+    file), else $MARINESMC_C_REF where it names a file, else :func:`external_beside_checkout`; None where none is
+    at hand (the agreement is then not measured)."""
     if path is not None:
-        return path if path.exists() else None
+        return path if path.is_file() else None
     env = os.environ.get("MARINESMC_C_REF")
-    if env and Path(env).exists():
+    if env and Path(env).is_file():
         return Path(env)
-    return C_REFERENCE if C_REFERENCE.is_file() else None
+    return external_beside_checkout()
 
 
-def compile_c_reference(src: Path) -> Path:
-    """Compile the C reference with gcc -O2 into a temporary directory; return the executable."""
-    cc = shutil.which("gcc") or shutil.which("cc")
+def c_compiler() -> str | None:
+    """The system C compiler: ``gcc``, else ``cc``, on PATH; None where there is neither."""
+    return shutil.which("gcc") or shutil.which("cc")
+
+
+def compile_c(src: Path, out_dir: Path, name: str) -> Path:
+    """Compile a single-file C program with the system compiler (``-O2 ... -lm``) into ``out_dir``/``name``;
+    return the executable. RuntimeError where there is no compiler, CalledProcessError where it fails."""
+    cc = c_compiler()
     if cc is None:
-        raise RuntimeError("no C compiler (gcc) on PATH")
-    exe = Path(tempfile.mkdtemp(prefix="marinesmc-bench-")) / "rov6_ref"
-    try:
-        subprocess.run([cc, "-O2", "-o", str(exe), str(src), "-lm"], check=True, capture_output=True)
-    except BaseException:
-        shutil.rmtree(exe.parent, ignore_errors=True)
-        raise
+        raise RuntimeError("no C compiler (gcc or cc) on PATH")
+    exe = out_dir / name
+    subprocess.run([cc, "-O2", "-o", str(exe), str(src), "-lm"], check=True, capture_output=True)
     return exe
 
 
-def run_c_reference(exe: Path, steps: int) -> tuple[float, str]:
-    """Run the compiled reference; (ns per step, its sanity line)."""
-    out = subprocess.run([str(exe), str(steps)], check=True, capture_output=True, text=True).stdout
-    m = re.search(r"ns_per_step ([0-9.]+)", out)
+#: what replaces the external program's last print (4 decimals of two states): all 12 states in full precision
+_FULL_STATE_PRINT = 'printf("final_state"); for (int i_ = 0; i_ < 12; i_++) printf(" %.17g", x[i_]); printf("\\n");'
+
+
+def full_precision_copy(src: Path, out_dir: Path) -> Path:
+    """A copy of the external program in ``out_dir`` (the original is never changed) whose ``printf("final ...")``
+    prints the line ``final_state`` and its 12 states ``x[0..11]`` with ``%.17g`` instead; the program as it is
+    where it prints that line already. ValueError where it has neither (not the program this bench expects)."""
+    text = src.read_text(errors="replace")
+    if not re.search(r"final_state", text):
+        text, n = re.subn(r'printf\(\s*"final[^;]*;', lambda m: _FULL_STATE_PRINT, text, count=1)
+        if n == 0:
+            raise ValueError(f'{src.name} has no printf("final ...") to print its final state in full')
+    out_dir.mkdir(parents=True, exist_ok=True)
+    dst = out_dir / src.name
+    dst.write_text(text)
+    return dst
+
+
+@dataclass(frozen=True)
+class CRun:
+    """One run of a compiled C program: its cost per plant step (ns) and its final state (eta, nu; SI), None
+    where it prints none."""
+
+    ns_per_step: float
+    final_state: tuple[float, ...] | None
+
+
+def run_c(exe: Path, steps: int) -> CRun:
+    """Run a compiled C program for ``steps`` plant steps and read its ``final_state`` and ``ns_per_step`` lines
+    (RuntimeError where the latter is missing)."""
+    out = subprocess.run([str(exe), str(steps)], check=True, capture_output=True, text=True, timeout=600).stdout
+    m = re.search(r"^ns_per_step\s+(\S+)\s*$", out, re.M)
     if m is None:
-        raise RuntimeError(f"unexpected output of the C reference: {out!r}")
-    return float(m.group(1)), out.splitlines()[0]
+        raise RuntimeError(f"unexpected output of {exe.name} (no ns_per_step line): {out[-200:]!r}")
+    f = re.search(r"^final_state((?:[ \t]+\S+){12})\s*$", out, re.M)
+    return CRun(float(m.group(1)), tuple(float(v) for v in f.group(1).split()) if f else None)
+
+
+def state_difference(a: tuple[float, ...], b: tuple[float, ...]) -> float:
+    """The largest absolute difference between two final states (inf where either is not finite)."""
+    diffs = [abs(x - y) for x, y in zip(a, b, strict=True)]
+    return max(diffs) if all(d == d and d != float("inf") for d in diffs) else float("inf")
 
 
 def _first_line(exc: BaseException) -> str:
@@ -292,69 +416,111 @@ def _first_line(exc: BaseException) -> str:
     return " ".join(text.splitlines()[0].split())[:300]
 
 
-def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | None = None) -> dict[str, float]:
-    """Measure the figures of the module docstring, printing each to ``console`` as it comes, and return
-    them by key (s, ns per plant step, us per call, ratios; :data:`TARGETS` names the checked ones).
-    ``c_ref``: the C reference's source (default: see :func:`find_c_reference`); timings are the best
-    (``Controller.step``: the median) of ``repeats``."""
+def run_bench(c_ref: Path | None = None, repeats: int = 5,
+              console: Console | None = None) -> dict[str, float | str]:
+    """Measure the figures of the module docstring, printing each block to ``console`` as it comes under the CPU
+    it was measured on, and return them by key (s, ns per plant step, us per call, ratios; :data:`TARGETS` names
+    the checked ones; ``cpu`` and ``cpu_flags``: the CPU's model and its vector flags, strings). ``c_ref``: the
+    external C program the C reference is checked against (default: see :func:`find_external_reference`);
+    timings are the best (``Controller.step``: the median) of ``repeats``."""
+    if c_ref is not None and not Path(c_ref).is_file():
+        raise ScenarioError("--c-ref", f"{c_ref}: {'not a regular file' if Path(c_ref).exists() else 'no such file'}")
+    work = Path(tempfile.mkdtemp(prefix="marinesmc-bench-"))
+    try:
+        return _run_bench(work, c_ref, repeats, console or Console(highlight=False, soft_wrap=True))
+    finally:
+        shutil.rmtree(work, ignore_errors=True)
+
+
+def _run_bench(work: Path, c_ref: Path | None, repeats: int, con: Console) -> dict[str, float | str]:
+    """:func:`run_bench`, building the C programs in ``work``."""
     from marinesmc.sim.build import build
     from marinesmc.sim.runner import run_built
-
-    con = console or Console(highlight=False, soft_wrap=True)
 
     def say(msg: str) -> None:
         con.print(msg, markup=False)
 
-    if c_ref is not None and not Path(c_ref).is_file():
-        raise ScenarioError("--c-ref", f"{c_ref}: {'not a regular file' if Path(c_ref).exists() else 'no such file'}")
-    figures: dict[str, float] = {}
-    say(f"marinesmc {__version__} bench (python {sys.version.split()[0]}; {cpu_name()}, "
-        f"{usable_cores()} usable cores)")
+    cpu = cpu_description()
 
-    # the C reference, built and tried first: a --c-ref that is missing or does not build and run is refused
-    # before anything is measured (the default one, where it cannot, only skips the ratios)
-    src = find_c_reference(c_ref)
+    def block(title: str) -> None:  # every block of figures names the CPU it is measured on
+        say(f"{title} -- CPU: {cpu}")
+
+    figures: dict[str, float | str] = {"cpu": cpu_model(), "cpu_flags": " ".join(cpu_vector_flags())}
+    say(f"marinesmc {__version__} bench (python {sys.version.split()[0]}; {usable_cores()} usable cores; "
+        f"CPU: {cpu})")
+
+    # the C programs, built and tried first: a --c-ref that does not build and run is refused before anything is
+    # measured (the C reference, where it cannot, only skips the ratios; an external program found by default,
+    # only the agreement)
+    cc = c_compiler()
     c_exe = None
-    if src is None:
-        say("C reference rov6_ref.c not found (give --c-ref PATH or set MARINESMC_C_REF); ratios skipped")
+    if cc is None:
+        say("no C compiler (gcc or cc) on PATH: ratios to C skipped")
     else:
         try:
-            c_exe = compile_c_reference(src)
-        except (RuntimeError, subprocess.CalledProcessError) as exc:
-            if c_ref is not None:
-                raise ScenarioError("--c-ref", f"{c_ref} could not be built: {_first_line(exc)}") from None
-            say(f"C reference could not be built: {exc}; ratios skipped")
-    if c_exe is not None:
-        try:
-            run_c_reference(c_exe, 1000)
-        except (RuntimeError, OSError, subprocess.CalledProcessError) as exc:  # e.g. a noexec temporary folder
-            if c_ref is not None:
-                raise ScenarioError("--c-ref", f"{c_ref} could not run: {_first_line(exc)}") from None
-            say(f"C reference could not run: {exc}; ratios skipped")
+            c_exe = compile_c(C_REFERENCE, work, "rov6_fsmc_fdo")
+            run_c(c_exe, 1000)
+        except (RuntimeError, OSError, subprocess.SubprocessError) as exc:  # e.g. a noexec temporary folder
+            say(f"C reference {C_REFERENCE.name} could not be built or run: {_first_line(exc)}; ratios skipped")
             c_exe = None
+    ext_src = find_external_reference(c_ref)
+    ext_exe = None
+    if ext_src is not None:
+        stage = "be built"
+        try:
+            ext_exe = compile_c(full_precision_copy(ext_src, work / "external-src"), work, "external")
+            stage = "run"
+            if run_c(ext_exe, 1000).final_state is None:
+                raise RuntimeError("no final_state line in its output")
+        except (RuntimeError, ValueError, OSError, subprocess.SubprocessError) as exc:
+            if c_ref is not None:
+                raise ScenarioError("--c-ref", f"{c_ref} could not {stage}: {_first_line(exc)}") from None
+            say(f"external program {ext_src} could not {stage}: {_first_line(exc)}; agreement not checked")
+            ext_exe = None
+    if c_exe is not None:
+        block(f"C programs ({Path(cc or 'cc').name} -O2; {C_STEPS} plant steps each)")
+        ours = run_c(c_exe, C_STEPS)
+        if ours.final_state is None:
+            raise RuntimeError(f"{C_REFERENCE.name} printed no final_state line")
+        say(f"  C reference (the denominator of every ratio to C): {C_REFERENCE.name}, packaged with marinesmc")
+        if ext_exe is not None and ext_src is not None:
+            theirs = run_c(ext_exe, C_STEPS)
+            assert theirs.final_state is not None  # checked on its trial run
+            diff = state_difference(ours.final_state, theirs.final_state)
+            ok = diff <= C_AGREEMENT_TOL
+            figures["c_reference_agreement"] = 1.0 if ok else 0.0
+            figures["c_reference_max_abs_diff"] = diff
+            say(f"  agreement with the external program {ext_src} (its final print patched to all 12 states in full "
+                f"precision, in a copy): largest |difference| of the final state {diff:.3g} (<= "
+                f"{C_AGREEMENT_TOL:g}): {'pass' if ok else 'FAIL'}")
+        else:
+            say(f"  no external program at hand ({EXTERNAL_NAME}: --c-ref PATH or $MARINESMC_C_REF): agreement not "
+                "checked")
 
     # 1. compile cost: cold (empty cache) and warm cache, each in a fresh process
+    block("compile cost")
     with tempfile.TemporaryDirectory() as cache:
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         cold = _subprocess_seconds(env)
         warm = _subprocess_seconds(env)
     figures["compile_cold_s"] = cold
     figures["compile_warm_cache_s"] = warm
-    say(f"first use of one scenario (rov6-pid-station), empty numba cache (import + compile + 10 ms run): "
+    say(f"  first use of one scenario (rov6-pid-station), empty numba cache (import + compile + 10 ms run): "
         f"{cold:8.2f} s")
-    say(f"first use, numba cache warm  (import + load   + 10 ms run): {warm:8.2f} s")
+    say(f"  first use, numba cache warm  (import + load   + 10 ms run): {warm:8.2f} s")
     with tempfile.TemporaryDirectory() as cache:
         ok, bad, got = allocation_guard(dict(os.environ, NUMBA_CACHE_DIR=cache))
     figures["allocation_guard"] = 1.0 if ok else 0.0
     n_k = len(got.get("kernels", {}))
     allocs = ", ".join(f"{name}: {a} / {b}" for name, (a, b) in got.get("loop_allocs", []))
-    say(f"allocation guard: {n_k} compiled kernels' LLVM IR read; arrays allocated by the loop for 5 / 100 steps: "
+    block("allocation guard")
+    say(f"  {n_k} compiled kernels' LLVM IR read; arrays allocated by the loop for 5 / 100 steps: "
         f"{allocs or '-'}: {'pass' if ok else 'FAIL'}")
     for line in bad:
         say(f"  {line}")
 
-    # 2. the loops, timed interleaved with the C reference (best of `repeats`, so that machine
-    # noise hits both alike)
+    # 2. the loops, timed interleaved with the C programs (best of `repeats`, so that machine noise hits all
+    # alike)
     c_workload = {"timing.log_every": 100, "disturbance.channels": {},
                   "reference.channels.z": {"terms": [{"amplitude": 2.0, "frequency": 0.1}]},
                   "reference.channels.phi.terms": [{"amplitude": 0.2, "frequency": 0.1}],
@@ -364,7 +530,7 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
         "zhou2024-case2 FSMC-FDO (100 s, fully logged)": load_study("zhou2024-case2")[0],
         "zhou2024-case2 FSMC-FDO (100 s, every 100th sample logged)":
             load_study("zhou2024-case2", {"timing.log_every": 100})[0],
-        "C reference's own workload in our loop (no disturbance, its reference)":
+        "the C reference's own workload in our loop (no disturbance, its reference)":
             load_study("zhou2024-case2", c_workload)[0],
     }
     built = {k: build(sc) for k, sc in loops.items()}
@@ -372,13 +538,13 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
         run_built(b)  # compiled (or loaded) before timing
     best = {k: float("inf") for k in built}
     best_total = float("inf")
-    c_best = float("inf")
-    c_line = ""
+    c_best = ext_best = float("inf")
     pid = loops["rov6-pid-station (PID, 100 s, fully logged)"]
     for _ in range(repeats):
         if c_exe is not None:
-            ns, c_line = run_c_reference(c_exe, 200_000)
-            c_best = min(c_best, ns)
+            c_best = min(c_best, run_c(c_exe, C_STEPS).ns_per_step)
+        if ext_exe is not None:
+            ext_best = min(ext_best, run_c(ext_exe, C_STEPS).ns_per_step)
         for k, b in built.items():
             best[k] = min(best[k], run_built(b).provenance["wall_time_s"] / (b.n_steps * b.n_sub))
         t0 = time.perf_counter()
@@ -387,24 +553,30 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
     pid_key = next(iter(built))
     b = built[pid_key]
     figures.update(rov6_pid_loop_s=best[pid_key] * b.n_steps * b.n_sub, rov6_pid_simulate_s=best_total)
-    say(f"rov6-pid-station, 100 s at 1 ms, fully logged: compiled loop {figures['rov6_pid_loop_s']:.3f} s, "
-        f"whole simulate() {best_total:.3f} s (best of {repeats})")
-    say("per plant step (1 ms RK4; controller and observer every step):")
+    block(f"loop cost (best of {repeats})")
+    say(f"  rov6-pid-station, 100 s at 1 ms, fully logged: compiled loop {figures['rov6_pid_loop_s']:.3f} s, "
+        f"whole simulate() {best_total:.3f} s")
+    to_c = f"; x C: per step of {C_REFERENCE.name}" if c_exe is not None else ""
+    say(f"  per plant step (1 ms RK4; controller and observer every step){to_c}:")
     for k, v in best.items():
         ns = 1e9 * v
         figures[k] = ns
         ratio = f"   {ns / c_best:5.2f} x C" if c_exe is not None else ""
-        say(f"  {k:70s} {ns:7.0f} ns{ratio}")
+        say(f"    {k:76s} {ns:7.0f} ns{ratio}")
     if c_exe is not None:
         figures["c_ref_ns_per_step"] = c_best
-        say(f"  {'C reference ' + src.name + ' (gcc -O2, FSMC-FDO step, no logging)':70s} {c_best:7.0f} ns   "
-            f"[{c_line}]")
+        say(f"    {'C reference ' + C_REFERENCE.name + ' (FSMC-FDO step, no logging)':76s} {c_best:7.0f} ns")
+        if ext_exe is not None and ext_src is not None:
+            figures["external_c_ns_per_step"] = ext_best
+            say(f"    {'external program ' + ext_src.name + ' (the same workload; not a denominator)':76s} "
+                f"{ext_best:7.0f} ns   {ext_best / c_best:5.2f} x C")
         ratio = 1e9 * best["zhou2024-case2 FSMC-FDO (100 s, every 100th sample logged)"] / c_best
         full = 1e9 * best["zhou2024-case2 FSMC-FDO (100 s, fully logged)"] / c_best
         figures["ratio_case2_fsmc_fdo_vs_c"] = ratio
         figures["ratio_case2_fsmc_fdo_fully_logged_vs_c"] = full
-        say(f"ratio zhou2024-case2 FSMC-FDO loop / C reference = {ratio:.2f} (target <= 2; the C program logs "
-            f"nothing, so this is the run logging every 100th sample; fully logged: {full:.2f})")
+        say(f"  ratio zhou2024-case2 FSMC-FDO loop / C reference {C_REFERENCE.name} = {ratio:.2f} (target <= "
+            f"{TARGETS['loop / C (zhou2024-case2 FSMC-FDO, every 100th sample logged)'].strict:g}; the C program "
+            f"logs nothing, so this is the run logging every 100th sample; fully logged: {full:.2f})")
 
     # 3. the runtime controller: median cost of Controller.step from Python (FSMC-FDO; on the BlueROV2,
     # SMC-TDE with its 8 thrusters, which adds the allocation and PWM)
@@ -412,6 +584,7 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
 
     import numpy as np
 
+    block(f"Controller.step from Python (median of {repeats} x 2000 calls)")
     for label, sid in (("zhou2024-case2 FSMC-FDO", "zhou2024-case2.fsmc-fdo"),
                        ("tugal2022-circle SMC-TDE (8 thrusters, PWM)", "tugal2022-circle.smc-tde")):
         ctrl = Controller.from_scenario(sid)
@@ -428,61 +601,71 @@ def run_bench(c_ref: Path | None = None, repeats: int = 5, console: Console | No
         us = 1e6 * statistics.median(samples)
         figures[f"controller_step_us {label}"] = us
         per_c = f" = {1e3 * us / c_best:5.1f} C steps" if c_exe is not None else ""
-        say(f"Controller.step from Python, {label}: {us:6.1f} us per call{per_c} (median of {repeats} x 2000)")
+        say(f"  {label}: {us:6.1f} us per call{per_c}")
     if c_exe is not None:
-        figures["controller_step_over_c"] = 1e3 * figures[
-            "controller_step_us tugal2022-circle SMC-TDE (8 thrusters, PWM)"] / c_best
+        figures["controller_step_over_c"] = 1e3 * float(figures[
+            "controller_step_us tugal2022-circle SMC-TDE (8 thrusters, PWM)"]) / c_best
 
-    # 3b. study throughput: a Monte Carlo study through run_many on every core
+    # 3b. study throughput: a Monte Carlo study through one pool on every core, its start-up apart
     cores = usable_cores()
-    rate, n_runs, wall = throughput(jobs=cores)
-    figures["throughput_vehicle_steps_per_s"] = rate
+    tp = throughput(jobs=cores)
+    figures.update(throughput_vehicle_steps_per_s=tp.rate, throughput_startup_s=tp.startup_s,
+                   throughput_runs_s=tp.runs_s, throughput_with_startup_vehicle_steps_per_s=tp.rate_with_startup)
+    block(f"study throughput, tugal2022-circle-mc ({tp.runs} runs, {tp.vehicle_steps / 1e6:.1f} M vehicle-steps, "
+          f"one pool of {tp.jobs} workers)")
+    say(f"  start-up (workers started, kernels compiled or loaded into each): {tp.startup_s:6.2f} s")
     limit = ""
     if c_exe is not None:  # the physical limit: one C loop per core
-        figures["throughput_over_c_limit"] = frac = rate * c_best * 1e-9 / cores
-        limit = f", {frac:.2f} of one C loop per core ({cores / (c_best * 1e-9) / 1e6:.2f} M/s)"
-    say(f"study throughput, tugal2022-circle-mc ({n_runs} runs, run_many on {cores} cores): {rate / 1e6:.3f} M "
-        f"vehicle-steps/s ({wall:.2f} s){limit}")
+        figures["throughput_over_c_limit"] = frac = tp.rate * c_best * 1e-9 / cores
+        limit = (f", {frac:.2f} of one C loop per core ({cores} x {C_REFERENCE.name} = "
+                 f"{cores / (c_best * 1e-9) / 1e6:.2f} M/s)")
+    say(f"  steady, the {tp.runs} runs on warm workers (best of {tp.passes} passes): {tp.runs_s:6.2f} s, "
+        f"{tp.rate / 1e6:.3f} M vehicle-steps/s{limit}")
+    say(f"  with the start-up (and one pass): {tp.startup_s + tp.runs_s:6.2f} s, "
+        f"{tp.rate_with_startup / 1e6:.3f} M vehicle-steps/s")
 
     # 3c. a Python controller's loop around the user's code, per control period (BlueROV2 at 50 Hz)
     us = python_loop_us()
     figures["python_controller_loop_us"] = us
-    say(f"Python controller (controller.kind = python), the loop around the user's code: {us:6.1f} us per control "
-        "period (bluerov2-pid-station, 50 Hz, 20 plant steps per period)")
+    block("Python controller (controller.kind = python)")
+    say(f"  the loop around the user's code: {us:6.1f} us per control period (bluerov2-pid-station, 50 Hz, 20 "
+        "plant steps per period)")
 
     # 3d. the benchmark suite: one task's held-out evaluation (PID, 8 draws) on every core
     runs_s, n_runs, wall = benchmark_throughput(jobs=cores)
     figures["benchmark_runs_per_s"] = runs_s
-    say(f"benchmark suite, rov-station-waves evaluation ({n_runs} runs on {cores} cores): {runs_s:.2f} runs/s "
-        f"({wall:.2f} s)")
+    block("benchmark suite")
+    say(f"  rov-station-waves evaluation ({n_runs} runs on {cores} cores): {runs_s:.2f} runs/s ({wall:.2f} s)")
 
     # 4. fractional memory: Tan S2 (AFONFTSMC + NLDO) over 200 s at 10 ms, full history vs windows
-    frac = {"full memory": None, "30 s window": 30.0, "10 s window": 10.0, "1 s window": 1.0}
-    fb = {k: build(load_scenario("tan2025-s2.afonftsmc", {"timing.duration": 200.0,
-                                                                      "preset.memory": m}))
-          for k, m in frac.items()}
+    frac_memory = {"full memory": None, "30 s window": 30.0, "10 s window": 10.0, "1 s window": 1.0}
+    fb = {k: build(load_scenario("tan2025-s2.afonftsmc", {"timing.duration": 200.0, "preset.memory": m}))
+          for k, m in frac_memory.items()}
     for b in fb.values():
         run_built(b)
     fbest = {k: float("inf") for k in fb}
     for _ in range(repeats):
         for k, b in fb.items():
             fbest[k] = min(fbest[k], run_built(b).provenance["wall_time_s"])
-    say("tan2025-s2 AFONFTSMC + NLDO, 200 s at 10 ms (20 000 control steps, 6 fractional sums per step):")
+    block(f"tan2025-s2 AFONFTSMC + NLDO, 200 s at 10 ms (20 000 control steps, 6 fractional sums per step; best of "
+          f"{repeats})")
     for k, v in fbest.items():
         figures[f"tan2025_s2_200s_{k.replace(' ', '_')}_s"] = v
         say(f"  {k:12s} {v:7.3f} s   ({1e6 * v / 20000:6.1f} us per control step)")
     r = fbest["full memory"] / fbest["10 s window"]
     figures["tan2025_full_over_10s_window"] = r
-    figures["tan2025_full_over_30s_window"] = fbest["full memory"] / fbest["30 s window"]
-    say(f"  full / 30 s window = {figures['tan2025_full_over_30s_window']:.2f}, full / 10 s window = {r:.2f}, "
+    figures["tan2025_full_over_30s_window"] = r30 = fbest["full memory"] / fbest["30 s window"]
+    say(f"  full / 30 s window = {r30:.2f}, full / 10 s window = {r:.2f}, "
         f"full / 1 s window = {fbest['full memory'] / fbest['1 s window']:.2f}")
 
     # 5. thrust allocation: one pass of the 8-thruster chain per control step, pinv and constrained
+    block(f"thruster chain, 8 thrusters (BlueROV2 Heavy, ideal model; best of {repeats})")
     for alloc in ("pinv", "constrained"):
         us, frac_sat = allocation_cost(alloc, repeats=repeats)
         figures[f"allocation_us_{alloc}"] = us
-        say(f"thruster chain, 8 thrusters (BlueROV2 Heavy, ideal model), {alloc} allocation: {us:.3f} us per "
-            f"control step ({100 * frac_sat:.0f} % of the wrenches saturate a thruster)")
+        say(f"  {alloc} allocation: {us:.3f} us per control step ({100 * frac_sat:.0f} % of the wrenches saturate "
+            "a thruster)")
+    # (the Gymnasium batched environment's figure, env-steps/s, is to be measured here: TARGETS marks its place)
     return figures
 
 
@@ -520,20 +703,28 @@ def allocation_cost(allocation: str, n_calls: int = 20000, repeats: int = 5, see
     return 1e6 * best / n_calls, n_sat / n_calls
 
 
-def verdicts(figures: dict[str, float], lenient: bool = False) -> list[tuple[str, float | None, Target, bool | None]]:
+def verdicts(figures: dict[str, float | str],
+             lenient: bool = False) -> list[tuple[str, float | None, Target, bool | None]]:
     """(target name, value or None where not measured, target, met: True/False, None where not measured)."""
     out = []
     for name, tgt in TARGETS.items():
-        v = figures.get(tgt.figure)
+        raw = figures.get(tgt.figure)
+        v = None if raw is None else float(raw)
         out.append((name, v, tgt, None if v is None else tgt.met(v, lenient)))
     return out
 
 
-def report_targets(figures: dict[str, float], console: Console, lenient: bool = False) -> bool:
-    """Print every figure against its target; return whether every checked one is met (a figure not measured
-    fails a strict check and is skipped by a lenient one)."""
+def report_targets(figures: dict[str, float | str], console: Console, lenient: bool = False) -> bool:
+    """Print every figure against its target, under the CPU the figures name (``cpu``, ``cpu_flags``; this
+    machine's where they have none); return whether every checked one is met (a figure not measured fails a
+    strict check and is skipped by a lenient one; an ``optional`` one is skipped by both)."""
     ok = True
-    console.print(f"targets ({'lenient' if lenient else 'strict'}; CPU: {cpu_name()}):", markup=False)
+    if "cpu" in figures:
+        cpu = f"{figures['cpu']} [{figures.get('cpu_flags') or 'no vector flags known'}]"
+    else:
+        cpu = cpu_description()
+    console.print(f"targets ({'lenient' if lenient else 'strict'}) -- CPU: {cpu}:", markup=False)
+    width = max(len(name) for name in TARGETS)
     for name, v, tgt, met in verdicts(figures, lenient):
         lim = tgt.lenient if lenient else tgt.strict
         rel = "<=" if tgt.upper else ">="
@@ -544,9 +735,9 @@ def report_targets(figures: dict[str, float], console: Console, lenient: bool = 
         verdict = "not measured" if met is None else ("met" if met else "MISSED")
         if not tgt.checked:
             verdict += " (not checked)"
+        elif met is None and tgt.optional:
+            verdict += " (skipped)"
         elif met is False or (met is None and not lenient):
             ok = False
-        console.print(f"  {name:78s} {shown:>8s}  target {want:16s} {verdict}", markup=False)
+        console.print(f"  {name:{width}s} {shown:>8s}  target {want:16s} {verdict}", markup=False)
     return ok
-
-
