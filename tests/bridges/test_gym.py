@@ -449,7 +449,7 @@ def test_the_sb3_adapter_follows_stable_baselines3s_vecenv_api_and_trains_ppo(ro
     o1, _ = single.reset(seed=8)
     np.testing.assert_array_equal(obs[1], o1)
     z = np.zeros((4, 6), dtype=np.float32)
-    for k in range(5):
+    for _ in range(5):
         obs, rew, done, infos = venv.step(z)
         o1, r1, term1, trunc1, info1 = single.step(z[1])
         assert rew.dtype == np.float32 and rew[1] == np.float32(r1)

@@ -458,17 +458,17 @@ class TrackingVectorEnv(VectorEnv):
     ``info["final_info"]``) or disabled (reset it with ``reset(options={"reset_mask": mask})``). Infos
     are batched as Gymnasium's: one array per key and a mask ``_key``.
 
-    **Batched stepping** (``batched``: None, the default, where the copies allow it; True: required, a
-    ScenarioError says why not; False: never). Copies that share one structure (one vehicle structure,
-    controller, observer and stages, equal array shapes, timing and environment settings: copies of one
-    scenario, whatever their seeds) are stepped in one compiled call per step (:class:`marinesmc.sim.lockstep.Lockstep`):
-    per copy the residual added, the plant's period, the measurement and the base controller's update, with the
-    rewards, flags, observations and infos computed for all copies at once, equal bit for bit to stepping each
-    :class:`TrackingEnv`. ``env.batched`` says which way it runs. Resets go through each copy's own TrackingEnv
-    (``env.envs``: their scenarios, seeds and spaces); in batched mode their ``plant`` and ``controller`` hold the
-    episode's start, not its progress (``env.envs[i].plant.result()`` is not kept: step a TrackingEnv, or
-    ``batched=False``, for an episode's Result). Without batching each step runs the copies one after the
-    other in this process; ``env.envs`` are then the live copies.
+    **Batched stepping** (``batched``: None, the default, where the copies allow it; True: required, a ScenarioError
+    says why not; False: never). Copies that share one structure (one vehicle structure, controller, observer and
+    stages, equal array shapes, timing and environment settings: copies of one scenario, whatever their seeds) are
+    stepped in one compiled call per step (:class:`marinesmc.sim.lockstep.Lockstep`): per copy the residual added,
+    the plant's period, the measurement and the base controller's update, with the rewards, flags, observations and
+    infos computed for all copies at once, equal bit for bit to stepping each :class:`TrackingEnv`. ``env.batched``
+    says which way it runs. Resets go through each copy's own TrackingEnv (``env.envs``: their scenarios, seeds and
+    spaces); in batched mode their ``plant`` and ``controller`` hold the episode's start, not its progress
+    (``env.envs[i].plant.result()`` is not kept: step a TrackingEnv, or ``batched=False``, for an episode's Result).
+    Without batching each step runs the copies one after the other in this process; ``env.envs`` are then the live
+    copies.
 
     For both cores of a machine, run one vector environment per process (e.g. Stable-Baselines3's
     ``SubprocVecEnv`` of two :func:`sb3_vec_env` halves, or two training processes)."""

@@ -25,7 +25,6 @@ import numpy as np
 
 from marinesmc.errors import ScenarioError
 
-
 #: the arguments of the compiled one-call step (:func:`marinesmc.sim.control.runtime_step`) after
 #: ``(t, eta_in, nu_in, own_ref)``, by the names of its parameters: the control period Tc (s), the nominal model's
 #: packed parameters and need mask, the angle flags, the controller's copies of the measurement (NED pose: m, rad;

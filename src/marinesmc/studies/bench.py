@@ -20,14 +20,17 @@ Figures:
   apart from the runs; the runs in vehicle-steps per second and as a fraction of the physical limit (one C
   loop per core);
 * the allocation guard: no per-step kernel's LLVM IR calls ``NRT_MemInfo_alloc`` (or counts references), and
-  the loop allocates no array, for 5 steps or for 100 (numba's allocation statistics).
+  the loop allocates no array, for 5 steps or for 100 (numba's allocation statistics);
+* the batched Gymnasium environment: environment steps per second of 64 copies of ``bluerov2-pid-circle`` (33
+  plant steps each) with random actions, in one process and split over every core (one
+  ``TrackingVectorEnv`` per process; fresh interpreters, skipped without gymnasium).
 
 Every block of figures names the CPU it was measured on (model and vector flags,
 :func:`marinesmc._machine.cpu_description`), and every figure is printed against its target (:data:`TARGETS`).
 ``marinesmc bench --check`` exits 1 where a checked figure misses its strict target; ``--lenient`` checks the
 lenient ones instead (what CI runs: shared machines vary by 2x). A figure that could not be measured (no C
 compiler) fails a strict check and is skipped by a lenient one; an ``optional`` one (the agreement with the
-external program, which users do not have) is skipped by both.
+external program, which users do not have; the Gymnasium figure without the extra) is skipped by both.
 """
 
 from __future__ import annotations
@@ -98,8 +101,40 @@ TARGETS: dict[str, Target] = {
         Target("tan2025_full_over_10s_window", 3.0, 6.0),
     "Python controller, the loop around the user's code per control period (50 Hz, 20 plant steps)":
         Target("python_controller_loop_us", 100.0, 400.0, unit="us"),
-    # Gymnasium batched environment: its figure (env-steps/s, strict >= 31000) goes here, measured in run_bench
+    "Gymnasium batched environment, bluerov2-pid-circle, 64 copies on every core (env-steps/s)":
+        Target("gym_env_steps_per_s", 31000.0, 8000.0, upper=False, unit="steps/s", optional=True),
 }
+
+_GYM_SNIPPET = r"""
+import sys
+try:
+    import gymnasium  # noqa: F401
+except ImportError:
+    print("NO_GYMNASIUM")
+    raise SystemExit(0)
+from marinesmc.bridges.gym import env_steps_per_second
+if __name__ == "__main__":
+    rate, batched = env_steps_per_second("bluerov2-pid-circle", int(sys.argv[1]), int(sys.argv[2]), seconds=3.0)
+    print("RATE", rate, int(batched))
+"""
+
+
+def gym_env_steps(num_envs: int, processes: int) -> tuple[float, bool] | None:
+    """Environment steps per second of ``num_envs`` copies of ``bluerov2-pid-circle`` split over ``processes``
+    processes (:func:`marinesmc.bridges.gym.env_steps_per_second`, run in a fresh interpreter) and whether they ran
+    batched; None without gymnasium."""
+    with tempfile.TemporaryDirectory(prefix="marinesmc-bench-gym-") as d:
+        script = Path(d) / "gym_rate.py"
+        script.write_text(_GYM_SNIPPET, encoding="utf-8")
+        out = subprocess.run([sys.executable, str(script), str(num_envs), str(processes)], capture_output=True,
+                             text=True, check=True).stdout
+    if "NO_GYMNASIUM" in out:
+        return None
+    m = re.search(r"RATE ([0-9.eE+-]+) ([01])", out)
+    if m is None:
+        raise RuntimeError(f"unexpected output of the Gymnasium benchmark: {out!r}")
+    return float(m.group(1)), m.group(2) == "1"
+
 
 _COMPILE_SNIPPET = r"""
 import time
@@ -665,7 +700,19 @@ def _run_bench(work: Path, c_ref: Path | None, repeats: int, con: Console) -> di
         figures[f"allocation_us_{alloc}"] = us
         say(f"  {alloc} allocation: {us:.3f} us per control step ({100 * frac_sat:.0f} % of the wrenches saturate "
             "a thruster)")
-    # (the Gymnasium batched environment's figure, env-steps/s, is to be measured here: TARGETS marks its place)
+    # 6. the batched Gymnasium environment (64 copies of bluerov2-pid-circle, 33 plant steps per env step),
+    # in fresh processes: the bridge sits above this layer, and gymnasium is an optional extra
+    block("Gymnasium environment, bluerov2-pid-circle (33 plant steps per environment step, random actions)")
+    for procs in sorted({1, cores}):
+        got = gym_env_steps(64, procs)
+        if got is None:
+            say("  gymnasium is not installed (pip install 'marinesmc[gym]'): skipped")
+            break
+        rate, batched = got
+        way = "batched, one compiled call per step" if batched else "stepped one copy after the other"
+        say(f"  64 copies in {procs} process{'es' if procs > 1 else ''} ({way}): {rate:9,.0f} env-steps/s")
+        if procs == cores:
+            figures["gym_env_steps_per_s"] = rate
     return figures
 
 
