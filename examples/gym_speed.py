@@ -7,10 +7,13 @@ For each scenario it times, after a warm-up (compilation, plant building):
 
 - ``loop``: Plant + Controller stepped by hand (the floor: what the environment wraps);
 - ``env``: TrackingEnv.step with a zero residual (resetting at each episode's end);
-- ``vector``: TrackingVectorEnv.step with N copies (seeds 0 .. N-1), counted as N environment steps per call.
+- ``vector``: TrackingVectorEnv.step with N copies (seeds 0 .. N-1) stepped one after the other
+  (``batched=False``), counted as N environment steps per call;
+- ``batched``: the same N copies stepped in one compiled call per step (the default where copies allow it).
 
 It prints the CPU model (from /proc/cpuinfo where there is one) and the best of ``--repeats`` runs.
-Everything runs in one process on one core: the vector environment steps its copies one after the other.
+Everything runs in one process on one core; ``marinesmc bench`` also times the batched environment split over
+every core (one process per core).
 """
 
 from __future__ import annotations
@@ -71,8 +74,8 @@ def env_rate(sc: marinesmc.Scenario, steps: int) -> float:
     return steps / (time.perf_counter() - t0)
 
 
-def vector_rate(sc: marinesmc.Scenario, steps: int, n: int) -> float:
-    venv = mg.TrackingVectorEnv(sc, num_envs=n)
+def vector_rate(sc: marinesmc.Scenario, steps: int, n: int, batched: bool) -> float:
+    venv = mg.TrackingVectorEnv(sc, num_envs=n, batched=batched)
     venv.reset(seed=0)
     a = np.zeros(venv.action_space.shape, dtype=np.float32)
     for _ in range(5):
@@ -87,13 +90,15 @@ def vector_rate(sc: marinesmc.Scenario, steps: int, n: int) -> float:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--steps", type=int, default=3000, help="environment steps per measurement")
-    ap.add_argument("--num-envs", type=int, default=8, help="copies in the vector environment")
+    ap.add_argument("--num-envs", type=int, default=64, help="copies in the vector environment")
     ap.add_argument("--repeats", type=int, default=3, help="repeats per measurement (the best is printed)")
     ap.add_argument("--scenario", action="append", help="scenario or study run id (repeatable)")
     args = ap.parse_args()
     ids = args.scenario or ["bluerov2-pid-circle", "tugal2022-circle.smc-tde"]
     print(f"CPU: {cpu_model()}; Python {platform.python_version()}, marinesmc {marinesmc.__version__}")
-    print(f"{'scenario':28s} {'loop steps/s':>13s} {'env steps/s':>12s} {f'vector N={args.num_envs} steps/s':>20s}")
+    n = args.num_envs
+    print(f"{'scenario':28s} {'loop steps/s':>13s} {'env steps/s':>12s} {f'vector N={n} steps/s':>20s} "
+          f"{f'batched N={n} steps/s':>21s}")
     for ident in ids:
         runs = load_runs(ident)
         sc = runs[0] if runs else marinesmc.load_scenario(ident)
@@ -102,8 +107,9 @@ def main() -> None:
         best = max  # the best of a few repeats: the least disturbed by other load on the machine
         lr = best(loop_rate(sc, args.steps) for _ in range(args.repeats))
         er = best(env_rate(sc, args.steps) for _ in range(args.repeats))
-        vr = best(vector_rate(sc, args.steps, args.num_envs) for _ in range(args.repeats))
-        print(f"{ident:28s} {lr:13.0f} {er:12.0f} {vr:20.0f}")
+        vr = best(vector_rate(sc, args.steps, n, False) for _ in range(args.repeats))
+        br = best(vector_rate(sc, 4 * args.steps, n, True) for _ in range(args.repeats))
+        print(f"{ident:28s} {lr:13.0f} {er:12.0f} {vr:20.0f} {br:21.0f}")
 
 
 if __name__ == "__main__":

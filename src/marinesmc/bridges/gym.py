@@ -9,7 +9,9 @@
     obs, reward, terminated, truncated, info = env.step(env.action_space.sample())
 
     envs = marinesmc.bridges.gym.TrackingVectorEnv("tugal2022-circle.smc-tde", num_envs=8)
-    # or gymnasium.make_vec("marinesmc/Tracking-v0", num_envs=8, scenario=...) (the same class)
+    # or gymnasium.make_vec("marinesmc/Tracking-v0", num_envs=8, scenario=...) (the same class): copies of one
+    # scenario are stepped in one compiled call per step (envs.batched), equal bit for bit to single ones
+    venv = marinesmc.bridges.gym.sb3_vec_env("bluerov2-6t-pid-circle", 32)   # Stable-Baselines3's VecEnv API
 
 :class:`TrackingEnv` wraps any scenario (a built-in id, a study run ``STUDY.VARIANT``, a file, plain
 data or a :class:`~marinesmc.scenario.load.Scenario`, plus dotted overrides) as one episode: the scenario's
