@@ -460,3 +460,16 @@ def test_the_sb3_adapter_follows_stable_baselines3s_vecenv_api_and_trains_ppo(ro
     model.learn(total_timesteps=64)
     act, _ = model.predict(obs, deterministic=True)
     assert act.shape == (4, 6)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("run", ["tugal2022-circle.smc-tde", "faults-bluerov2.pid-dvl-freeze",
+                                 "faults-bluerov2.smc-tde-thruster-loss", "otter-ilos-pid",
+                                 "tan2025-memory.window-1s"])
+def test_batched_equals_sequential_with_delays_waves_faults_guidance_and_fractional_memory(run):
+    """Pose delay and waves (Tugal), a frozen DVL and a lost thruster, path-following guidance, fractional sums."""
+    over = {"timing.duration": 1.5}
+    if run.startswith("faults-"):  # the faults within the short run
+        over["faults.0.start"] = 0.3
+    sc = marinesmc.load_scenario(run, over)
+    _run_pair(sc, 3, 30, "SameStep", 5, max_error=None, residual_scale=1.0, max_episode_steps=17)
