@@ -60,13 +60,13 @@ from {rt_module} import runtime_step
 
 
 @njit(cache=True{nrt})
-def lockstep_step(idx, cmd, ks, n_steps, control_on, truth_eta, truth_nu, meas_eta, meas_nu, status, prog, control,
-                  rk4_step, vmodel, vkin, vtruth, guide, sensor_faults, command_faults, actuator_faults,
-                  thrusters_apply, thruster_lag_output, apf_step, G0, G1, G2, G3, G4, G5, G6, G7, G8, G9, H):
+def lockstep_step(idx, cmd, ks, n_steps, control_on, truth_eta, truth_nu, meas_eta, meas_nu, status, prog,
+                  {fns}, G0, G1, G2, G3, G4, G5, G6, G7, G8, G9, H):
     """Per copy i in idx: hold cmd[i] over one period of the loop, measure, then the control update at the new
     instant (or, past the scenario's end or without control_on, the reference alone). status[i]: 0 stepped, 1
     the loop failed (its status and failure state in the Log group), 2 the control input is not finite. prog:
-    the position in idx and the phase (0 loop, 1 control) under way, for a kernel that raises."""
+    the position in idx and the phase (0 loop, 1 control) under way, for a kernel that raises. {fns}: the loop's
+    function-pointer arguments (marinesmc.sim.loop.FUNCTION_TYPES), in order."""
     n = meas_eta.shape[1]
     n_u = cmd.shape[1]
     for j in range(idx.shape[0]):
@@ -78,8 +78,7 @@ def lockstep_step(idx, cmd, ks, n_steps, control_on, truth_eta, truth_nu, meas_e
             cs[q] = cmd[i, q]
 {zero}
         k = ks[i]
-        run_loop(k, k + 1, control, rk4_step, vmodel, vkin, vtruth, guide, sensor_faults, command_faults,
-                 actuator_faults, thrusters_apply, thruster_lag_output, apf_step, G0, {groups})
+        run_loop(k, k + 1, {fns}, G0, {groups})
         if {loop_status}[0] != 0:
             status[i] = 1
             continue
@@ -350,6 +349,7 @@ def _kernel(controller: Any, groups: tuple, head: tuple) -> Any:
     from marinesmc.sim import loop as L
     from marinesmc.sim.runtime import ControllerArgs
 
+    fns = ", ".join(f"f{j}" for j in range(len(L.FUNCTION_TYPES)))
     rt = controller._fn
     rt_module = rt.py_func.__module__
     layout = _layout(groups, head)
@@ -403,7 +403,7 @@ def _kernel(controller: Any, groups: tuple, head: tuple) -> Any:
                                              "iy", "ipsi", "r", "rd", "rdd"))
     apf_args = ", ".join(hp[nm] for nm in ("ap", "apf_obs", "apf_st", "heading", "ix", "iy", "ipsi", "r", "rd",
                                              "rdd"))
-    text = _TEMPLATE.format(rt_module=rt_module, nrt=_nrt_option(controller.built.controller.module,
+    text = _TEMPLATE.format(rt_module=rt_module, fns=fns, nrt=_nrt_option(controller.built.controller.module,
                                                                  controller.built.observer.module,
                                                                  controller.built.nominal.structure.module),
                             cs=ref(pos_of(6, "cs")), zero=zero, groups=", ".join(group_exprs),
