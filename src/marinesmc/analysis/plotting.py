@@ -111,16 +111,69 @@ def axis_labels(path: str | Path) -> list[dict[str, str]]:
 def save(fig, path: Path) -> Path:
     """Write ``fig`` to ``path`` (format from the suffix, tight bounding box; atomically, through a
     temporary file beside it), close the figure and return ``path``. A PNG records its axes and their
-    labels in a text chunk (:func:`axis_labels`), so that a reader can check the units without the figure."""
+    labels in a text chunk (:func:`axis_labels`), so that a reader can check the units without the figure.
+
+    A PNG is rendered once (:func:`_png_once`): the tight bounding box is cut out of that render, where
+    matplotlib's ``bbox_inches="tight"`` renders a figure twice (a layout pass, then the drawing)."""
     import json
 
     from marinesmc._io import atomic_path
 
     path = Path(path)
-    meta = {AXES_KEY: json.dumps(axes_of(fig))} if path.suffix.lower() == ".png" else None
+    png = path.suffix.lower() == ".png"
+    meta = {AXES_KEY: json.dumps(axes_of(fig))} if png else None
     with atomic_path(path) as tmp:
-        fig.savefig(tmp, bbox_inches="tight", format=path.suffix.lstrip(".").lower() or None, metadata=meta)
+        if not (png and _png_once(fig, tmp, meta)):
+            fig.savefig(tmp, bbox_inches="tight", format=path.suffix.lstrip(".").lower() or None, metadata=meta)
     import matplotlib.pyplot as plt
 
     plt.close(fig)
     return path
+
+
+def _png_once(fig, path: Path, meta: dict[str, str]) -> bool:
+    """Write ``fig`` as a PNG to ``path`` from one Agg render, as ``savefig(bbox_inches="tight")`` would: the
+    figure's tight bounding box, padded by ``savefig.pad_inches`` (the padding in the figure's face colour). A
+    figure laid out by its constrained layout engine, which already fits its artists inside the figure with
+    the engine's own padding, is written whole. False (nothing written) where this render cannot give that
+    file: savefig settings other than the defaults (dpi, face and edge colour, transparency), a face colour
+    that is not opaque, or an artist beyond the figure's edge (a tight box larger than the render)."""
+    import matplotlib as mpl
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+    from matplotlib.colors import to_rgba
+    from matplotlib.image import imsave
+    from matplotlib.layout_engine import ConstrainedLayoutEngine
+
+    rc = mpl.rcParams
+    face = to_rgba(fig.get_facecolor())
+    if (rc["savefig.dpi"] != "figure" or rc["savefig.transparent"] or rc["savefig.facecolor"] != "auto"
+            or rc["savefig.edgecolor"] != "auto" or face[3] != 1.0):
+        return False
+    old = fig.canvas
+    canvas = old if type(old) is FigureCanvasAgg else FigureCanvasAgg(fig)
+    try:
+        canvas.draw()
+        renderer = canvas.get_renderer()
+        buf = np.asarray(renderer.buffer_rgba())
+        if isinstance(fig.get_layout_engine(), ConstrainedLayoutEngine):
+            imsave(path, buf, format="png", dpi=fig.dpi, metadata=meta)
+            return True
+        h_px, w_px = buf.shape[:2]
+        dpi = fig.dpi
+        box = fig.get_tightbbox(renderer)
+        x0, y0, x1, y1 = box.x0 * dpi, box.y0 * dpi, box.x1 * dpi, box.y1 * dpi
+        if x0 < 0 or y0 < 0 or x1 > w_px or y1 > h_px:
+            return False
+        padded = box.padded(rc["savefig.pad_inches"])
+        # the pixel size that savefig gives the padded box (matplotlib's canvas size: truncated, 1e-8 px tolerance)
+        w, h = int(padded.width * dpi + 1e-8), int(padded.height * dpi + 1e-8)
+        left, top = round(padded.x0 * dpi), round(h_px - padded.y0 * dpi - h)  # its corner in the render's rows
+        out = np.empty((h, w, 4), np.uint8)
+        out[...] = np.round(np.asarray(face) * 255).astype(np.uint8)
+        c0, r0, c1, r1 = max(left, 0), max(top, 0), min(left + w, w_px), min(top + h, h_px)
+        out[r0 - top:r1 - top, c0 - left:c1 - left] = buf[r0:r1, c0:c1]
+        imsave(path, out, format="png", dpi=dpi, metadata=meta)
+        return True
+    finally:
+        if canvas is not old:
+            fig.set_canvas(old)

@@ -42,6 +42,7 @@ class Index:
         self.names = {s for (s, _, _) in self.v}
         #: study -> the study whose claims it re-tests (None: the built-in studies' declarations)
         self.sensitivity: dict[str, str] | None = None
+        self._channels: dict[tuple[str, str], dict[str, float | None]] | None = None  # built on first all()
 
     def get(self, scenario: str, metric: str, channel: str) -> float | None:
         """The value of one metric record (in the record's unit), None if missing or undefined; recorded as read."""
@@ -54,7 +55,11 @@ class Index:
     def all(self, scenario: str, metric: str) -> dict[str, float | None]:
         """A metric's values of one scenario by channel (empty if it has none); every one recorded as read."""
         scenario = self.remap.get(scenario, scenario)
-        out = {c: v for (s, m, c), v in self.v.items() if s == scenario and m == metric}
+        if self._channels is None:  # (scenario, metric) -> {channel: value}, in record order
+            self._channels = {}
+            for (s, m, c), v in self.v.items():
+                self._channels.setdefault((s, m), {})[c] = v
+        out = dict(self._channels.get((scenario, metric), {}))
         if self.used is not None:
             self.used.extend((scenario, metric, c, v) for c, v in out.items())
         return out

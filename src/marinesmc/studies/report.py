@@ -590,7 +590,8 @@ def render(out: Path) -> Path:
         raise ScenarioError("DIR", f"{out} has no metrics.json (run 'marinesmc reproduce --out {out}' first)")
     doc, records, runs, damaged = load_results(out)
     cl = claims(records)
-    write_claims(out, cl, records, runs)
+    found = findings(records, runs)
+    write_claims(out, cl, records, runs, found)
     figs = sorted((out / "figures").glob("*.png")) if (out / "figures").is_dir() else []
     parts: list[str] = []
     n_hold = sum(c.holds is True for c in cl)
@@ -640,7 +641,7 @@ def render(out: Path) -> Path:
     elif not ran_papers:
         parts.append(f'<p class="small" id="no-papers">No paper\'s study ran here: the papers\' {len(cl)} claims are '
                      "not shown ('marinesmc reproduce' with no ids runs them).</p>")
-    parts.extend(_findings_table(findings(records, runs)))
+    parts.extend(_findings_table(found))
     parts.extend(flag_parts)
     cmp_summary, cmp_section = _comparison_parts(records, figs)
     if cmp_summary:
@@ -859,20 +860,22 @@ def _sweep_problem(sw: Any) -> str | None:
 
 
 def write_claims(out: Path, cl: list[Claim], records: list[dict[str, Any]],
-                 runs: list[dict[str, Any]]) -> Path:
+                 runs: list[dict[str, Any]], found: list[Finding] | None = None) -> Path:
     """``out/claims.json``: every claim (paper, text, verdict, evidence and the numbers that decide it) and
-    the comparisons beyond the papers."""
+    the comparisons beyond the papers; ``found``: the findings of ``records`` and ``runs`` where the caller
+    has them (:func:`~marinesmc.studies.comparisons.findings`), else computed here."""
     from marinesmc._io import write_text_atomic
     from marinesmc._version import __version__
 
     doc = {"package_version": __version__, "claims": claims_json(records, cl),
            "findings": [{**{k: getattr(f, k) for k in Finding.__dataclass_fields__}, "ratio": f.ratio}
-                        for f in findings(records, runs)],
+                        for f in (findings(records, runs) if found is None else found)],
            "comparisons": [{"study": st, "what": what,
                             "rows": [{"controller": lab, **{f"{m}.{c}": v for (m, c, _), v in
                                                             zip(head, vals, strict=True)}}
-                                     for lab, vals in comparison_rows(records, st, head)]}
-                           for st, what, head in COMPARISONS if comparison_rows(records, st, head)],
+                                     for lab, vals in rows]}
+                           for st, what, head, rows in ((st, what, head, comparison_rows(records, st, head))
+                                                        for st, what, head in COMPARISONS) if rows],
            "tuned_comparisons": tuned_verdicts(records),
            "flags": actuator_flags(records)}
     return write_text_atomic(out / "claims.json", json.dumps(doc, indent=1, allow_nan=False))
