@@ -137,7 +137,8 @@ def _png_once(fig, path: Path, meta: dict[str, str]) -> bool:
     figure laid out by its constrained layout engine, which already fits its artists inside the figure with
     the engine's own padding, is written whole. False (nothing written) where this render cannot give that
     file: savefig settings other than the defaults (dpi, face and edge colour, transparency), a face colour
-    that is not opaque, or an artist beyond the figure's edge (a tight box larger than the render)."""
+    that is not opaque, a window's canvas at a device pixel ratio other than 1 (its figure's dpi is scaled), or
+    an artist beyond the figure's edge (a tight box larger than the render)."""
     import matplotlib as mpl
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.colors import to_rgba
@@ -147,7 +148,8 @@ def _png_once(fig, path: Path, meta: dict[str, str]) -> bool:
     rc = mpl.rcParams
     face = to_rgba(fig.get_facecolor())
     if (rc["savefig.dpi"] != "figure" or rc["savefig.transparent"] or rc["savefig.facecolor"] != "auto"
-            or rc["savefig.edgecolor"] != "auto" or face[3] != 1.0):
+            or rc["savefig.edgecolor"] != "auto" or face[3] != 1.0 or fig.canvas.device_pixel_ratio != 1
+            or not isinstance(rc["savefig.pad_inches"], int | float)):
         return False
     old = fig.canvas
     canvas = old if type(old) is FigureCanvasAgg else FigureCanvasAgg(fig)
@@ -161,8 +163,7 @@ def _png_once(fig, path: Path, meta: dict[str, str]) -> bool:
         h_px, w_px = buf.shape[:2]
         dpi = fig.dpi
         box = fig.get_tightbbox(renderer)
-        x0, y0, x1, y1 = box.x0 * dpi, box.y0 * dpi, box.x1 * dpi, box.y1 * dpi
-        if x0 < 0 or y0 < 0 or x1 > w_px or y1 > h_px:
+        if box is None or box.x0 * dpi < 0 or box.y0 * dpi < 0 or box.x1 * dpi > w_px or box.y1 * dpi > h_px:
             return False
         padded = box.padded(rc["savefig.pad_inches"])
         # the pixel size that savefig gives the padded box (matplotlib's canvas size: truncated, 1e-8 px tolerance)
