@@ -43,8 +43,10 @@ def compile_loop() -> str:
 
 def compile_stage_kernels(needed: Iterable[int] = range(6)) -> str:
     """Compile (or load) the loop's optional stages: every no-op, the kernels of the stages ``needed``
-    (indices into :data:`marinesmc.sim.loop.STAGE_SIGS`, see :func:`stages_of`), and the no-guidance pointer."""
+    (indices into :data:`marinesmc.sim.loop.STAGE_SIGS`, see :func:`stages_of`), the no-guidance pointer and the
+    disturbance kernel with its no-op."""
     from marinesmc.sim.loop import ALL_STAGES, STAGE_SIGS
+    from marinesmc.stages.disturbance import DIST_STAGES_SIG, dist_stages, dist_stages_none
     from marinesmc.stages.guidance import GUIDE_SIG, guidance_none
 
     needed = set(needed)
@@ -53,6 +55,8 @@ def compile_stage_kernels(needed: Iterable[int] = range(6)) -> str:
         if i in needed:
             kernel.compile(sig)
     guidance_none.compile(GUIDE_SIG)
+    for fn in (dist_stages, dist_stages_none):
+        fn.compile(DIST_STAGES_SIG)
     return "stages"
 
 
@@ -91,14 +95,20 @@ def compile_controls(combos: list[Combo]) -> str:
     return "controls"
 
 
-def structures_of(scenarios: Iterable) -> list[tuple[str, tuple[str, ...], bool]]:
+def structures_of(scenarios: Iterable) -> list[tuple[str, tuple[str, ...], bool, tuple[int, ...]]]:
     """The distinct (vehicle structure, plugins, in a water field) of validated scenarios (plant and
-    nominal model share one structure)."""
+    nominal model share one structure), each with the distinct NEED_* masks of its runs' blocks (which pick
+    the model kernels, see :func:`marinesmc.vehicles.base.kernels`)."""
+    from marinesmc import blocks
     from marinesmc.sim.build import in_water
     from marinesmc.vehicles.base import model_info
 
-    return list(dict.fromkeys((model_info(sc.vehicle.model).structure, tuple(sc.plugins), in_water(sc))
-                              for sc in scenarios))
+    out: dict[tuple[str, tuple[str, ...], bool], dict[int, None]] = {}
+    for sc in scenarios:
+        need = blocks.controller(sc.controller.kind).need_mask | blocks.observer(sc.observer.kind).need_mask
+        key = (model_info(sc.vehicle.model).structure, tuple(sc.plugins), in_water(sc))
+        out.setdefault(key, {})[need] = None
+    return [(*key, tuple(needs)) for key, needs in out.items()]
 
 
 def combos_of(scenarios: Iterable) -> list[Combo]:
@@ -122,8 +132,8 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) 
     if jobs < 2:
         compile_loop()
         compile_stage_kernels(needed)
-        for st, plugins, water in structures:
-            compile_vehicle(st, plugins, water)
+        for st, plugins, water, needs in structures:
+            compile_vehicle(st, plugins, water, needs)
         if guided:
             compile_guidance()
         compile_controls(combos)
@@ -136,7 +146,7 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) 
 
     def run(p: Any) -> None:  # the worker that finishes first takes the rest (the first control update
         # also compiles the kernels they share)
-        futs = ([p.submit(compile_loop)] + [p.submit(compile_vehicle, st, pl, w) for st, pl, w in structures]
+        futs = ([p.submit(compile_loop)] + [p.submit(compile_vehicle, *s) for s in structures]
                 + [p.submit(compile_stage_kernels, needed)] + ([p.submit(compile_guidance)] if guided else [])
                 + [p.submit(compile_controls, group) for group in by_controller.values()])
         for f in futs:
