@@ -13,7 +13,8 @@ from marinesmc.studies.bench import TARGETS, report_targets, verdicts
 
 GOOD = {"ratio_case2_fsmc_fdo_vs_c": 1.2, "controller_step_over_c": 20.0, "throughput_over_c_limit": 0.9,
         "allocation_guard": 1.0, "c_reference_agreement": 1.0, "compile_cold_s": 4.0,
-        "tan2025_full_over_10s_window": 2.5, "allocation_us_constrained": 1.0, "python_controller_loop_us": 90.0}
+        "tan2025_full_over_10s_window": 2.5, "allocation_us_constrained": 1.0, "python_controller_loop_us": 90.0,
+        "gym_env_steps_per_s": 40000.0}
 
 
 def _check(figures, lenient=False):
@@ -144,3 +145,11 @@ def test_default_jobs_follow_the_cpu_affinity(monkeypatch):
     assert _pool.default_jobs() == 8
     monkeypatch.delattr(os, "sched_getaffinity", raising=False)
     assert _pool.default_jobs() == 8  # no affinity call: the host's count, capped
+
+
+def test_the_gymnasium_figure_is_a_lower_bound_and_skipped_where_gymnasium_is_missing():
+    slow = dict(GOOD, gym_env_steps_per_s=20000.0)
+    assert not _check(slow) and _check(slow, lenient=True)
+    assert not _check(dict(GOOD, gym_env_steps_per_s=5000.0), lenient=True)
+    missing = {k: v for k, v in GOOD.items() if k != "gym_env_steps_per_s"}
+    assert _check(missing) and _check(missing, lenient=True)  # optional: no extra, no figure, no failure
