@@ -90,8 +90,6 @@ NEED_JDOT = 1
 NEED_CD = 2
 NEED_G = 4
 NEEDS = {"jdot": NEED_JDOT, "cd": NEED_CD, "g": NEED_G}
-#: every term a block may ask for (the mask for which the full nominal model is computed)
-NEED_ALL = NEED_JDOT | NEED_CD | NEED_G
 
 #: what the names of a per-DOF value are, by the kind of its keys: the DOFs as the controller sees them ("ctrl":
 #: x and y named u and v under guidance), the vehicle's DOFs, its velocities, its input channels, its thrusters

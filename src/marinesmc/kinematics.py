@@ -79,7 +79,7 @@ def Tzyx(phi: float, theta: float) -> np.ndarray:
     return T
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def J6_into(eta: np.ndarray, J: np.ndarray) -> None:
     """Fill the 6x6 J(eta) = blkdiag(Rzyx, Tzyx) (eta_dot = J nu)."""
     phi, theta, psi = eta[3], eta[4], eta[5]

@@ -273,7 +273,7 @@ def test_stages_are_the_kernels_the_loop_calls(sid, over, faults, expect):
     sc = marinesmc.load_scenario(spec)
     b = build(sc)
     got = L.stages(b.faults.fp, b.thruster_params, b.apf_params)
-    f_sens, _, f_cmd, f_act = L.fault_kinds(b.faults.fp)
+    f_sens, _, f_cmd, f_act = L.fault_flags(b.faults.fp)
     tp = b.thruster_params
     n_thr = int(tp[0]) if tp.shape[0] > 0 else 0
     calls = (f_sens, f_cmd, f_act, n_thr > 0, n_thr > 0 and tp[TP_LAG] != 0.0, b.apf_params.shape[0] > 0)

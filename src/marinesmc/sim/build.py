@@ -94,12 +94,6 @@ class Built:
         """The control period (s): ``n_sub`` plant steps of ``dt``."""
         return self.dt * self.n_sub
 
-    @property
-    def need(self) -> int:
-        """What the controller and observer read of the nominal model beyond J, J^-1, n and J_dot nu: a mask of
-        the ``marinesmc.blocks`` NEED_* flags (0: none of them)."""
-        return int(self.controller.need_mask | self.observer.need_mask)
-
 
 #: a run logged every log_every-th step (log_every > 1) logs at least this many intervals
 MIN_LOGGED = 10

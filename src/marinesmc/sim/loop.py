@@ -44,7 +44,7 @@ from marinesmc.sim import _fcf
 from marinesmc.stages import avoidance as _apf
 from marinesmc.stages import faults as _faults
 from marinesmc.stages import thrusters as _thr
-from marinesmc.stages.disturbance import DIST_STAGES_SIG, FRAME_EARTH
+from marinesmc.stages.disturbance import COS, FRAME_EARTH, dist_eval
 from marinesmc.stages.faults import fault_flags, jitter_read, thrust_wrench
 from marinesmc.stages.guidance import GUIDE_TYPE, LOG_STATE, guidance_log_ref
 from marinesmc.stages.reference import ref_eval
@@ -70,11 +70,10 @@ CONTROL_TYPE = types.FunctionType(CONTROL_SIG)
 STAGE_SIGS = (_faults.SENSOR_SIG, _faults.COMMAND_SIG, _faults.ACTUATOR_SIG, _thr.APPLY_SIG, _thr.LAG_SIG,
               _apf.APF_SIG)
 #: the function-pointer types of the loop's arguments, in order after k_start, k_stop: the control update,
-#: the vehicle structure's four kernels (see marinesmc.vehicles.base), the guidance (marinesmc.stages.guidance), the
-#: disturbance at the RK4 stages (marinesmc.stages.disturbance.dist_stages) and the optional stages
-#: (:data:`STAGE_SIGS`)
+#: the vehicle structure's four kernels (see marinesmc.vehicles.base), the guidance (marinesmc.stages.guidance) and
+#: the optional stages (:data:`STAGE_SIGS`)
 FUNCTION_TYPES = (CONTROL_TYPE, RK4_TYPE, MODEL_TYPE, KIN_TYPE, TRUTH_TYPE, GUIDE_TYPE,
-                  types.FunctionType(DIST_STAGES_SIG), *(types.FunctionType(sig) for sig in STAGE_SIGS))
+                  *(types.FunctionType(sig) for sig in STAGE_SIGS))
 
 
 #: (kernel, no-op) of every stage, in the order of :data:`STAGE_SIGS`
@@ -86,17 +85,11 @@ ALL_STAGES = ((_faults.sensor_faults, _faults.sensor_faults_none),
               (_apf.apf_apply, _apf.apf_none))
 
 
-def fault_kinds(fp: np.ndarray) -> tuple[bool, bool, bool, bool]:
-    """(sensor faults, delay jitter, command loss, actuator faults) among the fault rows ``fp``
-    (marinesmc.stages.faults): read once per run in Python, so the loop compiles no reading of its own."""
-    return tuple(bool(f) for f in fault_flags.py_func(fp))
-
-
 def stages(fp: np.ndarray, tp: np.ndarray, ap: np.ndarray) -> tuple:
     """The loop's optional stages (dispatchers, in the order of :data:`STAGE_SIGS`) for fault rows ``fp``
     (marinesmc.stages.faults), thruster parameters ``tp`` (empty: no thruster chain) and potential-field parameters
     ``ap`` (empty: no avoidance): each stage's kernel where the scenario has it, else its no-op."""
-    sensor, _, command, actuator = fault_kinds(fp)
+    sensor, _, command, actuator = fault_flags.py_func(fp)
     n_thr = int(tp[0]) if tp.shape[0] > 0 else 0
     used = (sensor, command, actuator, n_thr > 0, n_thr > 0 and tp[TP_LAG] != 0.0, ap.shape[0] > 0)
     return tuple(kernel if u else noop for (kernel, noop), u in zip(ALL_STAGES, used, strict=True))
@@ -142,9 +135,8 @@ Actuators = namedtuple("Actuators", "u_lo u_hi buf_u lag_a u_lag du_max u_rl thr
 #: the nominal model (a vehicles.base NEED_* mask); the controller's model of the thruster chain and its state
 #: (empty: none; see marinesmc.stages.thrusters.deliverable)
 Blocks = namedtuple("Blocks", "cp cs op os n_int need chain chain_x")
-#: fault rows, their state and random draws (see marinesmc.stages.faults); whether thrusts are logged; which kinds
-#: the rows hold (:func:`fault_kinds`)
-Faults = namedtuple("Faults", "fp fs rnd log_thrust sensor jitter command actuator")
+#: fault rows, their state and random draws (see marinesmc.stages.faults); whether thrusts are logged
+Faults = namedtuple("Faults", "fp fs rnd log_thrust")
 #: log array and what it holds; status and failure state (see the module docstring)
 Log = namedtuple("Log", "log log_meas log_dhat status fail")
 
@@ -184,6 +176,46 @@ def log_layout(n: int, n_u: int, n_int: int, log_meas: bool = True, log_dhat: bo
     return out
 
 
+@njit(cache=True, _nrt=False)
+def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot, exact):
+    """Disturbance (in its own frame) at the RK4 stage times t + j dt/2, j = 0 .. 2 n_sub.
+
+    The stage times of all control steps lie on one grid of spacing h = dt/2, so each cosine term
+    is advanced by a rotation (cos, sin of omega h in ``rot``) instead of a new cos(); ``trig`` holds
+    (cos, sin) of its phase and is recomputed exactly where ``exact`` (at every 256th control step, counted
+    from the start of the run: the rounding drift stays below 1e-12). On return ``trig`` is at t + n_sub dt,
+    the next control step's first stage; it persists between calls of the loop (the disturbance group), so
+    a run split into chunks takes the very same phases as one run."""
+    n = tmp.shape[0]
+    m = d_terms.shape[0]
+    h = 0.5 * dt
+    if exact:
+        for q in range(m):
+            if int(d_terms[q, 1]) == COS:
+                ph = d_terms[q, 3] * t + d_terms[q, 4]
+                trig[q, 0] = math.cos(ph)
+                trig[q, 1] = math.sin(ph)
+    has_tab = d_tab_t.shape[0] > 1
+    for j in range(2 * n_sub + 1):
+        tj = t + j * h
+        if has_tab:
+            dist_eval(tj, d_terms[:0], d_tab_t, d_tab_y, tmp)
+        else:
+            for i in range(n):
+                tmp[i] = 0.0
+        for q in range(m):
+            cos_term = int(d_terms[q, 1]) == COS
+            if d_terms[q, 5] <= tj < d_terms[q, 6]:
+                i = int(d_terms[q, 0])
+                tmp[i] += d_terms[q, 2] * (trig[q, 0] if cos_term else 1.0)
+            if cos_term and j < 2 * n_sub:
+                c, s_ = trig[q, 0], trig[q, 1]
+                trig[q, 0] = c * rot[q, 0] - s_ * rot[q, 1]
+                trig[q, 1] = s_ * rot[q, 0] + c * rot[q, 1]
+        for i in range(n):
+            dstage[j, i] = tmp[i]
+
+
 #: the loop's scratch arrays (zeros at every call; see :func:`scratch`): J (n x n), W (5 x n), S (N_S x 2n), the
 #: disturbance's RK4 stages, the rotations of its cosines, the n-vectors, input vectors, per-thruster vectors,
 #: the controller's internals and the thruster chains' scratch ((m + 9) x m: allocation, then the controller's
@@ -204,26 +236,15 @@ def scratch(n: int, n_sub: int, n_dist_terms: int, n_u: int, n_thr: int, n_int: 
                    np.zeros((_ST, max(n_thr, 1))), np.zeros(max(n_int, 1)), np.zeros((n_thr + 9, max(n_thr, 1))))
 
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True, no_cfunc_wrapper=True)  # called by the loop only
-def _copy(dst, o, src, so, m):
-    """dst[o:o + m] = src[so:so + m], element by element (a slice assignment compiles a shape-checked raise).
-    One small compiled function for every copy the loop makes: the loop's own code, and its compile, are the
-    smaller for it (LLVM inlines it back)."""
-    for i in range(m):
-        dst[o + i] = src[so + i]
-
-
-@njit(cache=True, _nrt=False, no_cfunc_wrapper=True)
-def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, dist_stages, sensor_faults,
-             command_faults, actuator_faults, thrusters_apply, thruster_lag_output, apf_apply, timing, plant, ref, dist,
-             sens, act, blocks, faults, lg, scr):
+@njit(cache=True, _nrt=False)
+def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, sensor_faults, command_faults,
+             actuator_faults, thrusters_apply, thruster_lag_output, apf_apply, timing, plant, ref, dist, sens, act,
+             blocks, faults, lg, scr):
     """Run control steps k_start .. k_stop-1 (k = n_steps logs the final state only). ``control`` is
     the control update of the scenario's controller and observer (a compiled function of signature
     :data:`CONTROL_SIG`); ``rk4_step``, ``vmodel``, ``vkin``, ``vtruth`` are the vehicle structure's
     kernels (see :mod:`marinesmc.vehicles.base`); ``guide`` the path-following guidance (called where
-    the reference group's guidance parameters are not empty); ``dist_stages`` the disturbance at the RK4 stages
-    (:meth:`marinesmc.stages.disturbance.CompiledDisturbance.kernel`: called where the disturbance group has terms
-    or a table); ``sensor_faults`` .. ``apf_apply`` the optional
+    the reference group's guidance parameters are not empty); ``sensor_faults`` .. ``apf_apply`` the optional
     stages (:func:`stages`: each called only where the scenario has it); the other arguments are the named
     groups above, ``scr`` the :data:`Scratch` arrays, zeros (see :func:`scratch`).
 
@@ -238,7 +259,7 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, di
     buf_eta, buf_nu, noise_eta, noise_nu, drop, vel_st = sens
     u_lo, u_hi, buf_u, lag_a, u_lag, du_max, u_rl, tp, thr_x = act
     cp, cs, op, os, n_int, need, tc, tcx = blocks
-    fp, fs, f_rnd, log_thrust, f_sens, f_jit, f_cmd, f_act = faults
+    fp, fs, f_rnd, log_thrust = faults
     log, log_meas, log_dhat, status, fail = lg
     n = x.shape[0] // 2
     nx = 2 * n
@@ -267,6 +288,7 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, di
     has_noise_eta = noise_eta.shape[0] > 0
     has_noise_nu = noise_nu.shape[0] > 0
     has_drop = drop.shape[0] > 0
+    f_sens, f_jit, f_cmd, f_act = fault_flags(fp)
     n_tl = n_thr if log_thrust else 0
 
     for k in range(k_start, k_stop):
@@ -284,29 +306,36 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, di
             sensor_faults(k, t, fp, fs, f_rnd, eta_m, nu_m)
         if k == 0:
             for j in range(D_eta):
-                _copy(buf_eta[j], 0, eta_m, 0, n)
+                for i in range(n):
+                    buf_eta[j, i] = eta_m[i]
             for j in range(D_nu):
-                _copy(buf_nu[j], 0, nu_m, 0, n)
+                for i in range(n):
+                    buf_nu[j, i] = nu_m[i]
         we, rd_e = k % D_eta, (k + 1) % D_eta
         wn, rd_n = k % D_nu, (k + 1) % D_nu
         if f_jit:  # the delay lines are longer than the nominal delays: read at nominal + extra
             rd_e, rd_n = jitter_read(k, fp, f_rnd, D_eta, D_nu)
         if has_drop:  # a lost sample repeats the previous one (sample and hold; never lost at k = 0)
             if drop[k, 0] != 0:
-                _copy(eta_m, 0, buf_eta[(k - 1) % D_eta], 0, n)
+                for i in range(n):
+                    eta_m[i] = buf_eta[(k - 1) % D_eta, i]
             if drop[k, 1] != 0:
-                _copy(nu_m, 0, buf_nu[(k - 1) % D_nu], 0, n)
-        _copy(buf_eta[we], 0, eta_m, 0, n)
-        _copy(buf_nu[wn], 0, nu_m, 0, n)
-        _copy(eta_m, 0, buf_eta[rd_e], 0, n)
-        _copy(nu_m, 0, buf_nu[rd_n], 0, n)
+                for i in range(n):
+                    nu_m[i] = buf_nu[(k - 1) % D_nu, i]
+        for i in range(n):
+            buf_eta[we, i] = eta_m[i]
+            buf_nu[wn, i] = nu_m[i]
+        for i in range(n):
+            eta_m[i] = buf_eta[rd_e, i]
+            nu_m[i] = buf_nu[rd_n, i]
         # ---- reference, observer, controller
         ref_eval(t, ref_terms, ref_tab_t, ref_tab_c, ref_tab_mask, heading, ix, iy, ipsi, r, rd, rdd)
         if ap.shape[0] > 0:  # potential-field avoidance shifts the reference (see marinesmc.stages.avoidance)
             apf_apply(t, Tc, ap, apf_obs, apf_st, heading, ix, iy, ipsi, r, rd, rdd)
         if vel_st.shape[0] > 0:  # velocity from differencing the (delayed, noisy) pose: nu = J^-1 d(eta)/dt
             if k == 0:  # no earlier pose: start from the measured velocity
-                _copy(vel_st, 0, eta_m, 0, n)
+                for i in range(n):
+                    vel_st[i] = eta_m[i]
             else:
                 vkin(eta_m, MX)  # J, J^-1 at eta_m (the nominal model is evaluated again below)
                 for i in range(n):
@@ -327,7 +356,8 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, di
             status[0] = 4
             status[1] = k
             fail[0] = t
-            _copy(fail, 1, x, 0, nx)
+            for i in range(nx):  # element by element: a slice assignment compiles a shape-checked raise (4 s)
+                fail[1 + i] = x[i]
             return
         if has_guid:  # logged: the nearest path point as the x, y reference
             guidance_log_ref(gp, gst, r)
@@ -336,19 +366,23 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, di
                 for i in range(n_u):
                     buf_u[j, i] = 0.0
         wu, ru = k % D_u, (k + 1) % D_u
-        _copy(buf_u[wu], 0, u_sat, 0, n_u)
+        for i in range(n_u):
+            buf_u[wu, i] = u_sat[i]
         if f_cmd:  # a lost command does not reach the plant side
             command_faults(k, fp, fs, buf_u, wu)
-        _copy(u_app, 0, buf_u[ru], 0, n_u)
+        for i in range(n_u):
+            u_app[i] = buf_u[ru, i]
         if n_thr > 0:  # thruster chain: allocation, saturation, PWM, dead zones, thrust; T thrust
             thrusters_apply(tp, u_app, w6, u_raw, f_thr, pwm, thr_x, wt)
             if f_act:  # thruster faults on the static thrusts; the wrench again from them
-                _copy(f_thr0, 0, f_thr, 0, n_thr)
+                for j in range(n_thr):
+                    f_thr0[j] = f_thr[j]
                 actuator_faults(k, fp, fs, f_thr)
                 thrust_wrench(tp, f_thr, w6)
             if thr_lag:  # what the lagged thrusters deliver now (the states move per plant step)
                 thruster_lag_output(tp, f_thr, thr_x, w6, False)
-            _copy(u_app, 0, w6, 0, n_u)
+            for i in range(n_u):
+                u_app[i] = w6[i]
         elif f_act:  # thruster-equivalent faults on the input channels
             actuator_faults(k, fp, fs, u_app)
         for i in range(n_u):
@@ -359,41 +393,50 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, di
                 elif lag_a > 0.0:
                     u_app[i] = u_lag[i]
         if has_dist:
-            dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot, k % 256 == 0)
+            _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot, k % 256 == 0)
         # ---- log
         if k % log_every == 0:
             row = k // log_every
             # d: the disturbance of stage 0 in the frame of nu, plus the wrench of moving water
             vtruth(p_plant, ep, t, x, dstage[0], d_frame == FRAME_EARTH, d, S, J)
-            lrow = log[row]
-            lrow[0] = t
-            c = 1
-            _copy(lrow, c, x, 0, nx)
+            c = 0
+            log[row, c] = t
+            c += 1
+            for i in range(nx):
+                log[row, c + i] = x[i]
             c += nx
-            _copy(lrow, c, r, 0, n)
+            for i in range(n):
+                log[row, c + i] = r[i]
             c += n
             if log_meas:
-                _copy(lrow, c, eta_m, 0, n)
-                _copy(lrow, c + n, nu_m, 0, n)
+                for i in range(n):
+                    log[row, c + i] = eta_m[i]
+                    log[row, c + n + i] = nu_m[i]
                 c += 2 * n
-            _copy(lrow, c, u_cmd, 0, n_u)
-            _copy(lrow, c + n_u, u_app, 0, n_u)
-            _copy(lrow, c + 2 * n_u, u_dlv, 0, n_u)
+            for i in range(n_u):
+                log[row, c + i] = u_cmd[i]
+                log[row, c + n_u + i] = u_app[i]
+                log[row, c + 2 * n_u + i] = u_dlv[i]
             c += 3 * n_u
-            _copy(lrow, c, d, 0, n)
+            for i in range(n):
+                log[row, c + i] = d[i]
             c += n
             if log_dhat:
-                _copy(lrow, c, dhat, 0, n)
+                for i in range(n):
+                    log[row, c + i] = dhat[i]
                 c += n
-            _copy(lrow, c, internals, 0, n_int)
+            for i in range(n_int):
+                log[row, c + i] = internals[i]
             c += n_int
-            _copy(lrow, c, u_raw, 0, n_thr)
+            for i in range(n_thr):
+                log[row, c + i] = u_raw[i]
             c += n_thr
-            _copy(lrow, c, f_thr0, 0, n_tl)
-            _copy(lrow, c + n_tl, f_thr, 0, n_tl)
+            for i in range(n_tl):
+                log[row, c + i] = f_thr0[i]
+                log[row, c + n_tl + i] = f_thr[i]
             c += 2 * n_tl
             for i in range(n_gl):
-                lrow[c + i] = gst[LOG_STATE[i]]
+                log[row, c + i] = gst[LOG_STATE[i]]
             status[2] = row + 1
         if k >= n_steps:
             break
@@ -424,6 +467,8 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, di
                 status[0] = code
                 status[1] = k
                 fail[0] = ts
-                _copy(fail, 1, x, 0, nx)
+                for i in range(nx):
+                    fail[1 + i] = x[i]
                 return
-            _copy(x, 0, S[S_XT], 0, nx)
+            for i in range(nx):
+                x[i] = S[S_XT, i]

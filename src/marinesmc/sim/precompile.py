@@ -8,26 +8,19 @@ import multiprocessing
 import os
 from typing import Any
 
-from marinesmc.blocks import NEED_ALL
 
-
-def compile_vehicle(structure: str, plugins: tuple[str, ...] = (), water: bool = False,
-                    needs: tuple[int, ...] = (NEED_ALL,)) -> str:
+def compile_vehicle(structure: str, plugins: tuple[str, ...] = (), water: bool = False) -> str:
     """Compile (or load) a vehicle structure's four kernels for the loop's function-pointer signatures
-    (``water``: those for a run in a water velocity field; ``needs``: the NEED_* masks of the runs' blocks, each
-    of which picks a model kernel, see :func:`marinesmc.vehicles.base.kernels`; ``plugins``: files to import
-    first, where a plugin registers the structure)."""
+    (``water``: those for a run in a water velocity field; ``plugins``: files to import first, where a
+    plugin registers the structure)."""
     from marinesmc import blocks
     from marinesmc.vehicles.base import KIN_SIG, MODEL_SIG, RK4_SIG, TRUTH_SIG, kernels
     from marinesmc.vehicles.base import structure as vstructure
 
     for p in plugins:
         blocks.load_plugin(p)
-    st = vstructure(structure)
-    rk4_step, _, kinematics, truth = kernels(st, water)
-    models = dict.fromkeys(kernels(st, water, need)[1] for need in needs)
-    for fn, sig in ((rk4_step, RK4_SIG), *((m, MODEL_SIG) for m in models), (truth, TRUTH_SIG),
-                    (kinematics, KIN_SIG)):
+    rk4_step, model, kinematics, truth = kernels(vstructure(structure), water)
+    for fn, sig in ((rk4_step, RK4_SIG), (model, MODEL_SIG), (truth, TRUTH_SIG), (kinematics, KIN_SIG)):
         fn.compile(sig)
     return structure
 
@@ -48,20 +41,18 @@ def _cached(dispatcher: Any) -> bool:
         return True
 
 
-def _compile_beside(structure: str, water: bool, need: int, cb: Any, ob: Any, guided: bool, dist: Any,
-                    stages: tuple, chain: bool = False) -> None:
+def _compile_beside(structure: str, water: bool, cb: Any, ob: Any, guided: bool, stages: tuple,
+                    chain: bool = False) -> None:
     """In the forked helper: the vehicle structure's kernels (the loop's largest callees), the control update,
-    the disturbance kernel ``dist``, the loop's optional stages (and the guidance, if the run has one)."""
+    the loop's optional stages (and the guidance, if the run has one)."""
     from marinesmc._pool import worker_init
     from marinesmc.sim.control import control_update
     from marinesmc.sim.loop import compile_stages
-    from marinesmc.stages.disturbance import DIST_STAGES_SIG
 
     worker_init()  # Ctrl-C is the parent's; end with the parent
     try:
-        compile_vehicle(structure, water=water, needs=(need,))
+        compile_vehicle(structure, water=water)
         control_update(cb, ob, chain)
-        dist.compile(DIST_STAGES_SIG)
         compile_stages(stages)
         if guided:
             compile_guidance()
@@ -71,10 +62,10 @@ def _compile_beside(structure: str, water: bool, need: int, cb: Any, ob: Any, gu
 
 def start_beside_loop(built: Any, stages: tuple) -> Any:
     """From an empty cache, the first run of a process compiles its loop here while a forked helper
-    compiles the vehicle's kernels, the control update, the disturbance kernel and the run's optional
-    ``stages`` (see :func:`marinesmc.sim.loop.stages`) into the cache (the loop calls them through function
-    pointers, so its own compile does not wait for them). Returns the helper process (join it before loading the
-    control update), or None where the loop is cached already or processes cannot be forked."""
+    compiles the vehicle's kernels, the control update and the run's optional ``stages`` (see
+    :func:`marinesmc.sim.loop.stages`) into the cache (the loop calls them through function pointers, so its own
+    compile does not wait for them). Returns the helper process (join it before loading the control update),
+    or None where the loop is cached already or processes cannot be forked."""
     from marinesmc.sim.build import in_water
     from marinesmc.sim.loop import run_loop
 
@@ -82,9 +73,8 @@ def start_beside_loop(built: Any, stages: tuple) -> Any:
         return None
     proc = multiprocessing.get_context("fork").Process(target=_compile_beside,
                                                        args=(built.nominal.info.structure, in_water(built.scenario),
-                                                             built.need, built.controller, built.observer,
-                                                             built.guidance_params.shape[0] > 0,
-                                                             built.disturbance.kernel(), stages,
+                                                             built.controller, built.observer,
+                                                             built.guidance_params.shape[0] > 0, stages,
                                                              built.ctrl_chain.shape[0] > 0),
                                                        daemon=True)
     proc.start()

@@ -165,8 +165,8 @@ class Runner:
             L.Actuators(b.u_lo, b.u_hi, self.buf_u, float(b.lag_a), self.u_lag, self.du_max, self.u_rl,
                         b.thruster_params, self.thr_x),
             L.Blocks(b.ctrl_params, self.cs, b.obs_params, self.os, int(self.n_int),
-                     b.need, b.ctrl_chain, self.chain_x),
-            L.Faults(b.faults.fp, self.fault_state, b.faults.rnd, bool(self.n_thrust), *L.fault_kinds(b.faults.fp)),
+                     int(b.controller.need_mask | b.observer.need_mask), b.ctrl_chain, self.chain_x),
+            L.Faults(b.faults.fp, self.fault_state, b.faults.rnd, bool(self.n_thrust)),
             L.Log(self.log, bool(self.log_meas), bool(self.log_dhat), self.status, self.fail),
             L.scratch(n, int(b.n_sub), int(self.dist_args[1].shape[0]), int(b.u_lo.shape[0]),
                       int(b.thruster_params[0]) if b.thruster_params.shape[0] else 0, int(self.n_int)),
@@ -191,18 +191,14 @@ class Runner:
                     from marinesmc._pool import end_processes
 
                     end_processes([helper])
-            from marinesmc.stages.disturbance import DIST_STAGES_SIG
             from marinesmc.stages.guidance import GUIDE_SIG, guidance_apply, guidance_none
             from marinesmc.vehicles.base import kernels
 
             guide = guidance_apply if b.guidance_params.shape[0] else guidance_none
             L.ensure_compiled(guide, GUIDE_SIG)
-            dist = b.disturbance.kernel()
-            L.ensure_compiled(dist, DIST_STAGES_SIG)
             L.compile_stages(stages)
             self._compiled = (entry, (control_update(b.controller, b.observer, b.ctrl_chain.shape[0] > 0),
-                                      *kernels(b.nominal.structure, in_water(b.scenario), b.need), guide, dist,
-                                      *stages), groups)
+                                      *kernels(b.nominal.structure, in_water(b.scenario)), guide, *stages), groups)
         return self._compiled
 
     def step(self, k0: int, k1: int) -> None:

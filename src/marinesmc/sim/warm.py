@@ -43,10 +43,8 @@ def compile_loop() -> str:
 
 def compile_stage_kernels(needed: Iterable[int] = range(6)) -> str:
     """Compile (or load) the loop's optional stages: every no-op, the kernels of the stages ``needed``
-    (indices into :data:`marinesmc.sim.loop.STAGE_SIGS`, see :func:`stages_of`), the no-guidance pointer and the
-    disturbance kernel with its no-op."""
+    (indices into :data:`marinesmc.sim.loop.STAGE_SIGS`, see :func:`stages_of`), and the no-guidance pointer."""
     from marinesmc.sim.loop import ALL_STAGES, STAGE_SIGS
-    from marinesmc.stages.disturbance import DIST_STAGES_SIG, dist_stages, dist_stages_none
     from marinesmc.stages.guidance import GUIDE_SIG, guidance_none
 
     needed = set(needed)
@@ -55,8 +53,6 @@ def compile_stage_kernels(needed: Iterable[int] = range(6)) -> str:
         if i in needed:
             kernel.compile(sig)
     guidance_none.compile(GUIDE_SIG)
-    for fn in (dist_stages, dist_stages_none):
-        fn.compile(DIST_STAGES_SIG)
     return "stages"
 
 
@@ -95,20 +91,14 @@ def compile_controls(combos: list[Combo]) -> str:
     return "controls"
 
 
-def structures_of(scenarios: Iterable) -> list[tuple[str, tuple[str, ...], bool, tuple[int, ...]]]:
+def structures_of(scenarios: Iterable) -> list[tuple[str, tuple[str, ...], bool]]:
     """The distinct (vehicle structure, plugins, in a water field) of validated scenarios (plant and
-    nominal model share one structure), each with the distinct NEED_* masks of its runs' blocks (which pick
-    the model kernels, see :func:`marinesmc.vehicles.base.kernels`)."""
-    from marinesmc import blocks
+    nominal model share one structure)."""
     from marinesmc.sim.build import in_water
     from marinesmc.vehicles.base import model_info
 
-    out: dict[tuple[str, tuple[str, ...], bool], dict[int, None]] = {}
-    for sc in scenarios:
-        need = blocks.controller(sc.controller.kind).need_mask | blocks.observer(sc.observer.kind).need_mask
-        key = (model_info(sc.vehicle.model).structure, tuple(sc.plugins), in_water(sc))
-        out.setdefault(key, {})[need] = None
-    return [(*key, tuple(needs)) for key, needs in out.items()]
+    return list(dict.fromkeys((model_info(sc.vehicle.model).structure, tuple(sc.plugins), in_water(sc))
+                              for sc in scenarios))
 
 
 def combos_of(scenarios: Iterable) -> list[Combo]:
@@ -132,8 +122,8 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) 
     if jobs < 2:
         compile_loop()
         compile_stage_kernels(needed)
-        for st, plugins, water, needs in structures:
-            compile_vehicle(st, plugins, water, needs)
+        for st, plugins, water in structures:
+            compile_vehicle(st, plugins, water)
         if guided:
             compile_guidance()
         compile_controls(combos)
@@ -146,7 +136,7 @@ def warm_up(jobs: int = 1, scenarios: Iterable | None = None, pool: Any = None) 
 
     def run(p: Any) -> None:  # the worker that finishes first takes the rest (the first control update
         # also compiles the kernels they share)
-        futs = ([p.submit(compile_loop)] + [p.submit(compile_vehicle, *s) for s in structures]
+        futs = ([p.submit(compile_loop)] + [p.submit(compile_vehicle, st, pl, w) for st, pl, w in structures]
                 + [p.submit(compile_stage_kernels, needed)] + ([p.submit(compile_guidance)] if guided else [])
                 + [p.submit(compile_controls, group) for group in by_controller.values()])
         for f in futs:

@@ -121,7 +121,7 @@ APF_SIG = types.void(types.float64, types.float64, types.float64[::1], types.flo
                      types.float64[::1])
 
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)  # a function pointer only: no Python wrapper
+@njit(cache=True, _nrt=False)
 def apf_none(t, Tc, ap, obs, st, heading, ix, iy, ipsi, r, rd, rdd):
     """No avoidance: the loop's potential-field pointer where a scenario has no obstacles (never called)."""
 

@@ -17,10 +17,10 @@ and zero outside their time span.
 from __future__ import annotations
 
 import math
-from typing import Annotated, Any, Literal
+from typing import Annotated, Literal
 
 import numpy as np
-from numba import njit, types
+from numba import njit
 from pydantic import model_validator
 
 from marinesmc.errors import ScenarioError
@@ -36,7 +36,7 @@ FRAME_BODY = 0
 FRAME_EARTH = 1
 
 
-@njit(cache=True, _nrt=False, no_cfunc_wrapper=True)
+@njit(cache=True, _nrt=False)
 def dist_eval(t: float, terms: np.ndarray, tab_t: np.ndarray, tab_y: np.ndarray, out: np.ndarray) -> None:
     """Fill out with the disturbance at time t in the frame it was given in."""
     n = out.shape[0]
@@ -64,60 +64,6 @@ def dist_eval(t: float, terms: np.ndarray, tab_t: np.ndarray, tab_y: np.ndarray,
         w = (t - tab_t[seg]) / (tab_t[seg + 1] - tab_t[seg])
         for i in range(n):
             out[i] += (1.0 - w) * tab_y[seg, i] + w * tab_y[seg + 1, i]
-
-
-_f8 = types.float64[::1]
-_f8_2 = types.float64[:, ::1]
-#: signature of the loop's disturbance kernel: dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage,
-#: trig, rot, exact)
-DIST_STAGES_SIG = types.void(types.float64, types.float64, types.int64, _f8_2, _f8, _f8_2, _f8, _f8_2, _f8_2, _f8_2,
-                             types.boolean)
-
-
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)  # a function pointer only: no Python wrapper
-def dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot, exact):
-    """Stage kernel of the loop (:data:`DIST_STAGES_SIG`): the disturbance (in its own frame) at the RK4 stage
-    times t + j dt/2 (s), j = 0 .. 2 n_sub, into the rows of ``dstage`` (``tmp``: scratch).
-
-    The stage times of all control steps lie on one grid of spacing h = dt/2, so each cosine term
-    is advanced by a rotation (cos, sin of omega h in ``rot``) instead of a new cos(); ``trig`` holds
-    (cos, sin) of its phase and is recomputed exactly where ``exact`` (at every 256th control step, counted
-    from the start of the run: the rounding drift stays below 1e-12). On return ``trig`` is at t + n_sub dt,
-    the next control step's first stage; it persists between calls of the loop (the disturbance group), so
-    a run split into chunks takes the very same phases as one run."""
-    n = tmp.shape[0]
-    m = d_terms.shape[0]
-    h = 0.5 * dt
-    if exact:
-        for q in range(m):
-            if int(d_terms[q, 1]) == COS:
-                ph = d_terms[q, 3] * t + d_terms[q, 4]
-                trig[q, 0] = math.cos(ph)
-                trig[q, 1] = math.sin(ph)
-    has_tab = d_tab_t.shape[0] > 1
-    for j in range(2 * n_sub + 1):
-        tj = t + j * h
-        if has_tab:
-            dist_eval(tj, d_terms[:0], d_tab_t, d_tab_y, tmp)
-        else:
-            for i in range(n):
-                tmp[i] = 0.0
-        for q in range(m):
-            cos_term = int(d_terms[q, 1]) == COS
-            if d_terms[q, 5] <= tj < d_terms[q, 6]:
-                i = int(d_terms[q, 0])
-                tmp[i] += d_terms[q, 2] * (trig[q, 0] if cos_term else 1.0)
-            if cos_term and j < 2 * n_sub:
-                c, s_ = trig[q, 0], trig[q, 1]
-                trig[q, 0] = c * rot[q, 0] - s_ * rot[q, 1]
-                trig[q, 1] = s_ * rot[q, 0] + c * rot[q, 1]
-        for i in range(n):
-            dstage[j, i] = tmp[i]
-
-
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)  # a function pointer only: no Python wrapper
-def dist_stages_none(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot, exact):
-    """No disturbance: the loop's disturbance pointer where a scenario has none (never called)."""
 
 
 class CompiledDisturbance:
@@ -157,12 +103,6 @@ class CompiledDisturbance:
             np.ascontiguousarray(self.tab_t, dtype=np.float64),
             np.ascontiguousarray(self.tab_y, dtype=np.float64),
         )
-
-    def kernel(self) -> Any:
-        """The loop's disturbance kernel (:data:`DIST_STAGES_SIG`): :func:`dist_stages`, or its no-op where there
-        are neither terms nor a table (the loop then calls neither)."""
-        _, terms, tab_t, _ = self.arrays()
-        return dist_stages if terms.shape[0] > 0 or tab_t.shape[0] > 1 else dist_stages_none
 
     def evaluate(self, t: np.ndarray) -> np.ndarray:
         """The disturbance at times t, in its own frame (for plots and tests)."""

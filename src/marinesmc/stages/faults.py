@@ -497,7 +497,7 @@ def _rng(seed: int, j: int) -> np.random.Generator:
 
 
 # ------------------------------------------------------------------------------ kernels
-@njit(cache=True, _nrt=False, no_cfunc_wrapper=True)
+@njit(cache=True, _nrt=False)
 def fault_flags(fp):
     """(sensor faults, delay jitter, command loss, actuator faults) present among the rows."""
     s = False
@@ -547,7 +547,7 @@ def sensor_faults(k, t, fp, fs, rnd, eta_m, nu_m):
             nu_m[c - n] = v
 
 
-@njit(cache=True, _nrt=False, no_cfunc_wrapper=True)
+@njit(cache=True, _nrt=False)
 def jitter_read(k, fp, rnd, D_eta, D_nu):
     """Read positions of the eta and nu delay lines (lengths D_eta, D_nu) at control step k: the
     nominal delay plus the active jitter rows' extra delays (total clipped to [0, length - 1])."""
@@ -611,7 +611,7 @@ def actuator_faults(k, fp, fs, f):
             fs[r, 0] = f[j]
 
 
-@njit(cache=True, _nrt=False, no_cfunc_wrapper=True)
+@njit(cache=True, _nrt=False)
 def thrust_wrench(tp, f, out):
     """out = T f: the body wrench (N, N m) of the thrusts f (N), summed in the order of
     :func:`marinesmc.stages.thrusters.thrusters_apply` (so an unchanged f gives the same bits)."""
@@ -638,16 +638,16 @@ COMMAND_SIG = types.void(types.int64, _f8_2, _f8_2, _f8_2, types.int64)
 ACTUATOR_SIG = types.void(types.int64, _f8_2, _f8_2, _f8)
 
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)  # a function pointer only: no Python wrapper
+@njit(cache=True, _nrt=False)
 def sensor_faults_none(k, t, fp, fs, rnd, eta_m, nu_m):
     """No sensor faults: the loop's sensor-fault pointer where a scenario has none (never called)."""
 
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)  # a function pointer only: no Python wrapper
+@njit(cache=True, _nrt=False)
 def command_faults_none(k, fp, fs, buf_u, row):
     """No command loss: the loop's command-fault pointer where a scenario has none (never called)."""
 
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)  # a function pointer only: no Python wrapper
+@njit(cache=True, _nrt=False)
 def actuator_faults_none(k, fp, fs, f):
     """No actuator faults: the loop's actuator-fault pointer where a scenario has none (never called)."""

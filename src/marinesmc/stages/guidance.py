@@ -252,13 +252,13 @@ def guidance_apply(Tc, gp, gs, eta, nu, eta_c, r, rd, rdd, MX, VC):
     return True
 
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)  # a function pointer only: no Python wrapper
+@njit(cache=True, _nrt=False)
 def guidance_none(Tc, gp, gs, eta, nu, eta_c, r, rd, rdd, MX, VC):
     """No guidance: the loop's guidance pointer where a scenario has none (never called)."""
     return True
 
 
-@njit(cache=True, _nrt=False, no_cfunc_wrapper=True)
+@njit(cache=True, _nrt=False)
 def guidance_log_ref(gp, gs, r):
     """The logged reference of x and y: the path point nearest the vessel on its segment."""
     r[int(gp[G_IX])] = gs[GS_PX]

@@ -37,7 +37,7 @@ HEADING_NONE = 0
 HEADING_TANGENT = 1
 
 
-@njit(cache=True, _nrt=False, no_cfunc_wrapper=True)
+@njit(cache=True, _nrt=False)
 def table_segment(tab_t: np.ndarray, t: float) -> int:
     """The last i with tab_t[i] <= t in the increasing times tab_t (s), -1 if none: for a finite t what
     ``np.searchsorted(tab_t, t, side="right") - 1`` gives (NaN gives -1), by a plain binary search (numba compiles
@@ -53,7 +53,7 @@ def table_segment(tab_t: np.ndarray, t: float) -> int:
     return lo - 1
 
 
-@njit(cache=True, _nrt=False, no_cfunc_wrapper=True)
+@njit(cache=True, _nrt=False)
 def ref_eval(
     t: float,
     terms: np.ndarray,

@@ -467,13 +467,13 @@ APPLY_SIG = types.boolean(_f8, _f8, _f8, _f8, _f8, _f8, _f8, types.float64[:, ::
 LAG_SIG = types.void(_f8, _f8, _f8, _f8, types.boolean)
 
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)  # a function pointer only: no Python wrapper
+@njit(cache=True, _nrt=False)
 def thrusters_none(tp, tau, out, u_raw, f_cmd, pwm_out, xs, ws):
     """No thruster chain: the loop's thruster pointer where a scenario has none (never called)."""
     return False
 
 
-@njit(cache=True, _nrt=False, no_cpython_wrapper=True)  # a function pointer only: no Python wrapper
+@njit(cache=True, _nrt=False)
 def thruster_lag_none(tp, f_cmd, xs, out, advance):
     """No thruster lag: the loop's thruster-lag pointer where a scenario has none (never called)."""
 

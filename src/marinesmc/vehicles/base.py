@@ -26,9 +26,6 @@ all arrays float64 and C-contiguous)::
         VC[VC_G] with NEED_G. The constant rows (M, M^-1, B_u, B_u^-1, info) are filled at build.
     kinematics(eta, MX) -> None
         MX[MX_J] = J(eta) and MX[MX_JINV] = J(eta)^-1 only.
-    model_core(p, eta, nu, need, MX, VC) -> None (optional)
-        ``model`` without the terms ``need`` asks for: the kernel of a run whose blocks need none of them
-        (``need`` = 0), so that such a run compiles none of them.
     truth(p, ep, t, x, tau, earth, d, S, J) -> None
         the disturbance the plant feels at state x, in the frame of nu (logged as ground truth):
         ``tau`` (earth frame where ``earth``) plus the wrench of moving water, if any.
@@ -49,7 +46,7 @@ from typing import Any
 import numpy as np
 from numba import njit, types
 
-from marinesmc.blocks import NEED_ALL, NEED_CD, NEED_G, NEED_JDOT, NEEDS  # noqa: F401  (the flags structures read)
+from marinesmc.blocks import NEED_CD, NEED_G, NEED_JDOT, NEEDS  # noqa: F401  (the flags structures read)
 from marinesmc.errors import ScenarioError
 
 # ---- the nominal model's matrices MX (N_MX x n x n) and vectors VC (N_VC x n) ----------------------
@@ -149,9 +146,6 @@ class VehicleStructure:
     #: ``(rk4_step, truth)`` for a run in a water velocity field (``water``): kernels of their own, so a
     #: still-water run compiles none of the moving-water model
     water_kernels: tuple[Any, Any] | None = None
-    #: ``model`` without the terms ``need`` asks for (see the module docstring): the model of a run whose blocks
-    #: need none of them, so that it compiles none of them; None: ``model`` serves every run
-    model_core: Any = None
     #: ``environment(spec, p) -> ep``: the packed water field of an ``environment`` section for the packed
     #: plant ``p``; it raises a ScenarioError for a field the structure does not model (with water_kernels)
     environment: Callable[[Any, np.ndarray], np.ndarray] | None = None
@@ -172,7 +166,7 @@ _MODELS: dict[str, ModelInfo] = {}
 
 def register_vehicle(structure: VehicleStructure) -> VehicleStructure:
     """Register a vehicle structure and its models by name (a model name may be registered once)."""
-    for nm in ("rk4_step", "model", "kinematics", "truth") + (("model_core",) if structure.model_core else ()):
+    for nm in ("rk4_step", "model", "kinematics", "truth"):
         if not hasattr(getattr(structure, nm), "py_func"):
             raise TypeError(f"vehicle structure {structure.name!r}: {nm} must be a numba @njit function")
     for name, info in structure.models.items():
@@ -200,16 +194,13 @@ def model_info(name: str, field_name: str = "vehicle.model") -> ModelInfo:
     return info
 
 
-def kernels(st: VehicleStructure, water: bool, need: int = NEED_ALL) -> tuple[Any, Any, Any, Any]:
-    """(rk4_step, model, kinematics, truth) of a structure for a run with or without a water field whose blocks
-    ask the nominal model for ``need`` (a mask of NEED_* flags; 0: the structure's ``model_core``, where it has
-    one)."""
-    model = st.model_core if need == 0 and st.model_core is not None else st.model
+def kernels(st: VehicleStructure, water: bool) -> tuple[Any, Any, Any, Any]:
+    """(rk4_step, model, kinematics, truth) of a structure for a run with or without a water field."""
     if water:
         if st.water_kernels is None:
             raise ValueError(f"vehicle structure {st.name!r} has no water-field kernels")
-        return st.water_kernels[0], model, st.kinematics, st.water_kernels[1]
-    return st.rk4_step, model, st.kinematics, st.truth
+        return st.water_kernels[0], st.model, st.kinematics, st.water_kernels[1]
+    return st.rk4_step, st.model, st.kinematics, st.truth
 
 
 def structure(name: str) -> VehicleStructure:
@@ -308,25 +299,34 @@ def rk4(deriv, to_body, attitude_ok, n, p, ep, t, dt, x, u, dstage, j, earth, ma
     """One RK4 step with the structure's ``deriv(p, ep, t, x, u, d, dx, J, S)``, ``to_body(x, tau, J, d)``
     (d = J(eta)^T tau) and ``attitude_ok(eta_old, eta_new)``; see ``rk4_step`` in the module docstring."""
     nx = 2 * n
-    xt, d = S[S_XT], S[S_D]
-    # one pass per stage (one call site each of deriv and to_body, which numba then compiles once): the slope
-    # k_s goes to S[S_K1 + s], at x, then x + dt/2 k1, x + dt/2 k2, x + dt k3 (held in xt)
-    for s in range(4):
-        xs = x if s == 0 else xt
-        row = j + (s + 1) // 2  # the disturbance of stage s: rows j, j + 1, j + 1, j + 2
-        if earth:  # d: the disturbance of the stage in the frame of nu
-            to_body(xs, dstage[row], J, d)
-        elif s != 2:  # a disturbance in the frame of nu is the same at the two middle stages
-            for i in range(n):
-                d[i] = dstage[row, i]
-        ts = t if s == 0 else t + dt if s == 3 else t + 0.5 * dt
-        k = S[S_K1 + s]
-        deriv(p, ep, ts, xs, u, d, k, J, S)
-        if s < 3:
-            h = dt if s == 2 else 0.5 * dt
-            for i in range(nx):
-                xt[i] = x[i] + h * k[i]
-    k1, k2, k3, k4 = S[S_K1], S[S_K2], S[S_K3], S[S_K4]
+    k1, k2, k3, k4, xt, d = S[S_K1], S[S_K2], S[S_K3], S[S_K4], S[S_XT], S[S_D]
+    if earth:  # d: the disturbance of stage j in the frame of nu
+        to_body(x, dstage[j], J, d)
+    else:
+        for i in range(n):
+            d[i] = dstage[j, i]
+    deriv(p, ep, t, x, u, d, k1, J, S)
+    for i in range(nx):
+        xt[i] = x[i] + 0.5 * dt * k1[i]
+    if earth:
+        to_body(xt, dstage[j + 1], J, d)
+    else:
+        for i in range(n):
+            d[i] = dstage[j + 1, i]
+    deriv(p, ep, t + 0.5 * dt, xt, u, d, k2, J, S)
+    for i in range(nx):
+        xt[i] = x[i] + 0.5 * dt * k2[i]
+    if earth:  # a disturbance in the frame of nu is the same at the two middle stages
+        to_body(xt, dstage[j + 1], J, d)
+    deriv(p, ep, t + 0.5 * dt, xt, u, d, k3, J, S)
+    for i in range(nx):
+        xt[i] = x[i] + dt * k3[i]
+    if earth:
+        to_body(xt, dstage[j + 2], J, d)
+    else:
+        for i in range(n):
+            d[i] = dstage[j + 2, i]
+    deriv(p, ep, t + dt, xt, u, d, k4, J, S)
     code = 0
     for i in range(nx):
         xn = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])

@@ -291,9 +291,16 @@ def _mc_nu(p: np.ndarray, nu: np.ndarray) -> tuple:
     if p[R6_DIAG] != 0.0:
         return (p[R6_MC] * nu[0], p[R6_MC + 7] * nu[1], p[R6_MC + 14] * nu[2], p[R6_MC + 21] * nu[3],
                 p[R6_MC + 28] * nu[4], p[R6_MC + 35] * nu[5])
-    # the offsets as run-time integers: a literal one would compile a specialisation of _dot6 of its own
-    return (_dot6(p, np.int64(R6_MC), nu), _dot6(p, R6_MC + 6, nu), _dot6(p, R6_MC + 12, nu), _dot6(p, R6_MC + 18, nu),
+    return (_dot6(p, R6_MC, nu), _dot6(p, R6_MC + 6, nu), _dot6(p, R6_MC + 12, nu), _dot6(p, R6_MC + 18, nu),
             _dot6(p, R6_MC + 24, nu), _dot6(p, R6_MC + 30, nu))
+
+
+@njit(cache=True, _nrt=False)
+def _c_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
+    """out = C(nu) v (Fossen 2011, Thm 3.2): with a = M_C nu split as (a1, a2) and v = (v1, v2),
+    C(nu) v = [v2 x a1 ; v1 x a1 + v2 x a2]."""
+    a0, a1, a2, a3, a4, a5 = _mc_nu(p, nu)
+    _c_from_a(a0, a1, a2, a3, a4, a5, v, out)
 
 
 @njit(cache=True, _nrt=False)
@@ -309,23 +316,26 @@ def _c_from_a(a0, a1, a2, a3, a4, a5, v, out):
 
 
 @njit(cache=True, _nrt=False)
+def _damping_row(p: np.ndarray, i: int, v: np.ndarray) -> float:
+    """Row i of D(v) v = D_l v + D_q (|v| v) with full matrices."""
+    s = 0.0
+    for j in range(6):
+        s += p[R6_DLM + 6 * i + j] * v[j] + p[R6_DQM + 6 * i + j] * abs(v[j]) * v[j]
+    return s
+
+
+@njit(cache=True, _nrt=False)
 def _damping_add(p: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
-    """out += D_l v + D_q (|v| v) with full matrices, row by row (out of line: the diagonal case is the hot
-    one)."""
+    """out += D_l v + D_q (|v| v) with full matrices (out of line: the diagonal case is the hot one)."""
     for i in range(6):
-        s = 0.0
-        for j in range(6):
-            s += p[R6_DLM + 6 * i + j] * v[j] + p[R6_DQM + 6 * i + j] * abs(v[j]) * v[j]
-        out[i] += s
+        out[i] += _damping_row(p, i, v)
 
 
 @njit(cache=True, _nrt=False)
 def _n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray, nur: np.ndarray) -> None:
     """C(nu) nu + D(nu_r) nu_r + g(eta), g from s(theta), c(theta)s(phi), c(theta)c(phi); nu_r is the
-    velocity relative to the water (= nu without current). C(nu) nu by Fossen 2011, Thm 3.2: with a = M_C nu split
-    as (a1, a2) and v = (v1, v2), C(nu) v = [v2 x a1 ; v1 x a1 + v2 x a2]."""
-    a0, a1, a2, a3, a4, a5 = _mc_nu(p, nu)
-    _c_from_a(a0, a1, a2, a3, a4, a5, nu, out)
+    velocity relative to the water (= nu without current)."""
+    _c_mul(p, nu, nu, out)
     if p[R6_DDIAG] != 0.0:
         for i in range(6):
             out[i] += (p[R6_DL + i] + p[R6_DQ + i] * abs(nur[i])) * nur[i]
@@ -510,8 +520,8 @@ def _n_in_water(p, ep, t, eta, nu, J, nur, vw, aw, out, f):
     c0 = ab0 - (wq * vb2 - wr * vb1)  # nu_c_dot: the body-frame components of the water velocity change
     c1 = ab1 - (wr * vb0 - wp * vb2)
     c2 = ab2 - (wp * vb1 - wq * vb0)
-    _c_mul_at(p, np.int64(R6_MCRB), nu, nu, out)  # run-time offsets: one compiled _c_mul_at for both
-    _c_mul_at(p, np.int64(R6_MCA), nur, nur, f)
+    _c_mul_at(p, R6_MCRB, nu, nu, out)
+    _c_mul_at(p, R6_MCA, nur, nur, f)
     for i in range(6):
         out[i] += f[i]
     if p[R6_DDIAG] != 0.0:
@@ -607,23 +617,15 @@ def rk4_step_water(p, ep, t, dt, x, u, dstage, j, earth, max_abs, S, J):
 
 
 @njit(cache=True, _nrt=False)
-def model_core(p, eta, nu, need, MX, VC):
+def model(p, eta, nu, need, MX, VC):
     """Structure kernel: the nominal still-water model at the measured earth-frame (NED) pose eta [m, rad]
     and body velocity nu [m/s, rad/s]: J(eta), J^-1, n = C(nu) nu + D(nu) nu + g(eta) [N, N m] and
-    J_dot nu, none of the terms ``need`` asks for (the kernel of a run whose blocks need none)."""
+    J_dot nu, plus J_dot, C(nu), D(nu) and g(eta) where ``need`` asks."""
     J = MX[MX_J]
     J6_into(eta, J)
     _n(p, nu, -J[2, 0], J[2, 1], J[2, 2], VC[VC_N], nu)
     _jinv(J, MX[MX_JINV])
     _jdot_nu(nu, J, VC[VC_JDOT_NU])
-
-
-@njit(cache=True, _nrt=False)
-def model(p, eta, nu, need, MX, VC):
-    """Structure kernel: :func:`model_core` at the measured earth-frame (NED) pose eta [m, rad] and body
-    velocity nu [m/s, rad/s], plus J_dot, C(nu), D(nu) [N s/m, N m s/rad] and g(eta) [N, N m] where ``need``
-    asks."""
-    model_core(p, eta, nu, need, MX, VC)
     if need & NEED_JDOT:
         J6dot_into(eta, nu, MX[MX_JDOT])
     if need & NEED_CD:
@@ -684,6 +686,5 @@ def environment(spec: Any, p: np.ndarray) -> np.ndarray:
 STRUCTURE = register_vehicle(VehicleStructure(
     name="rigid6", n=N, module=__name__, models=MODELS, pack=pack, constants=constants, check=check_mass_matrix,
     prepare=prepare, water_kernels=(rk4_step_water, truth_water), environment=environment,
-    rk4_step=rk4_step, model=model, model_core=model_core, kinematics=kinematics, truth=truth, body_frame=True,
-    pitch=4,
+    rk4_step=rk4_step, model=model, kinematics=kinematics, truth=truth, body_frame=True, pitch=4,
 ))
