@@ -389,7 +389,7 @@ def c_compiler() -> str | None:
 
 
 def compile_c(src: Path, out_dir: Path, name: str) -> Path:
-    """Compile a single-file C program with the system compiler (``-O2 ... -lm``) into ``out_dir``/``name``;
+    """Compile a single-file C program with the system compiler (gcc or cc with -O2 and -lm) into ``out_dir``/``name``;
     return the executable. RuntimeError where there is no compiler, CalledProcessError where it fails."""
     cc = c_compiler()
     if cc is None:
