@@ -83,12 +83,16 @@ def Tzyx(phi: float, theta: float) -> np.ndarray:
 def J6_into(eta: np.ndarray, J: np.ndarray) -> None:
     """Fill the 6x6 J(eta) = blkdiag(Rzyx, Tzyx) (eta_dot = J nu)."""
     phi, theta, psi = eta[3], eta[4], eta[5]
+    J6_trig_into(math.cos(phi), math.sin(phi), math.cos(theta), math.sin(theta), math.cos(psi), math.sin(psi), J)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def J6_trig_into(cphi: float, sphi: float, cth: float, sth: float, cpsi: float, spsi: float, J: np.ndarray) -> None:
+    """Fill the 6x6 J(eta) = blkdiag(Rzyx, Tzyx) from the cosines and sines of roll phi, pitch theta and yaw
+    psi (dimensionless), for a caller that needs them itself (e.g. the restoring forces at the same pose)."""
     for i in range(6):
         for j in range(6):
             J[i, j] = 0.0
-    cphi, sphi = math.cos(phi), math.sin(phi)
-    cth, sth = math.cos(theta), math.sin(theta)
-    cpsi, spsi = math.cos(psi), math.sin(psi)
     J[0, 0] = cpsi * cth
     J[0, 1] = -spsi * cphi + cpsi * sth * sphi
     J[0, 2] = spsi * sphi + cpsi * cphi * sth

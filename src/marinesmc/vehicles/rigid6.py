@@ -20,7 +20,7 @@ import numpy as np
 from numba import njit
 
 from marinesmc.errors import ScenarioError
-from marinesmc.kinematics import J6_into, J6dot_into
+from marinesmc.kinematics import J6_into, J6_trig_into, J6dot_into
 from marinesmc.vehicles.base import (
     MX_C,
     MX_D,
@@ -360,12 +360,16 @@ def _g_add(p: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray) -> 
 
 @njit(cache=True, _nrt=False)
 def restoring(p: np.ndarray, eta: np.ndarray, g: np.ndarray) -> None:
-    """g(eta) (Fossen 2011 eq. 4.6)."""
+    """g(eta) (Fossen 2011 eq. 4.6) at the earth-frame (NED) pose eta [m, rad]: N, N m (body)."""
+    _restoring_trig(p, math.cos(eta[3]), math.sin(eta[3]), math.cos(eta[4]), math.sin(eta[4]), g)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _restoring_trig(p: np.ndarray, cphi: float, sphi: float, cth: float, sth: float, g: np.ndarray) -> None:
+    """g(eta) (Fossen 2011 eq. 4.6) from the cosines and sines of roll and pitch."""
     W, B = p[R6_W], p[R6_B]
     xg, yg, zg = p[R6_RG], p[R6_RG + 1], p[R6_RG + 2]
     xb, yb, zb = p[R6_RB], p[R6_RB + 1], p[R6_RB + 2]
-    cphi, sphi = math.cos(eta[3]), math.sin(eta[3])
-    cth, sth = math.cos(eta[4]), math.sin(eta[4])
     g[0] = (W - B) * sth
     g[1] = -(W - B) * cth * sphi
     g[2] = -(W - B) * cth * cphi
@@ -622,7 +626,9 @@ def model(p, eta, nu, need, MX, VC):
     and body velocity nu [m/s, rad/s]: J(eta), J^-1, n = C(nu) nu + D(nu) nu + g(eta) [N, N m] and
     J_dot nu, plus J_dot, C(nu), D(nu) and g(eta) where ``need`` asks."""
     J = MX[MX_J]
-    J6_into(eta, J)
+    cphi, sphi = math.cos(eta[3]), math.sin(eta[3])  # once: for J and for g(eta)
+    cth, sth = math.cos(eta[4]), math.sin(eta[4])
+    J6_trig_into(cphi, sphi, cth, sth, math.cos(eta[5]), math.sin(eta[5]), J)
     _n(p, nu, -J[2, 0], J[2, 1], J[2, 2], VC[VC_N], nu)
     _jinv(J, MX[MX_JINV])
     _jdot_nu(nu, J, VC[VC_JDOT_NU])
@@ -631,7 +637,7 @@ def model(p, eta, nu, need, MX, VC):
     if need & NEED_CD:
         _coriolis_damping(p, nu, MX[MX_C], MX[MX_D])
     if need & NEED_G:
-        restoring(p, eta, VC[VC_G])
+        _restoring_trig(p, cphi, sphi, cth, sth, VC[VC_G])
 
 
 @njit(cache=True, _nrt=False)
