@@ -311,8 +311,11 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, se
             for j in range(D_nu):
                 for i in range(n):
                     buf_nu[j, i] = nu_m[i]
-        we, rd_e = k % D_eta, (k + 1) % D_eta
-        wn, rd_n = k % D_nu, (k + 1) % D_nu
+        we, rd_e, wn, rd_n = 0, 0, 0, 0  # ring positions (a line of length 1: always 0, no division)
+        if D_eta > 1:
+            we, rd_e = k % D_eta, (k + 1) % D_eta
+        if D_nu > 1:
+            wn, rd_n = k % D_nu, (k + 1) % D_nu
         if f_jit:  # the delay lines are longer than the nominal delays: read at nominal + extra
             rd_e, rd_n = jitter_read(k, fp, f_rnd, D_eta, D_nu)
         if has_drop:  # a lost sample repeats the previous one (sample and hold; never lost at k = 0)
@@ -365,7 +368,9 @@ def run_loop(k_start, k_stop, control, rk4_step, vmodel, vkin, vtruth, guide, se
             for j in range(D_u):
                 for i in range(n_u):
                     buf_u[j, i] = 0.0
-        wu, ru = k % D_u, (k + 1) % D_u
+        wu, ru = 0, 0
+        if D_u > 1:
+            wu, ru = k % D_u, (k + 1) % D_u
         for i in range(n_u):
             buf_u[wu, i] = u_sat[i]
         if f_cmd:  # a lost command does not reach the plant side
