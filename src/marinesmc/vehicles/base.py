@@ -300,33 +300,24 @@ def rk4(deriv, to_body, attitude_ok, n, p, ep, t, dt, x, u, dstage, j, earth, ma
     (d = J(eta)^T tau) and ``attitude_ok(eta_old, eta_new)``; see ``rk4_step`` in the module docstring."""
     nx = 2 * n
     k1, k2, k3, k4, xt, d = S[S_K1], S[S_K2], S[S_K3], S[S_K4], S[S_XT], S[S_D]
-    if earth:  # d: the disturbance of stage j in the frame of nu
-        to_body(x, dstage[j], J, d)
-    else:
-        for i in range(n):
-            d[i] = dstage[j, i]
-    deriv(p, ep, t, x, u, d, k1, J, S)
-    for i in range(nx):
-        xt[i] = x[i] + 0.5 * dt * k1[i]
-    if earth:
-        to_body(xt, dstage[j + 1], J, d)
-    else:
-        for i in range(n):
-            d[i] = dstage[j + 1, i]
-    deriv(p, ep, t + 0.5 * dt, xt, u, d, k2, J, S)
-    for i in range(nx):
-        xt[i] = x[i] + 0.5 * dt * k2[i]
-    if earth:  # a disturbance in the frame of nu is the same at the two middle stages
-        to_body(xt, dstage[j + 1], J, d)
-    deriv(p, ep, t + 0.5 * dt, xt, u, d, k3, J, S)
-    for i in range(nx):
-        xt[i] = x[i] + dt * k3[i]
-    if earth:
-        to_body(xt, dstage[j + 2], J, d)
-    else:
-        for i in range(n):
-            d[i] = dstage[j + 2, i]
-    deriv(p, ep, t + dt, xt, u, d, k4, J, S)
+    # the four stages in one loop, so that ``deriv`` has one call site (inlined once)
+    xs = x
+    ts = t
+    for st in range(4):
+        if st > 0:  # xt = x + c k_(st-1): c = dt/2, dt/2, dt; the stage times t + dt/2, t + dt/2, t + dt
+            kp = S[S_K1 + st - 1]
+            c = dt if st == 3 else 0.5 * dt
+            for i in range(nx):
+                xt[i] = x[i] + c * kp[i]
+            xs = xt
+            ts = t + dt if st == 3 else t + 0.5 * dt
+        row = j + (st + 1) // 2  # the disturbance of stages j, j + 1, j + 1, j + 2
+        if earth:
+            to_body(xs, dstage[row], J, d)
+        elif st != 2:  # a disturbance in the frame of nu is the same at the two middle stages
+            for i in range(n):
+                d[i] = dstage[row, i]
+        deriv(p, ep, ts, xs, u, d, S[S_K1 + st], J, S)
     code = 0
     for i in range(nx):
         xn = x[i] + dt / 6.0 * (k1[i] + 2.0 * k2[i] + 2.0 * k3[i] + k4[i])

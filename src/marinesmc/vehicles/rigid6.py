@@ -577,7 +577,7 @@ def _deriv(p, ep, t, x, u, d, dx, J, S, water):
         packed_matvec(p, R6_MINV, w2, dx, N, N)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def deriv(p, ep, t, x, u, d, dx, J, S):
     """dx = d/dt [eta, nu] in still water (see _deriv)."""
     _deriv(p, ep, t, x, u, d, dx, J, S, False)
