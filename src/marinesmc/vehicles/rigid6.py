@@ -331,7 +331,7 @@ def _damping_add(p: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
         out[i] += _damping_row(p, i, v)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def _n(p: np.ndarray, nu: np.ndarray, sth: float, cs: float, cc: float, out: np.ndarray, nur: np.ndarray) -> None:
     """C(nu) nu + D(nu_r) nu_r + g(eta), g from s(theta), c(theta)s(phi), c(theta)c(phi); nu_r is the
     velocity relative to the water (= nu without current)."""
