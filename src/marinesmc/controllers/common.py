@@ -132,7 +132,7 @@ def earth_to_input(MX: np.ndarray, tau_eta: np.ndarray, w: np.ndarray, u: np.nda
     input_map_inv(MX, w, u)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def model_force(MX: np.ndarray, a: np.ndarray, w: np.ndarray, out: np.ndarray) -> None:
     """out = M J^-1 a (a: an earth-frame acceleration less J_dot nu); w: scratch."""
     jinv_mul(MX, a, w)

@@ -104,7 +104,7 @@ def pack(c: SMCSpec, ctx: BlockContext) -> Packed:
                   internal_units=[unit_times_s(u, -1) for u in units] + ["1"] * len(names))  # s: m/s; f(s): 1
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
     """Controller step kernel: surface s = gamma e + e_dot (e = eta_d - eta, earth frame, angles wrapped)
     and the reaching law rho(s); writes u = B_u^-1 (n(eta, nu) + M J^-1 (gamma e_dot + eta_dd_d -

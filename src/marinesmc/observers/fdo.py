@@ -54,7 +54,7 @@ def pack(o: FDOSpec, ctx: BlockContext) -> Packed:
                   np.zeros(ctx.n + 1))
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def output(op, os, MX, VC, eta, nu, dhat, w1):
     """Observer output kernel: writes w_hat = z1 E + z2 sgn(E) + z3 sig^delta(E) + z4 sig^zeta(E), with
     E = M nu - Upsilon, into ``dhat`` (frame of nu; body frame: N, N m); the first call sets Upsilon =
@@ -71,7 +71,7 @@ def output(op, os, MX, VC, eta, nu, dhat, w1):
         dhat[i] = op[i] * E + op[n + i] * sgn(E) + op[2 * n + i] * sig(E, delta) + op[3 * n + i] * sig(E, zeta)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def update(op, os, MX, VC, Tc, eta, nu, u, dhat, w1, w2):
     """Observer update kernel: advances Upsilon in ``os`` by one explicit Euler step of Tc,
     Upsilon_dot = B_u u - n(eta, nu) + d_hat with the deliverable input u (see marinesmc.blocks), g left out of n where
