@@ -176,7 +176,7 @@ def log_layout(n: int, n_u: int, n_int: int, log_meas: bool = True, log_dhat: bo
     return out
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot, exact):
     """Disturbance (in its own frame) at the RK4 stage times t + j dt/2, j = 0 .. 2 n_sub.
 

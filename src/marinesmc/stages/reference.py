@@ -53,7 +53,7 @@ def table_segment(tab_t: np.ndarray, t: float) -> int:
     return lo - 1
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def ref_eval(
     t: float,
     terms: np.ndarray,
