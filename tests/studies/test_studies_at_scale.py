@@ -115,18 +115,19 @@ def test_a_killed_study_resumes_to_the_same_records_and_skips_what_was_done(tmp_
     done = out / DONE_DIR
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None:
-        if done.is_dir() and len(list(done.glob("*.json"))) >= 2:
+        if done.is_dir() and len(list(done.glob("[!.]*.json"))) >= 2:
             break
         time.sleep(0.01)
     proc.send_signal(signal.SIGKILL)
     proc.wait()
-    finished = {f.name: f.stat().st_mtime_ns for f in done.glob("*.json")}
+    finished = {f.name: f.stat().st_mtime_ns for f in done.glob("[!.]*.json")}
     assert 2 <= len(finished) < 8 and not (out / "metrics.json").exists()
     assert main(["reproduce", str(p), "--out", str(out), "--jobs", "1", "--resume"]) == 0
     assert _records(out) == _records(whole)  # same records, same order
     for name, mtime in finished.items():  # the finished runs were not run again
         assert (done / name).stat().st_mtime_ns == mtime
-    assert len(list(done.glob("*.json"))) == 8
+    assert len(list(done.glob("[!.]*.json"))) == 8
+    assert not list(done.glob(".*.tmp.json"))  # what the killed command was writing is gone
     # a changed scenario is not a finished run: with another gain every run is run again
     changed = BASE.replace("duration = 2.0", "duration = 200.0").replace("psi = 8", "psi = 9")
     (tmp_path / "base.toml").write_text(changed)
