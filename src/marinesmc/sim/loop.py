@@ -195,25 +195,29 @@ def _dist_stages(t, dt, n_sub, d_terms, d_tab_t, d_tab_y, tmp, dstage, trig, rot
                 ph = d_terms[q, 3] * t + d_terms[q, 4]
                 trig[q, 0] = math.cos(ph)
                 trig[q, 1] = math.sin(ph)
-    has_tab = d_tab_t.shape[0] > 1
-    for j in range(2 * n_sub + 1):
-        tj = t + j * h
-        if has_tab:
-            dist_eval(tj, d_terms[:0], d_tab_t, d_tab_y, tmp)
+    n_rows = 2 * n_sub + 1
+    for j in range(n_rows):  # the tables (if any) first, then the terms added in order
+        if d_tab_t.shape[0] > 1:
+            dist_eval(t + j * h, d_terms[:0], d_tab_t, d_tab_y, tmp)
+            for i in range(n):
+                dstage[j, i] = tmp[i]
         else:
             for i in range(n):
-                tmp[i] = 0.0
-        for q in range(m):
-            cos_term = int(d_terms[q, 1]) == COS
-            if d_terms[q, 5] <= tj < d_terms[q, 6]:
-                i = int(d_terms[q, 0])
-                tmp[i] += d_terms[q, 2] * (trig[q, 0] if cos_term else 1.0)
-            if cos_term and j < 2 * n_sub:
-                c, s_ = trig[q, 0], trig[q, 1]
-                trig[q, 0] = c * rot[q, 0] - s_ * rot[q, 1]
-                trig[q, 1] = s_ * rot[q, 0] + c * rot[q, 1]
-        for i in range(n):
-            dstage[j, i] = tmp[i]
+                dstage[j, i] = 0.0
+    for q in range(m):  # one term across the rows: its constants and phase stay in registers
+        i = int(d_terms[q, 0])
+        cos_term = int(d_terms[q, 1]) == COS
+        amp, t_on, t_off = d_terms[q, 2], d_terms[q, 5], d_terms[q, 6]
+        c, s_ = (trig[q, 0], trig[q, 1]) if cos_term else (1.0, 0.0)
+        r0, r1 = rot[q, 0], rot[q, 1]
+        for j in range(n_rows):
+            if t_on <= t + j * h < t_off:
+                dstage[j, i] += amp * c
+            if cos_term and j < n_rows - 1:
+                c, s_ = c * r0 - s_ * r1, s_ * r0 + c * r1
+        if cos_term:
+            trig[q, 0] = c
+            trig[q, 1] = s_
 
 
 #: the loop's scratch arrays (zeros at every call; see :func:`scratch`): J (n x n), W (5 x n), S (N_S x 2n), the
