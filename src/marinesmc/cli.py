@@ -543,15 +543,18 @@ def bench_cmd(
     check: Annotated[bool, typer.Option("--check", help="exit 1 where a checked figure misses its target")] = False,
     lenient: Annotated[bool, typer.Option("--lenient", help="with --check: the lenient targets (CI on shared "
                                           "machines); figures that cannot be measured are skipped")] = False,
+    reproduce: Annotated[bool, typer.Option("--reproduce/--no-reproduce", help="time a whole reproduce from an "
+                                            "empty cache and warm (about 1.5 minutes on 2 cores)")] = True,
 ) -> None:
     """Print speed figures against their targets, each block under the CPU it ran on: compile cost cold and
-    warm, loop cost per step against the packaged C reference (and its agreement with the external program
-    where one is at hand), Controller.step cost, study throughput, the allocation guard."""
+    warm, the cost of editing a plugin and rerunning, a whole reproduce cold and warm, loop cost per step against
+    the packaged C reference (and its agreement with the external program where one is at hand), Controller.step
+    cost, study throughput, the allocation guard."""
     from marinesmc.studies.bench import report_targets, run_bench
 
     if lenient and not check:
         raise ScenarioError("--lenient", "goes with --check")
-    figures = run_bench(c_ref=c_ref, repeats=repeats, console=console)
+    figures = run_bench(c_ref=c_ref, repeats=repeats, console=console, reproduce=reproduce)
     ok = report_targets(figures, console, lenient=lenient)
     if check and not ok:
         raise typer.Exit(1)

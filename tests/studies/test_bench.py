@@ -14,7 +14,8 @@ from marinesmc.studies.bench import TARGETS, report_targets, verdicts
 GOOD = {"ratio_case2_fsmc_fdo_vs_c": 1.2, "controller_step_over_c": 20.0, "throughput_over_c_limit": 0.9,
         "allocation_guard": 1.0, "c_reference_agreement": 1.0, "compile_cold_s": 4.0,
         "tan2025_full_over_10s_window": 2.5, "allocation_us_constrained": 1.0, "python_controller_loop_us": 90.0,
-        "gym_env_steps_per_s": 40000.0}
+        "gym_env_steps_per_s": 40000.0, "plugin_edit_rerun_s": 2.0, "reproduce_cold_s": 30.0,
+        "reproduce_warm_s": 10.0}
 
 
 def _check(figures, lenient=False):
@@ -153,3 +154,36 @@ def test_the_gymnasium_figure_is_a_lower_bound_and_skipped_where_gymnasium_is_mi
     assert not _check(dict(GOOD, gym_env_steps_per_s=5000.0), lenient=True)
     missing = {k: v for k, v in GOOD.items() if k != "gym_env_steps_per_s"}
     assert _check(missing) and _check(missing, lenient=True)  # optional: no extra, no figure, no failure
+
+
+def test_the_plugin_edit_is_checked_and_reproduce_only_where_it_was_timed():
+    slow_edit = dict(GOOD, plugin_edit_rerun_s=5.0)
+    assert not _check(slow_edit) and _check(slow_edit, lenient=True)
+    assert not _check(dict(GOOD, plugin_edit_rerun_s=31.0), lenient=True)
+    assert not _check({k: v for k, v in GOOD.items() if k != "plugin_edit_rerun_s"})  # always measured
+    for key, strict, gross in (("reproduce_cold_s", 50.0, 401.0), ("reproduce_warm_s", 20.0, 151.0)):
+        assert not _check(dict(GOOD, **{key: strict})) and _check(dict(GOOD, **{key: strict}), lenient=True)
+        assert not _check(dict(GOOD, **{key: gross}), lenient=True)
+    untimed = {k: v for k, v in GOOD.items() if not k.startswith("reproduce_")}  # --no-reproduce
+    assert _check(untimed) and _check(untimed, lenient=True)
+
+
+@pytest.mark.slow
+def test_the_plugin_edit_and_the_reproduce_timings_run_what_they_name(tmp_path):
+    """The bench's plugin is a valid plugin that each edit changes (the runs' outputs differ), and a reproduce that
+    fails is an error, not a figure."""
+    import json
+    import os
+
+    env = dict(os.environ)
+    s = bench.plugin_edit_seconds(env, tmp_path, edits=1)
+    assert s > 0.0
+    src = (tmp_path / "plugin" / "bench_pd.py").read_text()
+    assert "GAIN = 1.1" in src
+    m0, m1 = (json.loads((tmp_path / "plugin" / f"out{k}" / "metrics.json").read_text()) for k in (0, 1))
+    v0, v1 = ({(r["metric"], r.get("channel")): r["value"] for r in m["records"]} for m in (m0, m1))
+    assert v0.keys() == v1.keys() and v0 != v1  # the edited gain moved the vehicle otherwise
+    assert bench.reproduce_seconds(env, tmp_path / "r", ["rov6-pid-station"]) > 0.0
+    assert (tmp_path / "r" / "metrics.json").is_file()
+    with pytest.raises(RuntimeError, match="reproduce failed"):
+        bench.reproduce_seconds(env, tmp_path / "bad", ["no-such-study"])

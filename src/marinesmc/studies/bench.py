@@ -21,6 +21,10 @@ Figures:
   loop per core);
 * the allocation guard: no per-step kernel's LLVM IR calls ``NRT_MemInfo_alloc`` (or counts references), and
   the loop allocates no array, for 5 steps or for 100 (numba's allocation statistics);
+* the cost of editing a plugin controller and rerunning its scenario: ``marinesmc run`` in a fresh process on a
+  cache that holds the library's kernels, after the plugin's gain was changed;
+* ``marinesmc reproduce`` whole (every default study and scenario, one worker per usable core) from an empty
+  numba cache and again with it warm (``--no-reproduce`` leaves it out);
 * the batched Gymnasium environment: environment steps per second of 64 copies of ``bluerov2-pid-circle`` (33
   plant steps each) with random actions, in one process and split over every core (one
   ``TrackingVectorEnv`` per process; fresh interpreters, skipped without gymnasium).
@@ -30,7 +34,8 @@ Every block of figures names the CPU it was measured on (model and vector flags,
 ``marinesmc bench --check`` exits 1 where a checked figure misses its strict target; ``--lenient`` checks the
 lenient ones instead (what CI runs: shared machines vary by 2x). A figure that could not be measured (no C
 compiler) fails a strict check and is skipped by a lenient one; an ``optional`` one (the agreement with the
-external program, which users do not have; the Gymnasium figure without the extra) is skipped by both.
+external program, which users do not have; the Gymnasium figure without the extra; ``reproduce`` with
+``--no-reproduce``) is skipped by both.
 """
 
 from __future__ import annotations
@@ -62,7 +67,8 @@ class Target:
     """A figure's target: ``value <= strict`` (``upper``) or ``value >= strict``; ``lenient`` likewise; checked by
     ``--check`` only where ``checked``. ``figure``: its key in :func:`run_bench`'s figures; ``passfail``: a
     figure that is 1 (pass) or 0 (fail); ``optional``: a figure that needs what users do not have (the external
-    C program), skipped by both checks where it was not measured."""
+    C program, gymnasium) or that was not asked for (``--no-reproduce``), skipped by both checks where it was not
+    measured."""
 
     figure: str
     strict: float
@@ -101,6 +107,12 @@ TARGETS: dict[str, Target] = {
         Target("tan2025_full_over_10s_window", 3.0, 6.0),
     "Python controller, the loop around the user's code per control period (50 Hz, 20 plant steps)":
         Target("python_controller_loop_us", 100.0, 400.0, unit="us"),
+    "editing a plugin controller, then rerunning its scenario (fresh process; the library's kernels cached)":
+        Target("plugin_edit_rerun_s", 3.0, 30.0, unit="s"),
+    "marinesmc reproduce, empty numba cache (every default study and scenario, one worker per core)":
+        Target("reproduce_cold_s", 40.0, 400.0, unit="s", optional=True),
+    "marinesmc reproduce, numba cache warm":
+        Target("reproduce_warm_s", 15.0, 150.0, unit="s", optional=True),
     "Gymnasium batched environment, bluerov2-pid-circle, 64 copies on every core (env-steps/s)":
         Target("gym_env_steps_per_s", 31000.0, 8000.0, upper=False, unit="steps/s", optional=True),
 }
@@ -143,6 +155,106 @@ import marinesmc
 r = marinesmc.simulate("rov6-pid-station", {"timing.duration": 0.01})
 print("SECONDS", time.perf_counter() - t0)
 """
+
+
+#: a user's plugin controller (a PD on the earth-frame error) whose gain ``GAIN`` the bench edits between runs
+_PLUGIN_SOURCE = '''"""The bench's plugin controller: tau = J^T GAIN (kp e + kd e_dot) on the earth-frame error e."""
+
+from typing import Literal
+
+import numpy as np
+from numba import njit
+
+from marinesmc.blocks import BlockContext, ControllerSpec, Packed, PerDof, per_dof, register_controller
+from marinesmc.controllers.common import tracking
+from marinesmc.vehicles.base import MX_J, input_map_inv
+
+GAIN = {gain!r}
+
+
+class BenchPDSpec(ControllerSpec):
+    """PD: kp (N/m, N m/rad) and kd (N s/m, N m s/rad) per DOF."""
+
+    kind: Literal["bench_pd"]
+    kp: PerDof
+    kd: PerDof = {{}}
+
+
+def pack(spec: BenchPDSpec, ctx: BlockContext) -> Packed:
+    """Spec + vehicle -> parameters [kp(n), kd(n)], no state, no internals."""
+    kp = per_dof(spec.kp, ctx.dof, "controller.kp")
+    kd = per_dof(spec.kd, ctx.dof, "controller.kd")
+    return Packed(params=np.concatenate([kp, kd]), state=np.zeros(0), internals=[])
+
+
+@njit(cache=True)
+def step(cp, cs, t, Tc, ang, eta, nu, r, rd, rdd, dhat, u_lo, u_hi, MX, VC, u, internals, w1, w2, w3, W):
+    n = eta.shape[0]
+    J = MX[MX_J]
+    for i in range(n):
+        e, ed = tracking(i, eta, nu, r, rd, ang, J)
+        w1[i] = -GAIN * (cp[i] * e + cp[n + i] * ed)
+    for i in range(n):
+        acc = 0.0
+        for j in range(n):
+            acc += J[j, i] * w1[j]
+        w2[i] = acc
+    input_map_inv(MX, w2, u)
+
+
+register_controller("bench_pd", BenchPDSpec, pack, step)
+'''
+
+_PLUGIN_SCENARIO = """name = "bench-plugin-rov6"
+plugins = ["bench_pd.py"]
+[vehicle]
+model = "zhou2024_rov"
+[timing]
+duration = 1.0
+plant_rate_hz = 1000.0
+control_rate_hz = 100.0
+[reference]
+kind = "step"
+value = { x = 1.0, z = 1.0 }
+[controller]
+kind = "bench_pd"
+kp = { x = 400.0, y = 400.0, z = 400.0, phi = 200.0, theta = 200.0, psi = 200.0 }
+kd = { x = 600.0, y = 600.0, z = 600.0, phi = 150.0, theta = 150.0, psi = 150.0 }
+"""
+
+
+def plugin_edit_seconds(env: dict[str, str], work: Path, edits: int = 2) -> float:
+    """The wall time (s) of ``marinesmc run`` on a scenario of a plugin controller just edited (its gain
+    changed), in a fresh process on the numba cache of ``env`` (warmed first by a run of the unedited plugin): the
+    interpreter's start, the import, the compile of what the edit invalidates (the plugin's kernel and the control
+    update around it) and a 1 s run of the 6-DOF ROV. The best of ``edits`` edits."""
+    d = work / "plugin"
+    d.mkdir(parents=True, exist_ok=True)
+    (d / "bench-plugin.toml").write_text(_PLUGIN_SCENARIO, encoding="utf-8")
+    best = float("inf")
+    for k in range(edits + 1):
+        (d / "bench_pd.py").write_text(_PLUGIN_SOURCE.format(gain=1.0 + 0.1 * k), encoding="utf-8")
+        t0 = time.perf_counter()
+        out = subprocess.run([sys.executable, "-m", "marinesmc", "run", str(d / "bench-plugin.toml"), "--out",
+                              str(d / f"out{k}")], env=env, capture_output=True, text=True)
+        wall = time.perf_counter() - t0
+        if out.returncode != 0:
+            raise RuntimeError(f"the plugin run failed: {(out.stderr or out.stdout).strip()[-500:]}")
+        if k > 0:  # run 0 fills the cache with what the edits leave valid
+            best = min(best, wall)
+    return best
+
+
+def reproduce_seconds(env: dict[str, str], out: Path, ids: list[str] | None = None) -> float:
+    """The wall time (s) of ``marinesmc reproduce [ids] --out out`` in a fresh process with ``env`` (its
+    ``NUMBA_CACHE_DIR``: empty for a cold figure, filled by an earlier call for a warm one)."""
+    t0 = time.perf_counter()
+    run = subprocess.run([sys.executable, "-m", "marinesmc", "reproduce", *(ids or []), "--out", str(out)], env=env,
+                         capture_output=True, text=True)
+    wall = time.perf_counter() - t0
+    if run.returncode != 0:
+        raise RuntimeError(f"marinesmc reproduce failed: {(run.stderr or run.stdout).strip()[-500:]}")
+    return wall
 
 
 def _subprocess_seconds(env: dict[str, str]) -> float:
@@ -452,22 +564,24 @@ def _first_line(exc: BaseException) -> str:
 
 
 def run_bench(c_ref: Path | None = None, repeats: int = 5,
-              console: Console | None = None) -> dict[str, float | str]:
+              console: Console | None = None, reproduce: bool = True) -> dict[str, float | str]:
     """Measure the figures of the module docstring, printing each block to ``console`` as it comes under the CPU
     it was measured on, and return them by key (s, ns per plant step, us per call, ratios; :data:`TARGETS` names
     the checked ones; ``cpu`` and ``cpu_flags``: the CPU's model and its vector flags, strings). ``c_ref``: the
     external C program the C reference is checked against (default: see :func:`find_external_reference`);
-    timings are the best (``Controller.step``: the median) of ``repeats``."""
+    timings are the best (``Controller.step``: the median) of ``repeats``. ``reproduce``: time a whole
+    ``marinesmc reproduce`` from an empty cache and again warm (about 1.5 minutes on 2 cores)."""
     if c_ref is not None and not Path(c_ref).is_file():
         raise ScenarioError("--c-ref", f"{c_ref}: {'not a regular file' if Path(c_ref).exists() else 'no such file'}")
     work = Path(tempfile.mkdtemp(prefix="marinesmc-bench-"))
     try:
-        return _run_bench(work, c_ref, repeats, console or Console(highlight=False, soft_wrap=True))
+        return _run_bench(work, c_ref, repeats, console or Console(highlight=False, soft_wrap=True), reproduce)
     finally:
         shutil.rmtree(work, ignore_errors=True)
 
 
-def _run_bench(work: Path, c_ref: Path | None, repeats: int, con: Console) -> dict[str, float | str]:
+def _run_bench(work: Path, c_ref: Path | None, repeats: int, con: Console, reproduce: bool = True
+               ) -> dict[str, float | str]:
     """:func:`run_bench`, building the C programs in ``work``."""
     from marinesmc.sim.build import build
     from marinesmc.sim.runner import run_built
@@ -538,11 +652,29 @@ def _run_bench(work: Path, c_ref: Path | None, repeats: int, con: Console) -> di
         env = dict(os.environ, NUMBA_CACHE_DIR=cache)
         cold = _subprocess_seconds(env)
         warm = _subprocess_seconds(env)
-    figures["compile_cold_s"] = cold
-    figures["compile_warm_cache_s"] = warm
-    say(f"  first use of one scenario (rov6-pid-station), empty numba cache (import + compile + 10 ms run): "
-        f"{cold:8.2f} s")
-    say(f"  first use, numba cache warm  (import + load   + 10 ms run): {warm:8.2f} s")
+        figures["compile_cold_s"] = cold
+        figures["compile_warm_cache_s"] = warm
+        say(f"  first use of one scenario (rov6-pid-station), empty numba cache (import + compile + 10 ms run): "
+            f"{cold:8.2f} s")
+        say(f"  first use, numba cache warm  (import + load   + 10 ms run): {warm:8.2f} s")
+        edit = plugin_edit_seconds(env, work)
+        figures["plugin_edit_rerun_s"] = edit
+        say(f"  a plugin controller edited, then `marinesmc run` of its scenario (6-DOF ROV, 1 s; fresh process, "
+            f"the library's kernels cached): {edit:8.2f} s")
+    if reproduce:
+        block(f"marinesmc reproduce (every default study and scenario; {usable_cores()} usable cores)")
+        with tempfile.TemporaryDirectory() as cache:
+            env = dict(os.environ, NUMBA_CACHE_DIR=cache)
+            r_cold = reproduce_seconds(env, work / "reproduce-cold")
+            shutil.rmtree(work / "reproduce-cold", ignore_errors=True)
+            r_warm = reproduce_seconds(env, work / "reproduce-warm")
+            shutil.rmtree(work / "reproduce-warm", ignore_errors=True)
+        figures["reproduce_cold_s"] = r_cold
+        figures["reproduce_warm_s"] = r_warm
+        say(f"  empty numba cache (compile, runs, figures, report): {r_cold:8.2f} s")
+        say(f"  numba cache warm:                                   {r_warm:8.2f} s")
+    else:
+        say("marinesmc reproduce: not timed (--no-reproduce)")
     with tempfile.TemporaryDirectory() as cache:
         ok, bad, got = allocation_guard(dict(os.environ, NUMBA_CACHE_DIR=cache))
     figures["allocation_guard"] = 1.0 if ok else 0.0
