@@ -141,3 +141,30 @@ def test_guide_monte_carlo_example_loads(tmp_path):
     assert len(scs) == 40 and scs[0].name == "my-robustness.pid-mc00"
     assert {sc.options["monte_carlo"]["draw"]["preset.wave_height"] for sc in scs[:20]} == {
         sc.options["monte_carlo"]["draw"]["preset.wave_height"] for sc in scs[20:]}
+
+
+@pytest.mark.parametrize("name", ["tugal2022-circle.smc-tde", "rov6-pid-station", "tan2025-s2.afonftsmc"])
+def test_loading_plain_data_leaves_the_callers_data_as_it_was(name):
+    """Plain data (a resolved scenario's, a preset's) is copied once on load: validating it, expanding its preset
+    and applying overrides change only the copy, so the same dict loads again to the same scenario."""
+    import copy
+    import json
+
+    from marinesmc.scenario.load import scenario_from_dict
+
+    def same(x, y):
+        return json.dumps(x.to_dict(), sort_keys=True, default=str) == json.dumps(y.to_dict(), sort_keys=True,
+                                                                                  default=str)
+
+    base = marinesmc.load_scenario(name)
+    data = base.to_dict()
+    before = copy.deepcopy(data)
+    a = marinesmc.load_scenario(data, {"timing.duration": 1.0})
+    assert data == before and a.timing.duration == 1.0 != base.timing.duration
+    assert same(scenario_from_dict(data), base) and data == before
+    assert same(marinesmc.load_scenario(data), base) and data == before
+    raw = {"preset": {"name": "tugal2022", "experiment": "circle"}, "name": "p"}
+    before = copy.deepcopy(raw)
+    sc = marinesmc.load_scenario(raw, {"preset.controller": "pid"})
+    assert raw == before and sc.controller.kind == "pid"
+    assert scenario_from_dict(raw).name == "p" and raw == before

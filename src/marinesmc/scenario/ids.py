@@ -18,7 +18,7 @@ from pydantic import ValidationError
 
 from marinesmc._io import read_file
 from marinesmc.errors import ScenarioError, validation_error
-from marinesmc.scenario.load import plugins_from_here, resolve, scenario_from_dict
+from marinesmc.scenario.load import plugins_from_here, resolve, scenario_from_owned
 from marinesmc.scenario.schema import Scenario
 from marinesmc.scenario.studies import Study, expand
 
@@ -139,7 +139,7 @@ def load_scenario(name_or_path: str | Path | dict[str, Any] | Scenario,
             data, base_dir = _file(it.path)
         else:
             data, base_dir = read_file(it.path), it.path.parent
-    return scenario_from_dict(resolve(data, overrides), base_dir)
+    return scenario_from_owned(resolve(data, overrides), base_dir)  # resolve's copy is its own
 
 
 def load_study(name_or_path: str | Path, overrides: dict[str, Any] | None = None,

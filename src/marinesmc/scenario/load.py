@@ -99,7 +99,7 @@ def resolve(data: dict[str, Any], overrides: dict[str, Any] | None = None) -> di
     overrides = overrides or {}
     pre = {k: v for k, v in overrides.items() if str(k) == "preset" or str(k).startswith("preset.")}
     post = {k: v for k, v in overrides.items() if k not in pre}
-    data = apply_overrides(data, pre)
+    data = apply_overrides(data, pre) if pre else data  # the caller's data is copied below, not changed here
     if "preset" not in data:
         return apply_overrides(data, post)
     data = dict(data)
@@ -127,8 +127,14 @@ def resolve(data: dict[str, Any], overrides: dict[str, Any] | None = None) -> di
 
 
 def scenario_from_dict(data: dict[str, Any], base_dir: Path | None = None) -> Scenario:
-    """Validate plain data into a :class:`Scenario` (tables read from files are inlined)."""
-    data = copy.deepcopy(data)
+    """Validate plain data into a :class:`Scenario` (tables read from files are inlined); ``data`` is not
+    changed."""
+    return scenario_from_owned(resolve(data) if "preset" in data else copy.deepcopy(data), base_dir)
+
+
+def scenario_from_owned(data: dict[str, Any], base_dir: Path | None = None) -> Scenario:
+    """:func:`scenario_from_dict` of data the caller hands over (such as :func:`resolve`'s fresh copy): it is
+    validated, and changed, in place (a preset expanded, tables inlined), without a copy first."""
     if "preset" in data:
         data = resolve(data)
     _fix_loc(data)
