@@ -150,6 +150,7 @@ SKIP = {
     ("reproduce", "--resume"): "a flag",
     ("bench", "--check"): "a flag",
     ("bench", "--lenient"): "a flag; without --check: test_a_flag_that_needs_another_is_refused",
+    ("bench", "--reproduce"): "a flag (--reproduce/--no-reproduce)",
     ("mavlink-control", "--skip-param-check"): "a flag",
     ("mavlink-control", "--lockstep"): "a flag",
     ("mavlink-sim", "--lockstep"): "a flag",
