@@ -459,7 +459,7 @@ ENV_AIRY_STANDING = 3  # standing wave with an antinode at x = x_a, amplitude ra
 ENV_LEN = 12
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def water_velocity(ep: np.ndarray, t: float, x: float, z: float, vw: np.ndarray, aw: np.ndarray) -> None:
     """Water velocity vw and its local time derivative aw (earth frame, NED) at (x, z), time t.
 
@@ -497,7 +497,7 @@ def water_velocity(ep: np.ndarray, t: float, x: float, z: float, vw: np.ndarray,
         aw[2] += (at * w * c + dat * s) * dec * cx
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def _n_in_water(p, ep, t, eta, nu, J, nur, vw, aw, out, f):
     """n(eta, nu) in moving water, minus the water's inertial force, with J = J(eta) filled (R = J[:3, :3]):
     Fossen's relative-velocity model (2021, sections 6.5 and 10.3)
@@ -507,7 +507,8 @@ def _n_in_water(p, ep, t, eta, nu, J, nur, vw, aw, out, f):
     with nu_r = nu - nu_c, nu_c = [R^T v_w; 0], nu_c_dot = [R^T a_w - w x R^T v_w; 0] (v_w, a_w the water's
     velocity and local acceleration at the body, earth frame) and the Froude-Krylov force tau_FK = [rho V
     R^T a_w; 0]. So out = C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g - M_A nu_c_dot - tau_FK: a body at
-    rest in the water feels no hydrodynamic force. Kept out of line: still water is the common case."""
+    rest in the water feels no hydrodynamic force. Inlined into the water kernels only (:func:`deriv_water`,
+:func:`truth_water`): still water, the common case, compiles none of it."""
     water_velocity(ep, t, eta[0], eta[2], vw, aw)
     vb0 = J[0, 0] * vw[0] + J[1, 0] * vw[1] + J[2, 0] * vw[2]
     vb1 = J[0, 1] * vw[0] + J[1, 1] * vw[1] + J[2, 1] * vw[2]
@@ -554,20 +555,20 @@ def _c_mul_at(p: np.ndarray, off: int, nu: np.ndarray, v: np.ndarray, out: np.nd
 
 # ---- the structure's kernels (see marinesmc.vehicles.base) -----------------------------------------
 @njit(cache=True, inline="always", _nrt=False)
-def _deriv(p, ep, t, x, u, d, dx, J, S, water):
-    """dx = d/dt [eta, nu] at time t under input u and disturbance d (body frame); J, S: scratch.
-    ``water``: the relative-velocity model in the water field ``ep`` (a kernel of its own, so that a
-    still-water run compiles and runs none of it)."""
-    eta, nu, w1, w2 = S[S_ETA], S[S_NU], S[S_W1], S[S_W2]
+def _deriv_head(x, dx, J, S):
+    """The derivative's start: eta, nu out of x into S; J = J(eta); eta_dot = J nu into dx[:6]."""
+    eta, nu = S[S_ETA], S[S_NU]
     for i in range(N):
         eta[i] = x[i]
         nu[i] = x[N + i]
     J6_into(eta, J)
     matvec(J, nu, dx, N)
-    if water:
-        _n_in_water(p, ep, t, eta, nu, J, S[S_NUR], S[S_VW], S[S_AW], w1, w2)
-    else:
-        _n(p, nu, -J[2, 0], J[2, 1], J[2, 2], w1, nu)
+
+
+@njit(cache=True, inline="always", _nrt=False)
+def _deriv_tail(p, u, d, dx, S):
+    """The derivative's end, with n(eta, nu) in S[S_W1]: nu_dot = M^-1 (u + d - n) into dx[6:]."""
+    w1, w2 = S[S_W1], S[S_W2]
     for i in range(N):
         w2[i] = u[i] + d[i] - w1[i]
     if p[R6_DIAG] != 0.0:
@@ -579,14 +580,21 @@ def _deriv(p, ep, t, x, u, d, dx, J, S, water):
 
 @njit(cache=True, inline="always", _nrt=False)
 def deriv(p, ep, t, x, u, d, dx, J, S):
-    """dx = d/dt [eta, nu] in still water (see _deriv)."""
-    _deriv(p, ep, t, x, u, d, dx, J, S, False)
+    """dx = d/dt [eta, nu] at time t under input u and disturbance d (body frame) in still water; J, S: scratch.
+    The moving-water model is a kernel of its own (:func:`deriv_water`), so that a still-water run compiles and
+    runs none of it."""
+    _deriv_head(x, dx, J, S)
+    nu = S[S_NU]
+    _n(p, nu, -J[2, 0], J[2, 1], J[2, 2], S[S_W1], nu)
+    _deriv_tail(p, u, d, dx, S)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def deriv_water(p, ep, t, x, u, d, dx, J, S):
-    """dx = d/dt [eta, nu] in the water field ep (see _deriv)."""
-    _deriv(p, ep, t, x, u, d, dx, J, S, True)
+    """dx = d/dt [eta, nu] in the water field ep (see :func:`deriv` and :func:`_n_in_water`)."""
+    _deriv_head(x, dx, J, S)
+    _n_in_water(p, ep, t, S[S_ETA], S[S_NU], J, S[S_NUR], S[S_VW], S[S_AW], S[S_W1], S[S_W2])
+    _deriv_tail(p, u, d, dx, S)
 
 
 @njit(cache=True, _nrt=False)
