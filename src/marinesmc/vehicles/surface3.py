@@ -315,7 +315,7 @@ def _coriolis_damping(p: np.ndarray, nu: np.ndarray, C: np.ndarray, D: np.ndarra
         D[2, 2] += c
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def _cd_mul_cs2(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = (C(nu) + D(nu)) v in the closed form of Cybership II's pattern (S3_FAST)."""
     u, vv, r = nu[0], nu[1], nu[2]
@@ -341,7 +341,7 @@ def _cd_mul(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> No
         _cd_mul_general(p, nu, v, out)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def _cd_mul_general(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarray) -> None:
     """out = C(nu) v + D(nu) v, row by row (the matrices of _coriolis_damping, not stored)."""
     u, vv, r = nu[0], nu[1], nu[2]
@@ -362,7 +362,7 @@ def _cd_mul_general(p: np.ndarray, nu: np.ndarray, v: np.ndarray, out: np.ndarra
         out[2] += b * v[1] + c * v[2]
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def _relative(J, ep, nu, nur):
     """nur = nu - R^T V_c, the velocity relative to the uniform current ep[5:7] (north, east; m/s) with J =
     R(psi) filled; returns the current's body-frame components (u_c, v_c)."""
@@ -405,25 +405,25 @@ def _deriv(p, ep, x, u, d, dx, J, S, general, water):
         dx[N + 1] -= nu[2] * uc
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def deriv(p, ep, t, x, u, d, dx, J, S):
     """dx = d/dt [eta, nu] at time t (Cybership II's closed form of D; see _deriv)."""
     _deriv(p, ep, x, u, d, dx, J, S, False, False)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def deriv_general(p, ep, t, x, u, d, dx, J, S):
     """dx = d/dt [eta, nu] at time t with D(nu) from its matrices (see _deriv)."""
     _deriv(p, ep, x, u, d, dx, J, S, True, False)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def deriv_water(p, ep, t, x, u, d, dx, J, S):
     """dx = d/dt [eta, nu] in the current ep (closed form of D; see _deriv)."""
     _deriv(p, ep, x, u, d, dx, J, S, False, True)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def deriv_water_general(p, ep, t, x, u, d, dx, J, S):
     """dx = d/dt [eta, nu] in the current ep with D(nu) from its matrices (see _deriv)."""
     _deriv(p, ep, x, u, d, dx, J, S, True, True)
