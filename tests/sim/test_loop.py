@@ -135,6 +135,23 @@ def test_singular_attitude_stops_the_run():
         marinesmc.simulate(sc)
 
 
+def test_the_attitude_check_is_the_sign_test_of_cos_theta_for_every_pitch():
+    """rigid6's attitude check passes pitch angles within +-1.5 rad without a cosine: it gives what the sign test
+    of cos(theta) gives, near +-pi/2, across the +-1.5 rad edges and for wrapped angles alike."""
+    from marinesmc.vehicles.rigid6 import attitude_ok
+
+    rng = np.random.default_rng(5)
+    edges = np.array([1.5, -1.5, np.nextafter(1.5, 0), np.nextafter(-1.5, 0), np.pi / 2, -np.pi / 2,
+                      np.nextafter(np.pi / 2, 0), 3 * np.pi / 2, 0.0, 7.0, -7.0])
+    th = np.concatenate([edges, rng.uniform(-8.0, 8.0, 4000), np.pi / 2 + rng.normal(0.0, 1e-5, 500)])
+    pairs = np.stack([rng.permutation(th), th], axis=1)
+    for a, b in np.concatenate([pairs, pairs[:, ::-1], np.stack([th, th], axis=1)]):
+        x0, x1 = np.zeros(12), np.zeros(12)
+        x0[4], x1[4] = a, b
+        c0, c1 = math.cos(a), math.cos(b)
+        assert attitude_ok(x0, x1) == (abs(c1) > 1e-6 and c0 * c1 > 0.0), (a, b)
+
+
 def test_rate_limit_is_exact_and_per_channel():
     sc = scenario("bluerov2_heavy", timing={"duration": 1.0, "plant_rate_hz": 1000, "control_rate_hz": 50},
                   controller={"kind": "open_loop", "channels": {"X": {"offset": 10.0, "t_on": 0.2},

@@ -604,11 +604,14 @@ def to_body(x, tau, J, d):
     matvec_t(J, tau, d, N)
 
 
-@njit(cache=True, _nrt=False)
+@njit(cache=True, inline="always", _nrt=False)
 def attitude_ok(x_old, x_new):
     """False where a step reached or crossed theta = +-pi/2 (a sign change of cos(theta), or
-    |cos(theta)| < 1e-6)."""
-    c0, c1 = math.cos(x_old[4]), math.cos(x_new[4])
+    |cos(theta)| < 1e-6). Pitch angles both within +-1.5 rad (cos > 0.07) pass without a cosine."""
+    th0, th1 = x_old[4], x_new[4]
+    if -1.5 < th0 < 1.5 and -1.5 < th1 < 1.5:
+        return True
+    c0, c1 = math.cos(th0), math.cos(th1)
     return abs(c1) > 1e-6 and c0 * c1 > 0.0
 
 
