@@ -55,8 +55,10 @@ def pyplot():
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
+    # titles at the top of their axes (no figure puts ticks there): matplotlib then skips measuring every tick
+    # label to place them (a third of a figure's drawing)
     plt.rcParams.update({"figure.dpi": 100, "axes.grid": True, "grid.alpha": 0.3, "font.size": 9,
-                         "legend.fontsize": 8, "axes.titlesize": 10})
+                         "legend.fontsize": 8, "axes.titlesize": 10, "axes.titley": 1.0})
     return plt
 
 
