@@ -5,6 +5,7 @@ from __future__ import annotations
 
 import json
 import os
+import re
 import stat
 import tomllib
 from collections.abc import Iterator
@@ -76,13 +77,32 @@ def atomic_path(path: str | Path, field: str = "--out") -> Iterator[Path]:
         path.parent.mkdir(parents=True, exist_ok=True)
     except OSError as exc:
         raise ScenarioError(field, f"cannot create {path.parent}: {exc.strerror or exc}") from None
-    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")
+    tmp = path.with_name(f".{path.stem}.{os.getpid()}.tmp{path.suffix}")  # see _TEMPORARY
     try:
         yield tmp
         os.replace(tmp, path)
     except BaseException:
         tmp.unlink(missing_ok=True)
         raise
+
+
+#: the name of :func:`atomic_path`'s temporary file: ``.<stem>.<pid>.tmp<suffix>``
+_TEMPORARY = re.compile(r"^\..+\.(\d+)\.tmp(\.[^.]*)?$")
+
+
+def remove_stale_temporaries(folder: Path) -> None:
+    """Remove the temporary files of :func:`atomic_path` that a killed process left in ``folder``: only those whose
+    process is no longer running, so that no process still writing loses its file."""
+    for f in folder.glob(".*.tmp*"):
+        m = _TEMPORARY.match(f.name)
+        if m is None:
+            continue
+        try:
+            os.kill(int(m.group(1)), 0)
+        except ProcessLookupError:
+            f.unlink(missing_ok=True)
+        except OSError:  # running, under another user
+            continue
 
 
 def write_text_atomic(path: str | Path, text: str) -> Path:

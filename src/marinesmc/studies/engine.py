@@ -12,14 +12,13 @@ from __future__ import annotations
 
 import contextlib
 import json
-import os
 import time
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Protocol
 
-from marinesmc._io import check_output, write_text_atomic
+from marinesmc._io import check_output, remove_stale_temporaries, write_text_atomic
 from marinesmc._pool import default_jobs
 from marinesmc._version import __version__
 from marinesmc.errors import NumericalError, ScenarioError
@@ -172,19 +171,6 @@ def run_key(sc, series: bool) -> str:
     doc = {"scenario": sc.to_dict(), "version": __version__, "series": bool(series),
            "plugins": [file_sha256(p) for p in sc.plugins]}
     return hashlib.sha256(json.dumps(doc, sort_keys=True, allow_nan=False).encode()).hexdigest()
-
-
-def _remove_stale_temporaries(done: Path) -> None:
-    """Remove the temporary files (``.<name>.<pid>.tmp.json``) that a killed command left in ``done``: those of
-    processes no longer running, so that no command still writing loses its file."""
-    for f in done.glob(".*.tmp.json"):
-        try:
-            pid = int(f.name.rsplit(".", 3)[-3])
-            os.kill(pid, 0)
-        except (ValueError, IndexError, ProcessLookupError):
-            f.unlink(missing_ok=True)
-        except OSError:  # running, under another user
-            continue
 
 
 def _finished(out: Path, name: str, key: str, series: bool) -> tuple[list[dict], list[dict]] | None:
@@ -414,7 +400,7 @@ def run_study(scenarios: list[Scenario], out: Path, jobs: int = 1, record_failur
     keys = [run_key(sc, series) for sc in scenarios]
     results: list[tuple[list[dict], list[dict]] | None] = [None] * n_all
     if resume:
-        _remove_stale_temporaries(out / DONE_DIR)
+        remove_stale_temporaries(out / DONE_DIR)  # what a killed command was writing there
         for i, sc in enumerate(scenarios):
             results[i] = _finished(out, sc.name, keys[i], series)
     todo = [i for i in range(n_all) if results[i] is None]
