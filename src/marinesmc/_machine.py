@@ -19,27 +19,29 @@ def _cpuinfo() -> str | None:
         return None
 
 
+def _field(info: str, names: str) -> str | None:
+    """The value of the first /proc/cpuinfo line named by the regex ``names`` (stripped), None where there is none."""
+    m = re.search(rf"^(?:{names})\s*:\s*(.*)$", info, re.M)
+    return m.group(1).strip() if m else None
+
+
 def cpu_name() -> str:
     """/proc/cpuinfo's model name and whether the CPU has AVX2 / AVX-512 (the ratio to C moves between CPUs)."""
-    try:
-        info = Path("/proc/cpuinfo").read_text()
-    except OSError:
+    info = _cpuinfo()
+    if info is None:
         return platform.processor() or platform.machine()
-    m = re.search(r"^model name\s*:\s*(.*)$", info, re.M)
-    f = re.search(r"^flags\s*:\s*(.*)$", info, re.M)
-    flags = set(f.group(1).split()) if f else set()
+    model = _field(info, "model name")
+    flags = set((_field(info, "flags") or "").split())
     simd = "AVX-512" if any(f.startswith("avx512") for f in flags) else ("AVX2" if "avx2" in flags else "no AVX2")
-    return f"{m.group(1).strip() if m else 'unknown'} ({simd})"
+    return f"{model if model is not None else 'unknown'} ({simd})"
 
 
 def cpu_model() -> str:
     """The CPU's model name (/proc/cpuinfo's ``model name``; the platform's processor or machine name where
     /proc/cpuinfo has none, as on Arm or off Linux)."""
     info = _cpuinfo()
-    m = re.search(r"^model name\s*:\s*(.*)$", info, re.M) if info else None
-    if m and m.group(1).strip():
-        return m.group(1).strip()
-    return platform.processor() or platform.machine() or "unknown"
+    model = _field(info, "model name") if info else None
+    return model or platform.processor() or platform.machine() or "unknown"
 
 
 def cpu_vector_flags() -> tuple[str, ...]:
@@ -47,8 +49,7 @@ def cpu_vector_flags() -> tuple[str, ...]:
     :data:`VECTOR_FLAGS` and every AVX-512 subset (``avx512f``, ``avx512dq``, ``avx512bw``, ``avx512vl``, ...);
     empty where /proc/cpuinfo lists none or is absent."""
     info = _cpuinfo()
-    m = re.search(r"^(?:flags|Features)\s*:\s*(.*)$", info, re.M) if info else None
-    flags = m.group(1).split() if m else []
+    flags = (_field(info, "flags|Features") or "").split() if info else []
     return tuple(dict.fromkeys(f for f in flags if f in VECTOR_FLAGS or f.startswith("avx512")))
 
 
