@@ -234,12 +234,8 @@ def plugin_edit_seconds(env: dict[str, str], work: Path, edits: int = 2) -> floa
     best = float("inf")
     for k in range(edits + 1):
         (d / "bench_pd.py").write_text(_PLUGIN_SOURCE.format(gain=1.0 + 0.1 * k), encoding="utf-8")
-        t0 = time.perf_counter()
-        out = subprocess.run([sys.executable, "-m", "marinesmc", "run", str(d / "bench-plugin.toml"), "--out",
-                              str(d / f"out{k}")], env=env, capture_output=True, text=True)
-        wall = time.perf_counter() - t0
-        if out.returncode != 0:
-            raise RuntimeError(f"the plugin run failed: {(out.stderr or out.stdout).strip()[-500:]}")
+        wall = _command_seconds(["run", str(d / "bench-plugin.toml"), "--out", str(d / f"out{k}")], env,
+                                "the plugin run")
         if k > 0:  # run 0 fills the cache with what the edits leave valid
             best = min(best, wall)
     return best
@@ -248,12 +244,17 @@ def plugin_edit_seconds(env: dict[str, str], work: Path, edits: int = 2) -> floa
 def reproduce_seconds(env: dict[str, str], out: Path, ids: list[str] | None = None) -> float:
     """The wall time (s) of ``marinesmc reproduce [ids] --out out`` in a fresh process with ``env`` (its
     ``NUMBA_CACHE_DIR``: empty for a cold figure, filled by an earlier call for a warm one)."""
+    return _command_seconds(["reproduce", *(ids or []), "--out", str(out)], env, "marinesmc reproduce")
+
+
+def _command_seconds(args: list[str], env: dict[str, str], what: str) -> float:
+    """The wall time (s) of ``python -m marinesmc ARGS`` in a fresh process with ``env``; RuntimeError naming
+    ``what`` and the end of its output where it fails."""
     t0 = time.perf_counter()
-    run = subprocess.run([sys.executable, "-m", "marinesmc", "reproduce", *(ids or []), "--out", str(out)], env=env,
-                         capture_output=True, text=True)
+    run = subprocess.run([sys.executable, "-m", "marinesmc", *args], env=env, capture_output=True, text=True)
     wall = time.perf_counter() - t0
     if run.returncode != 0:
-        raise RuntimeError(f"marinesmc reproduce failed: {(run.stderr or run.stdout).strip()[-500:]}")
+        raise RuntimeError(f"{what} failed: {(run.stderr or run.stdout).strip()[-500:]}")
     return wall
 
 
