@@ -508,7 +508,7 @@ def _n_in_water(p, ep, t, eta, nu, J, nur, vw, aw, out, f):
     velocity and local acceleration at the body, earth frame) and the Froude-Krylov force tau_FK = [rho V
     R^T a_w; 0]. So out = C_RB(nu) nu + C_A(nu_r) nu_r + D(nu_r) nu_r + g - M_A nu_c_dot - tau_FK: a body at
     rest in the water feels no hydrodynamic force. Inlined into the water kernels only (:func:`deriv_water`,
-:func:`truth_water`): still water, the common case, compiles none of it."""
+    :func:`truth_water`): still water, the common case, compiles none of it."""
     water_velocity(ep, t, eta[0], eta[2], vw, aw)
     vb0 = J[0, 0] * vw[0] + J[1, 0] * vw[1] + J[2, 0] * vw[2]
     vb1 = J[0, 1] * vw[0] + J[1, 1] * vw[1] + J[2, 1] * vw[2]
